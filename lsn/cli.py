@@ -1,0 +1,97 @@
+"""The ``lsn`` command line: ``lsn VERB [TARGET] ...``.
+
+Each command lives beside the code it drives, in a ``commands`` module that
+exposes a list ``COMMANDS`` of :class:`Command`. This module only assembles them;
+it is the one place in lsn that prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from lsn import __version__
+from lsn.errors import LsnError
+
+# Modules that define commands, in the order their verbs appear in --help.
+COMMAND_MODULES: tuple[str, ...] = ()
+
+VERBS: dict[str, str] = {
+    "demo": "simulate an office with people, detect them, and draw the result",
+    "simulate": "write a simulated sequence (clouds or scans, labels, manifest) to a folder",
+    "detect": "find people in a recording",
+    "train": "train a detector's classifier",
+    "eval": "evaluate a trained classifier on labelled data",
+    "experiment": "run one of the papers' studies, writing results/NAME/",
+    "plot": "redraw the figures of a results folder from its saved tables",
+    "bench": "measure a detector's speed (frames/s, ms per stage, peak memory)",
+}
+
+
+@dataclass(frozen=True)
+class Command:
+    """One CLI command: ``lsn VERB TARGET`` (``target`` None for ``lsn VERB``)."""
+
+    verb: str
+    target: str | None
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+def _commands() -> list[Command]:
+    out: list[Command] = []
+    for name in COMMAND_MODULES:
+        out.extend(importlib.import_module(name).COMMANDS)
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every ``lsn`` command."""
+    parser = argparse.ArgumentParser(prog="lsn", description="Finding people in range data.")
+    parser.add_argument("--version", action="version", version=f"lsn {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
+    verbs = parser.add_subparsers(dest="verb", metavar="COMMAND")
+    by_verb: dict[str, list[Command]] = {}
+    for cmd in _commands():
+        by_verb.setdefault(cmd.verb, []).append(cmd)
+    for verb, cmds in by_verb.items():
+        if len(cmds) == 1 and cmds[0].target is None:
+            sub = verbs.add_parser(verb, help=cmds[0].help, description=cmds[0].help)
+            cmds[0].add_arguments(sub)
+            sub.set_defaults(_run=cmds[0].run)
+            continue
+        vp = verbs.add_parser(verb, help=VERBS.get(verb, ""), description=VERBS.get(verb, ""))
+        targets = vp.add_subparsers(dest="target", metavar="TARGET", required=True)
+        for cmd in cmds:
+            sub = targets.add_parser(cmd.target, help=cmd.help, description=cmd.help)
+            cmd.add_arguments(sub)
+            sub.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``lsn``; returns the process exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if getattr(args, "_run", None) is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except LsnError as exc:
+        print(f"lsn: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("lsn: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,95 @@
+"""The 2D laser scan, as read from a bag or produced by the simulator.
+
+A scan keeps the raw ranges, so that "no return" (inf, NaN, 0, or outside the
+range limits) stays distinguishable from a real range: :meth:`LaserScan.valid`
+says which beams returned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.errors import InputError
+
+
+@dataclass(frozen=True)
+class LaserScan:
+    """One sweep of a 2D laser scanner (the fields of ``sensor_msgs/LaserScan``).
+
+    Attributes
+    ----------
+    ranges : ndarray of shape (n_beams,), float64
+        Raw ranges in metres; inf, NaN, 0 or out-of-limit values mean no return.
+    angle_min : float
+        Angle of the first beam (rad), counter-clockwise from the x axis.
+    angle_increment : float
+        Angle between beams (rad).
+    range_min, range_max : float
+        The sensor's limits (m); ranges outside them are no returns.
+    stamp : float
+        Time of the scan (s).
+    frame_id : str
+        Frame the scan is expressed in.
+    intensities : ndarray of shape (n_beams,) or None
+    """
+
+    ranges: np.ndarray
+    angle_min: float
+    angle_increment: float
+    range_min: float = 0.0
+    range_max: float = float("inf")
+    stamp: float = 0.0
+    frame_id: str = "laser"
+    intensities: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        ranges = np.asarray(self.ranges)
+        if ranges.ndim != 1:
+            raise InputError(f"LaserScan.ranges must be 1-D, got shape {ranges.shape}")
+        if not np.issubdtype(ranges.dtype, np.number):
+            raise InputError(f"LaserScan.ranges must be numeric, got dtype {ranges.dtype}")
+        object.__setattr__(self, "ranges", ranges.astype(np.float64, copy=False))
+        if self.intensities is not None:
+            inten = np.asarray(self.intensities, dtype=np.float64)
+            if inten.shape != ranges.shape:
+                raise InputError(f"LaserScan.intensities shape {inten.shape} != ranges shape {ranges.shape}")
+            object.__setattr__(self, "intensities", inten)
+        for name in ("angle_min", "angle_increment", "range_min", "range_max", "stamp"):
+            value = float(getattr(self, name))
+            if np.isnan(value):
+                raise InputError(f"LaserScan.{name} is NaN")
+            object.__setattr__(self, name, value)
+        if not np.isfinite(self.angle_increment) or self.angle_increment == 0.0:
+            raise InputError(f"LaserScan.angle_increment must be finite and non-zero, got {self.angle_increment}")
+
+    @property
+    def n_beams(self) -> int:
+        """Number of beams."""
+        return int(self.ranges.shape[0])
+
+    def angles(self) -> np.ndarray:
+        """Angle of every beam, shape (n_beams,)."""
+        return self.angle_min + self.angle_increment * np.arange(self.n_beams)
+
+    def valid(self) -> np.ndarray:
+        """Boolean mask of beams with a real return, shape (n_beams,)."""
+        r = self.ranges
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(r) & (r > 0.0) & (r >= self.range_min) & (r <= self.range_max)
+        return ok
+
+    def points(self, *, only_valid: bool = True) -> np.ndarray:
+        """Cartesian x, y of the beams in the scan frame, shape (n, 2).
+
+        With ``only_valid=False`` every beam is returned and no-return beams are NaN.
+        """
+        a = self.angles()
+        r = self.ranges.copy()
+        ok = self.valid()
+        if only_valid:
+            r, a = r[ok], a[ok]
+        else:
+            r[~ok] = np.nan
+        return np.column_stack([r * np.cos(a), r * np.sin(a)])

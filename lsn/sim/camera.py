@@ -1,0 +1,474 @@
+"""Depth cameras: the Kinect v1 (structured light) and Kinect v2 (time of flight) models.
+
+The camera ray casts one ray per pixel through the pinhole model and turns the
+exact depth into a measurement with the effects of the real sensors:
+
+* axial noise whose standard deviation grows with the square of the depth,
+  ``sigma_z = c0 + c1 z + c2 z^2``. The Kinect v1 default is the model of
+  Nguyen, Izadi & Lovell (2012), ``0.0012 + 0.0019 (z - 0.4)^2`` m: 1.9 mm at
+  1 m, 25 mm at 4 m, 41 mm at 5 m, in line with Khoshelham & Elberink (2012),
+  who report a random error growing quadratically to about 4 cm at 5 m;
+* disparity quantisation: the Kinect v1 measures disparity in steps of 1/8 px
+  with a 7.5 cm baseline and an IR focal length of 580 px, so depth comes in
+  steps of ``z^2 / (8 * 0.075 * 580)``: 11.5 mm at 2 m, 46 mm at 4 m, 72 mm at
+  5 m (the steps of the shared real cloud office1.pcd are 11.5, 26, 46.5 and
+  72 mm at 2, 3, 4 and 5 m);
+* the projector shadow: the pattern projector sits 7.5 cm to the right of the
+  IR camera (+x), so background just left of a foreground edge receives no
+  pattern and returns nothing (computed exactly along the epipolar rows);
+* missing returns at depth edges (a pixel whose 3x3 neighbourhood jumps by more
+  than ``edge_jump`` of its depth drops out with ``edge_dropout_prob``), and at
+  grazing incidence; flying pixels between foreground and background (ToF);
+* range limits and a fading of returns between ``falloff_start`` and ``range_max``.
+
+Output is an organized cloud in the optical frame (x right, y down, z forward),
+NaN where nothing was seen, with the ground truth of every pixel.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.sim.frames import CameraIntrinsics, MultiDepthFrame, RGBDFrame
+from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, pack_rays, visible_fractions
+from lsn.sim.scene import Scene
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class DepthCameraConfig:
+    """A depth camera: geometry, range limits and the noise model (defaults: Kinect v1)."""
+
+    intrinsics: CameraIntrinsics = field(default_factory=CameraIntrinsics, description="pinhole intrinsics of the depth image")
+    range_min: float = field(0.5, description="nearest depth measured (m); nearer surfaces give no return")
+    range_max: float = field(8.0, description="farthest depth ever measured (m)")
+    falloff_start: float = field(4.5, description="depth (m) beyond which returns fade out linearly, none left at range_max")
+    noise_c0: float = field(0.0015, description="axial noise sigma_z = c0 + c1 z + c2 z^2: constant term (m)")
+    noise_c1: float = field(-0.00152, description="axial noise: linear coefficient (1)")
+    noise_c2: float = field(0.0019, description="axial noise: quadratic coefficient (1/m)")
+    noise_includes_quantisation: bool = field(
+        True, description="the noise model is the total error: the Gaussian part is reduced by the quantisation's share"
+    )
+    disparity_step_px: float = field(0.125, description="disparity quantisation step (px); 0 disables quantisation")
+    disparity_baseline: float = field(0.075, description="stereo baseline used for the disparity quantisation (m)")
+    disparity_focal: float = field(580.0, description="IR focal length used for the disparity quantisation (px)")
+    projector_baseline: float = field(
+        0.075, description="offset of the pattern projector along +x (m); casts shadows left of edges; 0 disables"
+    )
+    edge_jump: float = field(0.05, description="relative depth jump within 3x3 pixels that marks a depth edge")
+    edge_dropout_prob: float = field(0.5, description="probability that a depth-edge pixel returns nothing")
+    flying_pixel_prob: float = field(
+        0.0, description="probability that a kept depth-edge pixel lies between foreground and background (ToF)"
+    )
+    grazing_start_deg: float = field(70.0, description="incidence angle (deg) beyond which returns start to drop out")
+    grazing_end_deg: float = field(85.0, description="incidence angle (deg) beyond which nothing returns")
+    dropout_prob: float = field(0.0, description="probability that any pixel returns nothing")
+    colors: bool = field(True, description="also render a class-coloured, shaded colour image")
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.range_min < self.range_max:
+            raise InputError(f"DepthCameraConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
+        if not self.range_min <= self.falloff_start <= self.range_max:
+            raise InputError(f"DepthCameraConfig: falloff_start {self.falloff_start} outside the range limits")
+        if not self.grazing_start_deg <= self.grazing_end_deg:
+            raise InputError("DepthCameraConfig: grazing_start_deg must not exceed grazing_end_deg")
+        for name in ("edge_dropout_prob", "flying_pixel_prob", "dropout_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise InputError(f"DepthCameraConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
+
+    def noise_sigma(self, z: np.ndarray) -> np.ndarray:
+        """Total axial noise (m) at depth ``z`` (m)."""
+        z = np.asarray(z, dtype=np.float64)
+        return np.maximum(self.noise_c0 + self.noise_c1 * z + self.noise_c2 * z * z, 0.0)
+
+    def quantisation_step(self, z: np.ndarray) -> np.ndarray:
+        """Depth step (m) of the disparity quantisation at depth ``z`` (0 without quantisation)."""
+        z = np.asarray(z, dtype=np.float64)
+        if self.disparity_step_px <= 0.0:
+            return np.zeros_like(z)
+        return z * z * self.disparity_step_px / (self.disparity_baseline * self.disparity_focal)
+
+
+KINECT_V1 = DepthCameraConfig()
+"""Kinect v1 / Asus Xtion (structured light), 640x480, fx = fy = 525."""
+
+KINECT_V2 = DepthCameraConfig(
+    intrinsics=CameraIntrinsics(
+        width=512,
+        height=424,
+        fx=256.0 / math.tan(math.radians(70.6 / 2)),
+        fy=212.0 / math.tan(math.radians(60.0 / 2)),
+        cx=255.5,
+        cy=211.5,
+    ),
+    range_min=0.5,
+    range_max=8.0,
+    falloff_start=4.5,
+    # Fankhauser et al. 2015 (Kinect v2 for mobile robot navigation): 1.5 - 0.5 z + 0.3 z^2 mm
+    noise_c0=0.0015,
+    noise_c1=-0.0005,
+    noise_c2=0.0003,
+    noise_includes_quantisation=False,
+    disparity_step_px=0.0,
+    projector_baseline=0.0,
+    edge_dropout_prob=0.2,
+    flying_pixel_prob=0.3,
+    grazing_start_deg=75.0,
+    grazing_end_deg=88.0,
+)
+"""Kinect v2 (time of flight), 512x424, 70.6 x 60 deg field of view."""
+
+# colour of each ObjectClass value (index cls + 1: the first entry is "nothing")
+_CLASS_COLORS = np.array(
+    [
+        [0, 0, 0], [150, 150, 150], [205, 195, 175], [230, 230, 230], [160, 110, 60], [190, 140, 80],
+        [140, 100, 60], [90, 90, 160], [130, 90, 50], [170, 130, 90], [200, 170, 110], [80, 80, 80],
+        [60, 150, 60], [180, 180, 190], [150, 120, 90], [110, 80, 60], [220, 60, 60], [240, 160, 40],
+        [230, 80, 180], [120, 120, 120],
+    ],
+    dtype=np.float32,
+)
+_PERSON_COLORS = np.array(
+    [[228, 26, 28], [55, 126, 184], [77, 175, 74], [152, 78, 163], [255, 127, 0], [166, 86, 40], [247, 129, 191],
+     [0, 190, 190], [200, 200, 0], [100, 50, 200]],
+    dtype=np.float32,
+)
+_PALETTE = np.concatenate([_CLASS_COLORS, _PERSON_COLORS])
+
+
+def camera_pose_looking_at(position: np.ndarray, target: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
+    """Camera (optical frame: x right, y down, z forward) -> world pose looking from ``position`` at ``target``.
+
+    Parameters
+    ----------
+    position, target : array-like of shape (3,)
+        World points (floor frame, z up).
+    up : array-like of shape (3,) or None
+        World direction that appears up in the image (default +z; +x when looking straight up or down).
+
+    Returns
+    -------
+    ndarray of shape (4, 4)
+    """
+    position = np.asarray(position, dtype=np.float64).reshape(3)
+    target = np.asarray(target, dtype=np.float64).reshape(3)
+    z = target - position
+    n = np.linalg.norm(z)
+    if not np.isfinite(n) or n < 1e-9:
+        raise InputError("camera_pose_looking_at: position and target must differ and be finite")
+    z /= n
+    up_v = np.array([0.0, 0.0, 1.0]) if up is None else np.asarray(up, dtype=np.float64).reshape(3)
+    x = np.cross(z, up_v)
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, np.array([1.0, 0.0, 0.0]) if up is None else np.array([0.0, 1.0, 0.0]))
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = x, y, z, position
+    return pose
+
+
+def robot_camera_pose(x: float, y: float, yaw: float, height: float = 1.1, tilt: float = 0.0) -> np.ndarray:
+    """Camera -> world pose of a camera on a robot at (x, y) facing ``yaw`` (rad).
+
+    ``height`` is the optical centre above the floor (m); ``tilt`` (rad) pitches the
+    camera down towards the floor (negative: up). Returns shape (4, 4).
+    """
+    forward = np.array([math.cos(yaw) * math.cos(tilt), math.sin(yaw) * math.cos(tilt), -math.sin(tilt)])
+    position = np.array([x, y, height], dtype=np.float64)
+    return camera_pose_looking_at(position, position + forward)
+
+
+def _check_pose(pose: np.ndarray) -> np.ndarray:
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise InputError(f"sensor pose must be a finite 4x4 matrix, got shape {pose.shape}")
+    return pose
+
+
+class DepthCamera(RangeSensor):
+    """A simulated depth camera.
+
+    Parameters
+    ----------
+    config : DepthCameraConfig
+        Geometry and noise model (default: Kinect v1).
+    """
+
+    def __init__(self, config: DepthCameraConfig = KINECT_V1) -> None:
+        self.config = config
+        self._dirs_cam = config.intrinsics.ray_directions().reshape(-1, 3)
+        self._inv_len = (1.0 / np.linalg.norm(self._dirs_cam, axis=1)).astype(np.float32)
+        self._pose_key: bytes | None = None
+        self._dirs_world = np.zeros((0, 3))
+        self._dirs_world32 = np.zeros((0, 3), np.float32)
+        self._rays = np.zeros((0, 6), np.float32)
+
+    def _cache_pose(self, pose: np.ndarray) -> None:
+        key = pose.tobytes()
+        if key != self._pose_key:
+            self._dirs_world = self._dirs_cam @ pose[:3, :3].T
+            self._rays = pack_rays(pose[:3, 3], self._dirs_world)
+            self._dirs_world32 = np.ascontiguousarray(self._rays[:, 3:])
+            self._pose_key = key
+
+    # -- RangeSensor -----------------------------------------------------------------
+    def sight_rays(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera centre (3,) and the world direction of every pixel's ray with unit depth, (h*w, 3)."""
+        pose = _check_pose(pose)
+        self._cache_pose(pose)
+        return pose[:3, 3].copy(), self._dirs_world
+
+    def in_range(self, t: np.ndarray) -> np.ndarray:
+        """Depths inside [range_min, range_max]."""
+        return (t >= self.config.range_min) & (t <= self.config.range_max)
+
+    def roi(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> np.ndarray:
+        """Pixels (flat indices) inside the image rectangle that the box projects to."""
+        intr = self.config.intrinsics
+        pose = _check_pose(pose)
+        corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
+        cam = (corners - pose[:3, 3]) @ pose[:3, :3]
+        if np.any(cam[:, 2] <= 1e-3):
+            u0, u1, v0, v1 = 0, intr.width - 1, 0, intr.height - 1
+        else:
+            u = intr.fx * cam[:, 0] / cam[:, 2] + intr.cx
+            v = intr.fy * cam[:, 1] / cam[:, 2] + intr.cy
+            u0 = max(int(math.floor(u.min())) - 1, 0)
+            u1 = min(int(math.ceil(u.max())) + 1, intr.width - 1)
+            v0 = max(int(math.floor(v.min())) - 1, 0)
+            v1 = min(int(math.ceil(v.max())) + 1, intr.height - 1)
+            if u0 > u1 or v0 > v1:
+                return np.zeros(0, dtype=np.int64)
+        vv, uu = np.mgrid[v0 : v1 + 1, u0 : u1 + 1]
+        return (vv * intr.width + uu).ravel()
+
+    # -- rendering -------------------------------------------------------------------
+    def render(
+        self,
+        scene: Scene | RayCaster,
+        pose: np.ndarray,
+        rng: np.random.Generator,
+        *,
+        stamp: float = 0.0,
+        visibility: bool = True,
+    ) -> RGBDFrame:
+        """Render one frame.
+
+        Parameters
+        ----------
+        scene : Scene or RayCaster
+            The world; pass a :class:`RayCaster` to share one BVH between sensors.
+        pose : ndarray of shape (4, 4)
+            Camera (optical frame) -> world.
+        rng : numpy.random.Generator
+            Source of all noise.
+        stamp : float
+            Time of the frame (s).
+        visibility : bool
+            Compute ``visible_fraction`` (one extra small cast per person).
+
+        Returns
+        -------
+        RGBDFrame
+        """
+        cfg = self.config
+        intr = cfg.intrinsics
+        h, w = intr.height, intr.width
+        n = h * w
+        pose = _check_pose(pose)
+        caster = as_caster(scene)
+        people = list(caster.scene.people) if caster.scene is not None else []
+        self._cache_pose(pose)
+        hits = caster.cast_packed(self._rays)
+        z = hits.t  # directions have unit depth: t is the depth
+        geom = self.in_range(z)
+
+        vis = visible_fractions(caster, self, pose, hits.person_id, hits.cls, z) if visibility else {}
+
+        # probability of a return per pixel, a product over independent causes
+        keep_p = np.ones(n, dtype=np.float32)
+        if cfg.falloff_start < cfg.range_max:
+            far = np.flatnonzero(z > cfg.falloff_start)
+            keep_p[far] = np.clip((cfg.range_max - z[far]) / (cfg.range_max - cfg.falloff_start), 0.0, 1.0)
+        cos_inc = self._cos_incidence(hits)
+        if cfg.grazing_start_deg < 90.0:
+            inc = np.degrees(np.arccos(np.minimum(cos_inc, 1.0)))
+            span = max(cfg.grazing_end_deg - cfg.grazing_start_deg, 1e-9)
+            keep_p *= np.clip((cfg.grazing_end_deg - inc) / span, 0.0, 1.0)
+        if cfg.dropout_prob > 0.0:
+            keep_p *= 1.0 - cfg.dropout_prob
+        z_img = np.where(hits.hit, z, 1e3).astype(np.float32).reshape(h, w)
+        zmax = _filter3(z_img, np.maximum)
+        zmin = _filter3(z_img, np.minimum)
+        edge = ((zmax - zmin) > cfg.edge_jump * z_img).ravel() & geom
+        if cfg.edge_dropout_prob > 0.0:
+            keep_p[edge] *= 1.0 - cfg.edge_dropout_prob
+        keep = geom & (rng.random(n, dtype=np.float32) < keep_p)
+        if cfg.projector_baseline > 0.0:
+            keep &= ~self._projector_shadow(z_img, hits.hit.reshape(h, w)).ravel()
+
+        # axial noise, then disparity quantisation
+        ik = np.flatnonzero(keep)
+        zk = z[ik]
+        sigma = cfg.noise_sigma(zk)
+        if cfg.noise_includes_quantisation and cfg.disparity_step_px > 0.0:
+            step = cfg.quantisation_step(zk)
+            sigma = np.sqrt(np.maximum(sigma * sigma - step * step / 12.0, 0.0))
+        zn = zk + sigma * rng.standard_normal(len(ik), dtype=np.float32)
+        if cfg.disparity_step_px > 0.0:
+            bf = cfg.disparity_baseline * cfg.disparity_focal
+            disp = np.round(bf / np.maximum(zn, 1e-3) / cfg.disparity_step_px) * cfg.disparity_step_px
+            zn = bf / np.maximum(disp, cfg.disparity_step_px)
+        depth = np.full(n, np.nan)
+        depth[ik] = zn
+
+        person_id = np.full(n, -1, dtype=np.int32)
+        object_class = np.full(n, -1, dtype=np.int32)
+        person_id[ik] = hits.person_id[ik]
+        object_class[ik] = hits.cls[ik]
+        mixed = np.zeros(n, dtype=bool)
+        if cfg.flying_pixel_prob > 0.0:
+            cand = np.flatnonzero(keep & edge)
+            fly = cand[rng.random(len(cand)) < cfg.flying_pixel_prob]
+            lo = zmin.ravel()[fly].astype(np.float64)
+            hi = np.minimum(zmax.ravel()[fly], cfg.range_max).astype(np.float64)
+            depth[fly] = lo + rng.random(len(fly)) * np.maximum(hi - lo, 0.0)
+            person_id[fly] = -1
+            object_class[fly] = -1
+            mixed[fly] = True
+        bad = ~((depth >= cfg.range_min) & (depth <= cfg.range_max))
+        depth[bad] = np.nan
+        person_id[bad] = -1
+        object_class[bad] = -1
+        mixed[bad] = False
+
+        points = self._dirs_cam * depth[:, None]
+        colors = self._colors(cos_inc, object_class, person_id).reshape(h, w, 3) if cfg.colors else None
+        return RGBDFrame(
+            points=points.reshape(h, w, 3),
+            person_id=person_id.reshape(h, w),
+            object_class=object_class.reshape(h, w),
+            pose=pose.copy(),
+            intrinsics=intr,
+            people=people,
+            visible_fraction=vis,
+            stamp=float(stamp),
+            colors=colors,
+            mixed=mixed.reshape(h, w),
+        )
+
+    def _cos_incidence(self, hits: Hits) -> np.ndarray:
+        """|cos| of the angle between each pixel's ray and the normal it hit, float32 (h*w,)."""
+        nr = hits.normals
+        d = self._dirs_world32
+        c = nr[:, 0] * d[:, 0]
+        c += nr[:, 1] * d[:, 1]
+        c += nr[:, 2] * d[:, 2]
+        np.abs(c, out=c)
+        c *= self._inv_len
+        return c
+
+    def _projector_shadow(self, z_img: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """Pixels the pattern projector (at +x) cannot reach, shape (h, w), bool.
+
+        Along each row the projector column of a pixel is ``u - f b / z``; a pixel is in shadow
+        when a pixel to its right maps to a projector column left of its own.
+        """
+        cfg = self.config
+        h, w = z_img.shape
+        fb = np.float32(cfg.intrinsics.fx * cfg.projector_baseline)
+        up = np.arange(w, dtype=np.float32)[None, :] - fb / z_img
+        up[~hit] = np.inf
+        # running minimum of the projector column over the pixels strictly to the right
+        right_min = np.empty_like(up)
+        right_min[:, -1] = np.inf
+        right_min[:, :-1] = np.minimum.accumulate(up[:, :0:-1], axis=1)[:, ::-1]
+        return hit & (up > right_min + 0.5)
+
+    def _colors(self, cos_inc: np.ndarray, object_class: np.ndarray, person_id: np.ndarray) -> np.ndarray:
+        idx = np.clip(object_class + 1, 0, len(_CLASS_COLORS) - 1)
+        is_p = person_id >= 0
+        idx[is_p] = len(_CLASS_COLORS) + person_id[is_p] % len(_PERSON_COLORS)
+        shade = (0.35 + 0.65 * cos_inc)[:, None]
+        return (np.take(_PALETTE, idx, axis=0) * shade).astype(np.uint8)
+
+
+def _filter3(img: np.ndarray, op: np.ufunc) -> np.ndarray:
+    """3x3 maximum (``op=np.maximum``) or minimum filter with edge padding, shape as ``img``."""
+    p = np.pad(img, 1, mode="edge")
+    r = op(op(p[:, :-2], p[:, 1:-1]), p[:, 2:])
+    return op(op(r[:-2], r[1:-1]), r[2:])
+
+
+def room_corner_poses(scene: Scene, n: int = 4, *, height: float | None = None, inset: float = 0.15,
+                      target_height: float = 0.8) -> list[np.ndarray]:
+    """Poses of ``n`` (1-4) wall sensors in the upper corners of the scene's bounds, looking at its centre.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its ``bounds_min``/``bounds_max`` give the room.
+    n : int
+        Number of sensors (corners taken in the order (min, min), (max, max), (min, max), (max, min)).
+    height : float or None
+        Mounting height (m); default 0.1 m below the top of the bounds.
+    inset : float
+        Distance from the walls (m).
+    target_height : float
+        Height of the point the sensors look at, above the room centre (m).
+
+    Returns
+    -------
+    list of ndarray of shape (4, 4)
+    """
+    if not 1 <= n <= 4:
+        raise InputError(f"room_corner_poses: n must be 1..4, got {n}")
+    lo = np.asarray(scene.bounds_min, dtype=np.float64) + inset
+    hi = np.asarray(scene.bounds_max, dtype=np.float64) - inset
+    z = (hi[2] - 0.1 + inset) if height is None else float(height)
+    centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, target_height])
+    corners = [(lo[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1]), (hi[0], lo[1])]
+    return [camera_pose_looking_at(np.array([cx, cy, z]), centre) for cx, cy in corners[:n]]
+
+
+def render_multi(
+    scene: Scene | RayCaster,
+    poses: list[np.ndarray],
+    rng: np.random.Generator,
+    *,
+    config: DepthCameraConfig = KINECT_V2,
+    stamp: float = 0.0,
+    visibility: bool = True,
+) -> MultiDepthFrame:
+    """Render several fixed depth sensors (default Kinect v2) looking at one scene instant.
+
+    The scene's BVH is built once and shared. Returns a :class:`MultiDepthFrame` whose
+    ``frames[i]`` is the view from ``poses[i]``.
+    """
+    if not poses:
+        raise InputError("render_multi: give at least one sensor pose")
+    caster = as_caster(scene)
+    camera = DepthCamera(config)
+    frames = [camera.render(caster, p, rng, stamp=stamp, visibility=visibility) for p in poses]
+    people = list(caster.scene.people) if caster.scene is not None else []
+    return MultiDepthFrame(frames=frames, people=people, stamp=float(stamp))
+
+
+__all__ = [
+    "KINECT_V1",
+    "KINECT_V2",
+    "DepthCamera",
+    "DepthCameraConfig",
+    "camera_pose_looking_at",
+    "render_multi",
+    "robot_camera_pose",
+    "room_corner_poses",
+]

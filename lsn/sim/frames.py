@@ -1,0 +1,207 @@
+"""What a simulated sensor returns: the measurement plus its ground truth.
+
+Every frame carries, per point or beam, the person id (-1 for none) and the
+:class:`~lsn.sim.scene.ObjectClass` value (-1 where nothing was measured, or
+for a *mixed* measurement, see below) of the surface that produced it, the
+sensor->world pose, the ground truth of every person in the scene, and the
+fraction of each person's body the sensor saw.
+
+Mixed measurements (a laser beam or a ToF pixel straddling an edge, whose
+range lies between the foreground and the background) lie on no surface: they
+carry person id -1 and class -1 although they are valid returns; ``mixed``
+marks them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field as cfg_field
+from lsn.scan import LaserScan
+from lsn.sim.scene import PersonTruth
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics of a depth camera (pixels)."""
+
+    width: int = cfg_field(640, description="image width (px)")
+    height: int = cfg_field(480, description="image height (px)")
+    fx: float = cfg_field(525.0, description="focal length along x (px)")
+    fy: float = cfg_field(525.0, description="focal length along y (px)")
+    cx: float = cfg_field(319.5, description="principal point x (px), pixel centres at integers")
+    cy: float = cfg_field(239.5, description="principal point y (px), pixel centres at integers")
+
+    def matrix(self) -> np.ndarray:
+        """The 3x3 camera matrix K."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def ray_directions(self) -> np.ndarray:
+        """Direction of every pixel's ray in the optical frame with z = 1, shape (height, width, 3).
+
+        ``depth * ray_directions()`` is the organized point cloud of a depth image.
+        """
+        u = (np.arange(self.width, dtype=np.float64) - self.cx) / self.fx
+        v = (np.arange(self.height, dtype=np.float64) - self.cy) / self.fy
+        d = np.empty((self.height, self.width, 3))
+        d[..., 0] = u[None, :]
+        d[..., 1] = v[:, None]
+        d[..., 2] = 1.0
+        return d
+
+
+def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    return points @ pose[:3, :3].T + pose[:3, 3]
+
+
+@dataclass(frozen=True)
+class RGBDFrame:
+    """One organized depth-camera frame with ground truth.
+
+    Attributes
+    ----------
+    points : ndarray of shape (height, width, 3), float64
+        Points in the camera optical frame (x right, y down, z forward), NaN where nothing was seen.
+    person_id : ndarray of shape (height, width), int32
+        Person id of the surface each point lies on, -1 for none (and for NaN or mixed points).
+    object_class : ndarray of shape (height, width), int32
+        ObjectClass value of that surface, -1 where nothing was measured or the point is mixed.
+    pose : ndarray of shape (4, 4)
+        Camera (optical frame) -> world (floor frame, z up).
+    intrinsics : CameraIntrinsics
+    people : list of PersonTruth
+        Every person in the scene.
+    visible_fraction : dict of int to float
+        Per person id: pixels on which the sensor's line of sight reaches that person's body
+        within the range limits, divided by the same count with every other object removed
+        (0.0 for a person outside the field of view). Noise dropouts do not count as occlusion.
+    stamp : float
+        Time (s).
+    colors : ndarray of shape (height, width, 3), uint8, or None
+        A class-coloured, shaded image (people by id), black where nothing was seen.
+    mixed : ndarray of shape (height, width), bool
+        Valid points that lie between two surfaces (flying pixels).
+    """
+
+    points: np.ndarray
+    person_id: np.ndarray
+    object_class: np.ndarray
+    pose: np.ndarray
+    intrinsics: CameraIntrinsics
+    people: list[PersonTruth]
+    visible_fraction: dict[int, float]
+    stamp: float = 0.0
+    colors: np.ndarray | None = None
+    mixed: np.ndarray | None = None
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Pixels with a measurement, shape (height, width)."""
+        return np.isfinite(self.points[..., 2])
+
+    def depth(self) -> np.ndarray:
+        """The depth image (z, m) with NaN where nothing was seen, shape (height, width)."""
+        return self.points[..., 2].copy()
+
+    def instance_mask(self, person_id: int) -> np.ndarray:
+        """Pixels measured on person ``person_id``, shape (height, width), bool."""
+        return self.person_id == person_id
+
+    def points_world(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The valid points in the world frame with their labels.
+
+        Returns
+        -------
+        points : ndarray of shape (n, 3)
+        person_id : ndarray of shape (n,)
+        object_class : ndarray of shape (n,)
+        """
+        ok = self.valid
+        return _transform(self.points[ok], self.pose), self.person_id[ok], self.object_class[ok]
+
+
+@dataclass(frozen=True)
+class LaserFrame:
+    """One simulated 2D laser scan with ground truth.
+
+    Attributes
+    ----------
+    scan : LaserScan
+        Ranges in the laser frame (x forward, y left, z up); no-return beams hold the sensor's
+        configured ``no_return_value`` (see :class:`~lsn.sim.laser.LaserConfig`).
+    person_id : ndarray of shape (n_beams,), int32
+        Person id of the surface each beam measured, -1 for none, no return or mixed.
+    object_class : ndarray of shape (n_beams,), int32
+        ObjectClass value of that surface, -1 for no return or mixed.
+    pose : ndarray of shape (4, 4)
+        Laser -> world (floor frame).
+    people : list of PersonTruth
+    visible_fraction : dict of int to float
+        Per person id: beams whose line of sight reaches that person within range, divided by
+        the same count with every other object removed.
+    stamp : float
+    mixed : ndarray of shape (n_beams,), bool
+        Valid beams whose range lies between a foreground and a background surface.
+    """
+
+    scan: LaserScan
+    person_id: np.ndarray
+    object_class: np.ndarray
+    pose: np.ndarray
+    people: list[PersonTruth]
+    visible_fraction: dict[int, float]
+    stamp: float = 0.0
+    mixed: np.ndarray | None = None
+
+    def points_world(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The valid returns in the world frame with their labels: (n, 3), (n,), (n,)."""
+        ok = self.scan.valid()
+        xy = self.scan.points(only_valid=True)
+        pts = np.column_stack([xy, np.zeros(len(xy))])
+        return _transform(pts, self.pose), self.person_id[ok], self.object_class[ok]
+
+
+@dataclass(frozen=True)
+class MultiDepthFrame:
+    """Several fixed depth sensors at the same instant.
+
+    Attributes
+    ----------
+    frames : list of RGBDFrame
+        One organized frame per sensor, each with its own pose and visible fractions.
+    people : list of PersonTruth
+    stamp : float
+    """
+
+    frames: list[RGBDFrame]
+    people: list[PersonTruth]
+    stamp: float = 0.0
+
+    @property
+    def points(self) -> list[np.ndarray]:
+        """The organized cloud of each sensor, each (height, width, 3), in its own optical frame."""
+        return [f.points for f in self.frames]
+
+    @property
+    def poses(self) -> list[np.ndarray]:
+        """Sensor -> world pose of each sensor, each (4, 4)."""
+        return [f.pose for f in self.frames]
+
+    @property
+    def visible_fraction(self) -> dict[int, float]:
+        """Per person id, the largest visible fraction over the sensors."""
+        out: dict[int, float] = {}
+        for f in self.frames:
+            for k, v in f.visible_fraction.items():
+                out[k] = max(out.get(k, 0.0), v)
+        return out
+
+    def merged(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every sensor's valid points in the world frame with labels: (n, 3), (n,), (n,)."""
+        parts = [f.points_world() for f in self.frames]
+        if not parts:
+            return np.zeros((0, 3)), np.zeros(0, np.int32), np.zeros(0, np.int32)
+        pts, pid, cls = (np.concatenate([p[i] for p in parts]) for i in range(3))
+        return pts, pid, cls

@@ -1,0 +1,190 @@
+"""Depth camera model: geometry, noise statistics, quantisation, range limits, projector shadow."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from lsn.errors import InputError
+from lsn.sim.camera import (
+    KINECT_V1,
+    KINECT_V2,
+    DepthCamera,
+    DepthCameraConfig,
+    camera_pose_looking_at,
+    robot_camera_pose,
+)
+from lsn.sim.scene import Mesh, ObjectClass, Scene, SceneObject
+
+_BOX = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+                 [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
+
+
+def box(lo, hi) -> Mesh:
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    v = [[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0], [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]]
+    return Mesh(np.array(v, float), _BOX)
+
+
+IDEAL = dataclasses.replace(
+    KINECT_V1, noise_c0=0.0, noise_c1=0.0, noise_c2=0.0, disparity_step_px=0.0, projector_baseline=0.0,
+    edge_dropout_prob=0.0, grazing_start_deg=90.0, grazing_end_deg=90.0, falloff_start=8.0, colors=False,
+)
+
+# camera at 1.5 m looking along +x: optical x = -y world, optical y = -z world
+POSE = camera_pose_looking_at(np.array([0.0, 0.0, 1.5]), np.array([1.0, 0.0, 1.5]))
+
+
+def wall_scene(d: float) -> Scene:
+    s = Scene("wall")
+    s.add(SceneObject("wall", ObjectClass.WALL, box((d, -60.0, -40.0), (d + 0.3, 60.0, 40.0))))
+    return s
+
+
+def test_pose_helpers_give_optical_frames():
+    np.testing.assert_allclose(POSE[:3, :3], [[0, 0, 1], [-1, 0, 0], [0, -1, 0]], atol=1e-12)
+    p = robot_camera_pose(1.0, 2.0, np.pi / 2, height=1.2, tilt=np.radians(20))
+    np.testing.assert_allclose(p[:3, 3], [1.0, 2.0, 1.2])
+    np.testing.assert_allclose(p[:3, 2], [0.0, np.cos(np.radians(20)), -np.sin(np.radians(20))], atol=1e-12)
+    assert p[2, 1] < 0  # image y points down in the world
+    np.testing.assert_allclose(p[:3, :3] @ p[:3, :3].T, np.eye(3), atol=1e-12)
+    down = camera_pose_looking_at(np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 0.0]))
+    np.testing.assert_allclose(down[:3, 2], [0, 0, -1], atol=1e-12)
+    with pytest.raises(InputError):
+        camera_pose_looking_at(np.zeros(3), np.zeros(3))
+
+
+def test_wall_at_known_distance_and_ray_directions():
+    frame = DepthCamera(IDEAL).render(wall_scene(2.5), POSE, np.random.default_rng(0))
+    assert frame.points.shape == (480, 640, 3) and frame.points.dtype == np.float64
+    assert frame.valid.all()
+    np.testing.assert_allclose(frame.points[..., 2], 2.5, atol=1e-5)
+    v, u = np.mgrid[0:480, 0:640]
+    np.testing.assert_allclose(frame.points[..., 0] / frame.points[..., 2], (u - 319.5) / 525.0, atol=1e-6)
+    np.testing.assert_allclose(frame.points[..., 1] / frame.points[..., 2], (v - 239.5) / 525.0, atol=1e-6)
+    assert (frame.object_class == int(ObjectClass.WALL)).all() and (frame.person_id == -1).all()
+    world, _, _ = frame.points_world()
+    np.testing.assert_allclose(world[:, 0], 2.5, atol=1e-5)
+
+
+def test_box_projects_where_it_should():
+    s = wall_scene(6.0)
+    # box centred at world (3, -0.5, 1.8): optical x = 0.5, y = -0.3, front face at 2.9 m
+    s.add(SceneObject("box", ObjectClass.BOX, box((2.9, -0.6, 1.7), (3.1, -0.4, 1.9))))
+    frame = DepthCamera(IDEAL).render(s, POSE, np.random.default_rng(0))
+    on_box = frame.object_class == int(ObjectClass.BOX)
+    vv, uu = np.nonzero(on_box & (np.abs(frame.points[..., 2] - 2.9) < 1e-4))  # the front face
+    half = 525.0 * 0.1 / 2.9
+    assert abs(uu.mean() - (319.5 + 525 * 0.5 / 2.9)) < 0.6
+    assert abs(vv.mean() - (239.5 - 525 * 0.3 / 2.9)) < 0.6
+    assert abs((uu.max() - uu.min() + 1) - 2 * half) <= 1.5
+    assert abs((vv.max() - vv.min() + 1) - 2 * half) <= 1.5
+    # the side face nearer the optical axis and the bottom face are seen too, 2.9 to 3.1 m away
+    z_other = frame.points[on_box & (frame.points[..., 2] > 2.9 + 1e-4), 2]
+    assert len(z_other) > 100 and z_other.max() <= 3.1 + 1e-5
+
+
+@pytest.mark.parametrize("d", [1.0, 2.0, 4.0])
+def test_depth_noise_follows_the_quadratic_model(d):
+    cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
+    rng = np.random.default_rng(1)
+    z = np.concatenate([cam.render(wall_scene(d), POSE, rng, visibility=False).points[100:380, 100:540, 2].ravel()
+                        for _ in range(2)])
+    z = z[np.isfinite(z)]
+    assert len(z) > 200_000
+    expected = float(KINECT_V1.noise_sigma(d))
+    assert abs(np.std(z - d) / expected - 1.0) < 0.12
+    assert abs(np.mean(z - d)) < 0.3 * expected
+
+
+def test_noise_model_matches_the_literature_values():
+    # Khoshelham & Elberink 2012 / Nguyen et al. 2012: ~2 mm at 1 m, ~4 cm at 5 m, growing with z^2
+    assert 0.0015 < KINECT_V1.noise_sigma(1.0) < 0.0025
+    assert 0.035 < KINECT_V1.noise_sigma(5.0) < 0.045
+    s2, s4 = KINECT_V1.noise_sigma(2.0), KINECT_V1.noise_sigma(4.0)
+    assert 3.5 < s4 / s2 < 5.0  # about (4/2)^2: (z - 0.4)^2 plus a constant
+
+
+@pytest.mark.parametrize("d", [2.0, 4.0])
+def test_disparity_quantisation_steps(d):
+    cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
+    z = cam.render(wall_scene(d), POSE, np.random.default_rng(2), visibility=False).points[..., 2]
+    levels, counts = np.unique(np.round(z[np.isfinite(z)], 7), return_counts=True)
+    near = levels[counts >= 50]  # every level the noise reaches often
+    steps = np.diff(near)
+    mid = (near[1:] + near[:-1]) / 2
+    expected = mid * mid / (8 * 0.075 * 580.0)  # 1/8 px disparity, 7.5 cm baseline, 580 px
+    assert len(steps) >= 4 and len(levels) < 40
+    np.testing.assert_allclose(steps, expected, rtol=0.03)
+
+
+def test_nothing_outside_the_range_limits():
+    cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
+    rng = np.random.default_rng(3)
+    too_near = cam.render(wall_scene(0.3), POSE, rng)
+    assert np.isnan(too_near.points).all() and (too_near.object_class == -1).all()
+    too_far = cam.render(wall_scene(9.0), POSE, rng)
+    assert np.isnan(too_far.points).all()
+    fading = cam.render(wall_scene(6.0), POSE, rng)
+    frac = fading.valid.mean()
+    assert abs(frac - (8.0 - 6.0) / (8.0 - 4.5)) < 0.05  # returns fade out between 4.5 and 8 m
+    nothing = cam.render(Scene("empty"), POSE, rng)
+    assert np.isnan(nothing.points).all() and (nothing.person_id == -1).all()
+
+
+def test_projector_shadow_left_of_a_foreground_box():
+    cfg = dataclasses.replace(IDEAL, projector_baseline=0.075)
+    s = wall_scene(3.0)
+    s.add(SceneObject("box", ObjectClass.BOX, box((1.0, -0.3, 1.2), (1.2, 0.3, 1.8))))
+    frame = DepthCamera(cfg).render(s, POSE, np.random.default_rng(0))
+    row = frame.points[240, :, 2]
+    cls = frame.object_class[240]
+    cols = np.flatnonzero(cls == int(ObjectClass.BOX))
+    left, right = cols.min(), cols.max()
+    gap_left = np.flatnonzero(np.isnan(row[:left]))
+    expected = 525.0 * 0.075 * (1 / 1.0 - 1 / 3.0)
+    assert abs(len(gap_left) - expected) <= 1.5
+    assert gap_left.max() == left - 1  # the band touches the box
+    assert np.isfinite(row[right + 1 :]).all()  # nothing missing to the right
+
+
+def test_edge_dropout_and_flying_pixels():
+    s = wall_scene(3.0)
+    s.add(SceneObject("box", ObjectClass.BOX, box((1.0, -0.3, 1.2), (1.2, 0.3, 1.8))))
+    rng = np.random.default_rng(4)
+    ideal = DepthCamera(IDEAL).render(s, POSE, rng)
+    drop = DepthCamera(dataclasses.replace(IDEAL, edge_dropout_prob=1.0)).render(s, POSE, rng)
+    lost = ideal.valid & ~drop.valid
+    assert 0 < lost.sum() < 0.05 * lost.size
+    ys, xs = np.nonzero(lost)
+    assert (np.abs(ideal.points[ys, xs, 2] - 1.0) < 0.01).mean() > 0.3  # both sides of the edge drop
+    fly = DepthCamera(dataclasses.replace(IDEAL, flying_pixel_prob=1.0)).render(s, POSE, rng)
+    assert fly.mixed.sum() > 0
+    z = fly.points[fly.mixed, 2]
+    assert (z >= 1.0 - 1e-6).all() and (z <= 3.0 + 1e-6).all()
+    assert (fly.person_id[fly.mixed] == -1).all() and (fly.object_class[fly.mixed] == -1).all()
+
+
+def test_kinect_v2_geometry_and_colour_image():
+    cam = DepthCamera(KINECT_V2)
+    assert KINECT_V2.intrinsics.width == 512 and KINECT_V2.intrinsics.height == 424
+    fov_x = 2 * np.degrees(np.arctan(256 / KINECT_V2.intrinsics.fx))
+    fov_y = 2 * np.degrees(np.arctan(212 / KINECT_V2.intrinsics.fy))
+    assert abs(fov_x - 70.6) < 1e-6 and abs(fov_y - 60.0) < 1e-6
+    frame = cam.render(wall_scene(2.0), POSE, np.random.default_rng(5))
+    assert frame.points.shape == (424, 512, 3)
+    assert abs(np.nanstd(frame.points[..., 2]) - KINECT_V2.noise_sigma(2.0)) < 0.3 * KINECT_V2.noise_sigma(2.0)
+    assert frame.colors is not None and frame.colors.shape == (424, 512, 3) and frame.colors.dtype == np.uint8
+
+
+def test_bad_configs_and_poses_are_refused():
+    with pytest.raises(InputError):
+        DepthCameraConfig(range_min=5.0, range_max=1.0)
+    with pytest.raises(InputError):
+        DepthCameraConfig(edge_dropout_prob=1.5)
+    with pytest.raises(InputError, match="4x4"):
+        DepthCamera().render(wall_scene(2.0), np.eye(3), np.random.default_rng(0))
+    with pytest.raises(InputError, match="Scene or RayCaster"):
+        DepthCamera().render("scene", POSE, np.random.default_rng(0))

@@ -1,0 +1,110 @@
+"""Depth images and the pinhole back-projection of a depth image into a camera-frame cloud.
+
+Camera frame: x right, y down, z forward (metres), as the Kinect and the simulator use.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from lsn.errors import DataFileError, InputError
+
+__all__ = ["depth_to_cloud", "read_depth_image"]
+
+
+def depth_to_cloud(
+    depth: np.ndarray,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    *,
+    depth_scale: float = 1.0,
+    organized: bool = True,
+) -> np.ndarray:
+    """Back-project a depth image through pinhole intrinsics.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (h, w)
+        Depth along z per pixel, in units of ``depth_scale`` metres (e.g. millimetres
+        with ``depth_scale=0.001``). 0, NaN, inf and negative values mean no return.
+    fx, fy, cx, cy : float
+        Focal lengths and principal point in pixels (Kinect v1: 525, 525, 319.5, 239.5).
+    depth_scale : float
+        Metres per depth unit.
+    organized : bool
+        True: (h, w, 3) with NaN at pixels without a return; False: (n, 3) of the valid pixels
+        in row-major order.
+
+    Returns
+    -------
+    ndarray of shape (h, w, 3) or (n, 3), float64
+        x = (u - cx) z / fx, y = (v - cy) z / fy, z, in metres.
+    """
+    d = np.asarray(depth)
+    if d.ndim != 2 or not np.issubdtype(d.dtype, np.number):
+        raise InputError(f"depth must be a numeric (h, w) image, got {d.dtype} {d.shape}")
+    for name, value in (("fx", fx), ("fy", fy), ("depth_scale", depth_scale)):
+        if not np.isfinite(value) or value <= 0:
+            raise InputError(f"{name} must be finite and > 0, got {value}")
+    for name, value in (("cx", cx), ("cy", cy)):
+        if not np.isfinite(value):
+            raise InputError(f"{name} must be finite, got {value}")
+    z = d.astype(np.float64) * float(depth_scale)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(z) & (z > 0)
+    z = np.where(ok, z, np.nan)
+    h, w = z.shape
+    u = np.arange(w, dtype=np.float64)[None, :]
+    v = np.arange(h, dtype=np.float64)[:, None]
+    cloud = np.stack([(u - cx) * z / fx, (v - cy) * z / fy, z], axis=-1)
+    if organized:
+        return cloud
+    return cloud[ok]
+
+
+def read_depth_image(path: str | os.PathLike[str], scale: float = 0.001) -> np.ndarray:
+    """Read a single-channel depth image (16-bit PNG in millimetres, as Kinect tools save) in metres.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A 16-bit (or 8/32-bit) single-channel image Pillow can read (PNG, TIFF).
+    scale : float
+        Metres per stored unit (0.001 for millimetres).
+
+    Returns
+    -------
+    ndarray of shape (h, w), float64
+        Depth in metres; NaN where the stored value is 0 (no return).
+
+    Raises
+    ------
+    DataFileError
+        Missing, unreadable or truncated file, or an image with colour channels.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    p = Path(path)
+    if not np.isfinite(scale) or scale <= 0:
+        raise InputError(f"scale must be finite and > 0, got {scale}")
+    if not p.is_file():
+        raise DataFileError(f"{p}: no such file")
+    try:
+        with Image.open(p) as img:
+            if img.mode not in ("I;16", "I;16B", "I;16L", "I", "L", "F"):
+                raise DataFileError(f"{p}: a depth image must have one channel; this one is mode {img.mode}")
+            raw = np.array(img)
+    except UnidentifiedImageError as err:
+        raise DataFileError(f"{p}: not an image Pillow can read ({err})") from err
+    except (OSError, ValueError, SyntaxError) as err:
+        if isinstance(err, DataFileError):
+            raise
+        raise DataFileError(f"{p}: cannot read the image, truncated or corrupt? ({err})") from err
+    depth = raw.astype(np.float64) * scale
+    depth[raw == 0] = np.nan
+    return depth

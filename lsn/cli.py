@@ -18,7 +18,7 @@ from lsn import __version__
 from lsn.errors import LsnError
 
 # Modules that define commands, in the order their verbs appear in --help.
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("lsn.commands",)
 
 VERBS: dict[str, str] = {
     "demo": "simulate an office with people, detect them, and draw the result",
@@ -77,10 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``lsn``; returns the process exit status."""
     parser = build_parser()
+    parser.set_defaults(_run=None)
     args = parser.parse_args(argv)
     level = [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    if getattr(args, "_run", None) is None:
+    if args._run is None:
         parser.print_help()
         return 2
     try:

@@ -1,0 +1,121 @@
+"""Running the papers' studies: ``experiments/NAME.py`` scripts and their results folders.
+
+An experiment script defines ``main(argv: list[str] | None) -> int`` (it parses its own
+options, e.g. ``--quick``, ``--jobs``, ``--out``) and may define
+``plot(results_dir: Path) -> list[Path]``, which redraws its figures from the saved
+tables without recomputing. Scripts are loaded by file path, so nothing is added
+to ``sys.path``.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from lsn import __version__
+from lsn.errors import ConfigError, DataFileError
+
+_REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def experiments_dir() -> Path:
+    """The folder of experiment scripts: ``$LSN_EXPERIMENTS_DIR`` or ``<repo>/experiments``."""
+    env = os.environ.get("LSN_EXPERIMENTS_DIR")
+    return Path(env) if env else _REPO_ROOT / "experiments"
+
+
+def results_root() -> Path:
+    """Where experiments write by default: ``<repo>/results``."""
+    return _REPO_ROOT / "results"
+
+
+def available() -> list[str]:
+    """Names of the experiments that can be run."""
+    folder = experiments_dir()
+    return sorted(p.stem for p in folder.glob("*.py") if not p.stem.startswith("_")) if folder.is_dir() else []
+
+
+def load(name: str) -> ModuleType:
+    """Load ``experiments/<name>.py`` as a module."""
+    path = experiments_dir() / f"{name}.py"
+    if not path.is_file():
+        raise ConfigError(f"no experiment {name!r}; available: {', '.join(available()) or 'none'} (in {experiments_dir()})")
+    spec = importlib.util.spec_from_file_location(f"lsn_experiment_{name}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def run(name: str, argv: Sequence[str] | None = None) -> int:
+    """Run experiment ``name`` with its own command-line arguments."""
+    return int(load(name).main(list(argv or [])) or 0)
+
+
+def plot(results_dir: str | Path) -> list[Path]:
+    """Redraw the figures of ``results_dir`` (its name is the experiment's) from its saved tables."""
+    results_dir = Path(results_dir)
+    if not results_dir.is_dir():
+        raise DataFileError(f"{results_dir}: no such results folder")
+    module = load(results_dir.name)
+    if not callable(getattr(module, "plot", None)):
+        raise ConfigError(f"experiment {results_dir.name!r} has no plot(results_dir) function")
+    return list(module.plot(results_dir))
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    """Write ``obj`` as indented JSON (numpy values converted, NaN/inf as null)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    return path
+
+
+def write_csv(path: str | Path, rows: Sequence[dict[str, Any]]) -> Path:
+    """Write a list of dicts as CSV (columns in the order of the first row)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not rows:
+        raise ConfigError(f"{path}: no rows to write")
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in _jsonable(row).items()})
+    return path
+
+
+def read_csv(path: str | Path) -> list[dict[str, str]]:
+    """Read a CSV written by :func:`write_csv` (values as strings)."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: table not found (run the experiment first)")
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def write_run_config(out_dir: str | Path, config: dict[str, Any]) -> Path:
+    """Write ``config.json``: the settings a run used, with the lsn version."""
+    return write_json(Path(out_dir) / "config.json", {"lsn_version": __version__, **config})

@@ -1,0 +1,250 @@
+"""2D laser scanners: SICK LMS200 by default, any ``sensor_msgs/LaserScan`` geometry on request.
+
+Each beam is cast as ``n_sub_rays`` rays spread over the beam's divergence. The
+range is the centre ray's, with Gaussian noise and the sensor's resolution; when
+the sub-rays straddle an edge (one departs by more than ``mixed_gap`` from the
+plane the centre ray hit),
+the beam returns, with probability ``mixed_prob``, a *mixed* range anywhere
+between the foreground and the background (the veiling effect of real
+scanners); such beams carry no label. Beams drop out at grazing incidence and
+at random (dark surfaces).
+
+No return: the beam's range is ``no_return_value`` of the config (``inf`` by
+default, as ROS drivers of the LMS200 and the shared benchmark bag write; the
+leg_tracker bags write 0, see :data:`LEG_TRACKER_SCANNER`). Either way
+``LaserScan.valid()`` is False there.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.scan import LaserScan
+from lsn.sim.frames import LaserFrame
+from lsn.sim.raycast import RangeSensor, RayCaster, as_caster, visible_fractions
+from lsn.sim.scene import Scene
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class LaserConfig:
+    """A 2D laser scanner: beam geometry, limits and noise (defaults: SICK LMS200, 180 deg at 0.5 deg, 8 m)."""
+
+    n_beams: int = field(361, description="number of beams")
+    angle_min: float = field(-math.pi / 2, description="angle of the first beam (rad), counter-clockwise from x forward")
+    angle_increment: float = field(math.radians(0.5), description="angle between beams (rad)")
+    range_min: float = field(0.05, description="nearest range measured (m)")
+    range_max: float = field(8.0, description="farthest range measured (m)")
+    noise_sigma: float = field(0.015, description="range noise standard deviation (m)")
+    noise_sigma_per_m: float = field(0.0, description="extra range noise per metre of range (m/m)")
+    range_resolution: float = field(0.001, description="ranges are rounded to this step (m); 0 disables")
+    beam_divergence_deg: float = field(0.25, description="full angular width of a beam (deg), for mixed measurements")
+    n_sub_rays: int = field(3, description="rays cast per beam across its width (1: no mixed measurements)")
+    mixed_gap: float = field(
+        0.05, description="a sub-ray farther than this (m) from the plane the centre ray hit makes the beam an edge beam"
+    )
+    mixed_prob: float = field(0.5, description="probability that an edge beam returns a range between its surfaces")
+    grazing_start_deg: float = field(80.0, description="incidence angle (deg) beyond which beams start to drop out")
+    grazing_end_deg: float = field(89.0, description="incidence angle (deg) beyond which nothing returns")
+    dropout_prob: float = field(0.002, description="probability that any beam returns nothing (dark surfaces)")
+    no_return_value: float = field(float("inf"), description="range written for a beam without return (inf, 0, nan, ...)")
+    mount_height: float = field(0.30, description="height of the scan plane above the floor (m) for robot poses")
+    frame_id: str = field("laser", description="frame id of the scans")
+
+    def __post_init__(self) -> None:
+        if self.n_beams < 1:
+            raise InputError(f"LaserConfig.n_beams must be >= 1, got {self.n_beams}")
+        if self.n_sub_rays < 1:
+            raise InputError(f"LaserConfig.n_sub_rays must be >= 1, got {self.n_sub_rays}")
+        if not 0.0 <= self.range_min < self.range_max:
+            raise InputError(f"LaserConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
+        if not math.isfinite(self.angle_increment) or self.angle_increment == 0.0:
+            raise InputError("LaserConfig.angle_increment must be finite and non-zero")
+        for name in ("mixed_prob", "dropout_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise InputError(f"LaserConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Angle of every beam (rad), shape (n_beams,)."""
+        return self.angle_min + self.angle_increment * np.arange(self.n_beams)
+
+
+SICK_LMS200 = LaserConfig()
+"""SICK LMS200: 180 deg at 0.5 deg (361 beams), 8 m, 15 mm noise, 0.30 m above the floor."""
+
+LEG_TRACKER_SCANNER = LaserConfig(
+    n_beams=768,
+    angle_min=-2.356194496154785,
+    angle_increment=0.006135923322290182,
+    range_min=0.03,
+    range_max=11.0,
+    noise_sigma=0.01,
+    beam_divergence_deg=0.25,
+    no_return_value=0.0,
+)
+"""The scanner of the shared leg_tracker bags: 768 beams over 270 deg (0.352 deg), 11 m, no return = 0."""
+
+BENCHMARK_SCANNER = LaserConfig(
+    n_beams=245,
+    angle_min=-0.6013204455375671,
+    angle_increment=0.006135923322290182,
+    range_min=0.02,
+    range_max=5.6,
+    noise_sigma=0.01,
+    beam_divergence_deg=0.25,
+    no_return_value=float("inf"),
+    frame_id="base_laser_link",
+)
+"""The scanner of the shared person-following benchmark bag: 245 beams, -34.5..+51.3 deg, 5.6 m."""
+
+
+def laser_pose(x: float, y: float, yaw: float, height: float = 0.30) -> np.ndarray:
+    """Laser (x forward, y left, z up) -> world pose of a level scanner at (x, y, height) facing ``yaw`` (rad)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    pose = np.eye(4)
+    pose[:2, :2] = [[c, -s], [s, c]]
+    pose[:3, 3] = [x, y, height]
+    return pose
+
+
+class Laser2D(RangeSensor):
+    """A simulated 2D laser scanner.
+
+    Parameters
+    ----------
+    config : LaserConfig
+        Beam geometry and noise (default: SICK LMS200).
+    """
+
+    def __init__(self, config: LaserConfig = SICK_LMS200) -> None:
+        self.config = config
+        a = config.angles
+        self._dirs_laser = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+        half = math.radians(config.beam_divergence_deg) / 2
+        offs = np.linspace(-half, half, config.n_sub_rays) if config.n_sub_rays > 1 else np.zeros(1)
+        sub = (a[:, None] + offs[None, :]).ravel()
+        self._sub_laser = np.column_stack([np.cos(sub), np.sin(sub), np.zeros_like(sub)])
+
+    def pose_at(self, x: float, y: float, yaw: float) -> np.ndarray:
+        """Laser -> world pose at (x, y) facing ``yaw`` at the configured mounting height."""
+        return laser_pose(x, y, yaw, self.config.mount_height)
+
+    # -- RangeSensor -----------------------------------------------------------------
+    def sight_rays(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Scanner centre (3,) and unit world direction of every beam (n_beams, 3)."""
+        pose = _check_pose(pose)
+        return pose[:3, 3].copy(), self._dirs_laser @ pose[:3, :3].T
+
+    def in_range(self, t: np.ndarray) -> np.ndarray:
+        """Ranges inside [range_min, range_max]."""
+        return (t >= self.config.range_min) & (t <= self.config.range_max)
+
+    # -- rendering -------------------------------------------------------------------
+    def render(
+        self,
+        scene: Scene | RayCaster,
+        pose: np.ndarray,
+        rng: np.random.Generator,
+        *,
+        stamp: float = 0.0,
+        visibility: bool = True,
+    ) -> LaserFrame:
+        """Render one scan.
+
+        Parameters
+        ----------
+        scene : Scene or RayCaster
+        pose : ndarray of shape (4, 4)
+            Laser -> world.
+        rng : numpy.random.Generator
+        stamp : float
+        visibility : bool
+            Compute ``visible_fraction``.
+
+        Returns
+        -------
+        LaserFrame
+        """
+        cfg = self.config
+        pose = _check_pose(pose)
+        caster = as_caster(scene)
+        people = list(caster.scene.people) if caster.scene is not None else []
+        n, k = cfg.n_beams, cfg.n_sub_rays
+        origin = pose[:3, 3]
+        sub_dirs = self._sub_laser @ pose[:3, :3].T
+        hits = caster.cast(origin, sub_dirs)
+        t_sub = hits.t.reshape(n, k)
+        c = k // 2  # the centre ray
+        centre = np.arange(n) * k + c
+        t = t_sub[:, c]
+        pid = hits.person_id[centre]
+        cls = hits.cls[centre]
+        geom = self.in_range(t)
+        vis = visible_fractions(caster, self, pose, pid, cls, t) if visibility else {}
+
+        cos_inc = np.abs(np.einsum("ij,ij->i", hits.normals[centre], sub_dirs[centre]))
+        inc = np.degrees(np.arccos(np.clip(cos_inc, 0.0, 1.0)))
+        span = max(cfg.grazing_end_deg - cfg.grazing_start_deg, 1e-9)
+        keep_p = np.clip((cfg.grazing_end_deg - inc) / span, 0.0, 1.0) * (1.0 - cfg.dropout_prob)
+        u_keep = rng.random(n)
+        u_mixed = rng.random(n)
+        frac = rng.random(n)
+        noise = rng.standard_normal(n)
+        keep = geom & (u_keep < keep_p)
+
+        # an edge beam: a sub-ray's range departs from the plane the centre ray hit
+        r = t.copy()
+        nrm = hits.normals[centre].astype(np.float64)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            depth_n = np.einsum("ij,ij->i", nrm, sub_dirs[centre]) * t  # n . (p_centre - origin)
+            expect = depth_n[:, None] / np.einsum("ij,ij->i", np.repeat(nrm, k, axis=0), sub_dirs).reshape(n, k)
+            off_plane = np.abs(t_sub - expect) > cfg.mixed_gap
+        edge = keep & (off_plane | ~np.isfinite(t_sub)).any(axis=1)
+        finite = np.isfinite(t_sub)
+        both = finite.all(axis=1)
+        t_lo = np.where(finite, t_sub, np.inf).min(axis=1)
+        t_hi = np.where(finite, t_sub, -np.inf).max(axis=1)
+        mixed = edge & both & ((t_hi - t_lo) > cfg.mixed_gap) & (u_mixed < cfg.mixed_prob)
+        r[mixed] = t_lo[mixed] + frac[mixed] * (t_hi[mixed] - t_lo[mixed])
+        r = np.where(keep, r + (cfg.noise_sigma + cfg.noise_sigma_per_m * np.where(keep, r, 0.0)) * noise, np.inf)
+        if cfg.range_resolution > 0.0:
+            r = np.round(r / cfg.range_resolution) * cfg.range_resolution
+        keep &= self.in_range(r)
+        mixed &= keep
+        ranges = np.where(keep, r, cfg.no_return_value)
+        person_id = np.where(keep & ~mixed, pid, -1).astype(np.int32)
+        object_class = np.where(keep & ~mixed, cls, -1).astype(np.int32)
+        scan = LaserScan(
+            ranges=ranges,
+            angle_min=cfg.angle_min,
+            angle_increment=cfg.angle_increment,
+            range_min=cfg.range_min,
+            range_max=cfg.range_max,
+            stamp=float(stamp),
+            frame_id=cfg.frame_id,
+        )
+        return LaserFrame(
+            scan=scan,
+            person_id=person_id,
+            object_class=object_class,
+            pose=pose.copy(),
+            people=people,
+            visible_fraction=vis,
+            stamp=float(stamp),
+            mixed=mixed,
+        )
+
+
+def _check_pose(pose: np.ndarray) -> np.ndarray:
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise InputError(f"sensor pose must be a finite 4x4 matrix, got shape {pose.shape}")
+    return pose

@@ -25,9 +25,9 @@ _CHANNELS = (("red", "green", "blue"), ("r", "g", "b"))
 _LABEL = ("label",)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Cloud:
-    """A point cloud read from a file or a bag message.
+    """A point cloud read from a file or a bag message (compared by identity: it holds arrays).
 
     Attributes
     ----------

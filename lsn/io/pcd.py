@@ -1,10 +1,11 @@
 """PCD files (Point Cloud Library, v0.7 and v0.6): ascii, binary and binary_compressed.
 
 The header is parsed here, and so are the ascii and binary payloads (numpy). A
-binary_compressed payload is LZF-compressed; for the common Kinect layout (x y z and a
-packed rgb/rgba, float32 coordinates) Open3D decompresses it (about 10x faster than
-the pure-Python LZF decoder here, which handles every other layout, labels included).
-Both give the same numbers: a test compares them on the shared clouds.
+binary_compressed payload is LZF-compressed; Open3D's tensor reader decompresses it
+(about 10x faster than the pure-Python LZF decoder here) whenever it returns exactly
+the fields the header declares, with their dtypes; otherwise (padding fields, counts
+above 1, a corrupt stream) the Python decoder does. Both give the same numbers: the
+tests compare them on the shared clouds and on files with labels and extra fields.
 """
 
 from __future__ import annotations
@@ -39,8 +40,6 @@ _TYPES = {
 _DATA_KINDS = ("ascii", "binary", "binary_compressed")
 _KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA")
 _MAX_HEADER = 1 << 16
-# Layouts Open3D reads faithfully (checked against the Python decoder in the tests).
-_OPEN3D_FIELDS = ({"x", "y", "z", "rgb"}, {"x", "y", "z", "rgba"}, {"x", "y", "z"})
 
 
 @dataclass(frozen=True)
@@ -294,18 +293,46 @@ def _payload_compressed(raw: bytes, header: PcdHeader, path: Path) -> dict[str, 
 
 
 def _open3d_columns(path: Path, header: PcdHeader) -> dict[str, np.ndarray] | None:
-    """x y z (+ red green blue in [0, 1]) read by Open3D, or None when Open3D cannot be trusted."""
+    """The fields of a binary_compressed PCD decompressed by Open3D, or None when it cannot be trusted.
+
+    Open3D's tensor reader keeps every field; it renames x y z to ``positions``, rgb/rgba
+    to ``colors`` (uint8) and normal_x/y/z to ``normals``. Anything unexpected (a field
+    missing, another dtype or count) -> None, and the Python decoder takes over.
+    """
     import open3d as o3d
 
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
-        pc = o3d.io.read_point_cloud(str(path), format="pcd", remove_nan_points=False, remove_infinite_points=False)
-    pts = np.asarray(pc.points)
-    if pts.shape != (header.points, 3):
+        pc = o3d.t.io.read_point_cloud(str(path), format="pcd", remove_nan_points=False, remove_infinite_points=False)
+    attrs = {key: pc.point[key].numpy() for key in pc.point}
+    declared = dict(
+        zip(
+            header.fields,
+            (np.dtype("<" + _TYPES[(t, s)]) for t, s in zip(header.types, header.sizes, strict=True)),
+            strict=True,
+        )
+    )
+    groups = {"positions": ("x", "y", "z"), "normals": ("normal_x", "normal_y", "normal_z")}
+    cols: dict[str, np.ndarray] = {}
+    for key, arr in attrs.items():
+        if arr.shape[0] != header.points:
+            return None
+        if key in groups:
+            names = groups[key]
+            if arr.shape != (header.points, 3) or any(declared.get(n) != arr.dtype for n in names):
+                return None
+            cols.update({n: arr[:, k] for k, n in enumerate(names)})
+        elif key == "colors":
+            packed = [n for n in ("rgb", "rgba") if n in declared]
+            if arr.shape != (header.points, 3) or arr.dtype != np.uint8 or len(packed) != 1:
+                return None
+            cols.update(red=arr[:, 0], green=arr[:, 1], blue=arr[:, 2])
+            declared.pop(packed[0])
+        else:
+            if key not in declared or arr.shape != (header.points, 1) or arr.dtype != declared[key]:
+                return None
+            cols[key] = arr[:, 0]
+    if set(cols) - {"red", "green", "blue"} != set(declared):
         return None
-    cols = {"x": pts[:, 0], "y": pts[:, 1], "z": pts[:, 2]}
-    if pc.has_colors():
-        c = np.asarray(pc.colors)
-        cols.update(red=c[:, 0], green=c[:, 1], blue=c[:, 2])
     return cols
 
 
@@ -342,13 +369,10 @@ def read_pcd(
     else:
         fast = (
             use_open3d
-            and set(header.fields) in _OPEN3D_FIELDS
             and all(c == 1 for c in header.counts)
-            and all(
-                (t, s) == ("F", 4)
-                for f, t, s in zip(header.fields, header.types, header.sizes, strict=True)
-                if f in "xyz"
-            )
+            and len(set(header.fields)) == len(header.fields)
+            and "_" not in header.fields
+            and {"x", "y", "z"} <= set(header.fields)
         )
         if fast:
             # check sizes here (Open3D would only log a truncated file) and let it decompress

@@ -224,6 +224,12 @@ def test_ros2_bag_folder_and_file(tmp_path, storage):
     _assert_same_scans(bag.read_scans(folder, "/front/scan"), want)
     (storage_file,) = [p for p in folder.iterdir() if p.suffix in (".db3", ".mcap")]
     _assert_same_scans(bag.read_scans(storage_file, "/front/scan"), want)
+    zpath = tmp_path / "ros2bag.zip"  # a zipped ROS 2 folder is found by its metadata.yaml
+    with zipfile.ZipFile(zpath, "w") as zf:
+        for f in folder.iterdir():
+            zf.write(f, f"ros2bag/{f.name}")
+    assert bag.open_bag_file(zpath).name == "ros2bag"
+    assert bag.list_topics(zpath) == {"/front/scan": bag.LASER_SCAN}
 
 
 def test_pointcloud2_round_trip_organized_and_flat(tmp_path):

@@ -138,6 +138,76 @@ def test_compressed_pcd_written_here_is_read_by_open3d(tmp_path):
     np.testing.assert_array_equal(a.colors, b.colors)
 
 
+def _raw_pcd(path: Path, cols: list[tuple[str, str, int, np.ndarray]], data: str, width: int, height: int = 1) -> Path:
+    """A PCD written field by field: (name, TYPE, SIZE, values of shape (n,) or (n, count))."""
+    n = width * height
+    counts = [1 if c[3].ndim == 1 else c[3].shape[1] for c in cols]
+    head = (
+        f"VERSION .7\nFIELDS {' '.join(c[0] for c in cols)}\nSIZE {' '.join(str(c[2]) for c in cols)}\n"
+        f"TYPE {' '.join(c[1] for c in cols)}\nCOUNT {' '.join(map(str, counts))}\n"
+        f"WIDTH {width}\nHEIGHT {height}\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n"
+    ).encode()
+    if data == "binary":
+        body = b"".join(b"".join(c[3][i].tobytes() for c in cols) for i in range(n))
+    else:
+        flat = b"".join(c[3].tobytes() for c in cols)
+        comp = lzf_compress_literal(flat)
+        body = np.array([len(comp), len(flat)], dtype="<u4").tobytes() + comp
+    path.write_bytes(head + body)
+    return path
+
+
+def _many_fields(n: int, rng: np.random.Generator) -> list[tuple[str, str, int, np.ndarray]]:
+    f4 = [(a, "F", 4, rng.normal(size=n).astype("<f4")) for a in ("x", "y", "z", "intensity")]
+    normals = [(a, "F", 4, rng.normal(size=n).astype("<f4")) for a in ("normal_x", "normal_y", "normal_z")]
+    return [
+        *f4,
+        *normals,
+        ("rgb", "U", 4, rng.integers(0, 2**24, n).astype("<u4")),
+        ("label", "I", 4, rng.integers(-1, 5, n).astype("<i4")),
+        ("curvature", "F", 8, rng.normal(size=n).astype("<f8")),
+        ("ring", "U", 2, rng.integers(0, 64, n).astype("<u2")),
+    ]
+
+
+def test_compressed_pcd_many_fields_both_decoders_agree(tmp_path):
+    rng = np.random.default_rng(5)
+    cols = _many_fields(12, rng)
+    path = _raw_pcd(tmp_path / "m.pcd", cols, "binary_compressed", width=4, height=3)
+    fast = read_pcd(path, organized=True)
+    slow = read_pcd(path, organized=True, use_open3d=False)
+    by_name = {c[0]: c[3] for c in cols}
+    for c in (fast, slow):
+        assert c.points.shape == (3, 4, 3)
+        np.testing.assert_array_equal(c.points[..., 0], by_name["x"].reshape(3, 4))
+        np.testing.assert_array_equal(c.labels, by_name["label"].reshape(3, 4))
+        assert set(c.fields) == {"intensity", "normal_x", "normal_y", "normal_z", "curvature", "ring"}
+        for k, v in c.fields.items():
+            assert v.dtype == by_name[k].dtype
+            np.testing.assert_array_equal(v, by_name[k].reshape(3, 4))
+        rgb = by_name["rgb"].reshape(3, 4)
+        np.testing.assert_array_equal(np.rint(c.colors[..., 0] * 255), (rgb >> 16) & 255)
+    np.testing.assert_array_equal(fast.colors, slow.colors)
+
+
+@pytest.mark.parametrize("data", ["binary", "binary_compressed"])
+def test_pcd_padding_and_multi_count_fields(tmp_path, data):
+    rng = np.random.default_rng(6)
+    n = 6
+    cols = [
+        *[(a, "F", 4, rng.normal(size=n).astype("<f4")) for a in ("x", "y", "z")],
+        ("_", "U", 1, np.zeros((n, 4), dtype="u1")),
+        ("histogram", "F", 4, rng.normal(size=(n, 5)).astype("<f4")),
+        ("label", "U", 4, np.arange(n, dtype="<u4")),
+    ]
+    path = _raw_pcd(tmp_path / "p.pcd", cols, data, width=n)
+    c = read_cloud(path)
+    np.testing.assert_array_equal(c.points[:, 2], cols[2][3])
+    np.testing.assert_array_equal(c.fields["histogram"], cols[4][3])
+    np.testing.assert_array_equal(c.labels, np.arange(n))
+    assert set(c.fields) == {"histogram"}
+
+
 def test_lzf_back_references():
     # "abc" as a literal, then a 9-byte back reference to distance 3 (overlapping, extended length)
     stream = bytes([2]) + b"abc" + bytes([0xE0, 0x00, 0x02])

@@ -1,0 +1,116 @@
+"""Bottom-up assembly: person-classified clusters joined into people.
+
+Two rules (``AssemblyConfig.rule``):
+
+* ``"paper"``: every cluster centre is linked to its two nearest centres when they are
+  within ``2 x slice_height``; the connected components with at least ``min_clusters``
+  clusters are people. Two people side by side 0.4 m apart are within ``2 x 0.25 m`` of
+  each other, so their centres link and they merge into one.
+* ``"chain"`` (default): a person is a vertical chain of clusters. A cluster links only to
+  clusters of the next layers up (at most ``max_layer_gap`` layers higher) whose centre is
+  within ``max_offset`` horizontally, and only to its *mutual* best match (the best one
+  above it whose best one below is it, cost = horizontal offset + ``gap_penalty`` per
+  skipped layer). Each cluster then has at most one link up and one down, so a chain cannot
+  branch into a neighbour: two people side by side stay two chains, even when one layer's
+  cluster spans both of them (it joins one chain only). Chains with at least
+  ``min_clusters`` clusters are people.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from lsn.config import field
+from lsn.errors import InputError
+
+
+@dataclass(frozen=True)
+class AssemblyConfig:
+    """Joining person clusters into people."""
+
+    rule: Literal["paper", "chain"] = field("chain", description="paper: 2-NN graph within 2 x slice height; chain: mutual vertical links")
+    min_clusters: int = field(3, description="clusters a person needs (3 x 25 cm ~ 45 cm of body)")
+    max_offset: float = field(0.25, description="chain: largest horizontal offset between linked cluster centres (m)")
+    max_layer_gap: int = field(2, description="chain: a link may skip up to this many layers minus one")
+    gap_penalty: float = field(0.1, description="chain: cost (m) added per skipped layer when choosing a match")
+    neighbours: int = field(2, description="paper: nearest neighbours each centre is linked to")
+
+    def __post_init__(self) -> None:
+        if self.min_clusters < 1 or self.max_layer_gap < 1 or self.neighbours < 1:
+            raise InputError("AssemblyConfig: min_clusters, max_layer_gap and neighbours must be >= 1")
+
+
+def assemble(
+    centres: np.ndarray,
+    layers: np.ndarray,
+    slice_height: float,
+    config: AssemblyConfig = AssemblyConfig(),
+) -> list[np.ndarray]:
+    """Group person clusters into people.
+
+    Parameters
+    ----------
+    centres : ndarray of shape (c, 3)
+        Floor-frame centroids of the clusters classified as person.
+    layers : ndarray of shape (c,) int
+        Layer of each cluster.
+    slice_height : float
+        Layer height (m); the paper's link threshold is twice it.
+
+    Returns
+    -------
+    list of ndarray of int64
+        For each person, the indices (into ``centres``) of its clusters, sorted by layer;
+        people ordered by their lowest cluster index.
+    """
+    c = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    layers = np.asarray(layers, dtype=np.int64)
+    if layers.shape != (len(c),):
+        raise InputError(f"assemble: layers must have shape ({len(c)},), got {layers.shape}")
+    n = len(c)
+    if n == 0:
+        return []
+    if config.rule == "paper":
+        i, j = _paper_links(c, 2.0 * slice_height, config.neighbours)
+    else:
+        i, j = _chain_links(c, layers, config)
+    graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
+    n_comp, comp = connected_components(graph, directed=False)
+    people = []
+    for k in range(n_comp):
+        members = np.flatnonzero(comp == k)
+        if len(members) >= config.min_clusters:
+            people.append(members[np.argsort(layers[members], kind="stable")])
+    people.sort(key=lambda m: int(m.min()))
+    return people
+
+
+def _paper_links(c: np.ndarray, threshold: float, k: int) -> tuple[np.ndarray, np.ndarray]:
+    d = np.linalg.norm(c[:, None, :] - c[None, :, :], axis=2)
+    np.fill_diagonal(d, np.inf)
+    kk = min(k, len(c) - 1)
+    if kk <= 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    nearest = np.argsort(d, axis=1)[:, :kk]
+    i = np.repeat(np.arange(len(c)), kk)
+    j = nearest.ravel()
+    ok = d[i, j] <= threshold
+    return i[ok], j[ok]
+
+
+def _chain_links(c: np.ndarray, layers: np.ndarray, config: AssemblyConfig) -> tuple[np.ndarray, np.ndarray]:
+    horiz = np.linalg.norm(c[:, None, :2] - c[None, :, :2], axis=2)
+    gap = layers[None, :] - layers[:, None]  # gap[a, b] = layer(b) - layer(a)
+    ok = (gap >= 1) & (gap <= config.max_layer_gap) & (horiz <= config.max_offset)
+    cost = np.where(ok, horiz + config.gap_penalty * (gap - 1), np.inf)
+    up = np.argmin(cost, axis=1)  # best cluster above each a
+    down = np.argmin(cost, axis=0)  # best cluster below each b
+    a = np.flatnonzero(np.isfinite(cost[np.arange(len(c)), up]))
+    b = up[a]
+    mutual = down[b] == a
+    return a[mutual], b[mutual]

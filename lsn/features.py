@@ -1,0 +1,160 @@
+"""Cluster features: histograms of local surface normals (HLSN) plus size and statistics.
+
+The paper's descriptor is one fixed-size histogram of each normal component (x, y, z)
+over the points of a cluster, plus the cluster's width and depth. Components and extents
+are taken in the cluster's *viewing frame* so that they do not depend on how the caller's
+pose is turned about the vertical:
+
+* ``u``: horizontal unit vector from the cluster's centroid towards the sensor,
+* ``v``: horizontal, ``z x u`` (to the sensor's right... seen from the cluster, its left),
+* ``z``: up.
+
+Normals (already turned towards the sensor) are expressed as ``(n.u, n.v, n.z)``; each
+histogram has ``bins`` equal bins over ``[-1, 1]`` and is normalised to sum 1. *Width* is
+the extent of the cluster along ``v`` (across the line of sight), *depth* its extent along
+``u`` (along the line of sight).
+
+With ``extra = true`` the paper's "additional 2d and 3d statistical features" are added
+(see :data:`EXTRA_FEATURES`): number of points, height span, mean height, horizontal
+distance to the sensor, the spread of horizontal distances from the cluster's vertical
+axis, and the linearity, planarity and scattering of the 3D covariance eigenvalues.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+
+EXTRA_FEATURES: tuple[str, ...] = (
+    "n_points",
+    "height_span",
+    "mean_height",
+    "distance",
+    "radial_std",
+    "linearity",
+    "planarity",
+    "scattering",
+)
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """The cluster descriptor."""
+
+    bins: int = field(10, description="bins of each normal-component histogram over [-1, 1]")
+    extra: bool = field(False, description="add the additional 2d/3d statistical features")
+
+    def __post_init__(self) -> None:
+        if self.bins < 1:
+            raise InputError(f"FeatureConfig.bins must be >= 1, got {self.bins}")
+
+
+def feature_names(config: FeatureConfig = FeatureConfig()) -> list[str]:
+    """The feature layout: one name per column of :func:`cluster_features`."""
+    names = [f"n{axis}_{b:02d}" for axis in "uvz" for b in range(config.bins)]
+    names += ["width", "depth"]
+    if config.extra:
+        names += list(EXTRA_FEATURES)
+    return names
+
+
+def cluster_features(
+    points: np.ndarray,
+    normals: np.ndarray,
+    labels: np.ndarray,
+    n_clusters: int,
+    viewpoint: np.ndarray,
+    config: FeatureConfig = FeatureConfig(),
+) -> np.ndarray:
+    """Descriptor of every cluster.
+
+    Parameters
+    ----------
+    points, normals : ndarray of shape (m, 3)
+        Floor-frame points and their unit normals.
+    labels : ndarray of shape (m,) int
+        Cluster of each point (``-1``: none).
+    n_clusters : int
+    viewpoint : ndarray of shape (3,)
+        Sensor position in the floor frame.
+
+    Returns
+    -------
+    ndarray of shape (n_clusters, n_features) float64
+        Columns as :func:`feature_names`.
+    """
+    labels = np.asarray(labels, dtype=np.int64)
+    n_feat = len(feature_names(config))
+    if n_clusters == 0:
+        return np.zeros((0, n_feat))
+    keep = labels >= 0
+    lab = labels[keep]
+    p = points[keep]
+    nrm = normals[keep]
+    cnt = np.bincount(lab, minlength=n_clusters).astype(np.float64)
+    if len(cnt) != n_clusters or cnt.min() == 0:
+        raise InputError(f"cluster_features: labels must use every cluster 0..{n_clusters - 1} and no other")
+    inv = 1.0 / np.maximum(cnt, 1.0)
+    mean = np.stack([np.bincount(lab, weights=p[:, j], minlength=n_clusters) * inv for j in range(3)], axis=1)
+    # viewing frame of each cluster
+    to_sensor = np.asarray(viewpoint, dtype=np.float64)[:2] - mean[:, :2]
+    dist = np.hypot(to_sensor[:, 0], to_sensor[:, 1])
+    u = to_sensor / np.maximum(dist, 1e-9)[:, None]
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    up, vp = u[lab], v[lab]
+    nu = nrm[:, 0] * up[:, 0] + nrm[:, 1] * up[:, 1]
+    nv = nrm[:, 0] * vp[:, 0] + nrm[:, 1] * vp[:, 1]
+    b = config.bins
+    out = np.empty((n_clusters, n_feat))
+    for k, comp in enumerate((nu, nv, nrm[:, 2])):
+        idx = np.clip(((comp + 1.0) * (b / 2.0)).astype(np.int64), 0, b - 1)
+        h = np.bincount(lab * b + idx, minlength=n_clusters * b).reshape(n_clusters, b)
+        out[:, k * b : (k + 1) * b] = h * inv[:, None]
+    # extents along v (width) and u (depth)
+    rel = p[:, :2] - mean[lab, :2]
+    along_u = rel[:, 0] * up[:, 0] + rel[:, 1] * up[:, 1]
+    along_v = rel[:, 0] * vp[:, 0] + rel[:, 1] * vp[:, 1]
+    order = np.argsort(lab, kind="stable")
+    starts = np.searchsorted(lab[order], np.arange(n_clusters))
+    col = 3 * b
+    out[:, col] = _span(along_v[order], starts)
+    out[:, col + 1] = _span(along_u[order], starts)
+    if config.extra:
+        z = p[:, 2]
+        zs = z[order]
+        ex = col + 2
+        out[:, ex] = cnt
+        out[:, ex + 1] = _span(zs, starts)
+        out[:, ex + 2] = mean[:, 2]
+        out[:, ex + 3] = dist
+        r = np.hypot(rel[:, 0], rel[:, 1])
+        r_mean = np.bincount(lab, weights=r, minlength=n_clusters) * inv
+        r2 = np.bincount(lab, weights=r * r, minlength=n_clusters) * inv
+        out[:, ex + 4] = np.sqrt(np.maximum(r2 - r_mean**2, 0.0))
+        d = p - mean[lab]
+        c = {}
+        for name, (a, bb) in {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}.items():
+            c[name] = np.bincount(lab, weights=d[:, a] * d[:, bb], minlength=n_clusters) * inv
+        cov = np.stack(
+            [
+                np.stack([c["xx"], c["xy"], c["xz"]], axis=1),
+                np.stack([c["xy"], c["yy"], c["yz"]], axis=1),
+                np.stack([c["xz"], c["yz"], c["zz"]], axis=1),
+            ],
+            axis=1,
+        )
+        ev = np.linalg.eigvalsh(cov)[:, ::-1]  # l1 >= l2 >= l3 (few clusters: eigvalsh is cheap)
+        l1 = np.maximum(ev[:, 0], 1e-12)
+        out[:, ex + 5] = (ev[:, 0] - ev[:, 1]) / l1
+        out[:, ex + 6] = (ev[:, 1] - ev[:, 2]) / l1
+        out[:, ex + 7] = np.maximum(ev[:, 2], 0.0) / l1
+    return out
+
+
+def _span(values_sorted: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """max - min of each run ``values_sorted[starts[k]:starts[k+1]]`` (every run non-empty)."""
+    return np.maximum.reduceat(values_sorted, starts) - np.minimum.reduceat(values_sorted, starts)

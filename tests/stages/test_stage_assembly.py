@@ -1,0 +1,40 @@
+"""Assembly: a vertical chain is one person; two chains 0.4 m apart are two (chain rule)."""
+
+import numpy as np
+
+from lsn.assembly import AssemblyConfig, assemble
+
+
+def _chain(x: float, y: float, n: int = 6, sh: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+    z = (np.arange(n) + 0.5) * sh
+    return np.c_[np.full(n, x), np.full(n, y), z], np.arange(n)
+
+
+def test_one_chain_of_six_is_one_person_under_both_rules():
+    c, layers = _chain(2.0, 0.0)
+    for rule in ("paper", "chain"):
+        people = assemble(c, layers, 0.25, AssemblyConfig(rule=rule))
+        assert len(people) == 1 and len(people[0]) == 6
+
+
+def test_two_chains_04m_apart_merge_under_paper_rule_not_chain_rule():
+    a, la = _chain(2.0, 0.0)
+    b, lb = _chain(2.0, 0.4)
+    c = np.concatenate([a, b])
+    layers = np.concatenate([la, lb])
+    paper = assemble(c, layers, 0.25, AssemblyConfig(rule="paper"))
+    chain = assemble(c, layers, 0.25, AssemblyConfig(rule="chain"))
+    assert len(chain) == 2
+    assert sorted(map(len, chain)) == [6, 6]
+    # the paper links any two centres within 2 x 0.25 m: with centres 0.4 m apart, 2-NN links cross
+    # over and the pair becomes one person
+    assert len(paper) == 1
+
+
+def test_two_clusters_are_not_a_person_and_a_skipped_layer_is_bridged():
+    c, layers = _chain(1.0, 0.0, n=2)
+    assert assemble(c, layers, 0.25, AssemblyConfig()) == []
+    c, layers = _chain(1.0, 0.0, n=5)
+    keep = layers != 2  # one misclassified layer in the middle
+    people = assemble(c[keep], layers[keep], 0.25, AssemblyConfig(rule="chain", max_layer_gap=2))
+    assert len(people) == 1 and len(people[0]) == 4

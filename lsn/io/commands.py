@@ -1,0 +1,132 @@
+"""CLI commands of lsn.io: ``lsn info FILE`` (what a bag, cloud or image holds) and ``lsn bench io``."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from lsn.cli import Command
+from lsn.errors import DataFileError
+
+_CLOUD_SUFFIXES = (".pcd", ".ply", ".npz")
+_IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff")
+
+
+def _is_bag(path: Path) -> bool:
+    name = path.name.lower()
+    return path.is_dir() or name.endswith((".bag", ".db3", ".mcap", ".zip"))
+
+
+def describe(path: Path) -> list[str]:
+    """Lines describing a bag (topics, types, counts), a cloud, or an image."""
+    from lsn.io import bag, cloud, images
+
+    if path.suffix.lower() in _CLOUD_SUFFIXES:
+        c = cloud.read_cloud(path, organized=True)
+        n_valid = int(c.valid().sum())
+        lines = [
+            f"{path}: point cloud, {c.width} x {c.height} ({'organized' if c.height > 1 else 'unorganized'}), "
+            f"{c.n_points} points, {n_valid} finite, {c.n_points - n_valid} NaN/inf",
+            f"  colours: {'yes' if c.colors is not None else 'no'}; labels: "
+            + ("no" if c.labels is None else f"{sorted(set(np.unique(c.labels).tolist()))[:20]}"),
+        ]
+        if n_valid:
+            pts = c.points[c.valid()]
+            lo, hi = pts.min(axis=0), pts.max(axis=0)
+            lines.append(
+                f"  extent: x {lo[0]:.3f}..{hi[0]:.3f}, y {lo[1]:.3f}..{hi[1]:.3f}, z {lo[2]:.3f}..{hi[2]:.3f} m"
+            )
+        if c.fields:
+            lines.append(f"  other fields: {', '.join(sorted(c.fields))}")
+        return lines
+    if path.suffix.lower() in _IMAGE_SUFFIXES:
+        img = images.read_gray_image(path)
+        return [f"{path}: image {img.shape[1]} x {img.shape[0]} px, grey {img.min():.3f}..{img.max():.3f}"]
+    if _is_bag(path):
+        topics = bag.list_topics(path)
+        lines = [f"{path}: ROS bag, {len(topics)} topics"]
+        for topic, msgtype in topics.items():
+            lines.append(f"  {topic}  {msgtype}  {bag.message_count(path, topic)} messages")
+        return lines
+    raise DataFileError(
+        f"{path}: lsn reads bags (.bag, .db3, .mcap, .zip, ROS 2 folders), clouds (.pcd, .ply, .npz) and images"
+    )
+
+
+def _info_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("files", nargs="+", type=Path, help="bags, clouds or images")
+
+
+def _info(args: argparse.Namespace) -> int:
+    for f in args.files:
+        print("\n".join(describe(f)))
+    return 0
+
+
+def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
+    best = float("inf")
+    out: object = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def bench_rows(repeat: int = 3) -> list[tuple[str, float, str]]:
+    """(what, best seconds of ``repeat``, result) for reading each kind of shared file."""
+    from lsn.data import data_path
+    from lsn.io import bag, cloud, images, pcd
+
+    leg = ("laser", "leg_tracker")
+    office = data_path("rgbd", "pcl", "office1.pcd")
+    cloud.read_cloud(office)  # import Open3D outside the timing
+    rows: list[tuple[str, float, str]] = []
+
+    def legs() -> tuple[int, int]:
+        pairs = [
+            p
+            for i in (1, 2, 3, 4, 6, 7)
+            for p in bag.read_labelled_scans(data_path(*leg, f"positive_{i}_extracted.bag"))
+        ]
+        return len(pairs), sum(len(p[1]) for p in pairs)
+
+    t, (n, k) = _timed(legs, repeat)
+    rows.append(("six positive leg bags: read_labelled_scans", t, f"{n} scans, {k} legs"))
+    t, scans = _timed(
+        lambda: bag.read_scans(data_path(*leg, "demo_stationary_simple_environment.bag"), "/scan"), repeat
+    )
+    rows.append(("demo bag: read_scans /scan", t, f"{len(scans)} scans"))
+    zpath = data_path("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
+    t, pairs = _timed(lambda: bag.read_scans_with_tracks(zpath, "/scan_base2", "/ground_truth_people_tracks"), repeat)
+    rows.append(("benchmark bag (cached unzip): read_scans_with_tracks", t, f"{len(pairs)} scans"))
+    t, c = _timed(lambda: cloud.read_cloud(office, organized=True), repeat)
+    rows.append(("office1.pcd organized (Open3D LZF)", t, f"{c.points.shape}"))
+    t, c = _timed(lambda: pcd.read_pcd(office, organized=True, use_open3d=False), 1)
+    rows.append(("office1.pcd organized (Python LZF)", t, f"{c.points.shape}"))
+    folder = data_path("voxel", "dybedal")
+    t, listed = _timed(lambda: images.list_labelled_images(folder), repeat)
+    rows.append(("voxel folders: list_labelled_images", t, f"{len(listed)} images"))
+    t, _ = _timed(lambda: [images.read_gray_image(p) for p, _ in listed[:1000]], 1)
+    rows.append(("voxel images: read_gray_image x 1000", t, f"{t:.2f} ms/image"))
+    return rows
+
+
+def _bench_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--repeat", type=int, default=3, help="take the best of this many runs (default 3)")
+
+
+def _bench(args: argparse.Namespace) -> int:
+    for what, seconds, result in bench_rows(args.repeat):
+        print(f"{seconds * 1000:9.1f} ms  {what}  ({result})")
+    return 0
+
+
+COMMANDS = [
+    Command("info", None, "describe a bag (topics, types, counts), a point cloud or an image", _info_args, _info),
+    Command("bench", "io", "time lsn.io on the shared recordings (bags, clouds, images)", _bench_args, _bench),
+]

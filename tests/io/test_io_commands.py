@@ -1,0 +1,40 @@
+"""``lsn info`` (lsn.io.commands) through the CLI entry point."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lsn import cli
+from lsn.io.cloud import write_cloud
+
+
+@pytest.fixture
+def io_cli(monkeypatch):
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.io.commands",))
+    return cli.main
+
+
+def test_info_on_a_bag_and_a_cloud(io_cli, capsys, real_file, tmp_path):
+    bag = real_file("laser", "leg_tracker", "negative_2.bag")
+    labels = np.array([-1, 0, 0, 3])
+    cloud = write_cloud(tmp_path / "c.pcd", np.arange(12.0).reshape(4, 3), labels=labels)
+    assert io_cli(["info", str(bag), str(cloud)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"{bag}: ROS bag, 3 topics"
+    assert "  /right_scan  sensor_msgs/msg/LaserScan  434 messages" in out
+    assert f"{cloud}: point cloud, 4 x 1 (unorganized), 4 points, 4 finite, 0 NaN/inf" in out
+    assert "  colours: no; labels: [-1, 0, 3]" in out
+    assert "  extent: x 0.000..9.000, y 1.000..10.000, z 2.000..11.000 m" in out
+
+
+def test_info_on_a_bad_file_is_one_clear_error(io_cli, capsys, tmp_path):
+    junk = tmp_path / "junk.bag"
+    junk.write_bytes(b"\x00" * 64)
+    assert io_cli(["info", str(junk)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"lsn: error: {junk}: not a ROS bag") and "Traceback" not in err
+    other = tmp_path / "notes.txt"
+    other.write_text("hello")
+    assert io_cli(["info", str(other)]) == 1
+    assert "lsn reads bags" in capsys.readouterr().err

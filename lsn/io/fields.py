@@ -80,6 +80,7 @@ def unpack_rgb(values: np.ndarray) -> np.ndarray:
         float32 (the bits reinterpreted, PCL's ``rgb F 4``) or an integer type.
     """
     values = np.ascontiguousarray(values)
+    values = values.astype(values.dtype.newbyteorder("="), copy=False)  # big-endian PointCloud2
     if values.dtype == np.float32:
         bits = values.view(np.uint32)
     elif values.dtype == np.float64:
@@ -95,6 +96,10 @@ def pack_rgb(colors: np.ndarray) -> np.ndarray:
     """(n, 3) colours in [0, 1] -> (n,) uint32 words 0x00RRGGBB (the inverse of :func:`unpack_rgb`)."""
     c = np.clip(np.rint(np.asarray(colors, dtype=np.float64) * 255.0), 0, 255).astype(np.uint32)
     return (c[..., 0] << 16) | (c[..., 1] << 8) | c[..., 2]
+
+
+def _native(a: np.ndarray) -> np.ndarray:
+    return a if a.dtype.isnative else a.astype(a.dtype.newbyteorder("="))
 
 
 def cloud_from_fields(
@@ -130,6 +135,7 @@ def cloud_from_fields(
         When x, y or z is missing or the layout does not match the number of points.
     """
     name = str(path) if path is not None else "<cloud>"
+    columns = {k: _native(np.asarray(v)) for k, v in columns.items()}
     missing = [axis for axis in ("x", "y", "z") if axis not in columns]
     if missing:
         raise DataFileError(

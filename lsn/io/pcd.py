@@ -349,8 +349,9 @@ def read_pcd(
     keep_nan : bool
         For a flat result, keep points whose x, y or z is NaN/inf.
     use_open3d : bool
-        Let Open3D decompress binary_compressed files of the x y z [rgb|rgba] layout
-        (faster); False always uses the Python decoder.
+        Let Open3D's tensor reader decompress binary_compressed files (about 10x
+        faster), accepted only when it returns exactly the declared fields and dtypes;
+        False always uses the Python LZF decoder.
 
     Raises
     ------

@@ -344,3 +344,61 @@ def test_bad_arguments(tmp_path):
         bag.read_pose_arrays(path, "/scan", dims=4)
     with pytest.raises(InputError, match=r"must be named \*\.bag"):
         bag.write_scans(Path(tmp_path / "s.db3"), "/scan", _scans())
+
+
+@pytest.mark.parametrize("bigendian", [False, True])
+def test_pointcloud2_with_colour_label_and_padding(tmp_path, bigendian):
+    # a PCL-style PointXYZRGBL cloud: 32-byte points (padding after xyz and after the label),
+    # rows padded to 4 bytes more than width * point_step
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    Msg, Field = ts.types[bag.POINT_CLOUD2], ts.types["sensor_msgs/msg/PointField"]
+    Header, Time = ts.types["std_msgs/msg/Header"], ts.types["builtin_interfaces/msg/Time"]
+    h, w, step = 2, 3, 32
+    e = ">" if bigendian else "<"
+    rec = np.zeros(
+        h * w,
+        dtype=np.dtype(
+            {
+                "names": ["x", "y", "z", "rgb", "label"],
+                "formats": [e + "f4"] * 4 + [e + "u4"],
+                "offsets": [0, 4, 8, 16, 20],
+                "itemsize": step,
+            }
+        ),
+    )
+    xyz = np.arange(h * w * 3, dtype=np.float32).reshape(-1, 3)
+    rec["x"], rec["y"], rec["z"] = xyz.T
+    rgb = np.array([0xFF0000, 0x00FF00, 0x0000FF, 0x808080, 0xFFFFFF, 0x000000], dtype=np.uint32)
+    rec["rgb"] = rgb.view(np.float32).astype(e + "f4")
+    rec["label"] = [0, 1, 2, 3, 4, 5]
+    rows = rec.view(np.uint8).reshape(h, w * step)
+    data = np.concatenate([rows, np.zeros((h, 4), dtype=np.uint8)], axis=1).reshape(-1)
+    fields = [
+        Field(name=n, offset=o, datatype=d, count=1)
+        for n, o, d in (("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("rgb", 16, 7), ("label", 20, 6))
+    ]
+    msg = Msg(
+        header=Header(seq=0, stamp=Time(sec=7, nanosec=0), frame_id="cam"),
+        height=h,
+        width=w,
+        fields=fields,
+        is_bigendian=bigendian,
+        point_step=step,
+        row_step=w * step + 4,
+        data=data,
+        is_dense=True,
+    )
+    path = tmp_path / "rgbl.bag"
+    with Writer(path) as wr:
+        conn = wr.add_connection("/points", bag.POINT_CLOUD2, typestore=ts)
+        wr.write(conn, 7 * 10**9, ts.serialize_ros1(msg, bag.POINT_CLOUD2))
+    ((stamp, c),) = bag.read_pointclouds(path, "/points", organized=True)
+    assert stamp == 7.0 and c.points.shape == (2, 3, 3)
+    np.testing.assert_array_equal(c.points.reshape(-1, 3), xyz)
+    np.testing.assert_array_equal(c.labels, [[0, 1, 2], [3, 4, 5]])
+    np.testing.assert_array_equal(
+        c.colors.reshape(-1, 3), [[1, 0, 0], [0, 1, 0], [0, 0, 1], [128 / 255] * 3, [1, 1, 1], [0, 0, 0]]
+    )

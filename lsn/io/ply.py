@@ -74,7 +74,10 @@ def _parse_header(
                 layout = (int(tok[3]), int(tok[4]))
         elif key == "element" and len(tok) == 3:
             try:
-                elements.append((tok[1], int(tok[2]), []))
+                count = int(tok[2])
+                if count < 0:
+                    raise ValueError(count)
+                elements.append((tok[1], count, []))
             except ValueError:
                 raise DataFileError(f"{path}: corrupt PLY header line {line!r}") from None
         elif key == "property" and elements:

@@ -428,3 +428,13 @@ def test_write_rejects_bad_arrays(tmp_path):
     with pytest.raises(InputError, match=r"labels must have shape \(3,\)"):
         write_cloud(tmp_path / "a.pcd", np.zeros((3, 3)), labels=np.zeros(4, dtype=int))
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("suffix", [".pcd", ".ply", ".npz"])
+def test_empty_cloud_round_trip(tmp_path, suffix):
+    path = write_cloud(tmp_path / f"e{suffix}", np.zeros((0, 3)), labels=np.zeros(0, dtype=int), binary=False)
+    c = read_cloud(path)
+    assert c.points.shape == (0, 3) and c.labels.shape == (0,)
+    bare = tmp_path / "bare.pcd"  # an empty PCD whose DATA line has no newline
+    bare.write_text("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nHEIGHT 1\nDATA ascii")
+    assert read_cloud(bare).points.shape == (0, 3)

@@ -101,8 +101,8 @@ def _parse_header(raw: bytes, path: Path) -> PcdHeader:
     pos = 0
     while True:
         end = raw.find(b"\n", pos)
-        if end < 0 and pos < len(raw):
-            end = len(raw)  # a last header line without newline (an empty cloud)
+        if end < 0 and raw[pos:].lstrip().upper().startswith(b"DATA"):
+            end = len(raw)  # a DATA line without newline ends the file: an empty cloud
         if end < 0 or end > _MAX_HEADER:
             if not entries:
                 raise DataFileError(f"{path}: not a PCD file (no header lines)")

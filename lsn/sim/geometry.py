@@ -13,6 +13,8 @@ All points are ``(3,)`` or ``(n, 3)`` float64 arrays in metres; transforms are
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from lsn.errors import InputError
@@ -101,24 +103,21 @@ def axis_angle_transform(
 def _frame(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors (u, v) with (u, v, axis) a right-handed orthonormal frame."""
     a = axis / np.linalg.norm(axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(helper, a)
+    if abs(a[0]) < 0.9:  # u = (1, 0, 0) x a
+        u = np.array([0.0, -a[2], a[1]])
+    else:  # u = (0, 1, 0) x a
+        u = np.array([a[2], 0.0, -a[0]])
     u /= np.linalg.norm(u)
-    v = np.cross(a, u)
+    v = np.array([a[1] * u[2] - a[2] * u[1], a[2] * u[0] - a[0] * u[2], a[0] * u[1] - a[1] * u[0]])
     return u, v
 
 
 # ----------------------------------------------------------------------------- mesh building
 
 
-def _tube(rings: np.ndarray, start: np.ndarray, end: np.ndarray) -> Mesh:
-    """Close ``rings`` (n_rings, segments, 3) with a fan to ``start`` before the first and ``end`` after the last.
-
-    The rings must run from ``start`` to ``end`` and each ring counter-clockwise
-    about that direction; the triangles then face outwards.
-    """
-    k, s = rings.shape[:2]
-    verts = np.concatenate([rings.reshape(-1, 3), start[None], end[None]])
+@functools.lru_cache(maxsize=256)
+def _tube_triangles(k: int, s: int) -> np.ndarray:
+    """Triangles of :func:`_tube` for ``k`` rings of ``s`` vertices (read-only, cached)."""
     i_start, i_end = k * s, k * s + 1
     j = np.arange(s)
     jn = (j + 1) % s
@@ -130,7 +129,20 @@ def _tube(rings: np.ndarray, start: np.ndarray, end: np.ndarray) -> Mesh:
         tris.append(np.stack([a, c, d], axis=1))
     last = (k - 1) * s
     tris.append(np.stack([np.full(s, i_end), last + j, last + jn], axis=1))
-    return Mesh(verts, np.concatenate(tris).astype(np.int32))
+    out = np.concatenate(tris).astype(np.int32)
+    out.setflags(write=False)
+    return out
+
+
+def _tube(rings: np.ndarray, start: np.ndarray, end: np.ndarray) -> Mesh:
+    """Close ``rings`` (n_rings, segments, 3) with a fan to ``start`` before the first and ``end`` after the last.
+
+    The rings must run from ``start`` to ``end`` and each ring counter-clockwise
+    about that direction; the triangles then face outwards.
+    """
+    k, s = rings.shape[:2]
+    verts = np.concatenate([rings.reshape(-1, 3), start[None], end[None]])
+    return Mesh(verts, _tube_triangles(k, s))
 
 
 def _revolve(p0: np.ndarray, p1: np.ndarray, s: np.ndarray, r: np.ndarray, segments: int,

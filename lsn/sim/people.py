@@ -32,6 +32,7 @@ __all__ = [
     "BodyShape",
     "default_gait_amplitude",
     "make_person",
+    "move_person",
     "place_group",
     "sample_body",
     "stride_length",
@@ -348,9 +349,9 @@ def _make_pose(pose: str, d: _Dims, *, phase: float, seat_height: float | None, 
         # the soft thigh may press 5 cm into the seat edge; a short person on a high seat lets the feet hang
         knee_z = float(np.clip(d.ankle_h + d.shin * np.cos(np.radians(8)), seat + d.r_thigh[1] - 0.05, hip_z))
         hip = np.radians(90) - np.arcsin((hip_z - knee_z) / d.thigh) + jitter(2)
-        drop = knee_z - d.ankle_h
-        shin_fwd = np.arccos(drop / d.shin) if drop < d.shin else 0.0
-        knee = hip - shin_fwd - jitter(3)
+        drop = hip_z - d.thigh * np.cos(hip) - d.ankle_h  # knee above the ankle once the thigh angle is set
+        shin_fwd = np.arccos(drop / d.shin) if drop < d.shin else abs(jitter(3))
+        knee = hip - shin_fwd
         legs = (_Leg(hip, knee, np.radians(6), 0.0), _Leg(hip, knee, np.radians(6), 0.0))
         hand_on_thigh = _Arm(_unit(0.25, 0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True)
         hand_on_thigh_r = _Arm(_unit(0.25, -0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True)
@@ -611,6 +612,20 @@ def make_person(
         yaw=float(yaw),
     )
     return objects, truth
+
+
+def move_person(objects: list[SceneObject], truth: PersonTruth, position: np.ndarray | tuple[float, float],
+                yaw: float) -> tuple[list[SceneObject], PersonTruth]:
+    """The same person (and what they hold) moved to stand at ``position`` facing ``yaw``; cheaper than rebuilding."""
+    pos = np.asarray(position, dtype=np.float64)
+    old = g.yaw_transform(truth.yaw, truth.position)
+    new = g.yaw_transform(yaw, (pos[0], pos[1], 0.0))
+    rel = new @ np.linalg.inv(old)
+    moved = [SceneObject(o.name, o.cls, o.mesh.transformed(rel), o.person_id) for o in objects]
+    body = [o for o in moved if o.person_id == truth.person_id]
+    v = np.concatenate([o.mesh.vertices for o in body])
+    return moved, PersonTruth(truth.person_id, truth.pose, np.array([pos[0], pos[1], 0.0]), truth.height,
+                              truth.standing_height, v.min(axis=0), v.max(axis=0), float(yaw))
 
 
 # ----------------------------------------------------------------------------- groups

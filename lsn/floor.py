@@ -145,7 +145,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         p = p[np.einsum("ij,ij->i", p, p) <= config.max_range**2]  # NaN / inf fail too
     rng = np.random.default_rng(config.seed)
     if len(p) < max(3, config.min_points):
-        raise InputError(f"floor estimation: only {len(p)} finite points, need at least {config.min_points}")
+        raise InputError(f"no floor found: only {len(p)} finite points within {config.max_range:g} m, need {config.min_points}")
     sample = p[rng.choice(len(p), size=min(config.n_sample, len(p)), replace=False)]
     down = np.asarray(config.down, dtype=np.float64)
     up = -down / np.linalg.norm(down)

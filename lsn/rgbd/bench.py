@@ -1,0 +1,95 @@
+"""Speed of the LSN detector: median milliseconds per stage and end to end, peak memory.
+
+One detector (model loaded once), a warm-up, then ``repeat`` runs on the same frame; the
+figures are medians. Peak memory is measured on one extra run with ``tracemalloc`` (the
+Python and numpy allocations of a detect call) and, for the whole process, ``ru_maxrss``.
+"""
+
+from __future__ import annotations
+
+import math
+import resource
+import time
+import tracemalloc
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lsn.rgbd.detector import STAGES, SurfaceNormalDetector
+
+
+@dataclass(frozen=True)
+class BenchFrame:
+    """A frame to time: an organised cloud, how to get its pose, and a description."""
+
+    cloud: np.ndarray
+    pose: np.ndarray | None
+    description: str
+    truth: list[np.ndarray] | None = None
+
+
+def simulated_frame(seed: int = 0) -> BenchFrame:
+    """The fixed simulated frame of ``lsn bench rgbd``: a 640x480 Kinect v1 view of an office with three people."""
+    from lsn.sim.camera import DepthCamera, robot_camera_pose
+    from lsn.sim.rooms import make_scene
+
+    rng = np.random.default_rng(seed)
+    scene = make_scene("office", rng, poses=["standing", "walking", "sitting"])
+    centre = np.mean([p.position[:2] for p in scene.people], axis=0)
+    lo, hi = np.asarray(scene.bounds_min), np.asarray(scene.bounds_max)
+    # the camera stands in the room corner farthest from the people's centre, looking at it
+    corners = [np.array([x, y]) for x in (lo[0] + 0.3, hi[0] - 0.3) for y in (lo[1] + 0.3, hi[1] - 0.3)]
+    best = max(corners, key=lambda c: float(np.linalg.norm(c - centre)))
+    d = centre - best
+    yaw = math.atan2(d[1], d[0])
+    pose = robot_camera_pose(float(best[0]), float(best[1]), yaw, height=1.1, tilt=math.radians(10.0))
+    frame = DepthCamera().render(scene, pose, rng, visibility=False)
+    truth = [np.asarray(p.position, dtype=np.float64) for p in scene.people]
+    return BenchFrame(frame.points, frame.pose, f"simulated office, 3 people, seed {seed}, 640x480 Kinect v1", truth)
+
+
+def bench(
+    detector: SurfaceNormalDetector,
+    cloud: np.ndarray,
+    *,
+    pose: np.ndarray | None = None,
+    auto_floor: bool = False,
+    floor_plane: Any = None,
+    repeat: int = 30,
+    warmup: int = 3,
+) -> dict[str, Any]:
+    """Time ``detector.detect`` on one frame.
+
+    Returns
+    -------
+    dict
+        ``median_ms``, ``fps``, ``stages_ms`` (median per stage), ``min_ms``, ``peak_traced_mib``,
+        ``max_rss_mib``, ``n_people``, ``n_points``, ``repeat``.
+    """
+    kwargs = {"pose": pose, "auto_floor": auto_floor, "floor_plane": floor_plane}
+    for _ in range(warmup):
+        people = detector.detect(cloud, **kwargs)
+    totals, stages = [], {s: [] for s in STAGES}
+    for _ in range(repeat):
+        t = time.perf_counter()
+        people = detector.detect(cloud, **kwargs)
+        totals.append((time.perf_counter() - t) * 1e3)
+        for s in STAGES:
+            stages[s].append(detector.timings_.get(s, 0.0))
+    tracemalloc.start()
+    detector.detect(cloud, **kwargs)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    med = float(np.median(totals))
+    return {
+        "median_ms": med,
+        "min_ms": float(np.min(totals)),
+        "fps": 1000.0 / med if med > 0 else math.inf,
+        "stages_ms": {s: float(np.median(v)) for s, v in stages.items()},
+        "peak_traced_mib": peak / 2**20,
+        "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "n_people": len(people),
+        "n_points": int(np.size(cloud) // 3),
+        "repeat": repeat,
+    }

@@ -1,0 +1,178 @@
+"""``lsn detect rgbd``, ``lsn train rgbd`` and ``lsn bench rgbd``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from lsn.cli import Command
+from lsn.config import load_toml
+from lsn.errors import DataFileError, InputError
+from lsn.rgbd.config import SurfaceNormalConfig
+from lsn.rgbd.detector import DEFAULT_MODEL, STAGES, SurfaceNormalDetector
+
+
+def read_cloud_file(path: Path) -> np.ndarray:
+    """An organised (h, w, 3) or (n, 3) float64 cloud from a .pcd / .ply / .npz file."""
+    from lsn.io.cloud import read_cloud
+
+    return read_cloud(path, organized=True).points
+
+
+def _read_pose(path: Path) -> np.ndarray:
+    try:
+        if path.suffix == ".npy":
+            pose = np.load(path, allow_pickle=False)
+        elif path.suffix == ".json":
+            pose = np.asarray(json.loads(path.read_text()), dtype=np.float64)
+        else:
+            pose = np.loadtxt(path, dtype=np.float64)
+    except (OSError, ValueError) as exc:
+        raise DataFileError(f"{path}: cannot read a 4x4 pose ({exc})") from exc
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.size != 16:
+        raise DataFileError(f"{path}: a pose needs 16 numbers (4x4 sensor-to-floor), got {pose.size}")
+    return pose.reshape(4, 4)
+
+
+def _floor_plane(text: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--floor-plane wants A,B,C,D numbers, got {text!r}") from exc
+    if len(vals) != 4:
+        raise argparse.ArgumentTypeError(f"--floor-plane wants 4 numbers A,B,C,D, got {len(vals)}")
+    return vals
+
+
+def _pose_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--floor", choices=("auto",), default=None, help="find the floor in the cloud (the default)")
+    g.add_argument("--floor-plane", type=_floor_plane, default=None, metavar="A,B,C,D",
+                   help="floor plane a x + b y + c z + d = 0 in the sensor frame (either sign)")
+    g.add_argument("--pose", type=Path, default=None, metavar="FILE",
+                   help="4x4 sensor-to-floor transform (text, .npy or .json)")
+    p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset (e.g. pipelines/rgbd_fast.toml)")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE", help=f"model file (default {DEFAULT_MODEL.name})")
+
+
+def _pose_kwargs(args: argparse.Namespace) -> dict:
+    if args.pose is not None:
+        return {"pose": _read_pose(args.pose)}
+    if args.floor_plane is not None:
+        return {"floor_plane": args.floor_plane}
+    return {"auto_floor": True}
+
+
+def _detector(args: argparse.Namespace) -> SurfaceNormalDetector:
+    config = load_toml(SurfaceNormalConfig, args.pipeline) if args.pipeline is not None else None
+    if args.model is not None:
+        return SurfaceNormalDetector.load(args.model, config)
+    return SurfaceNormalDetector.default(config)
+
+
+# ---------------------------------------------------------------- detect
+def _detect_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", type=Path, metavar="FILE", help="point cloud (.pcd, .ply, .npz) in the sensor frame, metres")
+    _pose_arguments(p)
+    p.add_argument("--json", action="store_true", help='print {"people": [...]} (positions in the cloud\'s frame)')
+    p.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="draw a top and a side view")
+
+
+def _detect_run(args: argparse.Namespace) -> int:
+    det = _detector(args)
+    cloud = read_cloud_file(args.file)
+    people = det.detect(cloud, return_clusters=args.plot is not None, **_pose_kwargs(args))
+    if args.json:
+        print(json.dumps({"people": [p.to_json() for p in people]}))
+    else:
+        print(f"{args.file}: {len(people)} people")
+        for k, p in enumerate(people):
+            x, y, z = p.position
+            print(f"  {k}: position ({x:.2f}, {y:.2f}, {z:.2f}) m, height {p.height:.2f} m, "
+                  f"score {p.score:.2f}, {p.n_clusters} clusters")
+    if args.plot is not None:
+        from lsn.rgbd.display import DetectionDisplay
+
+        DetectionDisplay.from_detector(det, cloud, people).save(args.plot)
+        if not args.json:
+            print(f"wrote {args.plot}")
+    return 0
+
+
+# ---------------------------------------------------------------- train
+def _train_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=DEFAULT_MODEL, help=f"model file to write (default {DEFAULT_MODEL})")
+    p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset to train for")
+    p.add_argument("--training", type=Path, default=None, metavar="TOML", help="TrainingConfig settings (frames, poses, ...)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the simulated training set (default 0)")
+    p.add_argument("--negative-frames", type=int, default=None, help="people-free frames (default 120)")
+    p.add_argument("--positive-frames", type=int, default=None, help="people-only frames (default 120)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the sample counts as JSON")
+
+
+def _train_run(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from lsn.rgbd.training import TrainingConfig, training_set
+
+    config = load_toml(SurfaceNormalConfig, args.pipeline) if args.pipeline is not None else SurfaceNormalConfig()
+    tcfg = load_toml(TrainingConfig, args.training) if args.training is not None else TrainingConfig()
+    over = {"seed": args.seed, "n_negative_frames": args.negative_frames, "n_positive_frames": args.positive_frames}
+    tcfg = dataclasses.replace(tcfg, **{k: v for k, v in over.items() if v is not None})
+    det = SurfaceNormalDetector(config)
+    x, y, counts = training_set(det, tcfg, progress=not args.no_progress)
+    if len(np.unique(y)) < 2:
+        raise InputError(f"training set has only one class ({counts}); use more frames")
+    det.fit_features(x, y)
+    det.training_ = {**counts, "seed": tcfg.seed, "training_config": dataclasses.asdict(tcfg)}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    det.save(args.out)
+    summary = {"model": str(args.out), "bytes": args.out.stat().st_size, **counts}
+    print(json.dumps(summary) if args.json else "\n".join(f"{k}: {v}" for k, v in summary.items()))
+    return 0
+
+
+# ---------------------------------------------------------------- bench
+def _bench_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", type=Path, nargs="?", default=None, metavar="FILE",
+                   help="cloud to time (default: a fixed simulated 640x480 office frame with three people)")
+    _pose_arguments(p)
+    p.add_argument("--repeat", type=int, default=30, help="timed runs (median reported)")
+    p.add_argument("--warmup", type=int, default=3, help="untimed runs first")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _bench_run(args: argparse.Namespace) -> int:
+    from lsn.rgbd.bench import bench, simulated_frame
+
+    det = _detector(args)
+    if args.file is not None:
+        cloud, desc = read_cloud_file(args.file), str(args.file)
+        kwargs = _pose_kwargs(args)
+    else:
+        frame = simulated_frame()
+        cloud, desc = frame.cloud, frame.description
+        kwargs = _pose_kwargs(args) if (args.pose or args.floor_plane or args.floor) else {"pose": frame.pose}
+    res = bench(det, cloud, repeat=args.repeat, warmup=args.warmup, **kwargs)
+    res["frame"] = desc
+    res["pose_from"] = next(iter(kwargs))
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(f"{desc}: {res['median_ms']:.1f} ms median ({res['fps']:.1f} frames/s, min {res['min_ms']:.1f} ms), "
+              f"{res['n_people']} people, peak traced {res['peak_traced_mib']:.0f} MiB, max RSS {res['max_rss_mib']:.0f} MiB")
+        for s in STAGES:
+            print(f"  {s:<9} {res['stages_ms'][s]:7.2f} ms")
+    return 0
+
+
+COMMANDS = [
+    Command("detect", "rgbd", "find people in an RGB-D point cloud (local surface normals)", _detect_arguments, _detect_run),
+    Command("train", "rgbd", "train the RGB-D detector on simulated frames and save the model", _train_arguments, _train_run),
+    Command("bench", "rgbd", "time the RGB-D detector (ms per stage, frames/s, peak memory)", _bench_arguments, _bench_run),
+]

@@ -1,0 +1,77 @@
+"""Configuration of the RGB-D local-surface-normal detector: the stage configs composed.
+
+The defaults are the paper's parameters (3 cm voxels, 25 cm layers, 2 x 3 cm clustering
+threshold, ROI 0.5-5 m and 0-2 m, at least 3 clusters per person) with the fast
+neighbourhoods (3x3x3 voxel-block normals and 26-neighbour clustering) and the
+side-by-side-safe "chain" assembly; ``pipelines/rgbd_paper.toml`` restores the paper's
+k-nearest-neighbour normals, radius clustering and 2-NN assembly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from lsn.assembly import AssemblyConfig
+from lsn.clustering import ClusteringConfig
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.features import FeatureConfig
+from lsn.floor import FloorConfig
+from lsn.forest import ForestConfig
+from lsn.layering import LayeringConfig
+from lsn.normals import NormalsConfig
+from lsn.roi import RoiConfig
+from lsn.voxel_grid import VoxelConfig
+
+# Sections whose settings change the features a model was trained on: a model file and a
+# pipeline must agree on them.
+# The neighbourhood methods ("knn" / "open3d" / "grid" normals, "radius" / "grid" clustering)
+# are implementation choices that give (nearly) the same normals and clusters, so they may
+# differ between a model and a pipeline; every other setting of these sections must agree.
+FEATURE_SECTIONS: tuple[str, ...] = ("voxel", "normals", "layering", "clustering", "features")
+INTERCHANGEABLE: tuple[str, ...] = ("method",)
+
+
+@dataclass(frozen=True)
+class InputConfig:
+    """What the detector does with the cloud before the stages."""
+
+    pixel_stride: int = field(1, description="keep every n-th row and column of an organised (h, w, 3) cloud (1: all)")
+    max_coordinate: float = field(20.0, description="median |coordinate| above this (m) means the cloud is not in metres")
+
+    def __post_init__(self) -> None:
+        if self.pixel_stride < 1:
+            raise InputError(f"InputConfig.pixel_stride must be >= 1, got {self.pixel_stride}")
+
+
+@dataclass(frozen=True)
+class DecisionConfig:
+    """Turning cluster probabilities into people; labelling clusters for training."""
+
+    threshold: float = field(0.5, description="a cluster is 'person' when its forest probability is at least this")
+    label_purity: float = field(0.8, description="training: a cluster is positive (negative) when at least this fraction of its points is (is not) a person")
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.threshold <= 1.0:
+            raise InputError(f"DecisionConfig.threshold must be in [0, 1], got {self.threshold}")
+        if not 0.5 < self.label_purity <= 1.0:
+            raise InputError(f"DecisionConfig.label_purity must be in (0.5, 1], got {self.label_purity}")
+
+
+@dataclass(frozen=True)
+class SurfaceNormalConfig:
+    """The whole pipeline of :class:`lsn.rgbd.detector.SurfaceNormalDetector`."""
+
+    input: InputConfig = field(default_factory=InputConfig, description="input decimation and unit check")
+    floor: FloorConfig = field(default_factory=FloorConfig, description="automatic floor estimation")
+    roi: RoiConfig = field(default_factory=RoiConfig, description="region of interest")
+    voxel: VoxelConfig = field(default_factory=VoxelConfig, description="voxel-grid subsampling")
+    normals: NormalsConfig = field(default_factory=lambda: NormalsConfig(method="grid"), description="local surface normals")
+    layering: LayeringConfig = field(default_factory=LayeringConfig, description="top-down layering")
+    clustering: ClusteringConfig = field(
+        default_factory=lambda: ClusteringConfig(method="grid"), description="Euclidean clustering per layer"
+    )
+    features: FeatureConfig = field(default_factory=FeatureConfig, description="cluster descriptor")
+    forest: ForestConfig = field(default_factory=ForestConfig, description="random forest")
+    decision: DecisionConfig = field(default_factory=DecisionConfig, description="cluster decision and input checks")
+    assembly: AssemblyConfig = field(default_factory=AssemblyConfig, description="bottom-up assembly into people")

@@ -1,0 +1,484 @@
+"""People in RGB-D point clouds from histograms of local surface normals (the LSN paper).
+
+:class:`SurfaceNormalDetector` builds its stages once and runs them in order::
+
+    pose -> ROI -> voxel grid -> normals (whole cloud) -> layers -> clusters per layer
+         -> features -> random forest -> bottom-up assembly -> detections
+
+Clouds arrive in the sensor frame (camera: x right, y down, z forward), organised
+(h, w, 3) or not (n, 3), NaN where nothing was seen. The work is done in the floor frame
+(z up, floor at 0); every :class:`Detection` is reported in the caller's (sensor) frame,
+with its height above the floor.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsn.assembly import assemble
+from lsn.clustering import cluster_layers
+from lsn.config import from_dict, to_dict
+from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.features import cluster_features, feature_names
+from lsn.floor import estimate_floor, invert_pose, pose_from_plane, pose_from_transform
+from lsn.forest import ForestClassifier, TreeEnsemble, load_model, save_model
+from lsn.layering import assign_layers
+from lsn.normals import estimate_normals
+from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
+from lsn.roi import crop
+from lsn.voxel_grid import VoxelGrid, Voxels
+
+log = logging.getLogger(__name__)
+
+DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "rgbd_default.npz"
+STAGES: tuple[str, ...] = ("pose", "roi", "voxel", "normals", "layers", "clusters", "features", "forest", "assembly")
+
+
+@dataclass(frozen=True)
+class RGBDFrame:
+    """One sensor frame for training: a cloud, its sensor-to-floor pose, per-point labels.
+
+    Attributes
+    ----------
+    cloud : ndarray of shape (n, 3) or (h, w, 3)
+        Sensor-frame points (NaN allowed).
+    pose : ndarray of shape (4, 4)
+        Sensor-to-floor transform.
+    labels : ndarray of shape (n,) or (h, w) int, optional
+        Person id of each point (>= 0) or -1; may also be given to ``fit`` separately.
+    """
+
+    cloud: np.ndarray
+    pose: np.ndarray
+    labels: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One person.
+
+    Attributes
+    ----------
+    position : ndarray of shape (3,)
+        Centroid of the person's points, caller's frame.
+    box_min, box_max : ndarray of shape (3,)
+        Axis-aligned box of the person's points in the caller's frame.
+    height : float
+        Highest point above the floor (m).
+    score : float
+        Mean forest probability of the person's clusters.
+    n_clusters : int
+    floor_position : ndarray of shape (3,)
+        Centroid in the floor frame (z up, floor at 0).
+    clusters : list of ndarray of shape (k_i, 3), optional
+        The person's clusters (voxel centroids, caller's frame), bottom layer first.
+    points : ndarray of shape (k, 3), optional
+        All of the person's input points inside the region of interest, caller's frame.
+    cluster_ids : ndarray of int, optional
+        The person's clusters in the frame's :class:`Segmentation` (with ``return_clusters``).
+    """
+
+    position: np.ndarray
+    box_min: np.ndarray
+    box_max: np.ndarray
+    height: float
+    score: float
+    n_clusters: int
+    floor_position: np.ndarray
+    clusters: list[np.ndarray] | None = None
+    points: np.ndarray | None = None
+    cluster_ids: np.ndarray | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain dict (the CLI's ``--json`` form)."""
+        return {
+            "position": [round(float(v), 4) for v in self.position],
+            "box_min": [round(float(v), 4) for v in self.box_min],
+            "box_max": [round(float(v), 4) for v in self.box_max],
+            "height": round(float(self.height), 4),
+            "score": round(float(self.score), 4),
+            "n_clusters": int(self.n_clusters),
+        }
+
+
+@dataclass
+class Segmentation:
+    """What the stages made of one frame (floor frame), before the classifier.
+
+    Attributes
+    ----------
+    pose : ndarray of shape (4, 4)
+    kept : ndarray of shape (k, 3)
+        ROI points, floor frame.
+    index : ndarray of shape (k,)
+        Row of each kept point in the flattened input cloud.
+    voxels : Voxels
+        Of the kept points (``voxels.inverse`` has shape (k,)).
+    normals : ndarray of shape (m, 3)
+    layers : ndarray of shape (m,)
+        Layer of each voxel.
+    labels : ndarray of shape (m,)
+        Cluster of each voxel, -1 for none.
+    n_clusters : int
+    features : ndarray of shape (n_clusters, n_features)
+    centres : ndarray of shape (n_clusters, 3)
+    cluster_layers : ndarray of shape (n_clusters,)
+    """
+
+    pose: np.ndarray
+    kept: np.ndarray
+    index: np.ndarray
+    voxels: Voxels
+    normals: np.ndarray
+    layers: np.ndarray
+    labels: np.ndarray
+    n_clusters: int
+    features: np.ndarray
+    centres: np.ndarray
+    cluster_layers: np.ndarray
+
+
+class SurfaceNormalDetector:
+    """The RGB-D local-surface-normal people detector.
+
+    Parameters
+    ----------
+    config : SurfaceNormalConfig
+
+    Attributes
+    ----------
+    classifier_ : ForestClassifier
+        Set by :meth:`fit` or :meth:`load`.
+    feature_names_ : list of str
+    training_ : dict
+        Sample counts of the training run (saved with the model).
+    timings_ : dict of str to float
+        Milliseconds per stage of the last :meth:`detect` call.
+    last_pose_ : ndarray of shape (4, 4)
+        Sensor-to-floor pose used by the last :meth:`detect` call.
+    """
+
+    def __init__(self, config: SurfaceNormalConfig | None = None) -> None:
+        self.config = config if config is not None else SurfaceNormalConfig()
+        self._grid = VoxelGrid(self.config.voxel)
+        self.timings_: dict[str, float] = {}
+
+    # ------------------------------------------------------------------ helpers
+    def _as_cloud(self, cloud: np.ndarray) -> np.ndarray:
+        arr = np.asarray(cloud)
+        if not np.issubdtype(arr.dtype, np.floating):
+            raise InputError(f"cloud must hold floating-point metres, got dtype {arr.dtype}")
+        if arr.ndim == 3 and arr.shape[2] == 3:
+            s = self.config.input.pixel_stride
+            if s > 1:
+                arr = arr[::s, ::s]
+            arr = arr.reshape(-1, 3)
+        if arr.ndim != 2 or arr.shape[1] != 3:
+            raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {np.shape(cloud)}")
+        return np.asarray(arr, dtype=np.float64)
+
+    def _check_units(self, p: np.ndarray) -> None:
+        step = max(1, len(p) // 4096)
+        sample = p[::step]
+        sample = sample[np.isfinite(sample[:, 0] + sample[:, 1] + sample[:, 2])]
+        if len(sample) and np.median(np.abs(sample).max(axis=1)) > self.config.input.max_coordinate:
+            raise InputError(
+                f"cloud coordinates are around {np.median(np.abs(sample).max(axis=1)):.0f}: "
+                "expected metres (is it in millimetres? divide by 1000)"
+            )
+
+    def resolve_pose(
+        self,
+        cloud: np.ndarray,
+        *,
+        pose: np.ndarray | None = None,
+        floor_plane: np.ndarray | Sequence[float] | None = None,
+        auto_floor: bool = False,
+    ) -> np.ndarray:
+        """The sensor-to-floor pose from exactly one of ``pose``, ``floor_plane``, ``auto_floor``."""
+        given = sum([pose is not None, floor_plane is not None, bool(auto_floor)])
+        if given != 1:
+            raise InputError("give exactly one of pose=, floor_plane= or auto_floor=True (the sensor pose is needed)")
+        if pose is not None:
+            return pose_from_transform(pose)
+        if floor_plane is not None:
+            return pose_from_plane(floor_plane, self.config.floor.forward)
+        plane = estimate_floor(self._as_cloud(cloud), self.config.floor)
+        return pose_from_plane(plane, self.config.floor.forward)
+
+    def segment(self, cloud: np.ndarray, pose: np.ndarray) -> Segmentation:
+        """Run the stages up to the features on one sensor-frame ``cloud`` with a known ``pose``."""
+        c = self.config
+        t = time.perf_counter()
+        timings = self.timings_
+        p = self._as_cloud(cloud)
+        self._check_units(p)
+
+        def lap(name: str) -> None:
+            nonlocal t
+            now = time.perf_counter()
+            timings[name] = (now - t) * 1e3
+            t = now
+
+        # 1. region of interest, into the floor frame
+        kept, index = crop(p, pose, c.roi)
+        lap("roi")
+        # 2. one point per 3 cm cell
+        vox = self._grid(kept)
+        lap("voxel")
+        # 3. normals on the whole subsampled cloud, towards the sensor
+        viewpoint = pose[:3, 3]
+        grid = "grid" in (c.normals.method, c.clustering.method)
+        pairs = self._grid.pairs(vox) if grid else None  # 26-neighbour voxel pairs, shared
+        normals = estimate_normals(vox.centroids, viewpoint, c.normals, pairs=pairs)
+        lap("normals")
+        # 4. horizontal layers
+        layers = assign_layers(vox.centroids[:, 2], c.roi.min_height, c.roi.max_height, c.layering)
+        lap("layers")
+        # 5. Euclidean clusters inside each layer
+        labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs)
+        lap("clusters")
+        # 6. HLSN descriptor per cluster
+        feats = cluster_features(vox.centroids, normals, labels, n_clusters, viewpoint, c.features)
+        centres = np.zeros((n_clusters, 3))
+        clayers = np.zeros(n_clusters, dtype=np.int64)
+        if n_clusters:
+            keep = labels >= 0
+            lab = labels[keep]
+            cnt = np.bincount(lab, minlength=n_clusters)
+            for j in range(3):
+                centres[:, j] = np.bincount(lab, weights=vox.centroids[keep, j], minlength=n_clusters) / cnt
+            clayers[lab] = layers[keep]
+        lap("features")
+        return Segmentation(pose, kept, index, vox, normals, layers, labels, n_clusters, feats, centres, clayers)
+
+    # ------------------------------------------------------------------ training
+    def cluster_labels(self, seg: Segmentation, point_labels: np.ndarray) -> np.ndarray:
+        """Training label of each cluster from per-point labels of the input cloud.
+
+        Returns
+        -------
+        ndarray of shape (n_clusters,) int64
+            1 when at least ``label_purity`` of the cluster's points are people, 0 when at
+            most ``1 - label_purity`` are, -1 (ambiguous, not used) otherwise.
+        """
+        lab = np.asarray(point_labels)
+        s = self.config.input.pixel_stride
+        if lab.ndim == 2 and s > 1:  # labels of an organised cloud: strided like the cloud
+            lab = lab[::s, ::s]
+        lab = lab.reshape(-1)
+        if seg.n_clusters == 0:
+            return np.zeros(0, dtype=np.int64)
+        person = lab[seg.index] >= 0  # kept points
+        cluster_of_point = seg.labels[seg.voxels.inverse]
+        ok = cluster_of_point >= 0
+        tot = np.bincount(cluster_of_point[ok], minlength=seg.n_clusters)
+        pos = np.bincount(cluster_of_point[ok], weights=person[ok], minlength=seg.n_clusters)
+        frac = pos / np.maximum(tot, 1)
+        purity = self.config.decision.label_purity
+        out = np.full(seg.n_clusters, -1, dtype=np.int64)
+        out[frac >= purity] = 1
+        out[frac <= 1.0 - purity] = 0
+        return out
+
+    def extract(self, frame: RGBDFrame, labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Features and training labels of the unambiguous clusters of one labelled frame.
+
+        Returns
+        -------
+        x : ndarray of shape (c, n_features)
+        y : ndarray of shape (c,) in {0, 1}
+        """
+        labels = frame.labels if labels is None else labels
+        if labels is None:
+            raise InputError("extract: the frame has no per-point labels")
+        if np.size(labels) != np.size(frame.cloud) // 3:
+            raise InputError(f"labels must have one entry per point ({np.size(frame.cloud) // 3}), got {np.size(labels)}")
+        seg = self.segment(frame.cloud, pose_from_transform(frame.pose))
+        y = self.cluster_labels(seg, np.asarray(labels).reshape(np.shape(frame.cloud)[:-1]))
+        use = y >= 0
+        return seg.features[use], y[use]
+
+    def fit(self, frames: Sequence[RGBDFrame], labels: Sequence[np.ndarray] | None = None) -> SurfaceNormalDetector:
+        """Train the forest on labelled frames.
+
+        Parameters
+        ----------
+        frames : sequence of RGBDFrame
+        labels : sequence of ndarray, optional
+            Per-point person ids (-1 none) for each frame; defaults to ``frame.labels``.
+        """
+        if labels is not None and len(labels) != len(frames):
+            raise InputError(f"fit: {len(frames)} frames but {len(labels)} label arrays")
+        xs, ys = [], []
+        for k, frame in enumerate(frames):
+            x, y = self.extract(frame, None if labels is None else labels[k])
+            xs.append(x)
+            ys.append(y)
+        if not xs:
+            raise InputError("fit: no frames")
+        return self.fit_features(np.concatenate(xs), np.concatenate(ys))
+
+    def fit_features(self, x: np.ndarray, y: np.ndarray) -> SurfaceNormalDetector:
+        """Train the forest on already extracted cluster features ``x`` and labels ``y`` (0/1)."""
+        names = feature_names(self.config.features)
+        if x.ndim != 2 or x.shape[1] != len(names):
+            raise InputError(f"fit_features: x must have {len(names)} columns ({self.config.features}), got {x.shape}")
+        self.classifier_ = ForestClassifier(self.config.forest).fit(x, y)
+        self.feature_names_ = names
+        self.training_ = {"n_positive": int((y == 1).sum()), "n_negative": int((y == 0).sum())}
+        return self
+
+    # ------------------------------------------------------------------ detection
+    def _require_fitted(self) -> ForestClassifier:
+        if "classifier_" not in vars(self):
+            raise NotFittedError("SurfaceNormalDetector: call fit() or load() first (or use SurfaceNormalDetector.default())")
+        return self.classifier_
+
+    def detect(
+        self,
+        cloud: np.ndarray,
+        *,
+        pose: np.ndarray | None = None,
+        floor_plane: np.ndarray | Sequence[float] | None = None,
+        auto_floor: bool = False,
+        return_clusters: bool = False,
+    ) -> list[Detection]:
+        """Find the people in one sensor-frame cloud.
+
+        Parameters
+        ----------
+        cloud : ndarray of shape (n, 3) or (h, w, 3)
+            Sensor-frame points in metres; NaN / inf allowed.
+        pose : ndarray of shape (4, 4), optional
+            Sensor-to-floor transform.
+        floor_plane : (4,) array, optional
+            Floor plane ``a, b, c, d`` in the sensor frame, either sign.
+        auto_floor : bool
+            Estimate the floor from the cloud (:func:`lsn.floor.estimate_floor`).
+        return_clusters : bool
+            Fill :attr:`Detection.clusters` and :attr:`Detection.points`.
+
+        Returns
+        -------
+        list of Detection
+            Positions and boxes in the cloud's own frame; empty when nothing is in the ROI.
+        """
+        clf = self._require_fitted()
+        self.timings_ = {}
+        t0 = time.perf_counter()
+        pose_ = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, auto_floor=auto_floor)
+        self.timings_["pose"] = (time.perf_counter() - t0) * 1e3
+        self.last_pose_ = pose_
+        seg = self.segment(cloud, pose_)
+        t = time.perf_counter()
+        if seg.n_clusters == 0:
+            self.timings_.update(forest=0.0, assembly=0.0, total=(time.perf_counter() - t0) * 1e3)
+            return []
+        prob = clf.predict_proba(seg.features)
+        t1 = time.perf_counter()
+        self.timings_["forest"] = (t1 - t) * 1e3
+        detections = self._assemble(seg, prob, return_clusters)
+        t2 = time.perf_counter()
+        self.timings_["assembly"] = (t2 - t1) * 1e3
+        self.timings_["total"] = (t2 - t0) * 1e3
+        return detections
+
+    def _assemble(self, seg: Segmentation, prob: np.ndarray, return_clusters: bool) -> list[Detection]:
+        c = self.config
+        person = np.flatnonzero(prob >= c.decision.threshold)
+        groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly)
+        if not groups:
+            return []
+        back = invert_pose(seg.pose)
+        r, tr = back[:3, :3], back[:3, 3]
+        point_cluster = seg.labels[seg.voxels.inverse]  # cluster of each kept point
+        out = []
+        for g in groups:
+            ids = person[g]
+            member = np.isin(point_cluster, ids)
+            pts_f = seg.kept[member]
+            pts_s = pts_f @ r.T + tr
+            pos_f = pts_f.mean(axis=0)
+            det = Detection(
+                position=pos_f @ r.T + tr,
+                box_min=pts_s.min(axis=0),
+                box_max=pts_s.max(axis=0),
+                height=float(pts_f[:, 2].max()),
+                score=float(prob[ids].mean()),
+                n_clusters=len(ids),
+                floor_position=pos_f,
+                clusters=[seg.voxels.centroids[seg.labels == k] @ r.T + tr for k in ids] if return_clusters else None,
+                points=pts_s if return_clusters else None,
+                cluster_ids=ids if return_clusters else None,
+            )
+            out.append(det)
+        return out
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: str | Path) -> None:
+        """Write the fitted model (safe npz + JSON metadata) to ``path``."""
+        clf = self._require_fitted()
+        meta = {
+            "detector": type(self).__name__,
+            "config": to_dict(self.config),
+            "feature_names": self.feature_names_,
+            "training": self.training_,
+        }
+        save_model(path, clf.ensemble_, meta)
+
+    @classmethod
+    def load(cls, path: str | Path, config: SurfaceNormalConfig | None = None) -> SurfaceNormalDetector:
+        """Load a model file; ``config`` (e.g. a pipeline preset) must agree on the feature sections.
+
+        Raises
+        ------
+        ModelFileError
+            Corrupt, other format/version, another detector's model, or features that do not match.
+        """
+        ens, meta = load_model(path)
+        if meta.get("detector") != cls.__name__:
+            raise ModelFileError(f"{path}: a model of {meta.get('detector')!r}, not of {cls.__name__}")
+        try:
+            saved = from_dict(SurfaceNormalConfig, meta.get("config", {}))
+        except ConfigError as exc:
+            raise ModelFileError(f"{path}: its config does not fit this lsn: {exc}") from exc
+        if config is None:
+            config = saved
+        else:
+            diff = [s for s in FEATURE_SECTIONS if _comparable(getattr(config, s)) != _comparable(getattr(saved, s))]
+            if diff:
+                raise ModelFileError(
+                    f"{path}: the model was trained with other {', '.join(diff)} settings than the pipeline; "
+                    "use the model's pipeline or retrain"
+                )
+            config = replace(config, forest=saved.forest)
+        names = feature_names(config.features)
+        if meta.get("feature_names") != names or ens.n_features != len(names):
+            raise ModelFileError(f"{path}: feature layout of the file does not match {config.features}")
+        det = cls(config)
+        det.classifier_ = ForestClassifier.from_ensemble(ens, config.forest)
+        det.feature_names_ = names
+        det.training_ = dict(meta.get("training", {}))
+        return det
+
+    @classmethod
+    def default(cls, config: SurfaceNormalConfig | None = None) -> SurfaceNormalDetector:
+        """The model shipped with lsn (trained on simulated scenes only)."""
+        if not DEFAULT_MODEL.is_file():
+            raise ModelFileError(f"{DEFAULT_MODEL}: the default model is missing; make it with `lsn train rgbd`")
+        return cls.load(DEFAULT_MODEL, config)
+
+
+def _comparable(section: Any) -> dict[str, Any]:
+    return {k: v for k, v in to_dict(section).items() if k not in INTERCHANGEABLE}
+
+
+__all__ = ["Detection", "RGBDFrame", "Segmentation", "SurfaceNormalDetector", "STAGES", "TreeEnsemble"]

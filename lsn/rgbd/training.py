@@ -1,0 +1,241 @@
+"""Training data for the LSN detector, captured automatically in simulation as in the paper.
+
+The paper's procedure, done in :mod:`lsn.sim`:
+
+* **negatives**: every cluster of frames of rooms with nobody in them (walls, tables, desks,
+  chairs, sofas, shelves, cupboards, boxes, bins, plants, pillars, coat stands, whiteboards,
+  door frames), seen by a Kinect v1 model from varied robot poses;
+* **positives**: the clusters of frames of an otherwise empty room holding only people
+  (1-3 people of random build, clothing and pose: standing, walking, running, sitting on a
+  chair, bending, crouching, carrying; a sitter's chair is there too). A cluster is
+  positive when at least ``label_purity`` of its points lie on a person; clusters of the
+  room or of a chair in those frames are negatives too.
+
+Every frame draws its room size, furniture, people, camera height and tilt from one seeded
+``numpy.random.Generator``, so a seed fixes the training set.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """How many simulated frames of each kind, and how they vary."""
+
+    n_negative_frames: int = field(120, description="frames of people-free furnished rooms")
+    n_positive_frames: int = field(120, description="frames of empty rooms holding only people")
+    max_people: int = field(3, description="most people in a positive frame")
+    poses: tuple[str, ...] = field(
+        ("standing", "standing", "walking", "walking", "running", "sitting", "sitting", "bending", "crouching", "carrying"),
+        description="poses drawn for the people (repeats weight them)",
+    )
+    camera_height: tuple[float, float] = field((0.8, 1.6), description="range of the camera height (m)")
+    camera_tilt_deg: tuple[float, float] = field((0.0, 25.0), description="range of the camera's downward tilt (deg)")
+    person_distance: tuple[float, float] = field((0.9, 5.0), description="range of horizontal person distances (m)")
+    n_furniture: tuple[int, int] = field((4, 10), description="range of furniture items in a negative room")
+    seed: int = field(0, description="seed of everything drawn")
+
+    def __post_init__(self) -> None:
+        if self.n_negative_frames < 1 or self.n_positive_frames < 1:
+            raise InputError("TrainingConfig: need at least one frame of each kind")
+
+
+@dataclass(frozen=True)
+class SimFrame:
+    """One simulated training frame: organised cloud, per-pixel person id, camera pose, kind."""
+
+    cloud: np.ndarray
+    person_id: np.ndarray
+    pose: np.ndarray
+    kind: str
+    people: list
+
+
+def _wall_objects(w: float, d: float) -> list:
+    from lsn.sim import geometry as g
+    from lsn.sim.scene import ObjectClass, SceneObject
+
+    t, h = 0.1, 2.6
+    parts = [
+        ("floor", ObjectClass.FLOOR, g.box((-0.5, -0.5, -0.05), (w + 0.5, d + 0.5, 0.0))),
+        ("wall_s", ObjectClass.WALL, g.box((-t, -t, 0.0), (w + t, 0.0, h))),
+        ("wall_n", ObjectClass.WALL, g.box((-t, d, 0.0), (w + t, d + t, h))),
+        ("wall_w", ObjectClass.WALL, g.box((-t, 0.0, 0.0), (0.0, d, h))),
+        ("wall_e", ObjectClass.WALL, g.box((w, 0.0, 0.0), (w + t, d, h))),
+    ]
+    return [SceneObject(name, cls, mesh) for name, cls, mesh in parts]
+
+
+def _furniture(rng: np.random.Generator, centre: tuple[float, float], yaw: float) -> list:
+    from lsn.sim import furniture as f
+
+    kind = rng.choice(
+        ["table", "desk", "chair", "office_chair", "sofa", "shelf", "cupboard", "boxes", "bin", "plant",
+         "pillar", "coat_stand", "whiteboard", "door_frame", "stool", "bench"]
+    )
+    if kind == "table":
+        return f.table(centre, yaw, width=float(rng.uniform(0.8, 1.8)), depth=float(rng.uniform(0.6, 1.0)))
+    if kind == "desk":
+        return f.desk(centre, yaw)
+    if kind == "chair":
+        return f.chair(centre, yaw)
+    if kind == "office_chair":
+        return f.chair(centre, yaw, style="office", armrests=bool(rng.random() < 0.5))
+    if kind == "stool":
+        return f.chair(centre, yaw, style="stool")
+    if kind == "sofa":
+        return f.sofa(centre, yaw)
+    if kind == "shelf":
+        return f.shelf(centre, yaw)
+    if kind == "cupboard":
+        return f.cupboard(centre, yaw)
+    if kind == "boxes":
+        return f.boxes(centre, yaw, rng, n=int(rng.integers(1, 5)))
+    if kind == "bin":
+        return f.bin_(centre)
+    if kind == "plant":
+        return f.plant(centre, rng, height=float(rng.uniform(0.6, 1.8)))
+    if kind == "pillar":
+        return f.pillar(centre, round_=bool(rng.random() < 0.5))
+    if kind == "coat_stand":
+        return f.coat_stand(centre, yaw, coat=bool(rng.random() < 0.6))
+    if kind == "whiteboard":
+        return f.whiteboard(centre, yaw)
+    if kind == "bench":
+        return f.bench(centre, yaw)
+    return f.door_frame(centre, yaw)
+
+
+def _camera(rng: np.random.Generator, config: TrainingConfig, w: float, d: float) -> tuple[np.ndarray, float, tuple]:
+    from lsn.sim.camera import robot_camera_pose
+
+    x, y = float(rng.uniform(0.3, 0.8)), float(rng.uniform(0.35 * d, 0.65 * d))
+    yaw = float(rng.uniform(-0.35, 0.35))
+    h = float(rng.uniform(*config.camera_height))
+    tilt = math.radians(float(rng.uniform(*config.camera_tilt_deg)))
+    return robot_camera_pose(x, y, yaw, height=h, tilt=tilt), yaw, (x, y)
+
+
+def _free(xy: np.ndarray, taken: list[tuple[np.ndarray, np.ndarray]], margin: float, lo: np.ndarray, hi: np.ndarray) -> bool:
+    a_lo, a_hi = lo - margin, hi + margin
+    return all(np.any(a_hi < t_lo) or np.any(a_lo > t_hi) for t_lo, t_hi in taken)
+
+
+def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFrame]:
+    """The training frames: ``n_negative_frames`` people-free, then ``n_positive_frames`` people-only."""
+    from lsn.sim import furniture as f
+    from lsn.sim.camera import DepthCamera
+    from lsn.sim.people import make_person, sample_body
+    from lsn.sim.scene import Scene
+
+    rng = np.random.default_rng(config.seed)
+    camera = DepthCamera()
+    for k in range(config.n_negative_frames + config.n_positive_frames):
+        negative = k < config.n_negative_frames
+        w, d = float(rng.uniform(4.5, 8.0)), float(rng.uniform(4.0, 8.0))
+        scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([w, d, 2.6]))
+        for obj in _wall_objects(w, d):
+            scene.add(obj)
+        pose, yaw, cam_xy = _camera(rng, config, w, d)
+        taken: list[tuple[np.ndarray, np.ndarray]] = [(np.array(cam_xy) - 0.5, np.array(cam_xy) + 0.5)]
+        if negative:
+            n = int(rng.integers(config.n_furniture[0], config.n_furniture[1] + 1))
+            for _ in range(n):
+                for _try in range(15):
+                    # mostly in front of the camera, so that the furniture is seen
+                    r = rng.uniform(0.8, 5.0)
+                    b = yaw + rng.uniform(-0.55, 0.55)
+                    c = (cam_xy[0] + r * math.cos(b), cam_xy[1] + r * math.sin(b))
+                    if not (0.3 < c[0] < w - 0.3 and 0.3 < c[1] < d - 0.3):
+                        continue
+                    item_yaw = float(rng.choice([0.0, math.pi / 2, math.pi, -math.pi / 2]) + rng.normal(0, 0.2))
+                    objs = _furniture(rng, c, item_yaw)
+                    lo, hi = f.footprint(objs)
+                    if _free(np.array(c), taken, 0.1, lo, hi):
+                        for o in objs:
+                            scene.add(o)
+                        taken.append((lo, hi))
+                        break
+        else:
+            n = int(rng.integers(1, config.max_people + 1))
+            for pid in range(n):
+                for _try in range(30):
+                    r = rng.uniform(*config.person_distance)
+                    b = yaw + rng.uniform(-0.45, 0.45)
+                    c = np.array([cam_xy[0] + r * math.cos(b), cam_xy[1] + r * math.sin(b)])
+                    if not (0.5 < c[0] < w - 0.5 and 0.5 < c[1] < d - 0.5):
+                        continue
+                    if not _free(c, taken, 0.15, c - 0.35, c + 0.35):
+                        continue
+                    pose_name = str(rng.choice(config.poses))
+                    facing = float(rng.uniform(-math.pi, math.pi))
+                    objs: list = []
+                    kwargs: dict = {}
+                    if pose_name == "sitting":
+                        style = str(rng.choice(["four_legs", "office", "stool"]))
+                        chair_centre = c
+                        objs += f.chair(chair_centre, facing, style=style)
+                        seat = f.chair_seat(chair_centre, facing, style=style)
+                        c, facing, kwargs = seat.position, seat.yaw, {"seat_height": seat.height}
+                    body = sample_body(rng)
+                    person_objs, truth = make_person(
+                        pid, body, pose_name, c, facing, phase=float(rng.random()), rng=rng, **kwargs
+                    )
+                    objs += person_objs
+                    for o in objs:
+                        scene.add(o)
+                    scene.people.append(truth)
+                    taken.append((truth.box_min[:2], truth.box_max[:2]))
+                    break
+        frame = camera.render(scene, pose, rng, visibility=False)
+        yield SimFrame(frame.points, frame.person_id.astype(np.int64), frame.pose, "negative" if negative else "positive",
+                       list(frame.people))
+
+
+def training_set(
+    detector, config: TrainingConfig = TrainingConfig(), *, progress: bool = False
+) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
+    """Cluster features and labels of the simulated frames for ``detector`` (a SurfaceNormalDetector).
+
+    Returns
+    -------
+    x : ndarray of shape (n_samples, n_features)
+    y : ndarray of shape (n_samples,) in {0, 1}
+    counts : dict
+        Frames and samples of each kind.
+    """
+    xs, ys = [], []
+    counts = {"negative_frames": 0, "positive_frames": 0, "positives": 0, "negatives_from_empty_rooms": 0,
+              "negatives_from_people_frames": 0, "ambiguous_skipped": 0}
+    frames = simulate_frames(config)
+    if progress:
+        from tqdm import tqdm
+
+        frames = tqdm(frames, total=config.n_negative_frames + config.n_positive_frames, desc="simulating")
+    for fr in frames:
+        seg = detector.segment(fr.cloud, fr.pose)
+        y = detector.cluster_labels(seg, fr.person_id)
+        counts[f"{fr.kind}_frames"] += 1
+        counts["ambiguous_skipped"] += int((y < 0).sum())
+        if fr.kind == "negative":
+            y = np.where(y >= 0, 0, -1)  # nobody there: every clear cluster is a negative
+            counts["negatives_from_empty_rooms"] += int((y == 0).sum())
+        else:
+            counts["positives"] += int((y == 1).sum())
+            counts["negatives_from_people_frames"] += int((y == 0).sum())
+        use = y >= 0
+        xs.append(seg.features[use])
+        ys.append(y[use])
+    return np.concatenate(xs), np.concatenate(ys), counts

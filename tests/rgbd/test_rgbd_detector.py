@@ -1,0 +1,72 @@
+"""The detector on analytic scenes: right count, positions in the caller's frame, every pose input."""
+
+import numpy as np
+import pytest
+
+from lsn.floor import invert_pose, plane_of_pose, transform_points
+from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.synthetic import AnalyticScene, Box, Camera, Cylinder, render
+
+
+def _three_people_scene():
+    people = [Cylinder(2.2, -0.9, 0.2, 1.75, person_id=0), Cylinder(3.0, 0.2, 0.2, 1.65, person_id=1),
+              Cylinder(2.0, 1.0, 0.2, 1.8, person_id=2)]
+    furniture = [Box((3.5, -2.0, 0.0), (4.3, -1.2, 0.75)), Box((6.0, -4.0, 0.0), (6.2, 4.0, 2.6))]
+    return AnalyticScene(furniture, people)
+
+
+def test_three_cylinders_found_at_their_positions_in_the_camera_frame(analytic_detector):
+    scene = _three_people_scene()
+    cam = Camera(height=1.2, pitch_deg=8.0, yaw_deg=5.0, scale=0.5, noise=0.002)
+    cloud, _, pose = render(scene, cam, np.random.default_rng(5))
+    people = analytic_detector.detect(cloud, pose=pose)
+    assert len(people) == 3
+    truth = np.array([[c.x, c.y] for c in scene.cylinders])
+    found = np.array([p.floor_position[:2] for p in people])
+    d = np.linalg.norm(truth[:, None] - found[None], axis=2)
+    assert np.all(d.min(axis=1) < 0.3)  # the visible surface's centroid lies ~ r/2 in front of the axis
+    back = invert_pose(pose)
+    for p in people:
+        np.testing.assert_allclose(p.position, transform_points(p.floor_position[None], back)[0], atol=1e-9)
+        assert p.box_min[2] < p.position[2] < p.box_max[2]  # camera frame: z is the depth
+        assert 1.4 < p.height < 2.0 and p.n_clusters >= 3 and 0.5 <= p.score <= 1.0
+    # the floor plane (either sign) and automatic floor give the same people
+    for kwargs in ({"floor_plane": plane_of_pose(pose)}, {"floor_plane": -plane_of_pose(pose)}, {"auto_floor": True}):
+        again = analytic_detector.detect(cloud, **kwargs)
+        assert len(again) == 3
+        np.testing.assert_allclose(sorted(p.position[0] for p in again), sorted(p.position[0] for p in people), atol=0.03)
+    assert set(analytic_detector.timings_) >= {"roi", "voxel", "normals", "clusters", "features", "forest", "assembly"}
+
+
+def test_return_clusters_gives_points_of_each_person(analytic_detector):
+    cloud, _, pose = render(_three_people_scene(), Camera(scale=0.5))
+    people = analytic_detector.detect(cloud, pose=pose, return_clusters=True)
+    for p in people:
+        assert len(p.clusters) == p.n_clusters
+        assert np.all(p.points >= p.box_min - 1e-9) and np.all(p.points <= p.box_max + 1e-9)
+
+
+def test_bad_input_gives_clear_errors_or_nothing(analytic_detector):
+    det = analytic_detector
+    pose = Camera().pose()
+    assert det.detect(np.zeros((0, 3)), pose=pose) == []
+    assert det.detect(np.full((48, 64, 3), np.nan), pose=pose) == []
+    # only a floor: no clusters stand up, nobody
+    floor_only, _, p2 = render(AnalyticScene(), Camera(scale=0.25))
+    assert det.detect(floor_only, pose=p2) == []
+    # everything 10 m away: empty after the ROI
+    far = np.tile([0.0, 0.0, 10.0], (100, 1))
+    assert det.detect(far, pose=pose) == []
+    with pytest.raises(ValueError, match="shape"):
+        det.detect(np.zeros((10, 2)), pose=pose)
+    with pytest.raises(ValueError, match="dtype"):
+        det.detect(np.zeros((10, 3), dtype=np.int32), pose=pose)
+    with pytest.raises(ValueError, match="millimetres"):
+        cloud, _, p3 = render(_three_people_scene(), Camera(scale=0.25))
+        det.detect(cloud * 1000.0, pose=p3)
+    with pytest.raises(ValueError, match="exactly one"):
+        det.detect(cloud)
+    with pytest.raises(ValueError, match="no floor"):
+        det.detect(np.full((48, 64, 3), np.nan), auto_floor=True)
+    with pytest.raises(ValueError, match="fit"):
+        SurfaceNormalDetector().detect(cloud, pose=p3)

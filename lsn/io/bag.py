@@ -23,6 +23,7 @@ import os
 import shutil
 import tempfile
 import zipfile
+import zlib
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -108,8 +109,11 @@ def open_bag_file(path: PathLike) -> Path:
         return p
     if p.suffix.lower() in _ROS2_SUFFIXES:
         return p
-    with p.open("rb") as fh:
-        head = fh.read(len(_ROS1_MAGIC))
+    try:
+        with p.open("rb") as fh:
+            head = fh.read(len(_ROS1_MAGIC))
+    except OSError as err:
+        raise DataFileError(f"{p}: cannot read ({err})") from err
     if head != _ROS1_MAGIC:
         raise DataFileError(
             f"{p}: not a ROS bag (a ROS 1 bag starts with '#ROSBAG V2.0', this file with {head[:13]!r})"
@@ -135,9 +139,9 @@ def _unzip_bag(zpath: Path) -> Path:
                     if Path(m.filename).is_absolute() or ".." in parts:
                         raise DataFileError(f"{zpath}: refusing zip member with unsafe path {m.filename!r}")
                 zf.extractall(tmp)
-        except zipfile.BadZipFile as err:
+        except (zipfile.BadZipFile, zlib.error) as err:
             shutil.rmtree(tmp, ignore_errors=True)
-            raise DataFileError(f"{zpath}: not a readable zip file ({err})") from err
+            raise DataFileError(f"{zpath}: not a readable zip file, truncated or corrupt? ({err})") from err
         except (OSError, EOFError, zipfile.LargeZipFile) as err:
             shutil.rmtree(tmp, ignore_errors=True)
             if isinstance(err, LsnError):

@@ -334,6 +334,14 @@ def test_zipped_written_bag_round_trip(tmp_path):
     with zipfile.ZipFile(zpath, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         zf.write(src, "w.bag")
     _assert_same_scans(bag.read_scans(zpath, "/scan"), want)
+    # the same zip with its compressed bytes damaged: one clear error, nothing left in the cache
+    data = bytearray(zpath.read_bytes())
+    data[len(data) // 2 : len(data) // 2 + 64] = bytes(64)
+    broken = tmp_path / "broken.bag.zip"
+    broken.write_bytes(bytes(data))
+    with pytest.raises(DataFileError, match=r"broken\.bag\.zip: not a readable zip file, truncated or corrupt"):
+        bag.read_scans(broken, "/scan")
+    assert not [p for p in (cache_dir() / "bags").iterdir() if p.name.startswith(("broken", ".broken"))]
 
 
 def test_bad_arguments(tmp_path):

@@ -1,0 +1,144 @@
+"""The voxel CNN on the real flattened images (section 2.3 of the paper).
+
+Two image sets of ``voxel/dybedal``: the paper's indoor first set (``indoor_first_set.txt``,
+3,061 images; the paper reached 95.75 % validation accuracy) and the whole indoor +
+outdoor set (11,520 images). Each is split 60 / 30 / 10 (train / validation / test,
+stratified, seeded). Two networks: the paper's preset (224x224x3 stretched input) and
+the native-size one (48x48x1). For each: accuracy and confusion matrix on validation and
+test, per-epoch validation accuracy, training time (CPU).
+
+Writes results/voxel_real_images/ (or --out): results.json, summary.csv, config.json,
+val_accuracy.png.
+
+    python experiments/voxel_real_images.py            # the full study (about an hour of CPU)
+    python experiments/voxel_real_images.py --quick    # a few hundred images, 1 epoch (the test)
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import platform
+import sys
+import time
+from pathlib import Path
+
+from lsn import __version__
+from lsn.config import to_dict
+from lsn.data import data_path
+from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
+from lsn.voxel.training import evaluate, read_labelled_images, read_name_list, split_indices
+
+logger = logging.getLogger("voxel_real_images")
+
+# Epochs chosen from the CPU cost measured on this machine (2 shared cores): the paper
+# network costs about 25 ms per training image, the native one under 1 ms.
+FULL_EPOCHS = {("indoor", "paper"): 6, ("indoor", "native"): 20, ("all", "paper"): 2, ("all", "native"): 15}
+
+
+def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str]) -> dict:
+    root = data_path("voxel", "dybedal")
+    results: dict = {"lsn_version": __version__, "seed": seed, "quick": quick, "runs": []}
+    config: dict = {"split": [0.6, 0.3, 0.1], "seed": seed, "quick": quick, "presets": {}}
+    for set_name in sets:
+        names = read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None
+        data = read_labelled_images(root, names)
+        if quick:  # a stratified few hundred images
+            keep = split_indices(data.labels, [0.1, 0.9] if set_name == "indoor" else [0.03, 0.97], seed)[0]
+            data = data.subset(keep)
+        train_i, val_i, test_i = split_indices(data.labels, [0.6, 0.3, 0.1], seed)
+        tr, va, te = data.subset(train_i), data.subset(val_i), data.subset(test_i)
+        logger.info("%s: %d images (%d train, %d val, %d test)", set_name, len(data), len(tr), len(va), len(te))
+        for preset in presets:
+            epochs = 1 if quick else FULL_EPOCHS[(set_name, preset)]
+            model = VoxelImageClassifier.from_preset(preset, epochs=epochs, seed=seed)
+            model.fit(tr.images, tr.labels, validation=(va.images, va.labels))
+            val, test = evaluate(model, va), evaluate(model, te)
+            t0 = time.perf_counter()
+            model.predict(va.images)
+            infer_ms = (time.perf_counter() - t0) / len(va) * 1000
+            run_rec = {
+                "set": set_name,
+                "preset": preset,
+                "n_images": len(data),
+                "n_train": len(tr),
+                "n_val": len(va),
+                "n_test": len(te),
+                "epochs": epochs,
+                "train_seconds": model.train_seconds_,
+                "infer_ms_per_image": infer_ms,
+                "validation": val,
+                "test": test,
+                "history": model.history_,
+            }
+            results["runs"].append(run_rec)
+            config["presets"][preset] = {"cnn": to_dict(model.cnn_), "train": to_dict(model.train_)}
+            logger.info("%s/%s: val %.4f test %.4f (%.0f s)", set_name, preset, val["accuracy"], test["accuracy"],
+                        model.train_seconds_)
+            write(out, results, config)  # after every run, so a long study leaves partial results
+    config["machine"] = {"python": sys.version.split()[0], "platform": platform.platform()}
+    write(out, results, config)
+    return results
+
+
+def write(out: Path, results: dict, config: dict) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    (out / "config.json").write_text(json.dumps(config, indent=1) + "\n", encoding="utf-8")
+    with open(out / "summary.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["set", "preset", "n_train", "n_val", "n_test", "epochs", "train_seconds", "infer_ms_per_image",
+                    "val_accuracy", "test_accuracy", "val_confusion[[NN,NH],[HN,HH]]", "test_confusion"])
+        for r in results["runs"]:
+            w.writerow([r["set"], r["preset"], r["n_train"], r["n_val"], r["n_test"], r["epochs"],
+                        round(r["train_seconds"], 1), round(r["infer_ms_per_image"], 3),
+                        round(r["validation"]["accuracy"], 4), round(r["test"]["accuracy"], 4),
+                        r["validation"]["confusion_matrix"], r["test"]["confusion_matrix"]])
+    plot(out, results)
+
+
+def plot(out: Path, results: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for r in results["runs"]:
+        ep = [h["epoch"] for h in r["history"]]
+        ax.plot(ep, [100 * h["val_accuracy"] for h in r["history"]], marker="o", label=f"{r['set']} / {r['preset']}")
+    ax.axhline(95.75, color="grey", ls="--", lw=1, label="paper, indoor (95.75 %)")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("validation accuracy (%)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "val_accuracy.png", dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "results" / "voxel_real_images")
+    ap.add_argument("--quick", action="store_true", help="a few hundred images, one epoch")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sets", default="indoor,all", help="comma list of: indoor, all")
+    ap.add_argument("--presets", default="native,paper", help=f"comma list of: {', '.join(PRESETS)}")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    sets = args.sets.split(",")
+    presets = args.presets.split(",")
+    bad = [s for s in sets if s not in ("indoor", "all")] + [p for p in presets if p not in PRESETS]
+    if bad:
+        ap.error(f"unknown set/preset: {bad}")
+    res = run(args.out, args.quick, args.seed, sets, presets)
+    for r in res["runs"]:
+        print(f"{r['set']:7s} {r['preset']:7s} val {r['validation']['accuracy']:.4f} test {r['test']['accuracy']:.4f} "
+              f"train {r['train_seconds']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,82 @@
+"""Speed of the voxel detector end to end: merge, cluster, flatten, classify (frames/s, ms per stage, memory).
+
+Frames come from :func:`lsn.voxel.sequence.simulate_sequence` (six ceiling Kinect v2,
+512 x 424 each, so about 0.9 M returns a frame), rendered once before timing.
+"""
+
+from __future__ import annotations
+
+import resource
+import sys
+import time
+import tracemalloc
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field
+from lsn.voxel.detector import VoxelCnnDetector
+from lsn.voxel.sequence import simulate_sequence
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What ``lsn bench voxel`` measures."""
+
+    frames: int = field(3, description="distinct simulated frames (rendered once, before timing)")
+    repeats: int = field(10, description="passes over the frames while timing")
+    sensors: int = field(6, description="ceiling Kinect v2 sensors")
+    max_people: int = field(4, description="people per frame, 0..this")
+    seed: int = field(0, description="seed of the simulated frames")
+    threads: int = field(0, description="torch CPU threads for classification (0: torch's default)")
+
+
+def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> dict[str, object]:
+    """Time the detector on simulated frames.
+
+    Returns
+    -------
+    dict
+        ``frames_per_second``, ``ms_per_stage`` (merge, cluster, flatten, classify, total: means
+        over frames), ``ms_total_p95``, ``points_per_frame``, ``candidates_per_frame``,
+        ``peak_traced_mb`` (Python allocations of one frame, tracemalloc), ``max_rss_mb``.
+    """
+    config = config or BenchConfig()
+    if config.threads:
+        import torch
+
+        torch.set_num_threads(config.threads)
+    seq = simulate_sequence(config.frames, config.max_people, config.seed, n_sensors=config.sensors)
+    frames = [seq.frame(k) for k in range(seq.n_frames)]
+    poses = list(seq.poses)
+    n_points = float(np.mean([sum(int(np.isfinite(c[..., 0]).sum()) for c in f) for f in frames]))
+    detector.analyse(frames[0], poses)  # warm-up: imports, allocations, torch kernels
+    stages: dict[str, list[float]] = {"merge": [], "cluster": [], "flatten": [], "classify": []}
+    totals, n_cand = [], []
+    for _ in range(config.repeats):
+        for f in frames:
+            t0 = time.perf_counter()
+            res = detector.analyse(f, poses)
+            totals.append(time.perf_counter() - t0)
+            for k in stages:
+                stages[k].append(res.seconds[k])
+            n_cand.append(len(res.candidates))
+    tracemalloc.start()
+    detector.analyse(frames[0], poses)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss_mb = rss / (1024 * 1024) if sys.platform == "darwin" else rss / 1024
+    ms = {k: 1000 * float(np.mean(v)) for k, v in stages.items()}
+    ms["total"] = 1000 * float(np.mean(totals))
+    return {
+        "frames_per_second": 1.0 / float(np.mean(totals)),
+        "ms_per_stage": ms,
+        "ms_total_p95": 1000 * float(np.percentile(totals, 95)),
+        "timed_frames": len(totals),
+        "sensors": config.sensors,
+        "points_per_frame": n_points,
+        "candidates_per_frame": float(np.mean(n_cand)),
+        "peak_traced_mb": peak / 1e6,
+        "max_rss_mb": rss_mb,
+    }

@@ -1,0 +1,178 @@
+"""Clusters of occupied voxels and the paper's candidate gates.
+
+Clusters are the connected components of the occupied voxels of the merged grid
+(26-neighbourhood by default: two voxels touching at a corner belong together,
+i.e. a Euclidean clustering with a distance of about one voxel diagonal). A
+cluster is a human candidate when its box is 0.5-2.0 m high, 0.2-2.0 m wide and
+its bottom is at most 0.2 m above the floor (section 2.1 of the paper).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.voxel.merge import VoxelCloud
+
+
+@dataclass(frozen=True)
+class ClusterConfig:
+    """Segmentation of the merged grid and the candidate gates (metres)."""
+
+    connectivity: int = field(3, description="voxel neighbourhood: 1 = 6 faces, 2 = 18 edges, 3 = 26 corners")
+    min_intensity: float = field(0.0, description="voxels of at most this intensity count as empty")
+    min_voxels: int = field(10, description="clusters of fewer voxels are dropped before gating (noise)")
+    min_height: float = field(0.5, description="candidate box height at least this (m)")
+    max_height: float = field(2.0, description="candidate box height at most this (m)")
+    min_width: float = field(0.2, description="the larger of the box's x and y extents at least this (m)")
+    max_width: float = field(2.0, description="both the box's x and y extents at most this (m)")
+    max_floor_gap: float = field(0.2, description="bottom of the box at most this above the floor z = 0 (m)")
+
+    def __post_init__(self) -> None:
+        if self.connectivity not in (1, 2, 3):
+            raise InputError(f"connectivity must be 1, 2 or 3, got {self.connectivity}")
+        if not (0 <= self.min_height <= self.max_height and 0 <= self.min_width <= self.max_width):
+            raise InputError("need 0 <= min_height <= max_height and 0 <= min_width <= max_width")
+
+
+@dataclass(frozen=True)
+class Cluster:
+    """One connected set of occupied voxels.
+
+    Attributes
+    ----------
+    label : int
+        Its component number (0-based, in the order of its first voxel).
+    indices : ndarray of shape (n_voxels, 3), int64
+        Grid indices (ix, iy, iz) of its voxels.
+    intensity : ndarray of shape (n_voxels,)
+        Their intensities.
+    origin : ndarray of shape (3,)
+        Floor-frame corner of grid voxel (0, 0, 0).
+    voxel_size : float
+    """
+
+    label: int
+    indices: np.ndarray
+    intensity: np.ndarray
+    origin: np.ndarray
+    voxel_size: float
+
+    @property
+    def n_voxels(self) -> int:
+        return int(len(self.indices))
+
+    @property
+    def index_min(self) -> np.ndarray:
+        """Smallest grid index along x, y, z (3,)."""
+        return self.indices.min(axis=0)
+
+    @property
+    def index_max(self) -> np.ndarray:
+        """Largest grid index along x, y, z (3,)."""
+        return self.indices.max(axis=0)
+
+    @property
+    def box_min(self) -> np.ndarray:
+        """Floor-frame lower corner of its box (voxel faces), shape (3,)."""
+        return self.origin + self.index_min * self.voxel_size
+
+    @property
+    def box_max(self) -> np.ndarray:
+        """Floor-frame upper corner of its box (voxel faces), shape (3,)."""
+        return self.origin + (self.index_max + 1) * self.voxel_size
+
+    @property
+    def center(self) -> np.ndarray:
+        """Centre of the box (the paper's reported position), shape (3,)."""
+        return 0.5 * (self.box_min + self.box_max)
+
+    @property
+    def size(self) -> np.ndarray:
+        """Extent (x, y, z) of the box, shape (3,)."""
+        return (self.index_max - self.index_min + 1) * self.voxel_size
+
+    def box(self) -> np.ndarray:
+        """Its intensities in a dense (nx, ny, nz) array spanning its box (0 elsewhere)."""
+        lo = self.index_min
+        out = np.zeros(tuple(self.index_max - lo + 1), dtype=np.float64)
+        rel = self.indices - lo
+        out[rel[:, 0], rel[:, 1], rel[:, 2]] = self.intensity
+        return out
+
+
+def _offsets(connectivity: int) -> np.ndarray:
+    """The half of the neighbour offsets (dx, dy, dz) that are lexicographically positive."""
+    out = []
+    for dx in (0, 1):
+        for dy in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                if (dx, dy, dz) > (0, 0, 0) and abs(dx) + abs(dy) + abs(dz) <= connectivity:
+                    out.append((dx, dy, dz))
+    return np.array(out, dtype=np.int64)
+
+
+def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None) -> list[Cluster]:
+    """Connected components of the occupied voxels of ``cloud`` (sparse: cost grows with occupied voxels).
+
+    Returns
+    -------
+    list of Cluster
+        Every component of at least ``min_voxels`` voxels, before gating, by first voxel.
+    """
+    config = config or ClusterConfig()
+    nx, ny, nz = cloud.intensity.shape
+    flat = cloud.intensity.ravel()
+    keys = np.flatnonzero(flat > config.min_intensity)  # sorted
+    if len(keys) == 0:
+        return []
+    ix, rem = np.divmod(keys, ny * nz)
+    iy, iz = np.divmod(rem, nz)
+    rows, cols = [], []
+    for dx, dy, dz in _offsets(config.connectivity):
+        ok = (ix + dx < nx) & (iy + dy >= 0) & (iy + dy < ny) & (iz + dz >= 0) & (iz + dz < nz)
+        nb = keys + (dx * ny + dy) * nz + dz
+        pos = np.minimum(np.searchsorted(keys, nb), len(keys) - 1)
+        hit = ok & (keys[pos] == nb)
+        rows.append(np.flatnonzero(hit))
+        cols.append(pos[hit])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = sparse.csr_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(len(keys), len(keys)))
+    _, comp = connected_components(graph, directed=False)
+    counts = np.bincount(comp)
+    big = np.flatnonzero(counts >= config.min_voxels)
+    if len(big) == 0:
+        return []
+    sel = np.flatnonzero(np.isin(comp, big))
+    order = sel[np.argsort(comp[sel], kind="stable")]
+    bounds = np.cumsum(counts[big])[:-1]
+    idx_all = np.column_stack([ix[order], iy[order], iz[order]])
+    val_all = flat[keys[order]]
+    return [
+        Cluster(int(lab), idx, val, cloud.origin, cloud.voxel_size)
+        for lab, idx, val in zip(big, np.split(idx_all, bounds), np.split(val_all, bounds))
+    ]
+
+
+def is_candidate(cluster: Cluster, config: ClusterConfig | None = None) -> bool:
+    """Whether ``cluster`` passes the height, width and floor-gap gates."""
+    config = config or ClusterConfig()
+    sx, sy, sz = cluster.size
+    eps = 1e-9
+    return bool(
+        config.min_height - eps <= sz <= config.max_height + eps
+        and max(sx, sy) >= config.min_width - eps
+        and max(sx, sy) <= config.max_width + eps
+        and cluster.box_min[2] <= config.max_floor_gap + eps
+    )
+
+
+def candidate_clusters(cloud: VoxelCloud, config: ClusterConfig | None = None) -> list[Cluster]:
+    """The clusters that pass the gates (see :func:`cluster_voxels`, :func:`is_candidate`)."""
+    config = config or ClusterConfig()
+    return [c for c in cluster_voxels(cloud, config) if is_candidate(c, config)]

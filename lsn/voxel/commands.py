@@ -1,0 +1,188 @@
+"""CLI commands of the voxel CNN detector.
+
+* ``lsn train voxel-images DIR --out MODEL``: train the classifier on Human/ NotHuman/ images;
+* ``lsn eval voxel-images --model MODEL DIR [--json]``: accuracy and confusion matrix;
+* ``lsn detect voxel (SEQUENCE.npz | --simulate N)``: people in a multi-sensor sequence;
+* ``lsn bench voxel [--json]``: speed of merge, cluster, flatten, classify.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from lsn.cli import Command
+from lsn.config import to_dict
+from lsn.errors import DataFileError, InputError
+
+
+def _names(list_file: Path | None) -> list[str] | None:
+    from lsn.voxel.training import read_name_list
+
+    return read_name_list(list_file) if list_file is not None else None
+
+
+def _add_train(p: argparse.ArgumentParser) -> None:
+    from lsn.voxel.cnn import PRESETS
+
+    p.add_argument("folder", type=Path, help="folder with Human/ and NotHuman/ grey images")
+    p.add_argument("--out", type=Path, required=True, help="model path (MODEL.npz and MODEL.json are written)")
+    p.add_argument("--preset", choices=sorted(PRESETS), default="native", help="network preset (default native)")
+    p.add_argument("--epochs", type=int, default=None, help="epochs (default: the preset's)")
+    p.add_argument("--seed", type=int, default=0, help="seed of initialisation, shuffling, augmentation and split")
+    p.add_argument("--list", type=Path, default=None, help="train only on the images of this list file")
+    p.add_argument("--holdout", type=float, default=0.0,
+                   help="hold out this stratified fraction (seeded) for `eval --heldout` (default 0)")
+
+
+def _split_for(labels: np.ndarray, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    from lsn.voxel.training import split_indices
+
+    if not 0.0 <= holdout < 1.0:
+        raise InputError(f"--holdout must be in [0, 1), got {holdout}")
+    if holdout == 0.0:
+        return np.arange(len(labels)), np.zeros(0, dtype=np.int64)
+    train, held = split_indices(labels, [1.0 - holdout, holdout], seed)
+    return train, held
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    from lsn.voxel.cnn import VoxelImageClassifier
+    from lsn.voxel.detector import VoxelCnnDetector
+    from lsn.voxel.training import read_labelled_images
+
+    data = read_labelled_images(args.folder, _names(args.list))
+    train_i, _ = _split_for(data.labels, args.holdout, args.seed)
+    overrides = {"seed": args.seed} | ({"epochs": args.epochs} if args.epochs is not None else {})
+    clf = VoxelImageClassifier.from_preset(args.preset, **overrides)
+    det = VoxelCnnDetector(classifier=clf)
+    tr = data.subset(train_i)
+    det.fit(tr.images, tr.labels)
+    path = det.classifier_.save(
+        args.out,
+        extra={
+            "detector_config": to_dict(det.config_),
+            "training_data": {
+                "folder": args.folder.name, "list": args.list.name if args.list else None,
+                "n_images": len(data), "holdout": args.holdout, "split_seed": args.seed, "n_train": len(tr),
+            },
+        },
+    )
+    print(f"trained {args.preset} on {len(tr)} images in {det.classifier_.train_seconds_:.1f} s "
+          f"(final train accuracy {det.classifier_.history_[-1]['train_accuracy']:.4f}); wrote {path}")
+    return 0
+
+
+def _add_eval(p: argparse.ArgumentParser) -> None:
+    p.add_argument("folder", type=Path, help="folder with Human/ and NotHuman/ grey images")
+    p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped lsn/models/voxel_default)")
+    p.add_argument("--list", type=Path, default=None, help="evaluate only the images of this list file")
+    p.add_argument("--heldout", action="store_true",
+                   help="evaluate only the images the model held out in training (train --holdout)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _run_eval(args: argparse.Namespace) -> int:
+    from lsn.voxel.cnn import VoxelImageClassifier
+    from lsn.voxel.detector import DEFAULT_MODEL
+    from lsn.voxel.training import evaluate, read_labelled_images
+
+    clf = VoxelImageClassifier.load(args.model or DEFAULT_MODEL)
+    data = read_labelled_images(args.folder, _names(args.list))
+    if args.heldout:
+        td = clf.metadata_.get("extra", {}).get("training_data")
+        if not td or not td.get("holdout"):
+            raise InputError("--heldout: this model records no held-out split (trained without --holdout)")
+        if td["n_images"] != len(data):
+            raise DataFileError(
+                f"{args.folder}: {len(data)} images but the model was trained from a set of {td['n_images']}; "
+                "--heldout needs the same folder (and --list)"
+            )
+        _, held = _split_for(data.labels, float(td["holdout"]), int(td["split_seed"]))
+        data = data.subset(held)
+    res = evaluate(clf, data)
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        cm = res["confusion_matrix"]
+        print(f"accuracy {res['accuracy']:.4f} on {res['n_images']} images")
+        print(f"confusion (rows true, columns predicted; NotHuman, Human): {cm}")
+    return 0
+
+
+def _add_detect(p: argparse.ArgumentParser) -> None:
+    p.add_argument("sequence", type=Path, nargs="?", default=None, help="a .npz multi-sensor sequence")
+    p.add_argument("--simulate", type=int, default=0, metavar="N",
+                   help="instead, simulate N frames of six ceiling Kinect v2 over a 10 x 10 m cell")
+    p.add_argument("--max-people", type=int, default=4, help="people per simulated frame, 0..this")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulation")
+    p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
+    p.add_argument("--pipeline", type=Path, default=None, help="a pipelines/voxel_*.toml detector config")
+    p.add_argument("--json", action="store_true", help="one JSON object per frame")
+
+
+def _run_detect(args: argparse.Namespace) -> int:
+    from lsn.config import load_toml
+    from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
+    from lsn.voxel.sequence import load_sequence, simulate_sequence
+
+    if (args.sequence is None) == (args.simulate <= 0):
+        raise InputError("give either a SEQUENCE.npz or --simulate N (N > 0)")
+    det = VoxelCnnDetector.load(args.model or DEFAULT_MODEL)
+    if args.pipeline is not None:
+        det.config = load_toml(VoxelDetectorConfig, args.pipeline)
+    seq = load_sequence(args.sequence) if args.sequence else simulate_sequence(args.simulate, args.max_people, args.seed)
+    for k in range(seq.n_frames):
+        found = det.detect(seq.frame(k), list(seq.poses))
+        if args.json:
+            rec: dict[str, object] = {"frame": k, "detections": [d.as_dict() for d in found]}
+            if seq.truth is not None:
+                rows = seq.truth[k][np.isfinite(seq.truth[k][:, 0])]
+                rec["truth"] = [{"x": r[0], "y": r[1], "height": r[2]} for r in rows]
+            print(json.dumps(rec))
+        else:
+            pos = "; ".join(f"({d.position[0]:.2f}, {d.position[1]:.2f}, {d.position[2]:.2f})" for d in found)
+            print(f"frame {k}: {len(found)} people {pos}")
+    return 0
+
+
+def _add_bench(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
+    p.add_argument("--frames", type=int, default=3, help="distinct simulated frames")
+    p.add_argument("--repeats", type=int, default=10, help="passes over the frames")
+    p.add_argument("--sensors", type=int, default=6, help="ceiling Kinect v2 sensors")
+    p.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
+    p.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    from lsn.voxel.bench import BenchConfig, run_bench
+    from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector
+
+    det = VoxelCnnDetector.load(args.model or DEFAULT_MODEL)
+    res = run_bench(det, BenchConfig(frames=args.frames, repeats=args.repeats, sensors=args.sensors,
+                                     threads=args.threads))
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        ms = res["ms_per_stage"]
+        print(f"{res['frames_per_second']:.1f} merged frames/s of {res['sensors']} sensors "
+              f"({res['points_per_frame']:.0f} points a frame, {res['candidates_per_frame']:.1f} candidates)")
+        print("ms per stage: " + ", ".join(f"{k} {v:.1f}" for k, v in ms.items()))
+        print(f"peak traced memory {res['peak_traced_mb']:.1f} MB, max RSS {res['max_rss_mb']:.0f} MB")
+    sys.stdout.flush()
+    return 0
+
+
+COMMANDS = [
+    Command("train", "voxel-images", "train the voxel CNN on flattened Human/NotHuman images", _add_train, _run_train),
+    Command("eval", "voxel-images", "accuracy of a voxel CNN model on flattened Human/NotHuman images",
+            _add_eval, _run_eval),
+    Command("detect", "voxel", "people in a multi-sensor depth sequence (voxel CNN detector)", _add_detect, _run_detect),
+    Command("bench", "voxel", "speed of the voxel CNN detector: merge, cluster, flatten, classify", _add_bench,
+            _run_bench),
+]

@@ -1,0 +1,219 @@
+"""The voxel-space CNN people detector (Dybedal et al.): merge -> cluster -> flatten -> classify.
+
+A person is reported when both flattened views of a candidate cluster are
+classified 'Human'; its position is the centre of the cluster's box, and the box
+is reported with it (section 2.4 of the paper).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lsn.config import field, from_dict, to_dict
+from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.voxel.clustering import Cluster, ClusterConfig, cluster_voxels, is_candidate
+from lsn.voxel.cnn import VoxelImageClassifier, model_paths
+from lsn.voxel.flatten import flatten_cluster
+from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds
+
+DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "voxel_default.npz"
+
+
+@dataclass(frozen=True)
+class VoxelDetectorConfig:
+    """The voxel CNN detector: merging, segmentation and the decision rule."""
+
+    merge: MergeConfig = field(default_factory=MergeConfig, description="voxel grid and volume of interest")
+    cluster: ClusterConfig = field(default_factory=ClusterConfig, description="segmentation and candidate gates")
+    threshold: float = field(0.5, description="a view is 'Human' when its Human probability is at least this")
+    require_both_views: bool = field(True, description="a person needs both views 'Human' (the paper); else either")
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.threshold <= 1.0:
+            raise ConfigError(f"threshold must be in [0, 1], got {self.threshold}")
+
+
+@dataclass(frozen=True)
+class VoxelDetection:
+    """One detected person (floor frame).
+
+    Attributes
+    ----------
+    position : ndarray of shape (3,)
+        Centre of the cluster's box.
+    box_min, box_max : ndarray of shape (3,)
+    score : float
+        The smaller of the two views' Human probabilities.
+    scores : tuple of float
+        Human probability of the xz and the yz view.
+    n_voxels : int
+    """
+
+    position: np.ndarray
+    box_min: np.ndarray
+    box_max: np.ndarray
+    score: float
+    scores: tuple[float, float]
+    n_voxels: int
+
+    @property
+    def height(self) -> float:
+        """Top of the box above the floor (m): the measured height of a standing person."""
+        return float(self.box_max[2])
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "position": [round(float(v), 4) for v in self.position],
+            "box_min": [round(float(v), 4) for v in self.box_min],
+            "box_max": [round(float(v), 4) for v in self.box_max],
+            "score": round(self.score, 4),
+            "scores": [round(s, 4) for s in self.scores],
+            "n_voxels": self.n_voxels,
+        }
+
+
+@dataclass
+class FrameAnalysis:
+    """Everything the detector computed on one frame (for evaluation and benchmarks).
+
+    Attributes
+    ----------
+    cloud : VoxelCloud
+    clusters : list of Cluster
+        Every cluster before gating.
+    candidates : list of int
+        Indices into ``clusters`` of those that passed the gates.
+    scores : ndarray of shape (n_candidates, 2)
+        Human probability of each candidate's xz and yz view.
+    detections : list of VoxelDetection
+    seconds : dict of str to float
+        Time of each stage: merge, cluster, flatten, classify.
+    """
+
+    cloud: VoxelCloud
+    clusters: list[Cluster]
+    candidates: list[int]
+    scores: np.ndarray
+    detections: list[VoxelDetection]
+    seconds: dict[str, float]
+
+
+class VoxelCnnDetector:
+    """People in merged multi-sensor depth data, by flattened clusters and a CNN.
+
+    Parameters
+    ----------
+    config : VoxelDetectorConfig, optional
+    classifier : VoxelImageClassifier, optional
+        An unfitted classifier for :meth:`fit` (default: the ``native`` preset) or a fitted one.
+
+    Attributes
+    ----------
+    classifier_ : VoxelImageClassifier
+        The fitted classifier (after ``fit`` or ``load``).
+    """
+
+    def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
+        self.config = config
+        self.classifier = classifier
+        if classifier is not None and getattr(classifier, "network_", None) is not None:
+            self.classifier_ = classifier
+
+    @property
+    def config_(self) -> VoxelDetectorConfig:
+        return self.config or VoxelDetectorConfig()
+
+    def fit(
+        self,
+        images: Sequence[np.ndarray],
+        labels: Sequence[int] | np.ndarray,
+        validation: tuple[Sequence[np.ndarray], Sequence[int] | np.ndarray] | None = None,
+    ) -> VoxelCnnDetector:
+        """Train the classifier on flattened images (1 = Human); returns self."""
+        clf = self.classifier or VoxelImageClassifier()
+        self.classifier_ = clf.fit(images, labels, validation=validation)
+        return self
+
+    def _check_fitted(self) -> VoxelImageClassifier:
+        clf = getattr(self, "classifier_", None)
+        if clf is None:
+            raise NotFittedError("VoxelCnnDetector is not fitted: call fit(), load() or load_default() first")
+        return clf
+
+    def analyse(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> FrameAnalysis:
+        """Run every stage on one frame of several sensors (see :meth:`detect`), keeping the intermediates."""
+        t0 = time.perf_counter()
+        cloud = merge_clouds(clouds, poses, self.config_.merge)
+        return self.analyse_cloud(cloud, merge_seconds=time.perf_counter() - t0)
+
+    def analyse_cloud(self, cloud: VoxelCloud, merge_seconds: float = 0.0) -> FrameAnalysis:
+        """Cluster, flatten and classify an already merged ``cloud``."""
+        clf = self._check_fitted()
+        cfg = self.config_
+        t0 = time.perf_counter()
+        clusters = cluster_voxels(cloud, cfg.cluster)
+        candidates = [i for i, c in enumerate(clusters) if is_candidate(c, cfg.cluster)]
+        t1 = time.perf_counter()
+        images: list[np.ndarray] = []
+        for i in candidates:
+            images.extend(flatten_cluster(clusters[i]))
+        t2 = time.perf_counter()
+        scores = clf.predict_proba(images)[:, 1].reshape(-1, 2) if images else np.zeros((0, 2))
+        t3 = time.perf_counter()
+        detections = []
+        for i, (s_xz, s_yz) in zip(candidates, scores):
+            ok = (min(s_xz, s_yz) if cfg.require_both_views else max(s_xz, s_yz)) >= cfg.threshold
+            if ok:
+                c = clusters[i]
+                detections.append(
+                    VoxelDetection(c.center, c.box_min, c.box_max, float(min(s_xz, s_yz)),
+                                   (float(s_xz), float(s_yz)), c.n_voxels)
+                )
+        seconds = {"merge": merge_seconds, "cluster": t1 - t0, "flatten": t2 - t1, "classify": t3 - t2}
+        return FrameAnalysis(cloud, clusters, candidates, scores, detections, seconds)
+
+    def detect(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[VoxelDetection]:
+        """People in one frame.
+
+        Parameters
+        ----------
+        clouds : sequence of arrays of shape (n_i, 3) or (h, w, 3)
+            Each sensor's points in its own frame; NaN where nothing returned.
+        poses : sequence of arrays of shape (4, 4)
+            Sensor->floor poses.
+
+        Returns
+        -------
+        list of VoxelDetection
+        """
+        return self.analyse(clouds, poses).detections
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: str | Path) -> Path:
+        """Write the classifier (``.npz`` + ``.json``) with this detector's config; returns the .npz path."""
+        clf = self._check_fitted()
+        return clf.save(path, extra={"detector_config": to_dict(self.config_)})
+
+    @classmethod
+    def load(cls, path: str | Path) -> VoxelCnnDetector:
+        """A detector from a model written by :meth:`save` or ``lsn train voxel-images``."""
+        clf = VoxelImageClassifier.load(path)
+        cfg_data = clf.metadata_.get("extra", {}).get("detector_config")
+        try:
+            config = from_dict(VoxelDetectorConfig, cfg_data) if cfg_data is not None else VoxelDetectorConfig()
+        except (ConfigError, InputError) as exc:
+            raise ModelFileError(f"{model_paths(path)[1]}: bad detector configuration: {exc}") from exc
+        return cls(config, clf)
+
+    @classmethod
+    def load_default(cls, config: VoxelDetectorConfig | None = None) -> VoxelCnnDetector:
+        """The detector with the model shipped in ``lsn/models/voxel_default`` (``config`` replaces its config)."""
+        det = cls.load(DEFAULT_MODEL)
+        if config is not None:
+            det.config = config
+        return det

@@ -1,0 +1,192 @@
+"""Merging several depth sensors into one voxel cloud with distance-compensated intensities.
+
+Each sensor delivers points in its own frame (camera: x right, y down, z forward)
+and a 4x4 sensor->floor pose. Every point is moved to the floor frame (z up, floor
+at z = 0), cropped to the volume of interest and binned into cubic voxels. A
+voxel's intensity is the number of points that fell in it, each point weighted by
+``(range / reference_range) ** 2`` where ``range`` is its distance to its own
+sensor: the density of points on a surface falls with the square of the range, so
+the weight makes a surface's intensity independent of how far its sensor is (the
+compressor of Dybedal et al. 2019 did this). Intensities of the same voxel seen by
+several sensors add up.
+
+The merged cloud is kept as a dense grid over the volume of interest: binning is
+one ``np.bincount`` over integer voxel keys, and clustering and flattening then
+work on slices of that grid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+
+
+@dataclass(frozen=True)
+class MergeConfig:
+    """Voxel grid and volume of interest of the merged cloud (floor frame, metres)."""
+
+    voxel_size: float = field(0.04, description="edge of a cubic voxel (m); the paper and the real images use 0.04")
+    volume_min: tuple[float, float, float] = field(
+        (0.0, 0.0, 0.08), description="lower corner (x, y, z) of the volume of interest; z above 0 cuts the floor away"
+    )
+    volume_max: tuple[float, float, float] = field(
+        (10.0, 10.0, 2.5), description="upper corner (x, y, z) of the volume of interest"
+    )
+    reference_range: float = field(
+        3.0, description="range (m) at which one point adds intensity 1; a point at range r adds (r / reference_range)**2"
+    )
+    min_range: float = field(0.3, description="points nearer their sensor than this (m) are dropped")
+    max_range: float = field(10.0, description="points farther from their sensor than this (m) are dropped")
+
+    def __post_init__(self) -> None:
+        if not (self.voxel_size > 0 and np.isfinite(self.voxel_size)):
+            raise InputError(f"voxel_size must be a positive number, got {self.voxel_size}")
+        lo, hi = np.asarray(self.volume_min, float), np.asarray(self.volume_max, float)
+        if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo)) or not np.all(np.isfinite(hi)):
+            raise InputError(f"volume_min/volume_max must be 3 finite numbers, got {self.volume_min}, {self.volume_max}")
+        if not np.all(hi > lo):
+            raise InputError(f"volume_max {self.volume_max} must exceed volume_min {self.volume_min} on every axis")
+        if not self.reference_range > 0:
+            raise InputError(f"reference_range must be positive, got {self.reference_range}")
+        if not 0 <= self.min_range < self.max_range:
+            raise InputError(f"need 0 <= min_range < max_range, got {self.min_range}, {self.max_range}")
+
+    @property
+    def grid_shape(self) -> tuple[int, int, int]:
+        """Number of voxels along x, y, z."""
+        ext = (np.asarray(self.volume_max) - np.asarray(self.volume_min)) / self.voxel_size
+        n = np.ceil(ext - 1e-9).astype(int)
+        return int(n[0]), int(n[1]), int(n[2])
+
+
+@dataclass(frozen=True)
+class VoxelCloud:
+    """A merged voxel cloud: dense intensities over the volume of interest.
+
+    Attributes
+    ----------
+    intensity : ndarray of shape (nx, ny, nz), float64
+        Summed, distance-compensated intensity of every voxel; 0 where empty.
+    origin : ndarray of shape (3,)
+        Floor-frame position of the lower corner of voxel (0, 0, 0).
+    voxel_size : float
+    """
+
+    intensity: np.ndarray
+    origin: np.ndarray
+    voxel_size: float
+
+    def occupied(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices (n, 3) int and intensities (n,) of the non-empty voxels."""
+        idx = np.argwhere(self.intensity > 0)
+        return idx, self.intensity[idx[:, 0], idx[:, 1], idx[:, 2]]
+
+    def centers(self, indices: np.ndarray) -> np.ndarray:
+        """Floor-frame centres (n, 3) of voxels with integer ``indices`` (n, 3)."""
+        return self.origin + (np.asarray(indices, dtype=np.float64) + 0.5) * self.voxel_size
+
+    def points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (n, 3) and intensities (n,) of the non-empty voxels (the paper's merged cloud)."""
+        idx, val = self.occupied()
+        return self.centers(idx), val
+
+
+def _sensor_points(cloud: np.ndarray, name: str) -> np.ndarray:
+    arr = np.asarray(cloud)
+    if arr.ndim == 3 and arr.shape[2] == 3:  # organized (h, w, 3)
+        arr = arr.reshape(-1, 3)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InputError(f"{name} must have shape (n, 3) or (h, w, 3), got {arr.shape}")
+    if arr.dtype.kind != "f":
+        raise InputError(f"{name} must hold floating point coordinates, got dtype {arr.dtype}")
+    return arr
+
+
+def _check_pose(pose: np.ndarray, name: str) -> np.ndarray:
+    p = np.asarray(pose, dtype=np.float64)
+    if p.shape != (4, 4) or not np.all(np.isfinite(p)):
+        raise InputError(f"{name} must be a finite 4x4 matrix, got shape {p.shape}")
+    if not np.allclose(p[3], [0, 0, 0, 1]) or not np.allclose(p[:3, :3] @ p[:3, :3].T, np.eye(3), atol=1e-6):
+        raise InputError(f"{name} must be a rigid transform (orthonormal rotation, last row 0 0 0 1)")
+    return p
+
+
+def voxel_keys(
+    clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray], config: MergeConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flat voxel keys and point weights of every kept point of every sensor.
+
+    Parameters
+    ----------
+    clouds : sequence of arrays of shape (n_i, 3) or (h, w, 3)
+        Points of each sensor in its own frame; NaN / inf mark "no return".
+    poses : sequence of arrays of shape (4, 4)
+        Sensor->floor transform of each sensor.
+    config : MergeConfig
+
+    Returns
+    -------
+    keys : ndarray of shape (m,), int64
+        ``ix * ny * nz + iy * nz + iz`` of each kept point.
+    weights : ndarray of shape (m,), float64
+        ``(range / reference_range) ** 2`` of each kept point.
+    """
+    if len(clouds) != len(poses):
+        raise InputError(f"got {len(clouds)} clouds but {len(poses)} poses")
+    nx, ny, nz = config.grid_shape
+    lo = np.asarray(config.volume_min, dtype=np.float64)
+    inv = 1.0 / config.voxel_size
+    all_keys, all_w = [], []
+    r2min, r2max = config.min_range**2, config.max_range**2
+    ref2 = 1.0 / config.reference_range**2
+    for i, (cloud, pose) in enumerate(zip(clouds, poses)):
+        pts = _sensor_points(cloud, f"clouds[{i}]")
+        p = _check_pose(pose, f"poses[{i}]")
+        # Column by column (1-D passes are several times faster than (n, 3) fancy indexing).
+        x, y, z = (np.ascontiguousarray(pts[:, k]) for k in range(3))
+        r2 = x * x + y * y + z * z
+        keep = (r2 >= r2min) & (r2 <= r2max)  # NaN (no return) fails both
+        key = np.zeros(len(pts), dtype=np.int64)
+        for axis, n_axis in enumerate((nx, ny, nz)):
+            # Sensor -> floor frame, then voxel coordinate along this axis from the volume's corner.
+            r = [float(c) for c in p[axis, :3] * inv]  # Python floats keep float32 clouds float32
+            v = x * r[0] + y * r[1] + z * r[2] + float((p[axis, 3] - lo[axis]) * inv)
+            keep &= (v >= 0) & (v < n_axis)
+            key *= n_axis
+            with np.errstate(invalid="ignore"):  # NaN rows are cast to garbage, then dropped by keep
+                key += v.astype(np.int64)  # truncation == floor where v >= 0, the only kept values
+        all_keys.append(key[keep])
+        all_w.append(r2[keep].astype(np.float64) * ref2)
+    if not all_keys:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    return np.concatenate(all_keys), np.concatenate(all_w)
+
+
+def merge_clouds(
+    clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray], config: MergeConfig | None = None
+) -> VoxelCloud:
+    """Merge the clouds of several posed sensors into one voxel cloud.
+
+    Parameters
+    ----------
+    clouds : sequence of arrays of shape (n_i, 3) or (h, w, 3)
+        Points of each sensor in its own frame (metres); NaN / inf where nothing returned.
+    poses : sequence of arrays of shape (4, 4)
+        Sensor->floor transform of each sensor.
+    config : MergeConfig, optional
+
+    Returns
+    -------
+    VoxelCloud
+        Dense grid of summed, distance-compensated intensities over the volume of interest.
+    """
+    config = config or MergeConfig()
+    keys, weights = voxel_keys(clouds, poses, config)
+    shape = config.grid_shape
+    grid = np.bincount(keys, weights=weights, minlength=shape[0] * shape[1] * shape[2]).reshape(shape)
+    return VoxelCloud(grid, np.asarray(config.volume_min, dtype=np.float64), float(config.voxel_size))

@@ -410,3 +410,55 @@ def test_pointcloud2_with_colour_label_and_padding(tmp_path, bigendian):
     np.testing.assert_array_equal(
         c.colors.reshape(-1, 3), [[1, 0, 0], [0, 1, 0], [0, 0, 1], [128 / 255] * 3, [1, 1, 1], [0, 0, 0]]
     )
+
+
+def test_bag_defined_person_array_type(tmp_path):
+    # a message type that exists only in the bag: leg_tracker/PersonArray of leg_tracker/Person
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    ts.register(get_types_from_msg("geometry_msgs/Pose pose\nuint32 id\n", "leg_tracker/msg/Person"))
+    ts.register(
+        get_types_from_msg("std_msgs/Header header\nleg_tracker/Person[] people\n", "leg_tracker/msg/PersonArray")
+    )
+    Person, PersonArray = ts.types["leg_tracker/msg/Person"], ts.types["leg_tracker/msg/PersonArray"]
+    Pose, Point, Quat = (ts.types[f"geometry_msgs/msg/{t}"] for t in ("Pose", "Point", "Quaternion"))
+    Header, Time = ts.types["std_msgs/msg/Header"], ts.types["builtin_interfaces/msg/Time"]
+
+    def person(pid: int, x: float, y: float):
+        return Person(pose=Pose(position=Point(x=x, y=y, z=0.0), orientation=Quat(x=0.0, y=0.0, z=0.0, w=1.0)), id=pid)
+
+    scans = _scans()[:2]
+    scan_bag = bag.write_scans(tmp_path / "scans.bag", "/scan", scans)
+    path = tmp_path / "people.bag"
+    with Writer(path) as w:
+        sc = w.add_connection("/scan", bag.LASER_SCAN, typestore=ts)
+        pc = w.add_connection("/people", "leg_tracker/msg/PersonArray", typestore=ts)
+        raw_scans = [raw for _, _, raw in _raw_messages(scan_bag)]
+        for k, raw in enumerate(raw_scans):
+            t = (100 + k) * 10**9
+            w.write(sc, t, raw)
+            people = [person(1, 1.0 + k, 2.0), person(7, -1.0, 0.5 * k)]
+            msg = PersonArray(header=Header(seq=k, stamp=Time(sec=100 + k, nanosec=5), frame_id="laser"), people=people)
+            w.write(pc, t + 1000, ts.serialize_ros1(msg, "leg_tracker/msg/PersonArray"))
+    assert bag.list_topics(path)["/people"] == "leg_tracker/msg/PersonArray"
+    tracks = bag.read_person_tracks(path, "/people")
+    assert [(pid, xy.tolist()) for _, pid, xy in tracks] == [
+        (1, [1.0, 2.0]),
+        (7, [-1.0, 0.0]),
+        (1, [2.0, 2.0]),
+        (7, [-1.0, 0.5]),
+    ]
+    paired = bag.read_scans_with_tracks(path, "/scan", "/people")
+    assert [[pid for pid, _ in people] for _, people in paired] == [[1, 7], [1, 7]]
+    _assert_same_scans([s for s, _ in paired], scans)
+    (_, first), _ = list(bag.read_messages(path, "/people"))
+    assert first.header.seq == 0 and first.people[1].id == 7
+
+
+def _raw_messages(path: Path):
+    from rosbags.rosbag1 import Reader
+
+    with Reader(path) as r:
+        yield from r.messages()

@@ -41,8 +41,6 @@ def read_gray_image(path: PathLike) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
     p = Path(path)
-    if not p.is_file():
-        raise DataFileError(f"{p}: no such image file")
     try:
         with Image.open(p) as img:
             img.load()
@@ -51,6 +49,8 @@ def read_gray_image(path: PathLike) -> np.ndarray:
             if img.mode != "L":
                 img = img.convert("L")
             return np.asarray(img, dtype=np.float64) / 255.0
+    except FileNotFoundError:
+        raise DataFileError(f"{p}: no such image file") from None
     except UnidentifiedImageError as err:
         raise DataFileError(f"{p}: not an image Pillow can read ({err})") from err
     except (OSError, ValueError, SyntaxError) as err:

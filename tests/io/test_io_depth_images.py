@@ -122,6 +122,8 @@ def test_image_errors(tmp_path, real_file):
     junk.write_bytes(b"\x00" * 100)
     with pytest.raises(DataFileError, match=r"junk\.jpg: not an image"):
         read_gray_image(junk)
+    with pytest.raises(DataFileError, match=r"none\.jpg: no such image file"):
+        read_gray_image(tmp_path / "none.jpg")
     (tmp_path / "Human").mkdir()
     with pytest.raises(DataFileError, match=r"no class folder 'NotHuman' \(sub-folders: \['Human'\]\)"):
         list_labelled_images(tmp_path)

@@ -37,6 +37,7 @@ __all__ = [
     "ROOM_KINDS",
     "SCENE_KINDS",
     "add_person_behind_cupboard",
+    "apartment_route",
     "cupboard_between",
     "default_pose_weights",
     "make_apartment",
@@ -91,6 +92,7 @@ class _Layout:
     doors: list[_Door] = field(default_factory=list)
     units: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
     keepout: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    no_people: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # a robot's route
     objects: list[SceneObject] = field(default_factory=list)
     seats: list[tuple[fu.Seat, int]] = field(default_factory=list)  # a free seat and the index of its unit
 
@@ -682,7 +684,8 @@ def _try_floor_person(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Gene
         lo, hi = _aabb2(objs)
         if np.any(lo < lay.lo) or np.any(hi > lay.hi):
             continue
-        if _overlaps(lo, hi, lay.units, 0.05) or _overlaps(lo, hi, crowd.rects, 0.1):
+        if (_overlaps(lo, hi, lay.units, 0.05) or _overlaps(lo, hi, crowd.rects, 0.1)
+                or _overlaps(lo, hi, lay.no_people, 0.05)):
             continue
         crowd.objects += objs
         crowd.truths.append(truth)
@@ -709,7 +712,7 @@ def _try_group(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Generator, 
             objs, truth = make_person(pid, shape, pose, xy, yaw, **kw)
             lo, hi = _aabb2(objs)
             if (np.any(lo < lay.lo) or np.any(hi > lay.hi) or _overlaps(lo, hi, lay.units, 0.05)
-                    or _overlaps(lo, hi, crowd.rects, 0.1)):
+                    or _overlaps(lo, hi, crowd.rects, 0.1) or _overlaps(lo, hi, lay.no_people, 0.05)):
                 ok = False
                 break
             built.append((objs, truth, lo, hi))
@@ -732,7 +735,7 @@ def _seat_person(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Generator
         lo, hi = _aabb2(objs)
         others = [r for j, r in enumerate(lay.units) if j != unit]
         if (_overlaps(lo, hi, crowd.rects, 0.05) or _overlaps(lo, hi, others, 0.0)
-                or np.any(lo < lay.lo) or np.any(hi > lay.hi)):
+                or _overlaps(lo, hi, lay.no_people, 0.0) or np.any(lo < lay.lo) or np.any(hi > lay.hi)):
             continue
         lay.seats = [e for e in lay.seats if e is not entry]
         crowd.objects += objs
@@ -929,6 +932,7 @@ def make_apartment(
     objects: list[SceneObject] = []
     door_w = 0.9
     door_h = 2.05
+    hall_doors: dict[str, _Door] = {}
 
     def inner_wall(name: str, axis: int, fixed: float, span: tuple[float, float], door_at: list[float],
                    sides: tuple[str, str]) -> None:
@@ -938,12 +942,15 @@ def make_apartment(
         for j, s in enumerate(door_at):
             centre = np.array([s, fixed]) if axis == 0 else np.array([fixed, s])
             normal = np.array([0.0, 1.0]) if axis == 0 else np.array([1.0, 0.0])
-            leaf = float(rng.uniform(0.3, 1.4)) if rng.random() < 0.6 else None
+            leaf = float(rng.uniform(1.35, 1.6)) if rng.random() < 0.6 else None  # wide open: the route passes
             objects.extend(fu.door_frame(centre, float(np.arctan2(normal[1], normal[0])), width=door_w - 0.12,
                                          height=door_h, depth=t + 0.04, leaf_angle=leaf, name=f"door_{name}_{j}"))
             # negative side room gets the door with inward -normal, positive side with +normal
             rooms[sides[0]].add_door(_Door(centre - normal * t / 2, -normal, door_w))
             rooms[sides[1]].add_door(_Door(centre + normal * t / 2, normal, door_w))
+            if "hall" in sides:
+                room = sides[0] if sides[1] == "hall" else sides[1]
+                hall_doors[room] = rooms[room].doors[-1]
 
     def rnd(a: float, b: float) -> float:
         return float(rng.uniform(a + 0.3 + door_w / 2, b - 0.3 - door_w / 2))
@@ -970,13 +977,20 @@ def make_apartment(
         _wall_boxes(1, x_end, (0.0, y_end), -1.0, 0.12, height, [], door_h),
     ]
     objects.append(SceneObject("wall_outer", ObjectClass.WALL, Mesh.concatenate([m for ms in shell for m in ms])))
+    # keep the robot's route free: the hall's centre strip and the floor inside every door
+    hall = rooms["hall"]
+    hall_x = 0.5 * (hall.lo[0] + hall.hi[0])
+    strip = (np.array([hall_x - 0.3, hall.lo[1]]), np.array([hall_x + 0.3, hall.hi[1]]))
+    hall.keepout.append(strip)
+    for lay in rooms.values():
+        lay.no_people += lay.keepout
     _furnish_living_room(rooms["living_room"], rng)
     _furnish_kitchen(rooms["kitchen"], rng)
     _furnish_bedroom(rooms["bedroom"], rng)
     _furnish_office(rooms["study"], rng)
-    for kind, p in (("coat_stand", 0.8), ("cupboard", 0.5), ("plant", 0.3)):
+    for kind, p in (("plant", 0.5), ("bin", 0.3)):
         if rng.random() < p:
-            _simple(kind, rng, rooms["hall"])
+            _simple(kind, rng, hall)
     for lay in rooms.values():
         objects += lay.objects
     objects = _floor_ceiling(outer.lo, outer.hi, height if ceiling else None) + objects
@@ -988,14 +1002,47 @@ def make_apartment(
     scene.people += crowd.truths
     views: dict[str, np.ndarray] = {}
     for name, lay in rooms.items():
-        door = lay.doors[0]
+        door = front_door if name == "hall" else hall_doors[name]
         p = door.centre + 0.7 * door.inward
-        c = 0.5 * (lay.lo + lay.hi)
-        if name == "hall":
-            p = front_door.centre + 0.7 * front_door.inward
-            c = np.array([p[0], y_end * 0.75])
+        c = np.array([hall_x, y_end * 0.75]) if name == "hall" else 0.5 * (lay.lo + lay.hi)
         views[name] = np.array([p[0], p[1], float(np.arctan2(c[1] - p[1], c[0] - p[0]))])
     return scene, views
+
+
+_HALL_DOORS = {"living_room": "door_living_hall_0", "kitchen": "door_kitchen_hall_0", "study": "door_hall_study_0",
+               "bedroom": "door_hall_bedroom_0"}
+
+
+def apartment_route(scene: Scene, views: dict[str, np.ndarray], order: Sequence[str]) -> np.ndarray:
+    """Waypoints (k, 2) of a drive through the rooms of :func:`make_apartment` in ``order``, via the hall.
+
+    Between two rooms the route leaves by the room's door to the hall, runs
+    along the hall's centre line (kept free of furniture and people) and enters
+    the next room by its door; it stops at each room's viewpoint. The
+    viewpoints lie at the waypoints where a room's name appears in ``order``.
+    """
+    if scene.kind != "apartment":
+        raise InputError(f"apartment_route needs a scene of make_apartment, got kind {scene.kind!r}")
+    bad = [r for r in order if r not in views]
+    if bad or not order:
+        raise InputError(f"apartment_route: unknown rooms {bad}; known: {sorted(views)}")
+    doors = {o.name: fu.footprint([o]) for o in scene.objects if o.cls == ObjectClass.DOOR_FRAME}
+    centre = {room: 0.5 * (doors[name][0] + doors[name][1]) for room, name in _HALL_DOORS.items()}
+    hall_x = 0.5 * (centre["living_room"][0] + centre["study"][0])
+    pts: list[np.ndarray] = [views[order[0]][:2]]
+    for a, b in zip(order[:-1], order[1:]):
+        if a == b:
+            continue
+        if a != "hall":
+            pts += [centre[a], np.array([hall_x, centre[a][1]])]
+        if b != "hall":
+            pts += [np.array([hall_x, centre[b][1]]), centre[b]]
+        pts.append(views[b][:2])
+    out = [pts[0]]
+    for p in pts[1:]:
+        if np.linalg.norm(p - out[-1]) > 1e-6:
+            out.append(p)
+    return np.array(out)
 
 
 def unit_footprints(scene: Scene) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -24,6 +24,7 @@ __all__ = [
     "axis_angle_transform",
     "box",
     "capsule",
+    "capsules",
     "cylinder",
     "elliptic_frustum",
     "ellipsoid",
@@ -270,6 +271,45 @@ def capsule(p0: np.ndarray, p1: np.ndarray, r0: float, r1: float | None = None, 
     s = np.concatenate([-r0 * np.cos(alpha0), length + r1 * np.cos(alpha1)])
     r = np.concatenate([r0 * np.sin(alpha0), r1 * np.sin(alpha1)])
     return _revolve(p0, p1, s, r, segments, p0 - r0 * a, p1 + r1 * a)
+
+
+def capsules(p0: np.ndarray, p1: np.ndarray, r0: np.ndarray, r1: np.ndarray, segments: int = 10,
+             cap_rings: int = 3) -> Mesh:
+    """Many capsules at once (one mesh): ``p0``, ``p1`` (n, 3) joint centres, ``r0``, ``r1`` (n,) radii.
+
+    The same surfaces as :func:`capsule` for each row, built without a Python loop per capsule.
+    """
+    p0 = np.asarray(p0, dtype=np.float64).reshape(-1, 3)
+    p1 = np.asarray(p1, dtype=np.float64).reshape(-1, 3)
+    r0 = np.broadcast_to(np.asarray(r0, dtype=np.float64), (len(p0),))
+    r1 = np.broadcast_to(np.asarray(r1, dtype=np.float64), (len(p0),))
+    axis = p1 - p0
+    length = np.linalg.norm(axis, axis=1)
+    if p1.shape != p0.shape or not np.all(length > 1e-9) or not (np.all(r0 > 0) and np.all(r1 > 0)):
+        raise InputError("capsules: need matching (n, 3) end points that differ and radii > 0")
+    if segments < 3 or cap_rings < 1:
+        raise InputError(f"capsules: need segments >= 3 and cap_rings >= 1, got {segments}, {cap_rings}")
+    a = axis / length[:, None]
+    use_x = np.abs(a[:, 0]) < 0.9
+    u = np.where(use_x[:, None], np.stack([np.zeros_like(a[:, 0]), -a[:, 2], a[:, 1]], axis=1),
+                 np.stack([a[:, 2], np.zeros_like(a[:, 0]), -a[:, 0]], axis=1))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(a, u)
+    alpha0 = 0.5 * np.pi * np.arange(1, cap_rings + 1) / cap_rings
+    alpha1 = 0.5 * np.pi * np.arange(cap_rings, 0, -1) / cap_rings
+    s_off = np.concatenate([-r0[:, None] * np.cos(alpha0), length[:, None] + r1[:, None] * np.cos(alpha1)], axis=1)
+    rad = np.concatenate([r0[:, None] * np.sin(alpha0), r1[:, None] * np.sin(alpha1)], axis=1)  # (n, k)
+    theta = 2.0 * np.pi * np.arange(segments) / segments
+    ring_dir = np.cos(theta)[None, :, None] * u[:, None] + np.sin(theta)[None, :, None] * v[:, None]  # (n, s, 3)
+    rings = (p0[:, None, None] + s_off[:, :, None, None] * a[:, None, None]
+             + rad[:, :, None, None] * ring_dir[:, None])  # (n, k, s, 3)
+    n, k = rings.shape[:2]
+    start = p0 - r0[:, None] * a
+    end = p1 + r1[:, None] * a
+    verts = np.concatenate([rings.reshape(n, -1, 3), start[:, None], end[:, None]], axis=1)
+    per = verts.shape[1]
+    tris = _tube_triangles(k, segments)[None] + (per * np.arange(n))[:, None, None]
+    return Mesh(verts.reshape(-1, 3), tris.reshape(-1, 3))
 
 
 def superellipsoid(center: np.ndarray, radii: np.ndarray | tuple[float, float, float], rotation: np.ndarray | None = None,

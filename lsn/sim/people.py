@@ -425,6 +425,7 @@ def _skirt(d: _Dims, shape: BodyShape, top: np.ndarray, lateral: np.ndarray, leg
 def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[str, np.ndarray]]:
     """Meshes of the body in the body frame (hip centre at z = 0 before grounding) and key joints."""
     parts: list[Mesh] = []
+    caps: list[tuple[np.ndarray, np.ndarray, float, float]] = []  # limb capsules, built together at the end
     rt = g.rot_y(p.trunk_pitch)
     hipc = np.zeros(3)
     joints: dict[str, np.ndarray] = {}
@@ -439,9 +440,8 @@ def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[
         shin_dir = _sagittal(leg.hip_flex - leg.knee_flex, side, 0.5 * leg.abduction)
         calf = knee + 0.3 * d.shin * shin_dir
         ankle = knee + d.shin * shin_dir
-        parts.append(g.capsule(hip, knee, d.r_thigh[0], d.r_thigh[1]))
-        parts.append(g.capsule(knee, calf, d.r_knee, d.r_calf))
-        parts.append(g.capsule(calf, ankle, d.r_calf, d.r_ankle))
+        caps += [(hip, knee, d.r_thigh[0], d.r_thigh[1]), (knee, calf, d.r_knee, d.r_calf),
+                 (calf, ankle, d.r_calf, d.r_ankle)]
         rf = g.rot_z(side * np.radians(7)) @ g.rot_y(-leg.foot_pitch)
         fx, fy, fz = d.foot_radii
         centre = ankle + rf @ np.array([fx - d.heel - 0.01, 0.0, -d.ankle_h + fz])
@@ -466,12 +466,12 @@ def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[
     sh_r = hipc + rt @ np.array([0.0, -d.shoulder_half, d.shoulder_z])
     girdle_l = hipc + rt @ np.array([0.0, d.shoulder_half - 0.035, d.shoulder_z - 0.01])
     girdle_r = hipc + rt @ np.array([0.0, -(d.shoulder_half - 0.035), d.shoulder_z - 0.01])
-    parts.append(g.capsule(girdle_r, girdle_l, d.r_shoulder))
+    caps.append((girdle_r, girdle_l, d.r_shoulder, d.r_shoulder))
     neck_base = hipc + rt @ np.array([0.0, 0.0, d.shoulder_z - 0.02 * d.h])
     neck = hipc + rt @ np.array([0.0, 0.0, d.neck_z])
     rh = rt @ g.rot_y(p.head_pitch)
     head_centre = neck + rh @ np.array([0.012 * d.h, 0.0, 0.105 * d.h])
-    parts.append(g.capsule(neck_base, neck + rh @ np.array([0.0, 0.0, 0.04 * d.h]), d.r_neck))
+    caps.append((neck_base, neck + rh @ np.array([0.0, 0.0, 0.04 * d.h]), d.r_neck, d.r_neck))
     head = g.ellipsoid(head_centre, d.head, rh, segments=14, rings=8)
     parts.append(head)
 
@@ -481,8 +481,7 @@ def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[
         elbow = sh + d.upper_arm * (ru @ arm.upper)
         wrist = elbow + d.forearm * (ru @ arm.forearm)
         hand_dir = ru @ arm.hand
-        parts.append(g.capsule(sh, elbow, *d.r_upper_arm))
-        parts.append(g.capsule(elbow, wrist, *d.r_forearm))
+        caps += [(sh, elbow, *d.r_upper_arm), (elbow, wrist, *d.r_forearm)]
         rhand = _hand_rotation(hand_dir, side)
         hand_centre = wrist + (d.hand_radii[2] - 0.01) * hand_dir
         parts.append(g.ellipsoid(hand_centre, d.hand_radii, rhand, segments=8, rings=4))
@@ -500,6 +499,8 @@ def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[
             top_radii = (d.abdomen[1] + 0.01, d.abdomen[0] + 0.01)
         parts.append(_skirt(d, shape, waist, rt @ np.array([0.0, 1.0, 0.0]), leg_segments, np.array(knees), top_radii))
 
+    parts.append(g.capsules(np.array([c[0] for c in caps]), np.array([c[1] for c in caps]),
+                            np.array([c[2] for c in caps]), np.array([c[3] for c in caps]), segments=10, cap_rings=3))
     joints["hip"] = hipc
     joints["head_top"] = head_centre + rh[:, 2] * d.head[2]
     joints["trunk_forward"] = rt[:, 0]

@@ -47,6 +47,17 @@ def test_capsule_extends_by_radius_and_tapers() -> None:
     assert len(m.triangles) == 12 * 2 + 12 * 2 * 5
 
 
+def test_capsules_batch_equals_single_capsules() -> None:
+    rng = np.random.default_rng(0)
+    p0, p1 = rng.normal(size=(6, 3)), rng.normal(size=(6, 3))
+    r0, r1 = rng.uniform(0.02, 0.1, 6), rng.uniform(0.02, 0.1, 6)
+    batch = g.capsules(p0, p1, r0, r1, segments=8, cap_rings=2)
+    single = Mesh.concatenate([g.capsule(p0[i], p1[i], r0[i], r1[i], segments=8, cap_rings=2) for i in range(6)])
+    np.testing.assert_allclose(batch.vertices, single.vertices, atol=1e-12)
+    np.testing.assert_array_equal(batch.triangles, single.triangles)
+    assert g.is_closed(batch)
+
+
 def test_box_and_oriented_box_extents() -> None:
     lo, hi = g.mesh_bounds(g.oriented_box((1.0, 2.0, 0.5), (2.0, 1.0, 1.0), yaw=np.pi / 2))
     np.testing.assert_allclose(lo, [0.5, 1.0, 0.0], atol=1e-12)

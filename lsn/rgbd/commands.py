@@ -171,8 +171,45 @@ def _bench_run(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------- eval
+def _eval_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE", help=f"model file (default {DEFAULT_MODEL.name})")
+    p.add_argument("--category", choices=("standing", "sitting", "occluded", "all"), default="all")
+    p.add_argument("--frames", type=int, default=40, help="held-out frames per category")
+    p.add_argument("--side-by-side", type=int, default=0, metavar="N",
+                   help="also measure the merge rate of the paper's and the chain assembly on N pairs 0.4-0.6 m apart")
+    p.add_argument("--seed", type=int, default=1000, help="seed of the held-out frames")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _eval_run(args: argparse.Namespace) -> int:
+    from lsn.rgbd.evaluation import CATEGORIES, evaluate, held_out_frames, merge_rates, side_by_side_frames
+
+    det = _detector(args)
+    cats = CATEGORIES if args.category == "all" else (args.category,)
+    res: dict = {}
+    for k, cat in enumerate(cats):
+        frames = list(held_out_frames(cat, args.frames, seed=args.seed + 100 * k))
+        res[cat] = evaluate(det, frames)
+    if args.side_by_side:
+        res["side_by_side"] = merge_rates(det, list(side_by_side_frames(args.side_by_side, seed=args.seed + 7)))
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for cat in cats:
+            r = res[cat]
+            print(f"{cat:<9} detection rate {100 * r['detection_rate']:5.1f} % ({r['detected']}/{r['people']}), "
+                  f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames)")
+        for rule, r in res.get("side_by_side", {}).items():
+            print(f"side by side, {rule} assembly: merged {100 * r['merged_rate']:.0f} %, "
+                  f"both found {100 * r['both_found_rate']:.0f} % of {r['frames']} pairs")
+    return 0
+
+
 COMMANDS = [
     Command("detect", "rgbd", "find people in an RGB-D point cloud (local surface normals)", _detect_arguments, _detect_run),
     Command("train", "rgbd", "train the RGB-D detector on simulated frames and save the model", _train_arguments, _train_run),
+    Command("eval", "rgbd", "evaluate the RGB-D detector on held-out simulated rooms", _eval_arguments, _eval_run),
     Command("bench", "rgbd", "time the RGB-D detector (ms per stage, frames/s, peak memory)", _bench_arguments, _bench_run),
 ]

@@ -187,7 +187,8 @@ class SurfaceNormalDetector:
     def _check_units(self, p: np.ndarray) -> None:
         step = max(1, len(p) // 4096)
         sample = p[::step]
-        sample = sample[np.isfinite(sample[:, 0] + sample[:, 1] + sample[:, 2])]
+        with np.errstate(invalid="ignore", over="ignore"):
+            sample = sample[np.isfinite(sample[:, 0] + sample[:, 1] + sample[:, 2])]
         if len(sample) and np.median(np.abs(sample).max(axis=1)) > self.config.input.max_coordinate:
             raise InputError(
                 f"cloud coordinates are around {np.median(np.abs(sample).max(axis=1)):.0f}: "

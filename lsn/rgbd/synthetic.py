@@ -106,7 +106,7 @@ def render(scene: AnalyticScene, camera: Camera, rng: np.random.Generator | None
             r = 0.55 * cyl.radius
             centre = np.array([cyl.x, cyl.y, cyl.z0 + cyl.height + r * 0.8])
             _take(best, pid, _ray_sphere(o, d, centre, r), cyl.person_id)
-    miss = ~np.isfinite(best)
+    miss = ~(best < 1e3)  # no hit, or a grazing hit beyond any range
     depth = np.where(miss, 0.0, best)
     if camera.noise > 0 and rng is not None:
         depth = depth + rng.normal(0.0, 1.0, len(depth)) * camera.noise * depth**2

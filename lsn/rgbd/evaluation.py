@@ -1,0 +1,194 @@
+"""Held-out evaluation of the LSN detector on simulated rooms, and the side-by-side merge study.
+
+Held-out frames come from :func:`lsn.sim.rooms.make_scene` (office, laboratory, corridor,
+living room, entrance: a generator of rooms and furniture layouts the training set never
+used) seen by a Kinect v1 model from a room corner 1.0-1.5 m high. Detections are matched
+to people on the floor by Hungarian assignment within 0.5 m (:func:`lsn.eval.match_positions`).
+A person counts when at least ``min_visible`` of their body is in sight and they stand in
+the region of interest; a detection matched to a person that does not count is neither a
+hit nor a false positive.
+
+Categories: ``standing`` (standing and walking people), ``sitting`` (on the room's chairs,
+sofas and benches), ``occluded`` (a standing person behind an 80 cm cupboard between them and
+the camera, the paper's test).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsn.errors import InputError
+from lsn.eval.matching import match_positions
+from lsn.rgbd.detector import SurfaceNormalDetector
+
+CATEGORIES = ("standing", "sitting", "occluded")
+_ROOMS = ("office", "laboratory", "corridor", "living_room", "entrance")
+
+
+@dataclass(frozen=True)
+class EvalFrame:
+    """One held-out frame: cloud, pose, people that count and people that do not (floor x, y)."""
+
+    cloud: np.ndarray
+    pose: np.ndarray
+    truths: np.ndarray
+    dont_care: np.ndarray
+    person_id: np.ndarray | None = None
+
+
+def _camera_pose(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    from lsn.sim.camera import robot_camera_pose
+
+    corners = [np.array([x, y]) for x in (lo[0] + 0.35, hi[0] - 0.35) for y in (lo[1] + 0.35, hi[1] - 0.35)]
+    near = [c for c in corners if 1.5 <= np.linalg.norm(c - target) <= 4.5]
+    c = near[int(rng.integers(len(near)))] if near else min(corners, key=lambda c: abs(np.linalg.norm(c - target) - 3.0))
+    d = target - c
+    yaw = math.atan2(d[1], d[0]) + float(rng.normal(0, 0.05))
+    pose = robot_camera_pose(float(c[0]), float(c[1]), yaw, height=float(rng.uniform(1.0, 1.5)),
+                             tilt=math.radians(float(rng.uniform(5, 18))))
+    return pose, c
+
+
+def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visible: float = 0.3) -> Iterator[EvalFrame]:
+    """Simulated frames of ``category`` (see module doc); a seed fixes them."""
+    from lsn.sim.camera import DepthCamera
+    from lsn.sim.rooms import cupboard_between, make_scene
+
+    if category not in CATEGORIES:
+        raise InputError(f"category must be one of {CATEGORIES}, got {category!r}")
+    rng = np.random.default_rng(seed)
+    camera = DepthCamera()
+    made = 0
+    while made < n_frames:
+        kind = str(rng.choice(_ROOMS))
+        if category == "standing":
+            poses = [str(rng.choice(["standing", "walking"])) for _ in range(int(rng.integers(1, 4)))]
+        elif category == "sitting":
+            poses = ["sitting"] * int(rng.integers(1, 3))
+        else:
+            poses = ["standing"]
+        try:
+            scene = make_scene(kind, rng, poses=poses, ceiling=False)
+        except InputError:
+            continue  # no seat in this room for a sitter: draw another
+        if not scene.people:
+            continue
+        target = np.mean([p.position[:2] for p in scene.people], axis=0)
+        pose, cam_xy = _camera_pose(rng, np.asarray(scene.bounds_min), np.asarray(scene.bounds_max), target)
+        if category == "occluded":
+            person = scene.people[0]
+            if np.linalg.norm(person.position[:2] - cam_xy) < 1.8:
+                continue
+            for obj in cupboard_between(person, cam_xy, height=0.8):
+                scene.add(obj)
+        frame = camera.render(scene, pose, rng, visibility=True)
+        truths, dont = [], []
+        for p in scene.people:
+            dist = float(np.linalg.norm(p.position[:2] - pose[:2, 3]))
+            ok = frame.visible_fraction.get(p.person_id, 0.0) >= min_visible and 0.7 <= dist <= 4.8
+            (truths if ok else dont).append(p.position[:2])
+        if not truths:
+            continue
+        made += 1
+        yield EvalFrame(frame.points, frame.pose, np.array(truths), np.array(dont).reshape(-1, 2))
+
+
+def evaluate(detector: SurfaceNormalDetector, frames: list[EvalFrame], radius: float = 0.5) -> dict[str, float]:
+    """Detection rate and false positives per frame on ``frames``."""
+    tp = fn = fp = 0
+    for fr in frames:
+        dets = detector.detect(fr.cloud, pose=fr.pose)
+        pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+        m = match_positions(pos, fr.truths, radius)
+        tp += m.n_true_positives
+        fn += m.n_false_negatives
+        rest = pos[m.unmatched_detections]
+        if len(fr.dont_care) and len(rest):
+            md = match_positions(rest, fr.dont_care, radius)
+            fp += md.n_false_positives
+        else:
+            fp += len(rest)
+    n = max(len(frames), 1)
+    return {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
+            "false_positives": fp, "fp_per_frame": fp / n}
+
+
+def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float] = (0.4, 0.6)) -> Iterator[EvalFrame]:
+    """Two standing or walking people side by side, ``gap`` m apart (centre to centre), 1.5-4 m from the camera."""
+    from lsn.rgbd.training import _wall_objects
+    from lsn.sim.camera import DepthCamera, robot_camera_pose
+    from lsn.sim.people import make_person, sample_body
+    from lsn.sim.scene import Scene
+
+    rng = np.random.default_rng(seed)
+    camera = DepthCamera()
+    for _ in range(n_frames):
+        scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([8.0, 6.0, 2.6]))
+        for obj in _wall_objects(8.0, 6.0):
+            scene.add(obj)
+        cam = np.array([0.4, 3.0])
+        r = float(rng.uniform(1.5, 4.0))
+        bearing = float(rng.uniform(-0.3, 0.3))
+        centre = cam + r * np.array([math.cos(bearing), math.sin(bearing)])
+        across = np.array([-math.sin(bearing), math.cos(bearing)])
+        g = float(rng.uniform(*gap))
+        facing = bearing + math.pi + float(rng.normal(0, 0.3))  # towards the camera, or walking along
+        if rng.random() < 0.5:
+            facing = bearing + math.pi / 2 * float(rng.choice([-1, 1]))
+        pose_name = str(rng.choice(["standing", "walking"]))
+        phase = float(rng.random())
+        for pid, side in enumerate((-0.5, 0.5)):
+            objs, truth = make_person(pid, sample_body(rng), pose_name, centre + side * g * across, facing,
+                                      phase=(phase + 0.5 * pid) % 1.0, rng=rng)
+            for o in objs:
+                scene.add(o)
+            scene.people.append(truth)
+        pose = robot_camera_pose(float(cam[0]), float(cam[1]), 0.0, height=float(rng.uniform(1.0, 1.4)),
+                                 tilt=math.radians(float(rng.uniform(5, 15))))
+        frame = camera.render(scene, pose, rng, visibility=False)
+        yield EvalFrame(frame.points, frame.pose, np.array([p.position[:2] for p in scene.people]), np.zeros((0, 2)),
+                        frame.person_id.astype(np.int64))
+
+
+def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalFrame]) -> dict[str, dict[str, float]]:
+    """Per assembly rule: fraction of side-by-side pairs reported as one merged person, and as two people.
+
+    A detection is *merged* when at least 20 % of its points lie on each of the two people
+    (from the per-pixel person ids); *both found* means two detections each matching one person.
+    """
+    out = {}
+    for rule in ("paper", "chain"):
+        cfg = dataclasses.replace(detector.config, assembly=dataclasses.replace(detector.config.assembly, rule=rule))
+        det = SurfaceNormalDetector(cfg)
+        det.classifier_ = detector.classifier_
+        det.feature_names_ = detector.feature_names_
+        det.training_ = detector.training_
+        merged = two = 0
+        for fr in frames:
+            dets = det.detect(fr.cloud, pose=fr.pose, return_clusters=True)
+            if not dets:
+                continue
+            seg = det.segment(fr.cloud, fr.pose)
+            pid = fr.person_id.reshape(-1)[seg.index]
+            point_cluster = seg.labels[seg.voxels.inverse]
+            is_merged = False
+            for d in dets:
+                ids = pid[np.isin(point_cluster, d.cluster_ids)]
+                share = [np.mean(ids == k) for k in (0, 1)]
+                is_merged |= min(share) >= 0.2
+            pos = np.array([d.floor_position[:2] for d in dets])
+            if is_merged:
+                merged += 1
+            elif match_positions(pos, fr.truths, 0.5).n_true_positives == 2:
+                two += 1
+        n = max(len(frames), 1)
+        out[rule] = {"frames": len(frames), "merged_rate": merged / n, "both_found_rate": two / n}
+    return out
+
+
+__all__ = ["CATEGORIES", "EvalFrame", "evaluate", "held_out_frames", "merge_rates", "side_by_side_frames"]

@@ -1,0 +1,78 @@
+"""The rgbd commands end to end on a small written cloud: detect --json, train, bench, presets."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lsn.cli as cli
+from lsn.config import load_toml
+from lsn.floor import plane_of_pose
+from lsn.io.cloud import write_cloud
+from lsn.rgbd.config import SurfaceNormalConfig
+from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.synthetic import AnalyticScene, Box, Camera, Cylinder, render
+
+PIPELINES = sorted((Path(__file__).resolve().parents[2] / "pipelines").glob("rgbd_*.toml"))
+
+
+@pytest.fixture()
+def rgbd_cli(monkeypatch):
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.rgbd.commands",))
+    return cli.main
+
+
+@pytest.fixture()
+def scene_file(tmp_path):
+    scene = AnalyticScene([Box((4.0, -1.5, 0.0), (4.6, -0.8, 0.75))],
+                          [Cylinder(2.0, -0.5, person_id=0), Cylinder(2.6, 0.6, person_id=1)])
+    cloud, _, pose = render(scene, Camera(scale=0.5, pitch_deg=10.0))
+    path = tmp_path / "scene.pcd"
+    write_cloud(path, cloud)
+    return path, pose, scene
+
+
+def test_detect_json_positions_in_the_file_frame(rgbd_cli, scene_file, analytic_detector, tmp_path, capsys):
+    path, pose, scene = scene_file
+    model = tmp_path / "m.npz"
+    analytic_detector.save(model)
+    plane = ",".join(f"{v:.9f}" for v in plane_of_pose(pose))
+    assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--floor-plane", plane, "--json",
+                     "--plot", str(tmp_path / "p.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["people"]) == 2
+    z = sorted(p["position"][2] for p in out["people"])  # camera frame: z is depth, both in front
+    assert 1.5 < z[0] < z[1] < 3.0
+    assert set(out["people"][0]) == {"position", "box_min", "box_max", "height", "score", "n_clusters"}
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    np.savetxt(tmp_path / "pose.txt", pose)
+    assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--pose", str(tmp_path / "pose.txt"), "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["people"]) == 2
+    # a bad model file is a clear error (exit 1), not a traceback
+    (tmp_path / "bad.npz").write_text("nope")
+    assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(tmp_path / "bad.npz"), "--floor", "auto"]) == 1
+    assert "model" in capsys.readouterr().err
+
+
+def test_bench_on_a_file(rgbd_cli, scene_file, analytic_detector, tmp_path, capsys):
+    path, pose, _ = scene_file
+    model = tmp_path / "m.npz"
+    analytic_detector.save(model)
+    np.savetxt(tmp_path / "pose.txt", pose)
+    assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--pose", str(tmp_path / "pose.txt"),
+                     "--repeat", "3", "--warmup", "1", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["n_people"] == 2 and res["median_ms"] > 0 and set(res["stages_ms"]) >= {"roi", "normals", "forest"}
+
+
+@pytest.mark.parametrize("preset", PIPELINES, ids=[p.stem for p in PIPELINES])
+def test_every_preset_loads_and_runs(preset, analytic_detector, scene_file, tmp_path):
+    config = load_toml(SurfaceNormalConfig, preset)
+    analytic_detector.save(tmp_path / "m.npz")
+    det = SurfaceNormalDetector.load(tmp_path / "m.npz", config)
+    path, pose, _ = scene_file
+    from lsn.io.cloud import read_cloud
+
+    people = det.detect(read_cloud(path, organized=True).points, pose=pose)
+    assert len(people) == 2, preset.name

@@ -1,0 +1,236 @@
+"""Labelled cluster sets from the leg_tracker bags (and from any labelled scans).
+
+* Positive bags (``positive_*_extracted.bag``): every ``/training_scan`` comes with a
+  ``/leg_cluster_positions`` PoseArray holding the centroid of each leg cluster. Our
+  clusters are matched one to one to those positions (Hungarian, nearest centroid
+  within ``match_radius``); matched clusters are legs, all others background.
+* Negative bags (``negative_2.bag``): every cluster of every scan topic is background.
+
+Sets keep the bag (``group``) and scan of every cluster, so that studies split by bag,
+never by shuffled scans (neighbouring scans are near copies).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lsn.errors import InputError
+from lsn.eval.matching import match_positions
+from lsn.laser.features import FeatureConfig, compute_features
+from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
+from lsn.scan import LaserScan
+
+log = logging.getLogger(__name__)
+
+POSITIVE_BAGS = tuple(f"positive_{i}_extracted.bag" for i in (1, 2, 3, 4, 6, 7))
+NEGATIVE_BAGS = ("negative_2.bag",)
+NEGATIVE_TOPICS = ("/left_scan", "/right_scan", "/rear_scan")
+LEG_TRACKER_DIR = ("laser", "leg_tracker")
+
+
+@dataclass
+class ClusterSet:
+    """Features and labels of clusters, with where each came from.
+
+    Attributes
+    ----------
+    X : ndarray of shape (n, n_features)
+    y : ndarray of shape (n,), int
+        1 leg, 0 background.
+    group : ndarray of shape (n,), int
+        Index into ``sources`` of the recording each cluster came from.
+    scan : ndarray of shape (n,), int
+        Index of the scan within its recording.
+    centroid : ndarray of shape (n, 2)
+    sources : list of str
+    feature_names : tuple of str
+    stats : dict
+        Per source: scans, clusters, legs, positions that matched no cluster.
+    """
+
+    X: np.ndarray
+    y: np.ndarray
+    group: np.ndarray
+    scan: np.ndarray
+    centroid: np.ndarray
+    sources: list[str]
+    feature_names: tuple[str, ...]
+    stats: dict[str, dict[str, int]] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.y.shape[0])
+
+    def subset(self, mask: np.ndarray) -> ClusterSet:
+        """The clusters where ``mask`` (bool, shape (n,)) is True."""
+        return ClusterSet(
+            self.X[mask], self.y[mask], self.group[mask], self.scan[mask], self.centroid[mask],
+            list(self.sources), self.feature_names, dict(self.stats),
+        )
+
+    def of_sources(self, names: Sequence[str]) -> ClusterSet:
+        """The clusters of the named sources."""
+        unknown = [n for n in names if n not in self.sources]
+        if unknown:
+            raise InputError(f"unknown source(s) {unknown}; have {self.sources}")
+        ids = [self.sources.index(n) for n in names]
+        return self.subset(np.isin(self.group, ids))
+
+    @staticmethod
+    def concatenate(sets: Sequence[ClusterSet]) -> ClusterSet:
+        """One set holding all of ``sets`` (their sources renumbered)."""
+        if not sets:
+            raise InputError("concatenate needs at least one ClusterSet")
+        names = sets[0].feature_names
+        for s in sets:
+            if s.feature_names != names:
+                raise InputError("cannot concatenate cluster sets with different feature layouts")
+        sources: list[str] = []
+        groups = []
+        stats: dict[str, dict[str, int]] = {}
+        for s in sets:
+            groups.append(s.group + len(sources))
+            sources.extend(s.sources)
+            stats.update(s.stats)
+        return ClusterSet(
+            np.concatenate([s.X for s in sets]), np.concatenate([s.y for s in sets]), np.concatenate(groups),
+            np.concatenate([s.scan for s in sets]), np.concatenate([s.centroid for s in sets]), sources, names, stats,
+        )
+
+
+def match_labels(
+    seg: Segments, positions: Sequence[np.ndarray], match_radius: float, ignore_radius: float = 0.0
+) -> tuple[np.ndarray, int]:
+    """Leg labels of clusters from per-scan leg positions.
+
+    Parameters
+    ----------
+    seg : Segments
+        Clusters of ``len(positions)`` scans.
+    positions : sequence of ndarray of shape (n_legs_s, 2)
+        Labelled leg centroids of each scan.
+    match_radius : float
+        Largest centroid distance (m) of a match.
+    ignore_radius : float
+        Clusters closer than this (m) to a position that matched no cluster get label -1
+        (the labeller's cluster and ours differ there: neither leg nor surely background).
+
+    Returns
+    -------
+    labels : ndarray of shape (n_clusters,), int
+        1 for clusters matched to a position, -1 for ambiguous ones, else 0.
+    unmatched : int
+        Positions that matched no cluster.
+    """
+    if len(positions) != seg.n_scans:
+        raise InputError(f"match_labels: {seg.n_scans} scans but {len(positions)} position lists")
+    labels = np.zeros(seg.n_clusters, dtype=np.int64)
+    cent = seg.centroids()
+    bounds = np.searchsorted(seg.scan, np.arange(seg.n_scans + 1))
+    unmatched = 0
+    for s, pos in enumerate(positions):
+        pos = np.asarray(pos, dtype=np.float64).reshape(-1, 2)
+        if pos.shape[0] == 0:
+            continue
+        a, b = bounds[s], bounds[s + 1]
+        m = match_positions(cent[a:b], pos, match_radius)
+        labels[a + m.pairs[:, 0]] = 1
+        unmatched += m.n_false_negatives
+        if ignore_radius > 0 and m.n_false_negatives and b > a:
+            lone = pos[m.unmatched_truths]
+            d = np.hypot(cent[a:b, None, 0] - lone[None, :, 0], cent[a:b, None, 1] - lone[None, :, 1]).min(axis=1)
+            amb = (d <= ignore_radius) & (labels[a:b] == 0)
+            labels[a:b][amb] = -1
+    return labels, unmatched
+
+
+def cluster_set_from_scans(
+    scans: Sequence[LaserScan],
+    positions: Sequence[np.ndarray] | None,
+    source: str,
+    seg_config: SegmentationConfig,
+    feat_config: FeatureConfig,
+    match_radius: float = 0.05,
+    ignore_radius: float = 0.15,
+) -> ClusterSet:
+    """Clusters of ``scans`` with labels from ``positions`` (None: all background).
+
+    Clusters that :func:`match_labels` calls ambiguous (-1) are left out of the set.
+    """
+    seg = segment_scans(list(scans), seg_config)
+    X = compute_features(seg, feat_config)
+    if positions is None:
+        y = np.zeros(seg.n_clusters, dtype=np.int64)
+        unmatched = 0
+        n_pos = 0
+    else:
+        y, unmatched = match_labels(seg, positions, match_radius, ignore_radius)
+        n_pos = int(sum(np.asarray(p).reshape(-1, 2).shape[0] for p in positions))
+    stats = {
+        source: {
+            "scans": len(scans), "clusters": int(seg.n_clusters), "legs": int(y.sum()),
+            "positions": n_pos, "unmatched_positions": int(unmatched), "ambiguous_dropped": int((y < 0).sum()),
+        }
+    }
+    if positions is not None:
+        log.info("%s: %d of %d leg positions matched a cluster", source, n_pos - unmatched, n_pos)
+    keep = y >= 0
+    return ClusterSet(
+        X[keep], y[keep], np.zeros(int(keep.sum()), dtype=np.int64), seg.scan[keep], seg.centroids()[keep], [source],
+        feat_config.names, stats,
+    )
+
+
+def load_positive_bag(
+    path: str | Path,
+    seg_config: SegmentationConfig,
+    feat_config: FeatureConfig,
+    match_radius: float = 0.05,
+    ignore_radius: float = 0.15,
+) -> ClusterSet:
+    """Clusters of a leg_tracker positive bag (``/training_scan`` + ``/leg_cluster_positions``)."""
+    from lsn.io.bag import read_labelled_scans
+
+    pairs = read_labelled_scans(path, "/training_scan", "/leg_cluster_positions")
+    return cluster_set_from_scans(
+        [p[0] for p in pairs], [p[1] for p in pairs], Path(path).name, seg_config, feat_config, match_radius,
+        ignore_radius,
+    )
+
+
+def load_negative_bag(
+    path: str | Path,
+    seg_config: SegmentationConfig,
+    feat_config: FeatureConfig,
+    topics: Sequence[str] = NEGATIVE_TOPICS,
+) -> ClusterSet:
+    """Clusters of a bag with nobody in it: every cluster of every topic is background (one source per topic)."""
+    from lsn.io.bag import read_scans
+
+    sets = [
+        cluster_set_from_scans(read_scans(path, t), None, f"{Path(path).name}:{t}", seg_config, feat_config)
+        for t in topics
+    ]
+    return ClusterSet.concatenate(sets)
+
+
+def load_leg_tracker(
+    seg_config: SegmentationConfig,
+    feat_config: FeatureConfig,
+    positive: Sequence[str | Path] | None = None,
+    negative: Sequence[str | Path] | None = None,
+    match_radius: float = 0.05,
+    ignore_radius: float = 0.15,
+) -> ClusterSet:
+    """The labelled clusters of the shared leg_tracker bags (defaults: all six positive bags and negative_2.bag)."""
+    from lsn.data import data_path
+
+    pos = [Path(p) for p in positive] if positive is not None else [data_path(*LEG_TRACKER_DIR, b) for b in POSITIVE_BAGS]
+    neg = [Path(p) for p in negative] if negative is not None else [data_path(*LEG_TRACKER_DIR, b) for b in NEGATIVE_BAGS]
+    sets = [load_positive_bag(p, seg_config, feat_config, match_radius, ignore_radius) for p in pos]
+    sets += [load_negative_bag(p, seg_config, feat_config) for p in neg]
+    return ClusterSet.concatenate(sets)

@@ -1,0 +1,243 @@
+"""The 2D laser leg and people detector (Aguirre and Garcia-Silvente 2019, with the field's feature sets).
+
+Pipeline per scan (vectorised over a batch of scans):
+
+1. segmentation -- jump-distance clusters of returning beams (:mod:`lsn.laser.segmentation`);
+2. features -- one geometric feature vector per cluster (:mod:`lsn.laser.features`);
+3. classification -- a leg score per cluster (:mod:`lsn.laser.classifiers`);
+4. pairing -- legs into people (:mod:`lsn.laser.people`).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsn.config import field, from_dict, to_dict
+from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.laser.classifiers import ClassifierConfig, LegClassifier, load_model_file, save_model_file
+from lsn.laser.features import FeatureConfig, compute_features
+from lsn.laser.people import PairingConfig, People, pair_legs
+from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
+from lsn.scan import LaserScan
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class LaserDetectorConfig:
+    """The stages of the laser detector."""
+
+    segmentation: SegmentationConfig = field(
+        default_factory=SegmentationConfig, description="how scans are cut into clusters"
+    )
+    features: FeatureConfig = field(default_factory=FeatureConfig, description="which features describe a cluster")
+    classifier: ClassifierConfig = field(default_factory=ClassifierConfig, description="the leg classifier")
+    pairing: PairingConfig = field(default_factory=PairingConfig, description="how legs become people")
+
+
+@dataclass(frozen=True)
+class LaserDetection:
+    """What the detector found in one scan (laser frame).
+
+    Attributes
+    ----------
+    stamp : float
+    legs : ndarray of shape (n_legs, 2)
+        Centroids of the clusters classified as legs.
+    leg_scores : ndarray of shape (n_legs,)
+    people : People
+    n_clusters : int
+        Clusters the segmentation produced in this scan.
+    """
+
+    stamp: float
+    legs: np.ndarray
+    leg_scores: np.ndarray
+    people: People
+    n_clusters: int
+
+    def to_json_dict(self, decimals: int = 4) -> dict[str, Any]:
+        """``{"stamp": t, "legs": [[x, y], ...], "people": [{"position": [x, y], "score": s}]}``."""
+        return {
+            "stamp": float(self.stamp),
+            "legs": np.round(self.legs, decimals).tolist(),
+            "people": [
+                {"position": np.round(p, decimals).tolist(), "score": round(float(s), decimals)}
+                for p, s in zip(self.people.positions, self.people.scores)
+            ],
+        }
+
+
+def scan_features(
+    scans: Sequence[LaserScan], seg_config: SegmentationConfig, feat_config: FeatureConfig
+) -> tuple[Segments, np.ndarray]:
+    """Segments and feature matrix of a batch of scans with one beam count.
+
+    Returns
+    -------
+    segments : Segments
+    features : ndarray of shape (n_clusters, n_features)
+    """
+    seg = segment_scans(scans, seg_config)
+    return seg, compute_features(seg, feat_config)
+
+
+class LaserLegDetector:
+    """Leg and people detector for 2D laser scans.
+
+    Parameters
+    ----------
+    config : LaserDetectorConfig
+    random_state : int
+        Seed of the classifier.
+
+    Attributes
+    ----------
+    classifier_ : LegClassifier
+    feature_names_ : tuple of str
+        The feature layout the classifier was trained on.
+    training_info_ : dict
+        What the classifier was trained on (recorded in saved models).
+    """
+
+    def __init__(self, config: LaserDetectorConfig | None = None, random_state: int = 0) -> None:
+        self.config = config
+        self.random_state = random_state
+
+    @property
+    def cfg(self) -> LaserDetectorConfig:
+        """The config in use (the default when none was given)."""
+        return self.config if self.config is not None else LaserDetectorConfig()
+
+    def _check_fitted(self) -> None:
+        if "classifier_" not in self.__dict__:
+            raise NotFittedError("LaserLegDetector is not fitted: call fit() or LaserLegDetector.load(path)")
+
+    def fit(self, X: np.ndarray, y: np.ndarray, training_info: dict[str, Any] | None = None) -> LaserLegDetector:
+        """Train the leg classifier on cluster features.
+
+        Parameters
+        ----------
+        X : ndarray of shape (n_clusters, n_features)
+            Features computed with ``config.features`` (see :func:`scan_features`).
+        y : ndarray of shape (n_clusters,)
+            1 for a leg, 0 for background.
+        training_info : dict, optional
+            JSON-serialisable description of the training data, kept in saved models.
+        """
+        names = self.cfg.features.names
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != len(names):
+            raise InputError(f"fit: expected features of shape (n, {len(names)}) for set {self.cfg.features.set!r}, got {X.shape}")
+        self.classifier_ = LegClassifier(self.cfg.classifier, random_state=self.random_state).fit(X, y)
+        self.feature_names_ = names
+        self.training_info_ = dict(training_info or {})
+        return self
+
+    def detect(self, scan: LaserScan) -> LaserDetection:
+        """Legs and people of one scan."""
+        return self.detect_batch([scan])[0]
+
+    def detect_batch(self, scans: Sequence[LaserScan]) -> list[LaserDetection]:
+        """Legs and people of every scan (scans are processed in runs of equal beam count)."""
+        self._check_fitted()
+        out: list[LaserDetection] = []
+        i = 0
+        while i < len(scans):
+            j = i + 1
+            while j < len(scans) and scans[j].n_beams == scans[i].n_beams:
+                j += 1
+            out.extend(self._detect_same_geometry(scans[i:j]))
+            i = j
+        return out
+
+    def _detect_same_geometry(self, scans: Sequence[LaserScan]) -> list[LaserDetection]:
+        cfg = self.cfg
+        # Step 1-2: clusters and their features, for the whole batch at once.
+        seg, X = scan_features(scans, cfg.segmentation, cfg.features)
+        # Step 3: leg scores.
+        scores = self.classifier_.decision_scores(X) if seg.n_clusters else np.zeros(0)
+        is_leg = scores >= cfg.classifier.threshold
+        cent = seg.centroids()
+        occluded = np.zeros(seg.n_clusters, dtype=bool)
+        if cfg.pairing.single_leg == "occluded" and seg.n_clusters:
+            r1 = np.hypot(*seg.points[seg.start].T)
+            rn = np.hypot(*seg.points[seg.start + seg.count - 1].T)
+            with np.errstate(invalid="ignore"):
+                occluded = (np.nan_to_num(seg.prev_range, nan=np.inf) < r1) | (
+                    np.nan_to_num(seg.next_range, nan=np.inf) < rn
+                )
+        n_clusters = np.bincount(seg.scan, minlength=len(scans))
+        leg_idx = np.flatnonzero(is_leg)
+        leg_scan = seg.scan[leg_idx]
+        bounds = np.searchsorted(leg_scan, np.arange(len(scans) + 1))
+        # Step 4: pair legs into people, scan by scan.
+        empty_people = People(np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2), dtype=np.int64))
+        out = []
+        for s, scan in enumerate(scans):
+            ks = leg_idx[bounds[s] : bounds[s + 1]]
+            if ks.size == 0:
+                out.append(LaserDetection(scan.stamp, np.zeros((0, 2)), np.zeros(0), empty_people, int(n_clusters[s])))
+                continue
+            legs = cent[ks]
+            people = pair_legs(legs, scores[ks], cfg.pairing, occluded[ks])
+            out.append(LaserDetection(scan.stamp, legs, scores[ks], people, int(n_clusters[s])))
+        return out
+
+    # ------------------------------------------------------------------ persistence
+
+    def save(self, path: str | Path) -> Path:
+        """Write the detector (config, feature layout, classifier arrays, training info) to an ``.npz``."""
+        self._check_fitted()
+        meta = {
+            "detector": "laser",
+            "config": to_dict(self.cfg),
+            "feature_names": list(self.feature_names_),
+            "n_features": self.classifier_.n_features_,
+            "training": self.training_info_,
+        }
+        return save_model_file(path, self.classifier_.arrays_, meta)
+
+    @classmethod
+    def load(cls, path: str | Path, config: LaserDetectorConfig | None = None) -> LaserLegDetector:
+        """Read a saved detector.
+
+        Parameters
+        ----------
+        path : path of the ``.npz``
+        config : LaserDetectorConfig, optional
+            Override segmentation/pairing settings; its feature and classifier
+            configs must equal the saved ones (else :class:`ModelFileError`).
+        """
+        arrays, meta = load_model_file(path)
+        if meta.get("detector") != "laser":
+            raise ModelFileError(f"{path}: a {meta.get('detector')!r} model, not a laser detector")
+        try:
+            saved = from_dict(LaserDetectorConfig, meta["config"])
+        except (ConfigError, KeyError) as exc:
+            raise ModelFileError(f"{path}: its config does not load in this lsn version ({exc})") from exc
+        names = tuple(meta.get("feature_names", ()))
+        if names != saved.features.names:
+            raise ModelFileError(f"{path}: feature layout {names} does not match its feature config {saved.features.names}")
+        if config is not None:
+            if config.features != saved.features:
+                raise ModelFileError(
+                    f"{path}: trained with features {to_dict(saved.features)}, but the config asks for {to_dict(config.features)}"
+                )
+            if config.classifier.kind != saved.classifier.kind:
+                raise ModelFileError(
+                    f"{path}: holds a {saved.classifier.kind!r} classifier, but the config asks for {config.classifier.kind!r}"
+                )
+        use = config if config is not None else saved
+        det = cls(use)
+        det.classifier_ = LegClassifier.from_arrays(use.classifier, arrays, int(meta["n_features"]))
+        det.feature_names_ = names
+        det.training_info_ = dict(meta.get("training", {}))
+        det.lsn_version_ = meta.get("lsn_version")
+        return det

@@ -1,0 +1,303 @@
+"""Jump-distance segmentation of 2D laser scans into clusters.
+
+Consecutive beams whose points lie closer than a threshold belong to one
+cluster; a larger jump, a no-return beam (see :meth:`lsn.scan.LaserScan.valid`)
+or the end of a scan starts a new one. The threshold is fixed, or adaptive: it
+grows with range as the gap between neighbouring beams does (the adaptive
+breakpoint detector of Borges and Aldon, 2004). Clusters with too few points or
+wider than a limit (|P1 Pn|) are dropped.
+
+Everything is vectorised over the beams of a whole batch of scans: a batch of
+scans with the same beam count is segmented by a few numpy calls.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.scan import LaserScan
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    """How a scan is cut into clusters."""
+
+    mode: Literal["fixed", "adaptive"] = field(
+        "fixed", description="'fixed': one jump-distance threshold; 'adaptive': threshold grows with range"
+    )
+    jump_distance: float = field(
+        0.13, description="fixed mode: largest gap (m) between neighbouring points of one cluster"
+    )
+    adaptive_lambda_deg: float = field(
+        10.0, description="adaptive mode: worst incidence angle (deg) of a surface still seen as one cluster"
+    )
+    adaptive_noise: float = field(
+        0.03, description="adaptive mode: range noise allowance (m, the 3-sigma term) added to the threshold"
+    )
+    min_points: int = field(3, description="clusters with fewer points are dropped")
+    max_width: float = field(1.0, description="clusters whose chord |P1 Pn| is longer (m) are dropped")
+    max_range: float = field(float("inf"), description="clusters whose centroid is farther (m) are dropped")
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("fixed", "adaptive"):
+            raise InputError(f"SegmentationConfig.mode must be 'fixed' or 'adaptive', got {self.mode!r}")
+        if not self.jump_distance > 0:
+            raise InputError(f"SegmentationConfig.jump_distance must be > 0, got {self.jump_distance}")
+        if not 0 < self.adaptive_lambda_deg < 90:
+            raise InputError(f"SegmentationConfig.adaptive_lambda_deg must be in (0, 90), got {self.adaptive_lambda_deg}")
+        if self.adaptive_noise < 0:
+            raise InputError(f"SegmentationConfig.adaptive_noise must be >= 0, got {self.adaptive_noise}")
+        if self.min_points < 1:
+            raise InputError(f"SegmentationConfig.min_points must be >= 1, got {self.min_points}")
+        if not self.max_width > 0:
+            raise InputError(f"SegmentationConfig.max_width must be > 0, got {self.max_width}")
+        if not self.max_range > 0:
+            raise InputError(f"SegmentationConfig.max_range must be > 0, got {self.max_range}")
+
+
+@dataclass(frozen=True)
+class Segments:
+    """The clusters of a batch of scans, their points concatenated cluster after cluster.
+
+    Attributes
+    ----------
+    points : ndarray of shape (n_points, 2), float64
+        x, y (laser frame) of every clustered point; cluster ``k`` owns
+        ``points[start[k]:start[k] + count[k]]``, in beam order.
+    beam : ndarray of shape (n_points,), int64
+        Beam index of each point in its scan.
+    cluster : ndarray of shape (n_points,), int64
+        Cluster index of each point.
+    start, count : ndarray of shape (n_clusters,), int64
+        Offset of each cluster's first point in ``points`` and its number of points.
+    scan : ndarray of shape (n_clusters,), int64
+        Index (in the batch) of the scan each cluster comes from.
+    first_beam, last_beam : ndarray of shape (n_clusters,), int64
+        Beam indices of P1 and Pn.
+    prev_point, next_point : ndarray of shape (n_clusters, 2), float64
+        The nearest returning point before P1 / after Pn in the same scan (any cluster,
+        kept or not); NaN when there is none.
+    prev_range, next_range : ndarray of shape (n_clusters,), float64
+        Range of the beam just before P1 / just after Pn; NaN when that beam gave no
+        return or lies outside the scan.
+    n_scans : int
+        Number of scans in the batch.
+    """
+
+    points: np.ndarray
+    beam: np.ndarray
+    cluster: np.ndarray
+    start: np.ndarray
+    count: np.ndarray
+    scan: np.ndarray
+    first_beam: np.ndarray
+    last_beam: np.ndarray
+    prev_point: np.ndarray
+    next_point: np.ndarray
+    prev_range: np.ndarray
+    next_range: np.ndarray
+    n_scans: int
+
+    @property
+    def n_clusters(self) -> int:
+        """Number of clusters."""
+        return int(self.start.shape[0])
+
+    def centroids(self) -> np.ndarray:
+        """Mean x, y of each cluster, shape (n_clusters, 2)."""
+        if self.n_clusters == 0:
+            return np.zeros((0, 2))
+        sums = np.add.reduceat(self.points, self.start, axis=0)
+        return sums / self.count[:, None]
+
+    def cluster_points(self, k: int) -> np.ndarray:
+        """Points of cluster ``k``, shape (count[k], 2)."""
+        return self.points[self.start[k] : self.start[k] + self.count[k]]
+
+    def labels_per_beam(self, scan_index: int, n_beams: int) -> np.ndarray:
+        """Cluster index (within scan ``scan_index``'s clusters, 0-based) of every beam, -1 if none."""
+        out = np.full(n_beams, -1, dtype=np.int64)
+        ks = np.flatnonzero(self.scan == scan_index)
+        for j, k in enumerate(ks):
+            out[self.beam[self.start[k] : self.start[k] + self.count[k]]] = j
+        return out
+
+
+def _stack(scans: Sequence[LaserScan]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ranges, validity and angles of same-geometry scans, each (n_scans, n_beams)."""
+    n = scans[0].n_beams
+    for s in scans:
+        if s.n_beams != n:
+            raise InputError(f"scans of one batch must have the same number of beams ({s.n_beams} != {n})")
+    ranges = np.stack([s.ranges for s in scans])
+    valid = np.stack([s.valid() for s in scans])
+    if all(s.angle_min == scans[0].angle_min and s.angle_increment == scans[0].angle_increment for s in scans):
+        angles = np.broadcast_to(scans[0].angles(), ranges.shape)
+    else:
+        angles = np.stack([s.angles() for s in scans])
+    return ranges, valid, angles
+
+
+def segment_arrays(
+    ranges: np.ndarray,
+    valid: np.ndarray,
+    angles: np.ndarray,
+    angle_increment: float,
+    config: SegmentationConfig,
+) -> Segments:
+    """Segment a batch of scans given as arrays.
+
+    Parameters
+    ----------
+    ranges : ndarray of shape (n_scans, n_beams)
+        Ranges (m); entries where ``valid`` is False are ignored.
+    valid : ndarray of shape (n_scans, n_beams), bool
+        Which beams returned.
+    angles : ndarray of shape (n_scans, n_beams)
+        Beam angles (rad).
+    angle_increment : float
+        Angle between beams (rad), for the adaptive threshold.
+    config : SegmentationConfig
+
+    Returns
+    -------
+    Segments
+    """
+    ranges = np.asarray(ranges, dtype=np.float64)
+    valid = np.asarray(valid, dtype=bool)
+    if ranges.ndim != 2 or valid.shape != ranges.shape or np.shape(angles) != ranges.shape:
+        raise InputError(
+            f"segment_arrays needs ranges, valid, angles of one shape (n_scans, n_beams); got "
+            f"{ranges.shape}, {valid.shape}, {np.shape(angles)}"
+        )
+    n_scans, n_beams = ranges.shape
+    r = np.where(valid, ranges, 0.0).ravel()
+    a = np.asarray(angles, dtype=np.float64).ravel()
+    v = valid.ravel()
+    x = r * np.cos(a)
+    y = r * np.sin(a)
+    # Step 1: a link joins beam i and i+1 when both returned, lie in one scan and are close enough.
+    dx = x[1:] - x[:-1]
+    dy = y[1:] - y[:-1]
+    gap = np.hypot(dx, dy)
+    if config.mode == "fixed":
+        thr = config.jump_distance
+    else:
+        dphi = abs(float(angle_increment))
+        lam = math.radians(config.adaptive_lambda_deg)
+        factor = math.sin(dphi) / math.sin(max(lam - dphi, 1e-6))
+        thr = np.minimum(r[1:], r[:-1]) * factor + config.adaptive_noise
+    link = v[1:] & v[:-1] & (gap <= thr)
+    if n_beams > 0:
+        link[n_beams - 1 :: n_beams] = False  # never across the end of a scan
+    # Step 2: runs of linked valid beams are clusters.
+    vi = np.flatnonzero(v)
+    if vi.size == 0:
+        return _empty(n_scans)
+    new = np.ones(vi.size, dtype=bool)
+    new[1:] = ~link[vi[1:] - 1]
+    run_start = np.flatnonzero(new)
+    run_count = np.diff(np.append(run_start, vi.size))
+    first_flat = vi[run_start]
+    last_flat = vi[run_start + run_count - 1]
+    # Step 3: drop clusters with too few points, too wide a chord, too far a centroid.
+    chord = np.hypot(x[last_flat] - x[first_flat], y[last_flat] - y[first_flat])
+    keep = (run_count >= config.min_points) & (chord <= config.max_width)
+    if np.isfinite(config.max_range):
+        cx = np.add.reduceat(x[vi], run_start) / run_count
+        cy = np.add.reduceat(y[vi], run_start) / run_count
+        keep &= np.hypot(cx, cy) <= config.max_range
+    # Neighbouring returning points of each run (from any run of the same scan).
+    scan_of_run = first_flat // n_beams
+    run_ids = np.arange(run_start.size)
+    prev_run = run_ids - 1
+    next_run = run_ids + 1
+    has_prev = (prev_run >= 0) & (scan_of_run[np.maximum(prev_run, 0)] == scan_of_run)
+    has_next = (next_run < run_start.size) & (scan_of_run[np.minimum(next_run, run_start.size - 1)] == scan_of_run)
+    prev_flat = last_flat[np.maximum(prev_run, 0)]
+    next_flat = first_flat[np.minimum(next_run, run_start.size - 1)]
+    prev_point = np.where(has_prev[:, None], np.column_stack([x[prev_flat], y[prev_flat]]), np.nan)
+    next_point = np.where(has_next[:, None], np.column_stack([x[next_flat], y[next_flat]]), np.nan)
+    # Range of the raw beam right beside the cluster (NaN if no return or outside the scan).
+    r_nan = np.where(v, r, np.nan)
+    fb = first_flat % n_beams
+    lb = last_flat % n_beams
+    prev_range = np.where(fb > 0, r_nan[np.maximum(first_flat - 1, 0)], np.nan)
+    next_range = np.where(lb < n_beams - 1, r_nan[np.minimum(last_flat + 1, r_nan.size - 1)], np.nan)
+
+    k = np.flatnonzero(keep)
+    count = run_count[k]
+    start = np.zeros(k.size, dtype=np.int64)
+    if k.size:
+        start[1:] = np.cumsum(count)[:-1]
+    # Gather the points of the kept runs.
+    cluster = np.repeat(np.arange(k.size), count)
+    offs = np.arange(cluster.size) - start[cluster]
+    idx_valid = run_start[k][cluster] + offs
+    flat = vi[idx_valid]
+    return Segments(
+        points=np.column_stack([x[flat], y[flat]]),
+        beam=(flat % n_beams).astype(np.int64) if n_beams else flat,
+        cluster=cluster.astype(np.int64),
+        start=start,
+        count=count.astype(np.int64),
+        scan=scan_of_run[k].astype(np.int64),
+        first_beam=fb[k].astype(np.int64),
+        last_beam=lb[k].astype(np.int64),
+        prev_point=prev_point[k],
+        next_point=next_point[k],
+        prev_range=prev_range[k],
+        next_range=next_range[k],
+        n_scans=n_scans,
+    )
+
+
+def _empty(n_scans: int) -> Segments:
+    zi = np.zeros(0, dtype=np.int64)
+    return Segments(
+        points=np.zeros((0, 2)),
+        beam=zi,
+        cluster=zi,
+        start=zi,
+        count=zi,
+        scan=zi,
+        first_beam=zi,
+        last_beam=zi,
+        prev_point=np.zeros((0, 2)),
+        next_point=np.zeros((0, 2)),
+        prev_range=np.zeros(0),
+        next_range=np.zeros(0),
+        n_scans=n_scans,
+    )
+
+
+def segment_scans(scans: Sequence[LaserScan], config: SegmentationConfig) -> Segments:
+    """Segment a batch of scans of one geometry (same beam count).
+
+    Parameters
+    ----------
+    scans : sequence of LaserScan
+        Scans with the same ``n_beams`` (angles may differ).
+    config : SegmentationConfig
+
+    Returns
+    -------
+    Segments
+        ``Segments.scan`` says which scan of ``scans`` each cluster came from.
+    """
+    if len(scans) == 0:
+        return _empty(0)
+    ranges, valid, angles = _stack(scans)
+    return segment_arrays(ranges, valid, angles, scans[0].angle_increment, config)
+
+
+def segment_scan(scan: LaserScan, config: SegmentationConfig) -> Segments:
+    """Segment one scan; see :func:`segment_scans`."""
+    return segment_scans([scan], config)

@@ -38,7 +38,7 @@ logger = logging.getLogger("voxel_real_images")
 FULL_EPOCHS = {("indoor", "paper"): 6, ("indoor", "native"): 20, ("all", "paper"): 2, ("all", "native"): 15}
 
 
-def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str]) -> dict:
+def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], threads: int = 1) -> dict:
     root = data_path("voxel", "dybedal")
     results: dict = {"lsn_version": __version__, "seed": seed, "quick": quick, "runs": []}
     config: dict = {"split": [0.6, 0.3, 0.1], "seed": seed, "quick": quick, "presets": {}}
@@ -53,7 +53,7 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str]) 
         logger.info("%s: %d images (%d train, %d val, %d test)", set_name, len(data), len(tr), len(va), len(te))
         for preset in presets:
             epochs = 1 if quick else FULL_EPOCHS[(set_name, preset)]
-            model = VoxelImageClassifier.from_preset(preset, epochs=epochs, seed=seed)
+            model = VoxelImageClassifier.from_preset(preset, epochs=epochs, seed=seed, threads=threads)
             model.fit(tr.images, tr.labels, validation=(va.images, va.labels))
             val, test = evaluate(model, va), evaluate(model, te)
             t0 = time.perf_counter()
@@ -126,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--sets", default="indoor,all", help="comma list of: indoor, all")
     ap.add_argument("--presets", default="native,paper", help=f"comma list of: {', '.join(PRESETS)}")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="torch CPU threads (default 1: on a shared machine more threads thrash)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     sets = args.sets.split(",")
@@ -133,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     bad = [s for s in sets if s not in ("indoor", "all")] + [p for p in presets if p not in PRESETS]
     if bad:
         ap.error(f"unknown set/preset: {bad}")
-    res = run(args.out, args.quick, args.seed, sets, presets)
+    res = run(args.out, args.quick, args.seed, sets, presets, args.threads)
     for r in res["runs"]:
         print(f"{r['set']:7s} {r['preset']:7s} val {r['validation']['accuracy']:.4f} test {r['test']['accuracy']:.4f} "
               f"train {r['train_seconds']:.0f} s")

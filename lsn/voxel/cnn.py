@@ -339,7 +339,7 @@ class VoxelImageClassifier:
                 loss.backward()
                 opt.step()
                 sched.step()
-                tot_loss += float(loss) * len(idx)
+                tot_loss += loss.item() * len(idx)
                 correct += int((out.argmax(1) == target).sum())
             rec = {
                 "epoch": epoch + 1,

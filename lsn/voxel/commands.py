@@ -35,6 +35,7 @@ def _add_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=None, help="epochs (default: the preset's)")
     p.add_argument("--seed", type=int, default=0, help="seed of initialisation, shuffling, augmentation and split")
     p.add_argument("--list", type=Path, default=None, help="train only on the images of this list file")
+    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
     p.add_argument("--holdout", type=float, default=0.0,
                    help="hold out this stratified fraction (seeded) for `eval --heldout` (default 0)")
 
@@ -57,7 +58,7 @@ def _run_train(args: argparse.Namespace) -> int:
 
     data = read_labelled_images(args.folder, _names(args.list))
     train_i, _ = _split_for(data.labels, args.holdout, args.seed)
-    overrides = {"seed": args.seed} | ({"epochs": args.epochs} if args.epochs is not None else {})
+    overrides = {"seed": args.seed, "threads": args.threads} | ({"epochs": args.epochs} if args.epochs is not None else {})
     clf = VoxelImageClassifier.from_preset(args.preset, **overrides)
     det = VoxelCnnDetector(classifier=clf)
     tr = data.subset(train_i)

@@ -207,17 +207,25 @@ class DepthCamera(RangeSensor):
         self._dirs_cam = config.intrinsics.ray_directions().reshape(-1, 3)
         self._inv_len = (1.0 / np.linalg.norm(self._dirs_cam, axis=1)).astype(np.float32)
         self._pose_key: bytes | None = None
+        self._pose_cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._dirs_world = np.zeros((0, 3))
         self._dirs_world32 = np.zeros((0, 3), np.float32)
         self._rays = np.zeros((0, 6), np.float32)
 
     def _cache_pose(self, pose: np.ndarray) -> None:
+        """Make the world rays of ``pose`` current, keeping those of the last few poses."""
         key = pose.tobytes()
-        if key != self._pose_key:
-            self._dirs_world = self._dirs_cam @ pose[:3, :3].T
-            self._rays = pack_rays(pose[:3, 3], self._dirs_world)
-            self._dirs_world32 = np.ascontiguousarray(self._rays[:, 3:])
-            self._pose_key = key
+        if key == self._pose_key:
+            return
+        if key not in self._pose_cache:
+            # einsum, not matmul: an (n, 3) x (3, 3) product is far slower through BLAS
+            dirs = np.einsum("ij,kj->ik", self._dirs_cam, pose[:3, :3])
+            rays = pack_rays(pose[:3, 3], dirs)
+            if len(self._pose_cache) >= 8:
+                self._pose_cache.pop(next(iter(self._pose_cache)))
+            self._pose_cache[key] = (dirs, rays, np.ascontiguousarray(rays[:, 3:]))
+        self._dirs_world, self._rays, self._dirs_world32 = self._pose_cache[key]
+        self._pose_key = key
 
     # -- RangeSensor -----------------------------------------------------------------
     def sight_rays(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -236,19 +244,26 @@ class DepthCamera(RangeSensor):
         pose = _check_pose(pose)
         corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
         cam = (corners - pose[:3, 3]) @ pose[:3, :3]
-        if np.any(cam[:, 2] <= 1e-3):
-            u0, u1, v0, v1 = 0, intr.width - 1, 0, intr.height - 1
-        else:
-            u = intr.fx * cam[:, 0] / cam[:, 2] + intr.cx
-            v = intr.fy * cam[:, 1] / cam[:, 2] + intr.cy
-            u0 = max(int(math.floor(u.min())) - 1, 0)
-            u1 = min(int(math.ceil(u.max())) + 1, intr.width - 1)
-            v0 = max(int(math.floor(v.min())) - 1, 0)
-            v1 = min(int(math.ceil(v.max())) + 1, intr.height - 1)
-            if u0 > u1 or v0 > v1:
-                return np.zeros(0, dtype=np.int64)
+        if np.all(cam[:, 2] <= 1e-3):  # all behind the camera
+            return np.zeros(0, dtype=np.int64)
+        if np.any(cam[:, 2] <= 1e-3):  # around the camera: any pixel may see it
+            return np.arange(intr.width * intr.height)
+        u = intr.fx * cam[:, 0] / cam[:, 2] + intr.cx
+        v = intr.fy * cam[:, 1] / cam[:, 2] + intr.cy
+        u0 = max(int(math.floor(u.min())) - 1, 0)
+        u1 = min(int(math.ceil(u.max())) + 1, intr.width - 1)
+        v0 = max(int(math.floor(v.min())) - 1, 0)
+        v1 = min(int(math.ceil(v.max())) + 1, intr.height - 1)
+        if u0 > u1 or v0 > v1:
+            return np.zeros(0, dtype=np.int64)
         vv, uu = np.mgrid[v0 : v1 + 1, u0 : u1 + 1]
         return (vv * intr.width + uu).ravel()
+
+    def far_bound(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> float:
+        """Largest depth of the box's corners (the ray parameter is the depth)."""
+        pose = _check_pose(pose)
+        corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
+        return float(np.max((corners - pose[:3, 3]) @ pose[:3, 2]))
 
     # -- rendering -------------------------------------------------------------------
     def render(
@@ -300,9 +315,10 @@ class DepthCamera(RangeSensor):
             keep_p[far] = np.clip((cfg.range_max - z[far]) / (cfg.range_max - cfg.falloff_start), 0.0, 1.0)
         cos_inc = self._cos_incidence(hits)
         if cfg.grazing_start_deg < 90.0:
-            inc = np.degrees(np.arccos(np.minimum(cos_inc, 1.0)))
+            steep = np.flatnonzero(cos_inc < math.cos(math.radians(cfg.grazing_start_deg)))
+            inc = np.degrees(np.arccos(np.minimum(cos_inc[steep], 1.0)))
             span = max(cfg.grazing_end_deg - cfg.grazing_start_deg, 1e-9)
-            keep_p *= np.clip((cfg.grazing_end_deg - inc) / span, 0.0, 1.0)
+            keep_p[steep] *= np.clip((cfg.grazing_end_deg - inc) / span, 0.0, 1.0)
         if cfg.dropout_prob > 0.0:
             keep_p *= 1.0 - cfg.dropout_prob
         z_img = np.where(hits.hit, z, 1e3).astype(np.float32).reshape(h, w)
@@ -315,18 +331,27 @@ class DepthCamera(RangeSensor):
         if cfg.projector_baseline > 0.0:
             keep &= ~self._projector_shadow(z_img, hits.hit.reshape(h, w)).ravel()
 
-        # axial noise, then disparity quantisation
+        # axial noise, then disparity quantisation (float32: depth to better than 1 um)
         ik = np.flatnonzero(keep)
-        zk = z[ik]
-        sigma = cfg.noise_sigma(zk)
-        if cfg.noise_includes_quantisation and cfg.disparity_step_px > 0.0:
-            step = cfg.quantisation_step(zk)
-            sigma = np.sqrt(np.maximum(sigma * sigma - step * step / 12.0, 0.0))
-        zn = zk + sigma * rng.standard_normal(len(ik), dtype=np.float32)
+        zk = z[ik].astype(np.float32)
+        sigma = (np.float32(cfg.noise_c2) * zk + np.float32(cfg.noise_c1)) * zk + np.float32(cfg.noise_c0)
+        np.maximum(sigma, 0.0, out=sigma)
         if cfg.disparity_step_px > 0.0:
-            bf = cfg.disparity_baseline * cfg.disparity_focal
-            disp = np.round(bf / np.maximum(zn, 1e-3) / cfg.disparity_step_px) * cfg.disparity_step_px
-            zn = bf / np.maximum(disp, cfg.disparity_step_px)
+            bf_step = np.float32(cfg.disparity_baseline * cfg.disparity_focal / cfg.disparity_step_px)
+            if cfg.noise_includes_quantisation:
+                step = zk * zk / bf_step  # the depth step; uniform rounding adds step^2 / 12 of variance
+                sigma *= sigma
+                sigma -= step * step / np.float32(12.0)
+                np.maximum(sigma, 0.0, out=sigma)
+                np.sqrt(sigma, out=sigma)
+        zn = rng.standard_normal(len(ik), dtype=np.float32)
+        zn *= sigma
+        zn += zk
+        if cfg.disparity_step_px > 0.0:
+            q = np.rint(bf_step / np.maximum(zn, np.float32(1e-3)))  # disparity in steps
+            zn = bf_step / np.maximum(q, np.float32(1.0))
+        ok = (zn >= cfg.range_min) & (zn <= cfg.range_max)  # noise may push a depth past the limits
+        ik, zn = ik[ok], zn[ok]
         depth = np.full(n, np.nan)
         depth[ik] = zn
 
@@ -336,19 +361,14 @@ class DepthCamera(RangeSensor):
         object_class[ik] = hits.cls[ik]
         mixed = np.zeros(n, dtype=bool)
         if cfg.flying_pixel_prob > 0.0:
-            cand = np.flatnonzero(keep & edge)
+            cand = ik[edge[ik]]
             fly = cand[rng.random(len(cand)) < cfg.flying_pixel_prob]
             lo = zmin.ravel()[fly].astype(np.float64)
             hi = np.minimum(zmax.ravel()[fly], cfg.range_max).astype(np.float64)
-            depth[fly] = lo + rng.random(len(fly)) * np.maximum(hi - lo, 0.0)
+            depth[fly] = np.maximum(lo + rng.random(len(fly)) * np.maximum(hi - lo, 0.0), cfg.range_min)
             person_id[fly] = -1
             object_class[fly] = -1
             mixed[fly] = True
-        bad = ~((depth >= cfg.range_min) & (depth <= cfg.range_max))
-        depth[bad] = np.nan
-        person_id[bad] = -1
-        object_class[bad] = -1
-        mixed[bad] = False
 
         points = self._dirs_cam * depth[:, None]
         colors = self._colors(cos_inc, object_class, person_id).reshape(h, w, 3) if cfg.colors else None
@@ -439,6 +459,32 @@ def room_corner_poses(scene: Scene, n: int = 4, *, height: float | None = None, 
     return [camera_pose_looking_at(np.array([cx, cy, z]), centre) for cx, cy in corners[:n]]
 
 
+class DepthSensorRig:
+    """Several fixed depth sensors of one model (default Kinect v2), e.g. on the walls of a room.
+
+    Parameters
+    ----------
+    poses : list of ndarray of shape (4, 4)
+        Sensor (optical frame) -> world pose of each sensor.
+    config : DepthCameraConfig
+    """
+
+    def __init__(self, poses: list[np.ndarray], config: DepthCameraConfig = KINECT_V2) -> None:
+        if not poses:
+            raise InputError("DepthSensorRig: give at least one sensor pose")
+        self.poses = [_check_pose(p).copy() for p in poses]
+        self.config = config
+        self.camera = DepthCamera(config)
+
+    def render(self, scene: Scene | RayCaster, rng: np.random.Generator, *, stamp: float = 0.0,
+               visibility: bool = True) -> MultiDepthFrame:
+        """Render every sensor at one scene instant (one BVH build); ``frames[i]`` is the view from ``poses[i]``."""
+        caster = as_caster(scene)
+        frames = [self.camera.render(caster, p, rng, stamp=stamp, visibility=visibility) for p in self.poses]
+        people = list(caster.scene.people) if caster.scene is not None else []
+        return MultiDepthFrame(frames=frames, people=people, stamp=float(stamp))
+
+
 def render_multi(
     scene: Scene | RayCaster,
     poses: list[np.ndarray],
@@ -450,16 +496,9 @@ def render_multi(
 ) -> MultiDepthFrame:
     """Render several fixed depth sensors (default Kinect v2) looking at one scene instant.
 
-    The scene's BVH is built once and shared. Returns a :class:`MultiDepthFrame` whose
-    ``frames[i]`` is the view from ``poses[i]``.
+    A one-off :class:`DepthSensorRig`; keep a rig to render a sequence (it caches the rays).
     """
-    if not poses:
-        raise InputError("render_multi: give at least one sensor pose")
-    caster = as_caster(scene)
-    camera = DepthCamera(config)
-    frames = [camera.render(caster, p, rng, stamp=stamp, visibility=visibility) for p in poses]
-    people = list(caster.scene.people) if caster.scene is not None else []
-    return MultiDepthFrame(frames=frames, people=people, stamp=float(stamp))
+    return DepthSensorRig(poses, config).render(scene, rng, stamp=stamp, visibility=visibility)
 
 
 __all__ = [
@@ -467,6 +506,7 @@ __all__ = [
     "KINECT_V2",
     "DepthCamera",
     "DepthCameraConfig",
+    "DepthSensorRig",
     "camera_pose_looking_at",
     "render_multi",
     "robot_camera_pose",

@@ -53,7 +53,7 @@ class CameraIntrinsics:
 
 
 def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    return points @ pose[:3, :3].T + pose[:3, 3]
+    return np.einsum("ij,kj->ik", points, pose[:3, :3]) + pose[:3, 3]  # einsum: BLAS is slow for (n, 3)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ from lsn.sim.scene import ObjectClass, Scene, SceneObject
 
 log = logging.getLogger(__name__)
 
-_INVALID = np.uint32(o3d.t.geometry.RaycastingScene.INVALID_ID)
+if int(o3d.t.geometry.RaycastingScene.INVALID_ID) != 2**32 - 1:  # the lookup below relies on it
+    raise ImportError("lsn.sim.raycast expects Open3D's INVALID_ID to be 2**32 - 1")
 
 
 @dataclass(frozen=True)
@@ -31,8 +32,8 @@ class Hits:
     ----------
     t : ndarray of shape (n_rays,), float64
         Ray parameter of the hit in units of the direction's length (inf: no hit).
-    obj : ndarray of shape (n_rays,), int64
-        Index into the caster's objects of the object hit, -1 for no hit.
+    geometry : ndarray of shape (n_rays,), uint32
+        Open3D geometry id of the hit plus one, 0 for no hit (see :attr:`obj`).
     cls : ndarray of shape (n_rays,), int32
         :class:`~lsn.sim.scene.ObjectClass` value of the object hit, -1 for no hit.
     person_id : ndarray of shape (n_rays,), int32
@@ -42,15 +43,21 @@ class Hits:
     """
 
     t: np.ndarray
-    obj: np.ndarray
+    geometry: np.ndarray
     cls: np.ndarray
     person_id: np.ndarray
     normals: np.ndarray
+    _gid_to_obj: np.ndarray
 
     @property
     def hit(self) -> np.ndarray:
         """Boolean mask of the rays that hit something, shape (n_rays,)."""
-        return self.obj >= 0
+        return self.geometry != 0
+
+    @property
+    def obj(self) -> np.ndarray:
+        """Index into the caster's objects of the object each ray hit, -1 for no hit, shape (n_rays,)."""
+        return self._gid_to_obj[self.geometry]
 
 
 def pack_rays(origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
@@ -94,9 +101,10 @@ class RayCaster:
             while len(geometry_to_obj) <= gid:
                 geometry_to_obj.append(-1)
             geometry_to_obj[gid] = i
-        self._gid_to_obj = np.array(geometry_to_obj + [-1], dtype=np.int64)
-        self._obj_cls = np.array([int(o.cls) for o in self.objects] + [int(ObjectClass.NONE)], dtype=np.int32)
-        self._obj_pid = np.array([int(o.person_id) for o in self.objects] + [-1], dtype=np.int32)
+        # indexed by geometry id + 1 (uint32 arithmetic wraps INVALID_ID to 0, "no hit")
+        self._gid_to_obj = np.array([-1, *geometry_to_obj], dtype=np.int64)
+        self._gid_cls = np.array([int(ObjectClass.NONE)] + [int(self.objects[i].cls) for i in geometry_to_obj], np.int32)
+        self._gid_pid = np.array([-1] + [int(self.objects[i].person_id) for i in geometry_to_obj], np.int32)
         self._alone: dict[int, RayCaster] = {}
         self._person_boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for o in self.objects:
@@ -132,18 +140,17 @@ class RayCaster:
         directions = np.asarray(directions)
         if directions.shape[0] == 0:
             e = np.zeros(0)
-            return Hits(e, e.astype(np.int64), e.astype(np.int32), e.astype(np.int32), np.zeros((0, 3), np.float32))
+            return Hits(e, e.astype(np.uint32), e.astype(np.int32), e.astype(np.int32), np.zeros((0, 3), np.float32),
+                        self._gid_to_obj)
         return self.cast_packed(pack_rays(origins, directions))
 
     def cast_packed(self, rays: np.ndarray) -> Hits:
         """:meth:`cast` for rays already packed by :func:`pack_rays`, shape (n_rays, 6) float32."""
         out = self._o3d.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=self.nthreads)
-        gid = out["geometry_ids"].numpy()
-        gid = np.where(gid == _INVALID, len(self._gid_to_obj) - 1, gid)
-        obj = self._gid_to_obj[gid]
+        g1 = out["geometry_ids"].numpy() + np.uint32(1)  # INVALID_ID + 1 wraps to 0
         t = out["t_hit"].numpy().astype(np.float64)  # inf where nothing was hit
-        return Hits(t=t, obj=obj, cls=self._obj_cls[obj], person_id=self._obj_pid[obj],
-                    normals=out["primitive_normals"].numpy())
+        return Hits(t=t, geometry=g1, cls=self._gid_cls[g1], person_id=self._gid_pid[g1],
+                    normals=out["primitive_normals"].numpy(), _gid_to_obj=self._gid_to_obj)
 
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Unsigned distance of each point (n, 3) to the nearest surface, shape (n,)."""
@@ -193,6 +200,13 @@ class RangeSensor:
     def roi(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> np.ndarray:
         """Indices of the sight rays that can meet the box ``box_min``..``box_max`` (all by default)."""
         return np.arange(self.sight_rays(pose)[1].shape[0])
+
+    def far_bound(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> float:
+        """A ray parameter beyond which no sight ray is inside the box (its farthest corner's distance)."""
+        corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
+        origin, dirs = self.sight_rays(pose)
+        scale = float(np.min(np.linalg.norm(dirs, axis=1)))
+        return float(np.max(np.linalg.norm(corners - origin, axis=1))) / scale
 
 
 def person_sight_counts(
@@ -265,7 +279,12 @@ def visible_fractions(
         seen = int(counts[k]) if k < len(counts) else 0
         lo, hi = caster.person_box(k)
         idx = sensor.roi(pose, lo, hi)
-        alone = caster.alone(k).cast(origin, dirs[idx])
-        n_alone = int(np.count_nonzero((alone.cls == int(ObjectClass.PERSON)) & sensor.in_range(alone.t)))
-        out[k] = min(1.0, seen / n_alone) if n_alone else 0.0
+        # rays that may meet the body behind something else: their first hit is not the person
+        # and lies before the far side of the person's box (the others show the body or miss it)
+        far = sensor.far_bound(pose, lo, hi)
+        shows_k = seen_body[idx] & (person_id_seen[idx] == k)
+        behind = idx[~shows_k & (t_seen[idx] < far)]
+        alone = caster.alone(k).cast(origin, dirs[behind])
+        hidden = int(np.count_nonzero((alone.cls == int(ObjectClass.PERSON)) & sensor.in_range(alone.t)))
+        out[k] = seen / (seen + hidden) if seen + hidden else 0.0
     return out

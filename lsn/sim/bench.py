@@ -1,0 +1,111 @@
+"""Speed of the simulated sensors: ``python -m lsn.sim.bench``.
+
+Prints the median and best wall-clock time (ms) over ``--repeat`` runs of:
+building the ray-casting BVH of a scene instant, ray casting a 640x480 Kinect v1
+frame (the cast alone, and the whole frame with noise, dropouts, labels,
+visible fractions and, separately, the colour image), a 2D laser scan, and
+three Kinect v2 wall sensors, for an office with three people. Also compares
+Open3D thread counts. Each row gives the median and best wall-clock time and
+the median CPU time of the process (all its threads): on a machine shared with
+other jobs the CPU time is the honest figure, an upper bound of the wall time on
+an idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+import open3d as o3d
+
+from lsn.sim.camera import KINECT_V1, DepthCamera, DepthSensorRig, robot_camera_pose, room_corner_poses
+from lsn.sim.laser import Laser2D
+from lsn.sim.raycast import RayCaster
+from lsn.sim.rooms import make_scene
+from lsn.sim.scene import Scene
+from lsn.sim.sequence import _sensor_start
+
+
+def office_with_people(seed: int = 0) -> tuple[Scene, tuple[float, float, float]]:
+    """The benchmark scene: a furnished office with three people (standing, walking, sitting).
+
+    Returns the scene and a robot sensor's (x, y, yaw) on its free floor, facing the room centre.
+    """
+    rng = np.random.default_rng(seed)
+    scene = make_scene("office", rng, poses=("standing", "walking", "sitting"))
+    (x, y), yaw = _sensor_start(scene, rng)
+    return scene, (float(x), float(y), yaw)
+
+
+def _time(fn: Callable[[], object], repeat: int) -> tuple[float, float, float]:
+    """Median and best wall-clock ms, and median CPU ms (all threads of this process) of ``fn()``.
+
+    On a shared machine the wall clock includes waiting for other processes; the CPU time
+    does not, and bounds the wall time of an otherwise idle machine from above.
+    """
+    fn()  # warm up
+    wall, cpu = [], []
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall.append((time.perf_counter() - t0) * 1000.0)
+        cpu.append((time.process_time() - c0) * 1000.0)
+    return statistics.median(wall), min(wall), statistics.median(cpu)
+
+
+def run(repeat: int = 20, seed: int = 0) -> list[tuple[str, float, float, float]]:
+    """Time every case; returns (name, median wall ms, best wall ms, median CPU ms) rows."""
+    scene, (x, y, yaw) = office_with_people(seed)
+    rng = np.random.default_rng(seed)
+    pose = robot_camera_pose(x, y, yaw, 1.1, math.radians(10))
+    caster = RayCaster(scene)
+    cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
+    cam_rgb = DepthCamera(KINECT_V1)
+    laser = Laser2D()
+    lpose = laser.pose_at(x, y, yaw)
+    rig = DepthSensorRig(room_corner_poses(scene, 3))
+    n_tri = sum(len(o.mesh.triangles) for o in scene.objects)
+    seen = cam.render(caster, pose, rng)
+    people = ", ".join(f"{k}: {v:.2f}" for k, v in sorted(seen.visible_fraction.items()))
+    rows = [
+        (f"(scene check: {int(seen.valid.sum())} points, {int((seen.person_id >= 0).sum())} on people; visible {people})",
+         0.0, 0.0, 0.0),
+        (f"BVH build ({len(scene.objects)} objects, {n_tri} triangles)", *_time(lambda: RayCaster(scene), repeat)),
+        ("Kinect v1 640x480: ray cast only", *_time(lambda: cam._cache_pose(pose) or caster.cast_packed(cam._rays), repeat)),
+        ("Kinect v1 640x480 frame (BVH build + full model)", *_time(lambda: cam.render(scene, pose, rng), repeat)),
+        ("Kinect v1 frame on a built BVH", *_time(lambda: cam.render(caster, pose, rng), repeat)),
+        ("Kinect v1 frame, no visible fractions", *_time(lambda: cam.render(caster, pose, rng, visibility=False), repeat)),
+        ("Kinect v1 frame with colour image", *_time(lambda: cam_rgb.render(caster, pose, rng), repeat)),
+        ("LMS200 scan (361 beams x 3 sub-rays)", *_time(lambda: laser.render(caster, lpose, rng), repeat)),
+        ("3 Kinect v2 wall sensors 512x424 (one rig)", *_time(lambda: rig.render(caster, rng), repeat)),
+    ]
+    for nt in (1, 2):
+        single = RayCaster(scene, nthreads=nt)
+        rows.append((f"Kinect v1 frame, Open3D nthreads={nt}", *_time(lambda s=single: cam.render(s, pose, rng), repeat)))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the benchmark table."""
+    p = argparse.ArgumentParser(prog="python -m lsn.sim.bench", description=__doc__.splitlines()[0])
+    p.add_argument("--repeat", type=int, default=20, help="timed runs per case")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    print(f"lsn.sim bench: Open3D {o3d.__version__}, numpy {np.__version__}, {platform.processor() or platform.machine()}, "
+          f"{len(os.sched_getaffinity(0))} cores, load average {os.getloadavg()[0]:.1f}; {args.repeat} runs (ms)")
+    print(f"  {'case':55s} {'median':>8s} {'best':>8s} {'CPU':>8s}")
+    for name, med, best, cpu in run(args.repeat, args.seed):
+        print(f"  {name:55s} {med:8.1f} {best:8.1f} {cpu:8.1f}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""``lsn simulate``: write a simulated sequence (clouds or scans, labels, manifest) to a folder."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from lsn.cli import Command
+from lsn.config import load_toml
+from lsn.sim.sequence import SCENE_KINDS, SENSORS, SequenceConfig, write_sequence
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, required=True, help="folder to write (must be empty unless --overwrite)")
+    p.add_argument("--scene", choices=SCENE_KINDS, default=None, help="scene kind (default office)")
+    p.add_argument("--sensor", choices=SENSORS, default=None, help="rgbd camera, 2D laser or fixed wall sensors (default rgbd)")
+    p.add_argument("--frames", type=int, default=None, help="number of frames (default 10)")
+    p.add_argument("--people", type=int, default=None, help="number of people (default 3)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+    p.add_argument("--format", choices=("pcd", "ply", "npz"), default=None, help="cloud file format (default pcd)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="TOML file of SequenceConfig settings (sensor models, rates...); the options above override it")
+    p.add_argument("--overwrite", action="store_true", help="write into a non-empty folder, replacing files")
+
+
+def _run(args: argparse.Namespace) -> int:
+    config = load_toml(SequenceConfig, args.config) if args.config is not None else SequenceConfig()
+    overrides = {
+        "scene": args.scene, "sensor": args.sensor, "n_frames": args.frames, "n_people": args.people,
+        "seed": args.seed, "cloud_format": args.format,
+    }
+    config = dataclasses.replace(config, **{k: v for k, v in overrides.items() if v is not None})
+    manifest = write_sequence(config, args.out, overwrite=args.overwrite)
+    print(f"wrote {config.n_frames} {config.sensor} frames of a {config.scene} with {config.n_people} people: {manifest}")
+    return 0
+
+
+COMMANDS = [
+    Command(
+        verb="simulate",
+        target=None,
+        help="write a simulated sequence (clouds or scans, labels, manifest) to a folder",
+        add_arguments=_add_arguments,
+        run=_run,
+    )
+]

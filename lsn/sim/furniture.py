@@ -56,11 +56,15 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Seat:
-    """Where a sitter goes: floor point (2,) below the hip centre, facing ``yaw`` (rad), seat surface ``height`` (m)."""
+    """Where a sitter goes: floor point (2,) below the hip centre, facing ``yaw`` (rad), seat surface ``height`` (m).
+
+    ``at_table`` marks a seat at a desk or table (the sitter may rest the forearms on it).
+    """
 
     position: np.ndarray
     yaw: float
     height: float
+    at_table: bool = False
 
 
 def _place(center: np.ndarray | tuple[float, float], yaw: float) -> np.ndarray:

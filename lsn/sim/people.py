@@ -28,7 +28,9 @@ from lsn.sim.scene import Mesh, ObjectClass, PersonTruth, SceneObject
 __all__ = [
     "ARM_POSITIONS",
     "CLOTHING",
+    "HAIR",
     "POSES",
+    "SITTING_ARMS",
     "BodyShape",
     "default_gait_amplitude",
     "make_person",
@@ -43,6 +45,12 @@ POSES = ("standing", "walking", "running", "sitting", "bending", "crouching", "c
 
 ARM_POSITIONS = ("down", "crossed", "hips", "raised", "phone")
 """Arm positions of a standing person."""
+
+SITTING_ARMS = ("lap", "desk", "crossed", "phone")
+"""Arm positions of a sitting person: hands on the thighs, forearms on a desk or table in front, crossed, phone."""
+
+HAIR = ("short", "long", "bun")
+"""Hair styles."""
 
 CLOTHING = ("trousers", "skirt", "dress", "coat")
 """Clothing: trousers (legs widened), skirt and dress (a cone from the waist over the legs), long coat."""
@@ -64,6 +72,9 @@ class BodyShape:
         One of :data:`CLOTHING`.
     hem : float
         Length of a skirt, dress or coat: 0 = just above the knee .. 1 = mid-calf (dress, coat) or below.
+    hair : str
+        One of :data:`HAIR`: "short" (the head only), "long" (a mass of hair down the back to the
+        shoulder blades) or "bun" (a knot at the back of the head).
     """
 
     height: float = 1.75
@@ -71,6 +82,7 @@ class BodyShape:
     sex: str = "male"
     clothing: str = "trousers"
     hem: float = 0.5
+    hair: str = "short"
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.height <= 2.2:
@@ -83,6 +95,8 @@ class BodyShape:
             raise InputError(f"BodyShape.clothing must be one of {CLOTHING}, got {self.clothing!r}")
         if not 0.0 <= self.hem <= 1.0:
             raise InputError(f"BodyShape.hem must be in [0, 1], got {self.hem}")
+        if self.hair not in HAIR:
+            raise InputError(f"BodyShape.hair must be one of {HAIR}, got {self.hair!r}")
 
 
 def sample_body(rng: np.random.Generator, *, height_range: tuple[float, float] = (1.50, 1.95),
@@ -106,7 +120,11 @@ def sample_body(rng: np.random.Generator, *, height_range: tuple[float, float] =
             clothing = str(rng.choice(CLOTHING, p=[0.5, 0.2, 0.15, 0.15]))
         else:
             clothing = "coat" if rng.random() < 0.15 else "trousers"
-    return BodyShape(height=height, build=build, sex=sex, clothing=clothing, hem=float(rng.random()))
+    if sex == "female":
+        hair = str(rng.choice(HAIR, p=[0.35, 0.5, 0.15]))
+    else:
+        hair = "long" if rng.random() < 0.05 else "short"
+    return BodyShape(height=height, build=build, sex=sex, clothing=clothing, hem=float(rng.random()), hair=hair)
 
 
 # ----------------------------------------------------------------------------- dimensions
@@ -328,6 +346,11 @@ def _make_pose(pose: str, d: _Dims, *, phase: float, seat_height: float | None, 
     amp = default_gait_amplitude(pose) if gait_amplitude is None else float(gait_amplitude)
     if pose == "standing":
         legs = (_Leg(0.0, 0.0, np.radians(3) + jitter(1.5), 0.0), _Leg(0.0, 0.0, np.radians(3) + jitter(1.5), 0.0))
+        if rng is not None and rng.random() < 0.4:
+            # weight on one leg: the other knee relaxed, its heel a little up
+            relaxed = legs[int(rng.integers(2))]
+            bend = float(np.radians(rng.uniform(4.0, 12.0)))
+            relaxed.hip_flex, relaxed.knee_flex, relaxed.foot_pitch = bend, 2 * bend, -bend
         name = arms or "down"
         p = _Pose(legs, (_arm_preset(name, 1.0), _arm_preset(name, -1.0)), head_pitch=jitter(5))
         if name == "phone":
@@ -353,10 +376,27 @@ def _make_pose(pose: str, d: _Dims, *, phase: float, seat_height: float | None, 
         shin_fwd = np.arccos(drop / d.shin) if drop < d.shin else abs(jitter(3))
         knee = hip - shin_fwd
         legs = (_Leg(hip, knee, np.radians(6), 0.0), _Leg(hip, knee, np.radians(6), 0.0))
-        hand_on_thigh = _Arm(_unit(0.25, 0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True)
-        hand_on_thigh_r = _Arm(_unit(0.25, -0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True)
-        return _Pose(legs, (hand_on_thigh, hand_on_thigh_r), trunk_pitch=np.radians(-6) + jitter(4),
-                     pelvis_pitch=np.radians(-10), head_pitch=jitter(5), grounded=False, hip_z=hip_z)
+        name = arms or "lap"
+        trunk = np.radians(-6) + jitter(4)
+        head = jitter(5)
+        if name == "lap":
+            pair = (_Arm(_unit(0.25, 0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True),
+                    _Arm(_unit(0.25, -0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True))
+        elif name == "desk":
+            # leaning a little forward, forearms flat on a table top in front (about 0.27 m above the seat)
+            trunk = np.radians(8) + jitter(3)
+            pair = (_Arm(_unit(0.45, 0.12, -1.0), _unit(1.0, -0.25, 0.03), _unit(1.0, -0.1, 0.0), world=True),
+                    _Arm(_unit(0.45, -0.12, -1.0), _unit(1.0, 0.25, 0.03), _unit(1.0, 0.1, 0.0), world=True))
+        elif name == "crossed":
+            pair = (_arm_preset("crossed", 1.0), _arm_preset("crossed", -1.0))
+        elif name == "phone":
+            pair = (_Arm(_unit(0.25, 0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True),
+                    _arm_preset("phone", -1.0))
+            head = np.radians(25) + jitter(5)
+        else:
+            raise InputError(f"arms of a sitting person must be one of {SITTING_ARMS}, got {name!r}")
+        return _Pose(legs, pair, trunk_pitch=trunk, pelvis_pitch=np.radians(-10), head_pitch=head, grounded=False,
+                     hip_z=hip_z)
     if pose == "bending":
         b = np.radians(70) if bend is None else float(bend)
         if not 0.0 <= b <= np.radians(100):
@@ -474,6 +514,13 @@ def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[
     caps.append((neck_base, neck + rh @ np.array([0.0, 0.0, 0.04 * d.h]), d.r_neck, d.r_neck))
     head = g.ellipsoid(head_centre, d.head, rh, segments=14, rings=8)
     parts.append(head)
+    if shape.hair == "long":
+        # from the crown down the back of the neck to the shoulder blades
+        parts.append(g.ellipsoid(head_centre + rh @ np.array([-0.8 * d.head[0], 0.0, -0.09 * d.h]),
+                                 (0.023 * d.h, 0.85 * d.head[1], 0.085 * d.h), rh, segments=10, rings=5))
+    elif shape.hair == "bun":
+        parts.append(g.sphere(head_centre + rh @ np.array([-1.0 * d.head[0], 0.0, 0.15 * d.head[2]]), 0.045,
+                              segments=8, rings=4))
 
     # arms
     for side, arm, sh, key in ((1.0, p.arms[0], sh_l, "left"), (-1.0, p.arms[1], sh_r, "right")):
@@ -540,7 +587,8 @@ def make_person(
     seat_height : float or None
         Seat surface height for ``"sitting"`` (default 0.45 m, a chair); the thighs rest on it.
     arms : str or None
-        Arm position of a standing person, one of :data:`ARM_POSITIONS` (default "down").
+        Arm position of a standing person, one of :data:`ARM_POSITIONS` (default "down"),
+        or of a sitting one, one of :data:`SITTING_ARMS` (default "lap").
     gait_amplitude : float or None
         Scale of the leg and arm swing (1 = normal stride, 0 = still); default
         :func:`default_gait_amplitude` of the pose. ``carrying`` with 0 stands still holding the box.
@@ -564,10 +612,11 @@ def make_person(
         raise InputError(f"person_id must be >= 0, got {person_id}")
     if pose not in POSES:
         raise InputError(f"pose must be one of {POSES}, got {pose!r}")
-    if arms is not None and arms not in ARM_POSITIONS:
-        raise InputError(f"arms must be one of {ARM_POSITIONS}, got {arms!r}")
-    if arms is not None and pose != "standing":
-        raise InputError(f"arms={arms!r} applies to the standing pose only, got pose {pose!r}")
+    if arms is not None and pose not in ("standing", "sitting"):
+        raise InputError(f"arms={arms!r} applies to the standing and sitting poses only, got pose {pose!r}")
+    if arms is not None and arms not in (ARM_POSITIONS if pose == "standing" else SITTING_ARMS):
+        raise InputError(f"arms of a {pose} person must be one of "
+                         f"{ARM_POSITIONS if pose == 'standing' else SITTING_ARMS}, got {arms!r}")
     pos = np.asarray(position, dtype=np.float64)
     if pos.shape not in ((2,), (3,)) or not np.all(np.isfinite(pos)):
         raise InputError(f"position must be a finite (x, y), got {position!r}")
@@ -592,7 +641,7 @@ def make_person(
         carried = g.box(-0.5 * np.array(carried_size), 0.5 * np.array(carried_size)).transformed(
             world @ g.transform(rb, centre))
         objects.append(SceneObject(f"person{person_id}_carried", ObjectClass.CARRIED, carried))
-    elif arms == "phone":
+    elif arms == "phone":  # standing or sitting
         palm = joints["right_palm"]
         hand_dir = joints["right_hand_dir"]
         rphone = np.stack([palm, np.cross(hand_dir, palm), hand_dir], axis=1)

@@ -21,14 +21,14 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from lsn.errors import InputError
 from lsn.sim import furniture as fu
 from lsn.sim import geometry as g
-from lsn.sim.people import POSES, BodyShape, make_person, move_person, place_group, sample_body
+from lsn.sim.people import POSES, SITTING_ARMS, BodyShape, make_person, move_person, place_group, sample_body
 from lsn.sim.scene import Mesh, ObjectClass, PersonTruth, Scene, SceneObject
 
 log = logging.getLogger(__name__)
@@ -139,7 +139,7 @@ def _try_place(lay: _Layout, rng: np.random.Generator, kind: str, build: Builder
         lo, hi = lo0 + centre, hi0 + centre
         if lay.fits(lo, hi, margin):
             shift = g.transform(translation=(centre[0], centre[1], 0.0))
-            lay.seats += [(fu.Seat(s.position + centre, s.yaw, s.height), len(lay.units)) for s in seats0]
+            lay.seats += [(replace(s, position=s.position + centre), len(lay.units)) for s in seats0]
             lay.units.append((lo, hi))
             lay.objects += [SceneObject(o.name, o.cls, o.mesh.transformed(shift), o.person_id) for o in objs0]
             return True
@@ -288,7 +288,7 @@ def _desk_set(rng: np.random.Generator, *, monitors: int | None = None) -> tuple
         cc = centre + _rot2(yaw) @ local
         cyaw = yaw + np.pi + float(rng.normal(0.0, 0.15))
         objs += fu.chair(cc, cyaw, style=chair_style, seat_height=seat_h, armrests=arms, name=f"{name}/chair")
-        return objs, [fu.chair_seat(cc, cyaw, seat_height=seat_h, style=chair_style)]
+        return objs, [replace(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=chair_style), at_table=True)]
 
     return build, depth, width
 
@@ -328,7 +328,7 @@ def _dining_set(rng: np.random.Generator, *, low: bool = False) -> Builder:
             cc = centre + r @ local
             cyaw = float(np.arctan2(*(r @ -out)[::-1])) + jit[k]
             objs += fu.chair(cc, cyaw, style=style, seat_height=seat_h, name=f"{name}/chair{k}")
-            seats.append(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=style))
+            seats.append(replace(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=style), at_table=not low))
         return objs, seats
 
     return build
@@ -482,7 +482,7 @@ def _furnish_laboratory(lay: _Layout, rng: np.random.Generator) -> None:
                 local = np.array([d / 2 + 0.3, ((k + 0.5) / n_stools - 0.5) * (w - 0.4)])
                 sc = c + r2 @ local
                 objs += fu.chair(sc, y + np.pi, style="stool", seat_height=seat_h, name=f"{nm}/stool{k}")
-                seats.append(fu.chair_seat(sc, y + np.pi, seat_height=seat_h, style="stool"))
+                seats.append(replace(fu.chair_seat(sc, y + np.pi, seat_height=seat_h, style="stool"), at_table=True))
             return objs, seats
 
         if rng.random() < 0.5:
@@ -731,7 +731,12 @@ def _seat_person(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Generator
     for k in order:
         lay, entry = free[int(k)]
         seat, unit = entry
-        objs, truth = make_person(pid, shape, "sitting", seat.position, seat.yaw, seat_height=seat.height, rng=rng)
+        if seat.at_table:
+            arms = str(rng.choice(SITTING_ARMS, p=[0.3, 0.5, 0.1, 0.1]))
+        else:
+            arms = str(rng.choice(SITTING_ARMS, p=[0.6, 0.0, 0.2, 0.2]))
+        objs, truth = make_person(pid, shape, "sitting", seat.position, seat.yaw, seat_height=seat.height, arms=arms,
+                                  rng=rng)
         lo, hi = _aabb2(objs)
         others = [r for j, r in enumerate(lay.units) if j != unit]
         if (_overlaps(lo, hi, crowd.rects, 0.05) or _overlaps(lo, hi, others, 0.0)
@@ -885,7 +890,9 @@ def make_scene(
     if not empty:
         pose_list = _draw_poses(room, rng, n_people, poses, pose_weights)
         gp = (0.5 if room in ("entrance", "outdoor") else 0.25) if group_probability is None else group_probability
+        n_before = len(lay.objects)
         crowd = _populate([lay], rng, pose_list, gp)
+        scene.objects += lay.objects[n_before:]  # chairs brought for sitters
         scene.objects += crowd.objects
         scene.people += crowd.truths
     return scene
@@ -997,7 +1004,10 @@ def make_apartment(
     scene = Scene(kind="apartment", objects=objects, bounds_min=np.array([0.0, 0.0, 0.0]),
                   bounds_max=np.array([x_end, y_end, height]))
     poses = ["sitting"] * n_sitting + ["standing"] * (n_people - n_sitting)
+    n_before = {name: len(lay.objects) for name, lay in rooms.items()}
     crowd = _populate(list(rooms.values()), rng, poses, 0.0)
+    for name, lay in rooms.items():
+        scene.objects += lay.objects[n_before[name]:]  # chairs brought for sitters
     scene.objects += crowd.objects
     scene.people += crowd.truths
     views: dict[str, np.ndarray] = {}

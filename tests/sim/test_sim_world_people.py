@@ -7,7 +7,7 @@ import pytest
 
 from lsn.errors import InputError
 from lsn.sim import geometry as g
-from lsn.sim.people import ARM_POSITIONS, CLOTHING, BodyShape, make_person, place_group, sample_body
+from lsn.sim.people import ARM_POSITIONS, CLOTHING, SITTING_ARMS, BodyShape, make_person, place_group, sample_body
 from lsn.sim.scene import ObjectClass
 
 
@@ -138,6 +138,28 @@ def test_arm_positions(arms: str) -> None:
         assert [o.cls for o in objs[1:]] == [ObjectClass.CARRIED]
     else:
         assert len(objs) == 1
+
+
+@pytest.mark.parametrize("arms", SITTING_ARMS)
+def test_sitting_arm_positions(arms: str) -> None:
+    objs, truth = make_person(0, BodyShape(), "sitting", (0, 0), 0.0, seat_height=0.45, arms=arms)
+    v = objs[0].mesh.vertices
+    if arms == "desk":
+        # forearms reach forward at table height (0.72-0.78 m)
+        front = v[v[:, 0] > 0.35]
+        assert front[:, 2].max() > 0.72 and np.percentile(front[:, 2], 90) < 0.85
+    assert (len(objs) == 2) == (arms == "phone")
+    assert truth.pose == "sitting"
+
+
+def test_hair_changes_the_head_only() -> None:
+    short = make_person(0, BodyShape(sex="female", hair="short"), "standing", (0, 0), 0.0)[0][0].mesh.vertices
+    long_ = make_person(0, BodyShape(sex="female", hair="long"), "standing", (0, 0), 0.0)[0][0].mesh.vertices
+    assert len(long_) > len(short)
+    seen = {tuple(x) for x in short.round(9)}
+    extra = np.array([x for x in long_.round(9) if tuple(x) not in seen])
+    assert 50 <= len(extra) <= 60  # one ellipsoid of 10 x 5 + 2 vertices
+    assert extra[:, 2].min() > 1.25 and extra[:, 0].max() < 0.0  # behind the head and neck, above the shoulder blades
 
 
 def test_carried_box_in_front() -> None:

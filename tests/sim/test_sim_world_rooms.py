@@ -137,6 +137,20 @@ def test_requested_poses_and_seats() -> None:
         assert near, p
 
 
+def test_every_sitter_has_a_seat_in_the_scene() -> None:
+    # more sitters than the room has seats: chairs are brought for them, and they are in the scene
+    for seed in range(3):
+        scene = make_scene("corridor", np.random.default_rng(seed), poses=["sitting"] * 5)
+        seats = [o for o in scene.objects if o.cls in (C.CHAIR, C.SOFA)]
+        assert len(scene.people) == 5
+        for p in scene.people:
+            under = [o for o in seats if np.all(o.mesh.vertices[:, :2].min(0) < p.position[:2])
+                     and np.all(o.mesh.vertices[:, :2].max(0) > p.position[:2])]
+            assert under, (seed, p.person_id)
+            top = max(o.mesh.vertices[:, 2].max() for o in under)
+            assert top > 0.4
+
+
 def test_groups_stand_close() -> None:
     for seed in range(3):
         scene = make_scene("entrance", np.random.default_rng(seed), poses=["standing"] * 2, group_probability=1.0)

@@ -107,6 +107,20 @@ class Walker:
         """Swing amplitude: grows with the square root of speed relative to the pose's normal speed."""
         return float(np.clip(np.sqrt(self.speed / _NORMAL_SPEED[self.pose]), 0.5, 1.2))
 
+    def _heading(self, s: float, cum: np.ndarray, lengths: np.ndarray) -> float:
+        """Facing at arc length ``s``: the leg's direction, turning smoothly within 0.4 m of each corner."""
+        seg = np.diff(self.waypoints, axis=0)
+        headings = np.unwrap(np.arctan2(seg[:, 1], seg[:, 0]))
+        k = min(int(np.searchsorted(cum, s, side="right") - 1), len(seg) - 1)
+        yaw = headings[k]
+        for j in (k, k + 1):  # the corners at the start and the end of this leg
+            if 1 <= j <= len(seg) - 1:
+                rb = min(0.4, 0.5 * lengths[j - 1], 0.5 * lengths[j])
+                d = s - cum[j]
+                if abs(d) < rb:
+                    yaw = headings[j - 1] + (headings[j] - headings[j - 1]) * (0.5 + 0.5 * d / rb)
+        return float(np.arctan2(np.sin(yaw), np.cos(yaw)))
+
     def state(self, t: float) -> tuple[bool, np.ndarray, float, float]:
         """``(present, position (2,), yaw, gait phase)`` at time ``t``; after the end ("stay") the phase is NaN."""
         s = (t - self.start_time) * self.speed
@@ -123,7 +137,7 @@ class Walker:
         k = min(k, len(seg) - 1)
         f = (s - cum[k]) / lengths[k]
         pos = self.waypoints[k] + f * seg[k]
-        yaw = float(np.arctan2(seg[k][1], seg[k][0]))
+        yaw = self._heading(s, cum, lengths)
         stride = stride_length(self.shape, self.pose) * self.gait_amplitude
         phase = (self.phase0 + s / stride) % 1.0
         return True, pos, yaw, float(phase)

@@ -32,6 +32,10 @@ def test_walker_moves_along_the_path_at_its_speed() -> None:
     assert present and np.allclose(pos, [1.0, 0.0]) and yaw == pytest.approx(0.0)
     present, pos, yaw, _ = w.state(7.0)
     assert np.allclose(pos, [4.0, 1.0]) and yaw == pytest.approx(np.pi / 2)
+    # the heading turns smoothly through the corner (at t = 6): halfway there, no jumps on the way
+    assert w.state(6.0)[2] == pytest.approx(np.pi / 4)
+    yaws = np.array([w.state(t)[2] for t in np.linspace(2.0, 8.9, 300)])
+    assert np.abs(np.diff(yaws)).max() < 0.06
     assert not w.state(9.1)[0]  # left
     stay = Walker(0, SHAPE, w.waypoints, speed=1.0, end="stay")
     present, pos, yaw, phase = stay.state(100.0)

@@ -18,7 +18,7 @@ from lsn import __version__
 from lsn.errors import LsnError
 
 # Modules that define commands, in the order their verbs appear in --help.
-COMMAND_MODULES: tuple[str, ...] = ("lsn.commands",)
+COMMAND_MODULES: tuple[str, ...] = ("lsn.commands", "lsn.io.commands")
 
 VERBS: dict[str, str] = {
     "demo": "simulate an office with people, detect them, and draw the result",

@@ -502,7 +502,8 @@ def door_frame(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, wi
                name: str = "door") -> list[SceneObject]:
     """A door frame across the local y axis (the opening is ``width`` wide, passage along x).
 
-    ``leaf_angle`` (rad) opens a door leaf hinged on the -y jamb into +x; None leaves no leaf.
+    ``leaf_angle`` (rad) sets a door leaf hinged on the -y jamb: 0 is closed, larger opens it into +x;
+    None leaves no leaf.
     """
     _positive(width=width, height=height, depth=depth, jamb=jamb)
     w2 = width / 2
@@ -510,8 +511,9 @@ def door_frame(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, wi
              _box((-depth / 2, w2, 0.0), (depth / 2, w2 + jamb, height + jamb)),
              _box((-depth / 2, -w2, height), (depth / 2, w2, height + jamb))]
     if leaf_angle is not None:
-        leaf = _box((0.0, 0.0, 0.01), (0.04, width - 0.01, height - 0.01))
-        hinge = g.transform(g.rot_z(-leaf_angle), (depth / 2, -w2, 0.0))
+        # hinged at the -y jamb in the middle of the frame: 0 closes the opening, pi/2 stands it against the jamb
+        leaf = _box((-0.02, 0.005, 0.01), (0.02, width - 0.005, height - 0.01))
+        hinge = g.transform(g.rot_z(-leaf_angle), (0.0, -w2, 0.0))
         parts.append(leaf.transformed(hinge))
     return [_obj(name, ObjectClass.DOOR_FRAME, parts, _place(center, yaw))]
 

@@ -249,7 +249,8 @@ def _room_shell(lay: _Layout, rng: np.random.Generator, *, door_sides: Sequence[
             inner = np.array([mid, fixed]) if axis == 0 else np.array([fixed, mid])
             normal = np.array([0.0, inward]) if axis == 0 else np.array([inward, 0.0])
             yaw = float(np.arctan2(normal[1], normal[0]))
-            leaf = float(rng.uniform(0.3, 1.5)) if door_leaves and rng.random() < 0.6 else None
+            u = rng.random()
+            leaf = None if not door_leaves or u < 0.3 else 0.0 if u < 0.55 else float(rng.uniform(0.3, 1.6))
             objs += fu.door_frame(centre, yaw, width=door_width - 0.12, height=door_h, depth=thickness + 0.04,
                                   jamb=0.06, leaf_angle=leaf, name=f"door_{lay.name}_{side}_{j}")
             lay.add_door(_Door(inner, normal, door_width))

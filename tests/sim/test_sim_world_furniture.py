@@ -96,6 +96,15 @@ def test_chair_seat_puts_the_sitter_on_the_chair(style: str, yaw: float) -> None
         assert (np.array(back)[:, :2] - seat.position).dot(fwd).max() < -0.05  # the backrest is behind the sitter
 
 
+def test_door_leaf_closed_and_open() -> None:
+    frame = fu.door_frame((0.0, 0.0), 0.0, width=0.8, depth=0.16)[0].mesh.vertices
+    closed = fu.door_frame((0.0, 0.0), 0.0, width=0.8, depth=0.16, leaf_angle=0.0)[0].mesh.vertices
+    opened = fu.door_frame((0.0, 0.0), 0.0, width=0.8, depth=0.16, leaf_angle=np.pi / 2)[0].mesh.vertices
+    leaf_c, leaf_o = closed[len(frame):], opened[len(frame):]
+    assert np.ptp(leaf_c[:, 1]) == pytest.approx(0.79) and np.abs(leaf_c[:, 0]).max() <= 0.02 + 1e-12
+    assert leaf_o[:, 0].max() == pytest.approx(0.795) and np.ptp(leaf_o[:, 1]) == pytest.approx(0.04)
+
+
 def test_sofa_seats() -> None:
     seats = fu.sofa_seats((0.0, 0.0), 0.0, width=2.0, depth=0.9, seat_height=0.43)
     assert len(seats) == 2

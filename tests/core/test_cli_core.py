@@ -23,8 +23,13 @@ def test_experiment_and_plot_run_a_script(tmp_path, monkeypatch, capsys):
     scripts = tmp_path / "experiments"
     scripts.mkdir()
     (scripts / "toy.py").write_text(
+        "from __future__ import annotations\n"
+        "import dataclasses\n"
         "from pathlib import Path\n"
         "from lsn.experiment import write_csv, read_csv\n"
+        "@dataclasses.dataclass(frozen=True)\n"
+        "class Cfg:\n"
+        "    quick: bool = False\n"
         "def main(argv):\n"
         "    out = Path(argv[argv.index('--out') + 1])\n"
         "    write_csv(out / 'table.csv', [{'x': 1, 'err': 0.25}])\n"

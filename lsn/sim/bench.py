@@ -31,18 +31,36 @@ from lsn.sim.laser import Laser2D
 from lsn.sim.raycast import RayCaster
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import Scene
-from lsn.sim.sequence import _sensor_start
 
 
 def office_with_people(seed: int = 0) -> tuple[Scene, tuple[float, float, float]]:
     """The benchmark scene: a furnished office with three people (standing, walking, sitting).
 
-    Returns the scene and a robot sensor's (x, y, yaw) on its free floor, facing the room centre.
+    Returns the scene and a robot camera's (x, y, yaw) on its free floor, facing the people's
+    centroid, from where the camera sees each person at least 30 % (the first of a few tries).
     """
+    from lsn.sim.motion import random_path
+
     rng = np.random.default_rng(seed)
     scene = make_scene("office", rng, poses=("standing", "walking", "sitting"))
-    (x, y), yaw = _sensor_start(scene, rng)
-    return scene, (float(x), float(y), yaw)
+    centroid = np.mean([p.position[:2] for p in scene.people], axis=0)
+    cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
+    caster = RayCaster(scene)
+    best, best_score = None, -1.0
+    for _ in range(30):
+        xy = random_path(rng, scene, 2, clearance=0.5, min_leg=0.0)[0]
+        if min(np.linalg.norm(p.position[:2] - xy) for p in scene.people) < 1.0:
+            continue
+        yaw = math.atan2(*(centroid - xy)[::-1])
+        frame = cam.render(caster, robot_camera_pose(xy[0], xy[1], yaw, 1.1, math.radians(10)), rng)
+        score = min(frame.visible_fraction.values())
+        if score > best_score:
+            best, best_score = (float(xy[0]), float(xy[1]), yaw), score
+        if score >= 0.3:
+            break
+    if best is None:
+        raise RuntimeError("no free floor for the benchmark camera")
+    return scene, best
 
 
 def _time(fn: Callable[[], object], repeat: int) -> tuple[float, float, float]:

@@ -302,8 +302,8 @@ class DepthCamera(RangeSensor):
         caster = as_caster(scene)
         people = list(caster.scene.people) if caster.scene is not None else []
         self._cache_pose(pose)
-        hits = caster.cast_packed(self._rays)
-        z = hits.t  # directions have unit depth: t is the depth
+        hits = caster.cast_packed(self._rays, float64=False)
+        z = hits.t  # float32; directions have unit depth: t is the depth
         geom = self.in_range(z)
 
         vis = visible_fractions(caster, self, pose, hits.person_id, hits.cls, z) if visibility else {}
@@ -321,7 +321,7 @@ class DepthCamera(RangeSensor):
             keep_p[steep] *= np.clip((cfg.grazing_end_deg - inc) / span, 0.0, 1.0)
         if cfg.dropout_prob > 0.0:
             keep_p *= 1.0 - cfg.dropout_prob
-        z_img = np.where(hits.hit, z, 1e3).astype(np.float32).reshape(h, w)
+        z_img = np.minimum(z, np.float32(1e3)).reshape(h, w)  # no hit: far away
         zmax = _filter3(z_img, np.maximum)
         zmin = _filter3(z_img, np.minimum)
         edge = ((zmax - zmin) > cfg.edge_jump * z_img).ravel() & geom
@@ -329,11 +329,11 @@ class DepthCamera(RangeSensor):
             keep_p[edge] *= 1.0 - cfg.edge_dropout_prob
         keep = geom & (rng.random(n, dtype=np.float32) < keep_p)
         if cfg.projector_baseline > 0.0:
-            keep &= ~self._projector_shadow(z_img, hits.hit.reshape(h, w)).ravel()
+            keep &= ~self._projector_shadow(z_img).ravel()
 
         # axial noise, then disparity quantisation (float32: depth to better than 1 um)
         ik = np.flatnonzero(keep)
-        zk = z[ik].astype(np.float32)
+        zk = z[ik]
         sigma = (np.float32(cfg.noise_c2) * zk + np.float32(cfg.noise_c1)) * zk + np.float32(cfg.noise_c0)
         np.maximum(sigma, 0.0, out=sigma)
         if cfg.disparity_step_px > 0.0:
@@ -353,7 +353,7 @@ class DepthCamera(RangeSensor):
         ok = (zn >= cfg.range_min) & (zn <= cfg.range_max)  # noise may push a depth past the limits
         ik, zn = ik[ok], zn[ok]
         depth = np.full(n, np.nan)
-        depth[ik] = zn
+        depth[ik] = zn  # to float64
 
         person_id = np.full(n, -1, dtype=np.int32)
         object_class = np.full(n, -1, dtype=np.int32)
@@ -396,22 +396,23 @@ class DepthCamera(RangeSensor):
         c *= self._inv_len
         return c
 
-    def _projector_shadow(self, z_img: np.ndarray, hit: np.ndarray) -> np.ndarray:
+    def _projector_shadow(self, z_img: np.ndarray) -> np.ndarray:
         """Pixels the pattern projector (at +x) cannot reach, shape (h, w), bool.
 
+        ``z_img`` is the exact depth, (h, w) float32, a large value (1e3) where nothing was hit.
         Along each row the projector column of a pixel is ``u - f b / z``; a pixel is in shadow
-        when a pixel to its right maps to a projector column left of its own.
+        when a pixel to its right maps to a projector column left of its own (pixels without a
+        hit map to their own column and shadow nothing).
         """
         cfg = self.config
         h, w = z_img.shape
         fb = np.float32(cfg.intrinsics.fx * cfg.projector_baseline)
         up = np.arange(w, dtype=np.float32)[None, :] - fb / z_img
-        up[~hit] = np.inf
         # running minimum of the projector column over the pixels strictly to the right
         right_min = np.empty_like(up)
         right_min[:, -1] = np.inf
         right_min[:, :-1] = np.minimum.accumulate(up[:, :0:-1], axis=1)[:, ::-1]
-        return hit & (up > right_min + 0.5)
+        return up > right_min + np.float32(0.5)
 
     def _colors(self, cos_inc: np.ndarray, object_class: np.ndarray, person_id: np.ndarray) -> np.ndarray:
         idx = np.clip(object_class + 1, 0, len(_CLASS_COLORS) - 1)

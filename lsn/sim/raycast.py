@@ -30,7 +30,7 @@ class Hits:
 
     Attributes
     ----------
-    t : ndarray of shape (n_rays,), float64
+    t : ndarray of shape (n_rays,), float64 (float32 on request)
         Ray parameter of the hit in units of the direction's length (inf: no hit).
     geometry : ndarray of shape (n_rays,), uint32
         Open3D geometry id of the hit plus one, 0 for no hit (see :attr:`obj`).
@@ -144,11 +144,16 @@ class RayCaster:
                         self._gid_to_obj)
         return self.cast_packed(pack_rays(origins, directions))
 
-    def cast_packed(self, rays: np.ndarray) -> Hits:
-        """:meth:`cast` for rays already packed by :func:`pack_rays`, shape (n_rays, 6) float32."""
+    def cast_packed(self, rays: np.ndarray, *, float64: bool = True) -> Hits:
+        """:meth:`cast` for rays already packed by :func:`pack_rays`, shape (n_rays, 6) float32.
+
+        With ``float64=False`` ``Hits.t`` stays float32, as Open3D computes it.
+        """
         out = self._o3d.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=self.nthreads)
         g1 = out["geometry_ids"].numpy() + np.uint32(1)  # INVALID_ID + 1 wraps to 0
-        t = out["t_hit"].numpy().astype(np.float64)  # inf where nothing was hit
+        t = out["t_hit"].numpy()  # inf where nothing was hit
+        if float64:
+            t = t.astype(np.float64)
         return Hits(t=t, geometry=g1, cls=self._gid_cls[g1], person_id=self._gid_pid[g1],
                     normals=out["primitive_normals"].numpy(), _gid_to_obj=self._gid_to_obj)
 

@@ -132,7 +132,7 @@ def _sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 
     start = None
     for _ in range(50):
         try:
-            p = random_path(rng, scene, 2, clearance=0.5)[0]
+            p = random_path(rng, scene, 2, clearance=0.5, min_leg=0.0)[0]
         except InputError:
             break
         if not len(people) or np.min(np.linalg.norm(people - p, axis=1)) >= keep_away:

@@ -75,6 +75,8 @@ class BodyShape:
     hair : str
         One of :data:`HAIR`: "short" (the head only), "long" (a mass of hair down the back to the
         shoulder blades) or "bun" (a knot at the back of the head).
+    loose : float
+        Fit of trousers: 0 = tight (legs 0.4 cm wider than bare) .. 1 = wide (2 cm); 0.5 = 1.2 cm.
     """
 
     height: float = 1.75
@@ -83,6 +85,7 @@ class BodyShape:
     clothing: str = "trousers"
     hem: float = 0.5
     hair: str = "short"
+    loose: float = 0.5
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.height <= 2.2:
@@ -95,6 +98,8 @@ class BodyShape:
             raise InputError(f"BodyShape.clothing must be one of {CLOTHING}, got {self.clothing!r}")
         if not 0.0 <= self.hem <= 1.0:
             raise InputError(f"BodyShape.hem must be in [0, 1], got {self.hem}")
+        if not 0.0 <= self.loose <= 1.0:
+            raise InputError(f"BodyShape.loose must be in [0, 1], got {self.loose}")
         if self.hair not in HAIR:
             raise InputError(f"BodyShape.hair must be one of {HAIR}, got {self.hair!r}")
 
@@ -124,7 +129,8 @@ def sample_body(rng: np.random.Generator, *, height_range: tuple[float, float] =
         hair = str(rng.choice(HAIR, p=[0.35, 0.5, 0.15]))
     else:
         hair = "long" if rng.random() < 0.05 else "short"
-    return BodyShape(height=height, build=build, sex=sex, clothing=clothing, hem=float(rng.random()), hair=hair)
+    return BodyShape(height=height, build=build, sex=sex, clothing=clothing, hem=float(rng.random()), hair=hair,
+                     loose=float(rng.beta(2.0, 2.0)))
 
 
 # ----------------------------------------------------------------------------- dimensions
@@ -173,7 +179,8 @@ def _dims(shape: BodyShape) -> _Dims:
     shf = 0.91 if female else 1.0
     hpf = 1.05 if female else 0.96
     cl = shape.clothing
-    leg_add = {"trousers": 0.012, "skirt": 0.003, "dress": 0.003, "coat": 0.012}[cl]
+    trousers = 0.004 + 0.016 * shape.loose
+    leg_add = {"trousers": trousers, "skirt": 0.003, "dress": 0.003, "coat": trousers}[cl]
     trunk_add = {"trousers": 0.01, "skirt": 0.01, "dress": 0.008, "coat": 0.03}[cl]
     arm_add = 0.015 if cl == "coat" else 0.006
     shoe = 0.008

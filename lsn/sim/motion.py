@@ -338,6 +338,7 @@ def crossing_walkers(
     pose: str = "walking",
     margin: float = 1.0,
     group_probability: float = 0.3,
+    max_group: int = 5,
     first_id: int = 0,
 ) -> list[Walker]:
     """People entering an area on one side and leaving on another, as at a building entrance.
@@ -345,15 +346,15 @@ def crossing_walkers(
     Each walker starts ``margin`` m outside the rectangle ``area_min``..``area_max``
     on a random side, crosses through a random point inside, and leaves on another
     side, starting at a random time in ``time_range``. With
-    ``group_probability`` the next one or two walk beside the previous one,
-    0.4-0.6 m apart, at the same speed.
+    ``group_probability`` the next ones (a group of up to ``max_group``) walk
+    side by side with the first, 0.4-0.6 m apart, at the same speed.
     """
     lo = np.asarray(area_min, dtype=np.float64)[:2]
     hi = np.asarray(area_max, dtype=np.float64)[:2]
     if np.any(hi <= lo):
         raise InputError(f"crossing_walkers: area_min {lo.tolist()} must be below area_max {hi.tolist()}")
-    if n < 0:
-        raise InputError(f"crossing_walkers: n must be >= 0, got {n}")
+    if n < 0 or not 1 <= max_group <= 6:
+        raise InputError(f"crossing_walkers: need n >= 0 and max_group 1-6, got {n}, {max_group}")
     elo, ehi = lo - margin, hi + margin
 
     def edge_point(side: int) -> np.ndarray:
@@ -371,10 +372,17 @@ def crossing_walkers(
         t0 = float(rng.uniform(*time_range))
         out.append(Walker(pid, sample_body(rng), path, speed, pose, t0, "leave", float(rng.random())))
         pid += 1
-        n_mates = int(rng.integers(1, 3)) if rng.random() < group_probability else 0
+        n_mates = int(rng.integers(1, max_group)) if max_group > 1 and rng.random() < group_probability else 0
+        left, right = 0.0, 0.0
         for m in range(min(n_mates, n - len(out))):
-            # companions on paths offset to the left, then to the right: same speed and timing
-            off = float(rng.uniform(0.4, 0.6)) * (1.0 if m == 0 else -1.0)
+            # companions side by side, alternately left and right of the row: same speed and timing
+            gap = float(rng.uniform(0.4, 0.6))
+            if m % 2 == 0:
+                left += gap
+                off = left
+            else:
+                right -= gap
+                off = right
             out.append(Walker(pid, sample_body(rng), _offset_path(path, off), speed, pose, t0, "leave",
                               float(rng.random())))
             pid += 1

@@ -766,7 +766,7 @@ def _populate(layouts: list[_Layout], rng: np.random.Generator, poses: list[str]
     while i < len(order):
         pose = poses[order[i]]
         same = 1
-        while i + same < len(order) and poses[order[i + same]] == pose and same < 4:
+        while i + same < len(order) and poses[order[i + same]] == pose and same < 5:
             same += 1
         if pose in ("standing", "walking") and same >= 2 and rng.random() < group_probability:
             n = int(rng.integers(2, same + 1))

@@ -127,13 +127,23 @@ def test_crossing_walkers_enter_and_leave() -> None:
         inside = w.waypoints[1]
         assert np.all(inside > lo) and np.all(inside < hi)
         assert not w.state(w.start_time - 0.1)[0] and not w.state(w.end_time + 0.1)[0]
-    # companions start together, beside each other
-    starts = [w.start_time for w in walkers]
-    pairs = [(a, b) for a, b in zip(walkers[:-1], walkers[1:]) if a.start_time == b.start_time]
-    assert len(set(starts)) < len(starts) and pairs
-    for a, b in pairs:
-        gap = np.linalg.norm(a.state(a.start_time + 1.0)[1] - b.state(b.start_time + 1.0)[1])
-        assert 0.35 <= gap <= 1.25
+    # companions start together, side by side 0.4-0.6 m from their nearest neighbour
+    groups: dict[float, list[Walker]] = {}
+    for w in walkers:
+        groups.setdefault(w.start_time, []).append(w)
+    assert any(len(m) > 1 for m in groups.values())
+    for t0, members in groups.items():
+        if len(members) == 1:
+            continue
+        xy = np.array([w.state(t0 + 0.5)[1] for w in members])
+        d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        assert np.all(d.min(axis=1) > 0.39) and np.all(d.min(axis=1) < 0.61), d
+    big = crossing_walkers(np.random.default_rng(0), lo, hi, 20, group_probability=1.0, max_group=5)
+    sizes = {}
+    for w in big:
+        sizes[w.start_time] = sizes.get(w.start_time, 0) + 1
+    assert max(sizes.values()) == 5 and min(sizes.values()) >= 2
 
 
 def test_sensor_path_drives_turns_and_looks_around() -> None:

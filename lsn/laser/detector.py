@@ -22,7 +22,7 @@ from lsn.config import field, from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier, load_model_file, save_model_file
 from lsn.laser.features import FeatureConfig, compute_features
-from lsn.laser.people import PairingConfig, People, pair_legs
+from lsn.laser.people import PairingConfig, People, pair_legs_batch
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
 from lsn.scan import LaserScan
 
@@ -177,18 +177,14 @@ class LaserLegDetector:
         leg_idx = np.flatnonzero(is_leg)
         leg_scan = seg.scan[leg_idx]
         bounds = np.searchsorted(leg_scan, np.arange(len(scans) + 1))
-        # Step 4: pair legs into people, scan by scan.
-        empty_people = People(np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2), dtype=np.int64))
-        out = []
-        for s, scan in enumerate(scans):
-            ks = leg_idx[bounds[s] : bounds[s + 1]]
-            if ks.size == 0:
-                out.append(LaserDetection(scan.stamp, np.zeros((0, 2)), np.zeros(0), empty_people, int(n_clusters[s])))
-                continue
-            legs = cent[ks]
-            people = pair_legs(legs, scores[ks], cfg.pairing, occluded[ks])
-            out.append(LaserDetection(scan.stamp, legs, scores[ks], people, int(n_clusters[s])))
-        return out
+        # Step 4: pair legs into people (all scans at once).
+        people = pair_legs_batch(cent[leg_idx], scores[leg_idx], leg_scan, len(scans), cfg.pairing, occluded[leg_idx])
+        legs = cent[leg_idx]
+        leg_scores = scores[leg_idx]
+        return [
+            LaserDetection(scan.stamp, legs[a:b], leg_scores[a:b], p, int(k))
+            for scan, a, b, p, k in zip(scans, bounds[:-1], bounds[1:], people, n_clusters)
+        ]
 
     # ------------------------------------------------------------------ persistence
 

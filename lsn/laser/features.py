@@ -93,20 +93,20 @@ def _sum(values: np.ndarray, seg: Segments) -> np.ndarray:
     return np.add.reduceat(values, seg.start, axis=0)
 
 
-def _pair_sums(values: np.ndarray, seg: Segments, lag: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-cluster sum and count of ``values`` indexed by the first point of a within-cluster tuple of ``lag+1``.
+def _tuple_mask(seg: Segments, lag: int) -> np.ndarray:
+    """For each point i < n - lag: do points i..i+lag lie in one cluster? Shape (n - lag,)."""
+    return seg.cluster[:-lag] == seg.cluster[lag:]
 
-    ``values`` has one entry per point i (describing points i..i+lag); entries whose tuple
-    crosses a cluster boundary are ignored.
+
+def _pair_sums(values: np.ndarray, seg: Segments, lag: int, ok: np.ndarray) -> np.ndarray:
+    """Per-cluster sum of ``values`` over within-cluster tuples of ``lag + 1`` consecutive points.
+
+    ``values`` has one entry per point i (describing points i..i+lag), shape (n - lag,);
+    ``ok`` is :func:`_tuple_mask`. Clusters are contiguous, so the sums are one ``reduceat``.
     """
-    n = seg.points.shape[0]
-    if n <= lag:
-        return np.zeros(seg.n_clusters), np.zeros(seg.n_clusters)
-    ok = seg.cluster[:-lag] == seg.cluster[lag:]
-    w = np.where(ok, values, 0.0)
-    s = np.bincount(seg.cluster[:-lag], weights=w, minlength=seg.n_clusters)
-    c = np.bincount(seg.cluster[:-lag], weights=ok.astype(np.float64), minlength=seg.n_clusters)
-    return s, c
+    w = np.zeros(seg.points.shape[0])
+    w[: values.shape[0]] = np.where(ok, values, 0.0)
+    return np.add.reduceat(w, seg.start)
 
 
 def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
@@ -146,11 +146,16 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
     out["std"] = np.sqrt(sq / np.maximum(n - 1.0, 1.0))
     if "mean_median_dev" in need:
         med = np.empty((m, 2))
+        lo = seg.start + (seg.count - 1) // 2
+        hi = seg.start + seg.count // 2
         for j in range(2):
-            order = np.lexsort((pts[:, j], cid))
-            sv = pts[order, j]
-            lo = seg.start + (seg.count - 1) // 2
-            hi = seg.start + seg.count // 2
+            # Sort every cluster's values at once: key = cluster * span + (value - min), values recovered exactly
+            # up to float rounding (about 1e-9 m for a batch of thousands of scans).
+            vj = pts[:, j]
+            vmin = float(vj.min())
+            span = float(vj.max()) - vmin + 1.0
+            base = cid * span
+            sv = np.sort(base + (vj - vmin)) - base + vmin  # base is non-decreasing, so it aligns after sorting
             med[:, j] = 0.5 * (sv[lo] + sv[hi])
         dm = pts - med[cid]
         out["mean_median_dev"] = _sum(np.hypot(dm[:, 0], dm[:, 1]), seg) / n
@@ -175,10 +180,17 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
     # Circle fit (Kasa): x^2 + y^2 + a x + b y + c = 0 on centred points; one batched 3x3 solve.
     if "radius" in need or "circularity" in need:
         zx, zy = d[:, 0], d[:, 1]
-        z2 = zx * zx + zy * zy
-        cols = np.column_stack([zx * zx, zx * zy, zx, zy * zy, zy, z2 * zx, z2 * zy, z2])
-        s = _sum(cols, seg)
-        sxx, sxy, sx, syy, sy, szx, szy, sz = s.T
+        xx, yy = zx * zx, zy * zy
+        z2 = xx + yy
+        st = seg.start
+        sxx = np.add.reduceat(xx, st)
+        syy = np.add.reduceat(yy, st)
+        sxy = np.add.reduceat(zx * zy, st)
+        sx = np.zeros(m)  # the points are centred
+        sy = np.zeros(m)
+        szx = np.add.reduceat(z2 * zx, st)
+        szy = np.add.reduceat(z2 * zy, st)
+        sz = sxx + syy
         a_mat = np.empty((m, 3, 3))
         a_mat[:, 0] = np.column_stack([sxx, sxy, sx])
         a_mat[:, 1] = np.column_stack([sxy, syy, sy])
@@ -204,30 +216,35 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
 
     # Boundary: the polyline P1..Pn.
     if need & {"boundary_length", "boundary_regularity", "mean_curvature", "mean_angular_diff"}:
-        step = np.hypot(*(pts[1:] - pts[:-1]).T) if pts.shape[0] > 1 else np.zeros(0)
-        sl, cnt = _pair_sums(step, seg, 1)
+        cnt = np.maximum(n - 1.0, 1.0)
+        if pts.shape[0] > 1:
+            ok1 = _tuple_mask(seg, 1)
+            dif = pts[1:] - pts[:-1]
+            step = np.sqrt(dif[:, 0] * dif[:, 0] + dif[:, 1] * dif[:, 1])
+            sl = _pair_sums(step, seg, 1, ok1)
+            sl2 = _pair_sums(step * step, seg, 1, ok1)
+        else:
+            sl = sl2 = np.zeros(m)
         out["boundary_length"] = sl
-        sl2, _ = _pair_sums(step * step, seg, 1)
-        meanstep = sl / np.maximum(cnt, 1.0)
-        out["boundary_regularity"] = np.sqrt(np.maximum(sl2 / np.maximum(cnt, 1.0) - meanstep**2, 0.0))
+        meanstep = sl / cnt
+        out["boundary_regularity"] = np.sqrt(np.maximum(sl2 / cnt - meanstep**2, 0.0))
         if pts.shape[0] > 2:
-            pa, pb, pc = pts[:-2], pts[1:-1], pts[2:]
-            ab = pb - pa
-            bc = pc - pb
-            ca = pa - pc
-            lab = np.hypot(*ab.T)
-            lbc = np.hypot(*bc.T)
-            lca = np.hypot(*ca.T)
+            ok2 = _tuple_mask(seg, 2)
+            ab = dif[:-1]
+            bc = dif[1:]
+            lab = step[:-1]
+            lbc = step[1:]
+            ca = pts[:-2] - pts[2:]
+            lca = np.sqrt(ca[:, 0] * ca[:, 0] + ca[:, 1] * ca[:, 1])
             cross = ab[:, 0] * bc[:, 1] - ab[:, 1] * bc[:, 0]
+            dot = ab[:, 0] * bc[:, 0] + ab[:, 1] * bc[:, 1]
             denom = lab * lbc * lca
             with np.errstate(divide="ignore", invalid="ignore"):
                 curv = np.where(denom > 0, 2.0 * np.abs(cross) / denom, 0.0)  # 1 / circumradius
-                cosang = np.where(lab * lbc > 0, np.einsum("ij,ij->i", ab, bc) / (lab * lbc), 1.0)
-            ang = np.arccos(np.clip(cosang, -1.0, 1.0))
-            sc, c3 = _pair_sums(curv, seg, 2)
-            sa, _ = _pair_sums(ang, seg, 2)
-            out["mean_curvature"] = sc / np.maximum(c3, 1.0)
-            out["mean_angular_diff"] = sa / np.maximum(c3, 1.0)
+            ang = np.arctan2(np.abs(cross), dot)  # angle between P(i-1)P(i) and P(i)P(i+1)
+            c3 = np.maximum(n - 2.0, 1.0)
+            out["mean_curvature"] = _pair_sums(curv, seg, 2, ok2) / c3
+            out["mean_angular_diff"] = _pair_sums(ang, seg, 2, ok2) / c3
         else:
             out["mean_curvature"] = np.zeros(m)
             out["mean_angular_diff"] = np.zeros(m)

@@ -130,3 +130,98 @@ def pair_legs(
     keep = s >= config.min_score
     order = np.argsort(-s[keep], kind="stable")
     return People(p[keep][order], s[keep][order], lg[keep][order])
+
+
+def pair_legs_batch(
+    positions: np.ndarray,
+    scores: np.ndarray,
+    scan: np.ndarray,
+    n_scans: int,
+    config: PairingConfig,
+    occluded: np.ndarray | None = None,
+) -> list[People]:
+    """:func:`pair_legs` for the legs of many scans at once (the same result, vectorised).
+
+    Closest-first greedy pairing equals repeatedly pairing mutual nearest neighbours
+    (a mutual nearest pair is never beaten by a closer pair sharing a leg), which is
+    done here for all scans together.
+
+    Parameters
+    ----------
+    positions : ndarray of shape (n_legs, 2)
+    scores : ndarray of shape (n_legs,)
+    scan : ndarray of shape (n_legs,), int
+        Scan index of each leg, non-decreasing, in ``0 .. n_scans - 1``.
+    n_scans : int
+    config : PairingConfig
+    occluded : ndarray of shape (n_legs,), bool, optional
+
+    Returns
+    -------
+    list of People, one per scan
+    """
+    pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+    sc = np.asarray(scores, dtype=np.float64).reshape(-1)
+    scan = np.asarray(scan, dtype=np.int64).reshape(-1)
+    n = pos.shape[0]
+    if sc.shape[0] != n or scan.shape[0] != n:
+        raise InputError(f"pair_legs_batch: {n} positions, {sc.shape[0]} scores, {scan.shape[0]} scan indices")
+    if n and (np.any(np.diff(scan) < 0) or scan[0] < 0 or scan[-1] >= n_scans):
+        raise InputError("pair_legs_batch: scan indices must be non-decreasing and below n_scans")
+    occ = np.zeros(n, dtype=bool) if occluded is None else np.asarray(occluded, dtype=bool).reshape(-1)
+    # All within-scan leg pairs (i < j) closer than the limit.
+    bounds = np.searchsorted(scan, np.arange(n_scans + 1))
+    per = np.diff(bounds)
+    size = per[scan]  # legs in each leg's scan
+    first = bounds[scan]
+    n_after = first + size - 1 - np.arange(n)  # legs after i in its scan
+    ii = np.repeat(np.arange(n), n_after)
+    jj = ii + 1 + (np.arange(ii.size) - np.repeat(np.cumsum(n_after) - n_after, n_after))
+    dd = np.hypot(pos[ii, 0] - pos[jj, 0], pos[ii, 1] - pos[jj, 1])
+    ok = dd <= config.max_pair_distance
+    ii, jj, dd = ii[ok], jj[ok], dd[ok]
+    partner = np.full(n, -1, dtype=np.int64)
+    while ii.size:
+        # Each leg's nearest candidate (ties broken by the pair's order).
+        pidx = np.arange(ii.size)
+        ends = np.concatenate([ii, jj])
+        idx = np.concatenate([pidx, pidx])
+        order = np.lexsort((idx, np.concatenate([dd, dd]), ends))  # by leg, then distance, then pair order
+        ends, idx = ends[order], idx[order]
+        head = np.ones(ends.size, dtype=bool)
+        head[1:] = ends[1:] != ends[:-1]
+        best_of = np.full(n, -1, dtype=np.int64)
+        best_of[ends[head]] = idx[head]
+        mutual = (best_of[ii] == np.arange(ii.size)) & (best_of[jj] == np.arange(ii.size))
+        if not mutual.any():
+            break
+        partner[ii[mutual]] = jj[mutual]
+        partner[jj[mutual]] = ii[mutual]
+        keep = (partner[ii] < 0) & (partner[jj] < 0)
+        ii, jj, dd = ii[keep], jj[keep], dd[keep]
+    # People: pairs (i < partner) and, by the rule, single legs.
+    pi = np.flatnonzero(partner > np.arange(n))
+    pj = partner[pi]
+    p_pos = 0.5 * (pos[pi] + pos[pj])
+    p_sc = 0.5 * (sc[pi] + sc[pj])
+    p_legs = np.column_stack([pi, pj])
+    if config.single_leg == "never":
+        si = np.zeros(0, dtype=np.int64)
+    else:
+        alone = partner < 0
+        if config.single_leg == "occluded":
+            alone &= occ
+        si = np.flatnonzero(alone)
+    all_pos = np.concatenate([p_pos, pos[si]])
+    all_sc = np.concatenate([p_sc, sc[si] * config.single_leg_factor])
+    all_legs = np.concatenate([p_legs, np.column_stack([si, np.full(si.size, -1)])]).astype(np.int64)
+    all_scan = np.concatenate([scan[pi], scan[si]])
+    keep = all_sc >= config.min_score
+    all_pos, all_sc, all_legs, all_scan = all_pos[keep], all_sc[keep], all_legs[keep], all_scan[keep]
+    # Per scan, by decreasing score (stable: pairs before single legs at equal score).
+    order = np.lexsort((np.arange(all_sc.size), -all_sc, all_scan))
+    all_pos, all_sc, all_legs, all_scan = all_pos[order], all_sc[order], all_legs[order], all_scan[order]
+    # Leg indices local to each scan.
+    local = np.where(all_legs >= 0, all_legs - bounds[all_scan][:, None], -1)
+    cut = np.searchsorted(all_scan, np.arange(n_scans + 1))
+    return [People(all_pos[a:b], all_sc[a:b], local[a:b]) for a, b in zip(cut[:-1], cut[1:])]

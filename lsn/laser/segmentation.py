@@ -178,11 +178,18 @@ def segment_arrays(
             f"{ranges.shape}, {valid.shape}, {np.shape(angles)}"
         )
     n_scans, n_beams = ranges.shape
-    r = np.where(valid, ranges, 0.0).ravel()
-    a = np.asarray(angles, dtype=np.float64).ravel()
+    r2 = np.where(valid, ranges, 0.0)
+    r = r2.ravel()
     v = valid.ravel()
-    x = r * np.cos(a)
-    y = r * np.sin(a)
+    angles = np.asarray(angles, dtype=np.float64)
+    if n_scans > 1 and angles.strides[0] == 0:  # one geometry for the whole batch (broadcast rows)
+        row = angles[0]
+        x = (r2 * np.cos(row)).ravel()
+        y = (r2 * np.sin(row)).ravel()
+    else:
+        a = angles.ravel()
+        x = r * np.cos(a)
+        y = r * np.sin(a)
     # Step 1: a link joins beam i and i+1 when both returned, lie in one scan and are close enough.
     dx = x[1:] - x[:-1]
     dy = y[1:] - y[:-1]

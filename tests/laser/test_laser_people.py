@@ -42,3 +42,27 @@ def test_bad_input():
         pair_legs(np.zeros((2, 2)), np.zeros(3), PairingConfig())
     with pytest.raises(InputError, match="max_pair_distance"):
         PairingConfig(max_pair_distance=0.0)
+
+
+def test_batch_pairing_equals_one_scan_at_a_time():
+    from lsn.laser.people import pair_legs_batch
+
+    rng = np.random.default_rng(0)
+    counts = rng.integers(0, 7, 300)
+    scan = np.repeat(np.arange(300), counts)
+    pos = rng.uniform(-1.5, 1.5, (scan.size, 2))
+    sc = rng.random(scan.size)
+    occ = rng.random(scan.size) < 0.5
+    for single in ("never", "occluded", "always"):
+        cfg = PairingConfig(max_pair_distance=0.7, single_leg=single, min_score=0.1)
+        batch = pair_legs_batch(pos, sc, scan, 300, cfg, occ)
+        assert len(batch) == 300
+        for s in range(300):
+            m = scan == s
+            one = pair_legs(pos[m], sc[m], cfg, occ[m])
+            got = sorted((tuple(np.round(p, 12)), round(float(q), 12), tuple(sorted(lg))) for p, q, lg in
+                         zip(batch[s].positions, batch[s].scores, batch[s].legs))
+            want = sorted((tuple(np.round(p, 12)), round(float(q), 12), tuple(sorted(lg))) for p, q, lg in
+                          zip(one.positions, one.scores, one.legs))
+            assert got == want, (single, s)
+            assert np.all(np.diff(batch[s].scores) <= 0)

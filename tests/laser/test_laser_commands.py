@@ -1,0 +1,71 @@
+"""The laser CLI commands, run through lsn.cli with the laser command module."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import lsn.cli as cli
+from lsn.errors import ModelFileError
+from lsn.laser.commands import DEFAULT_MODEL
+from lsn.laser.detector import LaserLegDetector
+
+
+def _main(monkeypatch, argv: list[str]) -> int:
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.laser.commands",))
+    return cli.main(argv)
+
+
+def test_default_model_ships_and_says_what_it_was_trained_on():
+    det = LaserLegDetector.load(DEFAULT_MODEL)
+    info = det.training_info_
+    assert info["positive_bags"] == [f"positive_{i}_extracted.bag" for i in (1, 2, 3, 4, 6, 7)]
+    assert info["negative_bags"] == ["negative_2.bag"]
+    assert info["made_by"] == "lsn train laser" and info["pipeline"] == "laser_default.toml"
+    assert det.feature_names_ == det.cfg.features.names
+
+
+@pytest.mark.real_data
+def test_detect_json_lines_on_the_benchmark_bag(real_file, monkeypatch, capsys):
+    bag = real_file("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
+    assert _main(monkeypatch, ["detect", "laser", str(bag), "--topic", "/scan_base2", "--json"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 6179 + 991  # every scan of the bag, one line each
+    rows = [json.loads(s) for s in lines]
+    assert all(set(r) == {"stamp", "legs", "people"} for r in rows)
+    assert all(rows[i]["stamp"] <= rows[i + 1]["stamp"] for i in range(len(rows) - 1))
+    with_people = [r for r in rows if r["people"]]
+    assert len(with_people) > 0.5 * len(rows)  # someone is followed through most of the bag
+    p = with_people[0]["people"][0]
+    assert len(p["position"]) == 2 and 0.0 <= p["score"] <= 1.0
+
+
+@pytest.mark.real_data
+def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
+    pos = real_file("laser", "leg_tracker", "positive_2_extracted.bag")
+    neg = real_file("laser", "leg_tracker", "negative_2.bag")
+    out = tmp_path / "m.npz"
+    assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg),
+                               "--pipeline", "pipelines/laser_adaboost.toml", "--out", str(out)]) == 0
+    assert "adaboost" in capsys.readouterr().out
+    det = LaserLegDetector.load(out)
+    assert det.cfg.classifier.kind == "adaboost" and det.training_info_["legs"] > 90
+    # refuses to overwrite, and a pipeline with other features than the model's
+    assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg), "--out", str(out)]) == 1
+    with pytest.raises(ModelFileError, match="features"):
+        from lsn.laser.commands import _load_detector
+
+        _load_detector(str(out), "pipelines/laser_paper.toml")
+    assert _main(monkeypatch, ["bench", "laser", str(pos), "--topic", "/training_scan", "--model", str(out),
+                               "--repeat", "1", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["scans"] == 83 and res["beams"] == 768 and res["scans_per_s"] > 0
+    assert set(res["ms_per_scan"]) == {"segmentation", "features", "classification", "pairing", "end_to_end"}
+    assert np.isfinite(res["clusters_per_scan"])
+
+
+def test_missing_bag_is_a_clear_error(monkeypatch, capsys, tmp_path):
+    assert _main(monkeypatch, ["detect", "laser", str(tmp_path / "nope.bag")]) == 1
+    assert "nope.bag" in capsys.readouterr().err

@@ -70,6 +70,11 @@ class DepthCameraConfig:
     grazing_start_deg: float = field(70.0, description="incidence angle (deg) beyond which returns start to drop out")
     grazing_end_deg: float = field(85.0, description="incidence angle (deg) beyond which nothing returns")
     dropout_prob: float = field(0.0, description="probability that any pixel returns nothing")
+    invalid_border: tuple[int, int, int, int] = field(
+        (8, 30, 15, 8),
+        description="image margins (left, right, top, bottom, px) that never return, as a depth image registered "
+        "to the colour camera (the shared real Kinect clouds: 0-17, 30, 15, 5-13 px)",
+    )
     colors: bool = field(True, description="also render a class-coloured, shaded colour image")
 
     def __post_init__(self) -> None:
@@ -79,6 +84,8 @@ class DepthCameraConfig:
             raise InputError(f"DepthCameraConfig: falloff_start {self.falloff_start} outside the range limits")
         if not self.grazing_start_deg <= self.grazing_end_deg:
             raise InputError("DepthCameraConfig: grazing_start_deg must not exceed grazing_end_deg")
+        if len(self.invalid_border) != 4 or min(self.invalid_border) < 0:
+            raise InputError(f"DepthCameraConfig.invalid_border must be 4 margins >= 0, got {self.invalid_border}")
         for name in ("edge_dropout_prob", "flying_pixel_prob", "dropout_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"DepthCameraConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
@@ -122,6 +129,7 @@ KINECT_V2 = DepthCameraConfig(
     flying_pixel_prob=0.3,
     grazing_start_deg=75.0,
     grazing_end_deg=88.0,
+    invalid_border=(0, 0, 0, 0),
 )
 """Kinect v2 (time of flight), 512x424, 70.6 x 60 deg field of view."""
 
@@ -206,6 +214,11 @@ class DepthCamera(RangeSensor):
         self.config = config
         self._dirs_cam = config.intrinsics.ray_directions().reshape(-1, 3)
         self._inv_len = (1.0 / np.linalg.norm(self._dirs_cam, axis=1)).astype(np.float32)
+        intr = config.intrinsics
+        left, right, top, bottom = config.invalid_border
+        inside = np.zeros((intr.height, intr.width), dtype=bool)
+        inside[top : intr.height - bottom, left : intr.width - right] = True
+        self._inside = inside.ravel()
         self._pose_key: bytes | None = None
         self._pose_cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._dirs_world = np.zeros((0, 3))
@@ -327,7 +340,7 @@ class DepthCamera(RangeSensor):
         edge = ((zmax - zmin) > cfg.edge_jump * z_img).ravel() & geom
         if cfg.edge_dropout_prob > 0.0:
             keep_p[edge] *= 1.0 - cfg.edge_dropout_prob
-        keep = geom & (rng.random(n, dtype=np.float32) < keep_p)
+        keep = geom & (rng.random(n, dtype=np.float32) < keep_p) & self._inside
         if cfg.projector_baseline > 0.0:
             keep &= ~self._projector_shadow(z_img).ravel()
 

@@ -31,6 +31,7 @@ def box(lo, hi) -> Mesh:
 IDEAL = dataclasses.replace(
     KINECT_V1, noise_c0=0.0, noise_c1=0.0, noise_c2=0.0, disparity_step_px=0.0, projector_baseline=0.0,
     edge_dropout_prob=0.0, grazing_start_deg=90.0, grazing_end_deg=90.0, falloff_start=8.0, colors=False,
+    invalid_border=(0, 0, 0, 0),
 )
 
 # camera at 1.5 m looking along +x: optical x = -y world, optical y = -z world
@@ -128,7 +129,7 @@ def test_nothing_outside_the_range_limits():
     too_far = cam.render(wall_scene(9.0), POSE, rng)
     assert np.isnan(too_far.points).all()
     fading = cam.render(wall_scene(6.0), POSE, rng)
-    frac = fading.valid.mean()
+    frac = fading.valid[15:-8, 8:-30].mean()  # inside the invalid border
     assert abs(frac - (8.0 - 6.0) / (8.0 - 4.5)) < 0.05  # returns fade out between 4.5 and 8 m
     nothing = cam.render(Scene("empty"), POSE, rng)
     assert np.isnan(nothing.points).all() and (nothing.person_id == -1).all()
@@ -165,6 +166,15 @@ def test_edge_dropout_and_flying_pixels():
     z = fly.points[fly.mixed, 2]
     assert (z >= 1.0 - 1e-6).all() and (z <= 3.0 + 1e-6).all()
     assert (fly.person_id[fly.mixed] == -1).all() and (fly.object_class[fly.mixed] == -1).all()
+
+
+def test_invalid_border_of_a_registered_depth_image():
+    frame = DepthCamera(dataclasses.replace(KINECT_V1, colors=False)).render(wall_scene(2.0), POSE, np.random.default_rng(6))
+    v = frame.valid
+    assert not v[:, :8].any() and not v[:, -30:].any() and not v[:15].any() and not v[-8:].any()
+    assert v[15:-8, 8:-30].mean() > 0.99
+    with pytest.raises(InputError, match="invalid_border"):
+        DepthCameraConfig(invalid_border=(0, -1, 0, 0))
 
 
 def test_kinect_v2_geometry_and_colour_image():

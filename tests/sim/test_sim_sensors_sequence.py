@@ -89,3 +89,16 @@ def test_bad_sequence_settings_are_refused(tmp_path):
     bad.write_text("n_frames = 2\nspeed = 3\n")
     with pytest.raises(ConfigError, match="speed"):
         simulate("--out", str(tmp_path / "x"), "--config", str(bad))
+
+
+def test_a_config_file_sets_the_sensor_model(tmp_path):
+    good = tmp_path / "seq.toml"
+    good.write_text("n_frames = 1\nn_people = 1\n[camera]\nrange_max = 6.0\ninvalid_border = [0, 0, 0, 0]\n"
+                    "colors = false\n[camera.intrinsics]\nwidth = 320\nheight = 240\ncx = 159.5\ncy = 119.5\n"
+                    "fx = 262.5\nfy = 262.5\n")
+    out = tmp_path / "small"
+    assert simulate("--out", str(out), "--config", str(good), "--format", "npz") == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["config"]["camera"]["range_max"] == 6.0 and manifest["config"]["n_frames"] == 1
+    cloud = read_cloud(out / manifest["frames"][0]["cloud"], organized=True)
+    assert cloud.points.shape == (240, 320, 3) and np.nanmax(cloud.points[..., 2]) <= 6.0

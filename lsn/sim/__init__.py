@@ -13,24 +13,43 @@ Sensors: :mod:`lsn.sim.camera` (Kinect v1 / v2 depth cameras, wall-sensor rigs),
 >>> frame.points.shape, frame.person_id.shape, frame.visible_fraction
 """
 
-from lsn.sim.camera import (
-    KINECT_V1,
-    KINECT_V2,
-    DepthCamera,
-    DepthCameraConfig,
-    DepthSensorRig,
-    camera_pose_looking_at,
-    render_multi,
-    robot_camera_pose,
-    room_corner_poses,
-)
-from lsn.sim.frames import CameraIntrinsics, LaserFrame, MultiDepthFrame, RGBDFrame
-from lsn.sim.laser import BENCHMARK_SCANNER, LEG_TRACKER_SCANNER, SICK_LMS200, Laser2D, LaserConfig, laser_pose
-from lsn.sim.occlusion import occlude_person
-from lsn.sim.raycast import RayCaster
-from lsn.sim.rooms import make_scene
-from lsn.sim.scene import Mesh, ObjectClass, PersonTruth, Scene, SceneObject
-from lsn.sim.sequence import SequenceConfig, render_sequence, write_sequence
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+# name -> module; imported on first use, so that ``import lsn.sim.scene`` stays light
+_EXPORTS = {
+    **dict.fromkeys(
+        ("KINECT_V1", "KINECT_V2", "DepthCamera", "DepthCameraConfig", "DepthSensorRig", "camera_pose_looking_at",
+         "render_multi", "robot_camera_pose", "room_corner_poses"),
+        "lsn.sim.camera",
+    ),
+    **dict.fromkeys(("CameraIntrinsics", "LaserFrame", "MultiDepthFrame", "RGBDFrame"), "lsn.sim.frames"),
+    **dict.fromkeys(
+        ("BENCHMARK_SCANNER", "LEG_TRACKER_SCANNER", "SICK_LMS200", "Laser2D", "LaserConfig", "laser_pose"),
+        "lsn.sim.laser",
+    ),
+    "occlude_person": "lsn.sim.occlusion",
+    "RayCaster": "lsn.sim.raycast",
+    "make_scene": "lsn.sim.rooms",
+    **dict.fromkeys(("Mesh", "ObjectClass", "PersonTruth", "Scene", "SceneObject"), "lsn.sim.scene"),
+    **dict.fromkeys(("SequenceConfig", "render_sequence", "write_sequence"), "lsn.sim.sequence"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'lsn.sim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 __all__ = [
     "BENCHMARK_SCANNER",

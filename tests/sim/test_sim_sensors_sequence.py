@@ -102,3 +102,13 @@ def test_a_config_file_sets_the_sensor_model(tmp_path):
     assert manifest["config"]["camera"]["range_max"] == 6.0 and manifest["config"]["n_frames"] == 1
     cloud = read_cloud(out / manifest["frames"][0]["cloud"], organized=True)
     assert cloud.points.shape == (240, 320, 3) and np.nanmax(cloud.points[..., 2]) <= 6.0
+
+
+def test_the_package_exports_resolve_lazily():
+    import lsn.sim as sim
+
+    for name in sim.__all__:
+        assert getattr(sim, name) is not None
+    assert sim.KINECT_V1.intrinsics.fx == 525.0 and sim.SICK_LMS200.n_beams == 361
+    with pytest.raises(AttributeError):
+        sim.no_such_name  # noqa: B018

@@ -46,7 +46,7 @@ class LaserConfig:
     noise_sigma_per_m: float = field(0.0, description="extra range noise per metre of range (m/m)")
     range_resolution: float = field(0.001, description="ranges are rounded to this step (m); 0 disables")
     beam_divergence_deg: float = field(0.25, description="full angular width of a beam (deg), for mixed measurements")
-    n_sub_rays: int = field(3, description="rays cast per beam across its width (1: no mixed measurements)")
+    n_sub_rays: int = field(3, description="rays cast per beam across its width, odd (1: no mixed measurements)")
     mixed_gap: float = field(
         0.05, description="a sub-ray farther than this (m) from the plane the centre ray hit makes the beam an edge beam"
     )
@@ -61,8 +61,8 @@ class LaserConfig:
     def __post_init__(self) -> None:
         if self.n_beams < 1:
             raise InputError(f"LaserConfig.n_beams must be >= 1, got {self.n_beams}")
-        if self.n_sub_rays < 1:
-            raise InputError(f"LaserConfig.n_sub_rays must be >= 1, got {self.n_sub_rays}")
+        if self.n_sub_rays < 1 or self.n_sub_rays % 2 == 0:
+            raise InputError(f"LaserConfig.n_sub_rays must be odd (a centre ray and pairs around it), got {self.n_sub_rays}")
         if not 0.0 <= self.range_min < self.range_max:
             raise InputError(f"LaserConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
         if not math.isfinite(self.angle_increment) or self.angle_increment == 0.0:

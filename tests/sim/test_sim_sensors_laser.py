@@ -132,5 +132,7 @@ def test_pose_and_config_checks():
         LaserConfig(n_beams=0)
     with pytest.raises(InputError):
         LaserConfig(range_min=3.0, range_max=2.0)
+    with pytest.raises(InputError, match="odd"):
+        LaserConfig(n_sub_rays=2)
     with pytest.raises(InputError, match="4x4"):
         Laser2D().render(Scene("x"), np.eye(3), np.random.default_rng(0))

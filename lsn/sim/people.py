@@ -696,6 +696,8 @@ def place_group(
     *,
     arrangement: str = "auto",
     yaw: float | None = None,
+    body_width: float = 0.50,
+    body_depth: float = 0.30,
 ) -> list[tuple[np.ndarray, float]]:
     """Floor positions and yaws of ``n`` people standing close together around ``centre``.
 
@@ -712,6 +714,14 @@ def place_group(
         equal gaps) or "auto" (pairs side by side, larger groups either way).
     yaw : float or None
         Facing direction of a line (random when None).
+    body_width, body_depth : float
+        Extent of a body across the shoulders (arms included) and of its trunk front to back (m).
+        Neighbours in a line closer than ``body_width`` turn their shoulders
+        (alternately left and right) so that their bodies do not overlap along the
+        row. A circle keeps the faces 0.36 m from its centre (at least 0.62 m
+        between three, 0.51 m between four) and 0.5 m between five or more.
+        Bodies with the arms down then stay apart above hip height; hands and feet
+        of close neighbours may touch.
 
     Returns
     -------
@@ -731,7 +741,9 @@ def place_group(
     if n == 1:
         return [(c.copy(), float(rng.uniform(-np.pi, np.pi)) if yaw is None else float(yaw))]
     if arrangement == "circle" and n >= 3:
-        gap = float(rng.uniform(lo, hi))
+        # faces at least 0.36 m from the centre (no chest meets another), shoulders apart in big circles
+        least = min(hi, max(lo, 2 * 0.36 * np.sin(np.pi / n), 0.5 if n >= 5 else 0.0))
+        gap = float(rng.uniform(least, hi))
         radius = gap / (2.0 * np.sin(np.pi / n))
         start = rng.uniform(-np.pi, np.pi)
         out = []
@@ -745,4 +757,17 @@ def place_group(
     offsets = np.concatenate([[0.0], np.cumsum(gaps)])
     offsets -= offsets.mean()
     left = np.array([-np.sin(facing), np.cos(facing)])
-    return [(c + o * left, facing + float(rng.normal(0.0, np.radians(8)))) for o in offsets]
+    # turn each member so that half its extent along the row fits half the gap to each neighbour (2 cm spare)
+    # the body seen from above: the shoulder line (arms included, 0.10 m deep) and an elliptic trunk
+    angles = np.radians(np.arange(0.0, 90.5, 1.0))
+    shoulders = 0.5 * (body_width * np.cos(angles) + 0.10 * np.sin(angles))
+    trunk = 0.5 * np.hypot(0.7 * body_width * np.cos(angles), body_depth * np.sin(angles))
+    extent = np.maximum(shoulders, trunk)
+    out = []
+    for k, o in enumerate(offsets):
+        near = min(gaps[max(k - 1, 0)] if k > 0 else np.inf, gaps[k] if k < n - 1 else np.inf)
+        ok = np.flatnonzero(extent <= 0.5 * near - 0.02)
+        turn = float(angles[ok[0]]) if len(ok) else float(angles[np.argmin(extent)])
+        sign = 1.0 if k % 2 == 0 else -1.0
+        out.append((c + o * left, facing + sign * turn + float(rng.normal(0.0, np.radians(4)))))
+    return out

@@ -709,7 +709,7 @@ def _try_group(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Generator, 
         for pid, shape, (xy, yaw) in zip(pids, shapes, members):
             kw = _person_kwargs(pose, rng)
             if pose == "standing":
-                kw["arms"] = str(rng.choice(["down", "crossed", "phone"]))  # raised or akimbo arms would touch the neighbour
+                kw["arms"] = "down"  # crossed, raised or akimbo arms would reach into a close neighbour
             objs, truth = make_person(pid, shape, pose, xy, yaw, **kw)
             lo, hi = _aabb2(objs)
             if (np.any(lo < lay.lo) or np.any(hi > lay.hi) or _overlaps(lo, hi, lay.units, 0.05)

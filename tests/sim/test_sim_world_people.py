@@ -210,3 +210,27 @@ def test_groups_have_the_requested_spacing(n: int, arrangement: str) -> None:
         assert np.linalg.norm(xy.mean(axis=0) - [2.0, 3.0]) < 0.6
         # built bodies of neighbours do not overlap much: hip centres stay apart by the spacing
         assert dist.min() >= 0.4 - 1e-9
+
+
+def _inside(mesh, points: np.ndarray) -> np.ndarray:
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
+                        o3d.core.Tensor(mesh.triangles.astype(np.uint32)))
+    return scene.compute_occupancy(o3d.core.Tensor(points.astype(np.float32))).numpy() > 0
+
+
+@pytest.mark.parametrize("arrangement", ["line", "circle"])
+def test_group_bodies_do_not_overlap_above_the_hips(arrangement: str) -> None:
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 4, 5):
+        for _ in range(3):
+            members = place_group(rng, n, (0.0, 0.0), (0.4, 0.6), arrangement=arrangement)
+            bodies = [make_person(k, sample_body(rng), "standing", xy, yaw, arms="down", rng=rng)[0][0].mesh
+                      for k, (xy, yaw) in enumerate(members)]
+            for i, a in enumerate(bodies):
+                for j, b in enumerate(bodies):
+                    if i != j:
+                        high = b.vertices[b.vertices[:, 2] > 1.1]
+                        assert not _inside(a, high).any(), (arrangement, n, i, j)

@@ -68,7 +68,7 @@ class SequenceConfig:
     seed: int = field(0, description="seed of the scene, the motion and the sensor noise")
     frame_rate: float = field(10.0, description="frames per second")
     sensor_speed: float = field(
-        0.0, description="speed of the robot carrying the rgbd camera or laser, straight towards the scene centre (m/s)"
+        0.0, description="speed of the robot carrying the rgbd camera or laser, straight towards the people (m/s)"
     )
     camera: DepthCameraConfig = field(default_factory=lambda: KINECT_V1, description="the rgbd camera")
     camera_height: float = field(1.1, description="height of the rgbd camera's optical centre (m)")
@@ -125,33 +125,49 @@ def default_world(config: SequenceConfig, rng: np.random.Generator) -> World:
 
 
 def _sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 1.0) -> tuple[np.ndarray, float]:
-    """A free floor point for the robot sensor, ``keep_away`` m from every person, and the yaw facing the scene's centre."""
+    """Where the robot sensor starts: a free floor point and the yaw facing the people.
+
+    The sensor looks at a random person and those within 4 m of them (their centroid; the
+    scene's centre when there is nobody): of a few free floor points ``keep_away`` m from
+    every person, the one whose distance to that centroid is nearest 3 m (or the group's
+    spread plus 1.5 m, at most 6 m).
+    """
     from lsn.sim.motion import random_path
 
     people = np.array([p.position[:2] for p in scene.people]).reshape(-1, 2)
-    start = None
-    for _ in range(50):
+    if len(people):
+        anchor = people[int(rng.integers(len(people)))]
+        group = people[np.linalg.norm(people - anchor, axis=1) <= 4.0]
+        target = group.mean(axis=0)
+        spread = float(np.max(np.linalg.norm(group - target, axis=1)))
+    else:
+        target = (np.asarray(scene.bounds_min[:2]) + scene.bounds_max[:2]) / 2
+        spread = 0.0
+    distance = min(max(3.0, spread + 1.5), 6.0)
+    best, best_err = None, math.inf
+    for _ in range(30):
         try:
             p = random_path(rng, scene, 2, clearance=0.5, min_leg=0.0)[0]
         except InputError:
             break
-        if not len(people) or np.min(np.linalg.norm(people - p, axis=1)) >= keep_away:
-            start = p
-            break
-    if start is None:
+        if len(people) and np.min(np.linalg.norm(people - p, axis=1)) < keep_away:
+            continue
+        err = abs(float(np.linalg.norm(target - p)) - distance)
+        if err < best_err:
+            best, best_err = p, err
+    if best is None:
         log.warning("no free floor point away from the people for the sensor; using a corner of the scene")
-        start = np.asarray(scene.bounds_min[:2], dtype=np.float64) + 0.3
-    centre = (np.asarray(scene.bounds_min[:2]) + np.asarray(scene.bounds_max[:2])) / 2
-    d = centre - start
-    return start, math.atan2(d[1], d[0])
+        best = np.asarray(scene.bounds_min[:2], dtype=np.float64) + 0.3
+    d = target - best
+    return best, math.atan2(d[1], d[0])
 
 
 # ----------------------------------------------------------------------------- rendering
 def render_sequence(config: SequenceConfig, world: World | None = None) -> Iterator[Frame]:
     """Render ``config.n_frames`` frames of ``world`` (default :func:`default_world`) with the configured sensor.
 
-    The robot sensors (rgbd, laser) start on a free floor point facing the scene's centre
-    and drive ``sensor_speed`` m/s along that heading; the wall sensors sit in the upper
+    The robot sensors (rgbd, laser) start on a free floor point about 3 m from the people,
+    facing them, and drive ``sensor_speed`` m/s along that heading; the wall sensors sit in the upper
     corners of the scene's bounds looking at its centre.
     """
     rng = np.random.default_rng(config.seed)

@@ -29,7 +29,7 @@ from lsn import __version__
 from lsn.config import to_dict
 from lsn.data import data_path
 from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
-from lsn.voxel.training import evaluate, read_labelled_images, read_name_list, split_indices
+from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 
 logger = logging.getLogger("voxel_real_images")
 
@@ -43,11 +43,11 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
     results: dict = {"lsn_version": __version__, "seed": seed, "quick": quick, "runs": []}
     config: dict = {"split": [0.6, 0.3, 0.1], "seed": seed, "quick": quick, "presets": {}}
     for set_name in sets:
-        names = read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None
-        data = read_labelled_images(root, names)
+        names, labels = list_names(root, read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None)
         if quick:  # a stratified few hundred images
-            keep = split_indices(data.labels, [0.1, 0.9] if set_name == "indoor" else [0.03, 0.97], seed)[0]
-            data = data.subset(keep)
+            keep = split_indices(labels, [0.1, 0.9] if set_name == "indoor" else [0.03, 0.97], seed)[0]
+            names = [names[i] for i in keep]
+        data = read_labelled_images(root, names)
         train_i, val_i, test_i = split_indices(data.labels, [0.6, 0.3, 0.1], seed)
         tr, va, te = data.subset(train_i), data.subset(val_i), data.subset(test_i)
         logger.info("%s: %d images (%d train, %d val, %d test)", set_name, len(data), len(tr), len(va), len(te))

@@ -84,28 +84,31 @@ def _add_eval(p: argparse.ArgumentParser) -> None:
     p.add_argument("--list", type=Path, default=None, help="evaluate only the images of this list file")
     p.add_argument("--heldout", action="store_true",
                    help="evaluate only the images the model held out in training (train --holdout)")
+    p.add_argument("--every", type=int, default=1, help="evaluate every k-th image only (a quick check)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
 def _run_eval(args: argparse.Namespace) -> int:
     from lsn.voxel.cnn import VoxelImageClassifier
     from lsn.voxel.detector import DEFAULT_MODEL
-    from lsn.voxel.training import evaluate, read_labelled_images
+    from lsn.voxel.training import evaluate, list_names, read_labelled_images
 
     clf = VoxelImageClassifier.load(args.model or DEFAULT_MODEL)
-    data = read_labelled_images(args.folder, _names(args.list))
+    names, labels = list_names(args.folder, _names(args.list))
     if args.heldout:
         td = clf.metadata_.get("extra", {}).get("training_data")
         if not td or not td.get("holdout"):
             raise InputError("--heldout: this model records no held-out split (trained without --holdout)")
-        if td["n_images"] != len(data):
+        if td["n_images"] != len(names):
             raise DataFileError(
-                f"{args.folder}: {len(data)} images but the model was trained from a set of {td['n_images']}; "
+                f"{args.folder}: {len(names)} images but the model was trained from a set of {td['n_images']}; "
                 "--heldout needs the same folder (and --list)"
             )
-        _, held = _split_for(data.labels, float(td["holdout"]), int(td["split_seed"]))
-        data = data.subset(held)
-    res = evaluate(clf, data)
+        _, held = _split_for(labels, float(td["holdout"]), int(td["split_seed"]))
+        names = [names[i] for i in held[:: max(1, args.every)]]
+    elif args.every > 1:
+        names = names[:: args.every]
+    res = evaluate(clf, read_labelled_images(args.folder, names))
     if args.json:
         print(json.dumps(res, indent=1))
     else:

@@ -14,9 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from lsn.errors import DataFileError, InputError
+from lsn.io.images import list_labelled_images, read_gray_image
 from lsn.voxel.cnn import CLASS_NAMES, VoxelImageClassifier, confusion_matrix
-
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 
 
 @dataclass(frozen=True)
@@ -45,14 +44,26 @@ class LabelledImages:
 
 
 def _read_gray(path: Path) -> np.ndarray:
-    """An 8-bit grey image (h, w) uint8 from a JPEG/PNG file (until lsn.io.images lands)."""
-    from PIL import Image, UnidentifiedImageError
+    """An 8-bit grey image (h, w) uint8 (the files are 8-bit; uint8 keeps 11,520 images small in memory)."""
+    return np.rint(read_gray_image(path) * 255.0).astype(np.uint8)
 
-    try:
-        with Image.open(path) as im:
-            return np.asarray(im.convert("L"), dtype=np.uint8)
-    except (UnidentifiedImageError, OSError) as exc:
-        raise DataFileError(f"{path}: not a readable image: {exc}") from exc
+
+def list_names(folder: str | Path, names: Sequence[str] | None = None) -> tuple[list[str], np.ndarray]:
+    """Image names (``Human/x.jpg``) and labels of a folder (or of the listed ``names``), without reading images.
+
+    Every image by default: NotHuman then Human, each sorted by name.
+    """
+    folder = Path(folder)
+    if names is None:
+        pairs = list_labelled_images(folder, CLASS_NAMES)
+        names = [f"{p.parent.name}/{p.name}" for p, _ in pairs]
+    labels = []
+    for name in names:
+        cls = name.split("/", 1)[0]
+        if cls not in CLASS_NAMES:
+            raise DataFileError(f"{folder}: image name {name!r} does not start with Human/ or NotHuman/")
+        labels.append(CLASS_NAMES.index(cls))
+    return list(names), np.asarray(labels, dtype=np.int64)
 
 
 def read_labelled_images(folder: str | Path, names: Sequence[str] | None = None) -> LabelledImages:
@@ -64,32 +75,23 @@ def read_labelled_images(folder: str | Path, names: Sequence[str] | None = None)
         A folder with ``Human/`` and ``NotHuman/`` sub-folders of grey images.
     names : sequence of str, optional
         ``Human/x.jpg``-style names to read (e.g. the lines of ``indoor_first_set.txt``);
-        default every image, sorted by name.
+        default every image, NotHuman then Human, each sorted by name. (:func:`split_indices`
+        gives the same split by name whatever the order of the two classes.)
     """
     folder = Path(folder)
     for cls in CLASS_NAMES:
         if not (folder / cls).is_dir():
             raise DataFileError(f"{folder}: no {cls}/ folder (expected {'/, '.join(CLASS_NAMES)}/ sub-folders)")
-    if names is None:
-        names = [
-            f"{cls}/{p.name}"
-            for cls in ("Human", "NotHuman")
-            for p in sorted((folder / cls).iterdir())
-            if p.suffix.lower() in IMAGE_SUFFIXES
-        ]
-    images, labels = [], []
+    names, labels = list_names(folder, names)
+    images = []
     for name in names:
-        cls = name.split("/", 1)[0]
-        if cls not in CLASS_NAMES:
-            raise DataFileError(f"{folder}: image name {name!r} does not start with Human/ or NotHuman/")
         path = folder / name
         if not path.is_file():
             raise DataFileError(f"{path}: listed image not found")
         images.append(_read_gray(path))
-        labels.append(CLASS_NAMES.index(cls))
     if not images:
         raise DataFileError(f"{folder}: no images in Human/ or NotHuman/")
-    return LabelledImages(images, np.asarray(labels, dtype=np.int64), list(names))
+    return LabelledImages(images, labels, names)
 
 
 def read_name_list(path: str | Path) -> list[str]:

@@ -1,0 +1,250 @@
+"""The voxel CNN detector in simulation: six ceiling Kinect v2 over a furnished 8 x 8 m laboratory.
+
+Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
+(lsn/models/voxel_default, trained on the real images only):
+
+* accuracy (paper section 3.2): people standing still at random free positions; the
+  mean absolute x / y error of the reported position (centre of the cluster box)
+  against the true position (paper: 0.037 m; target <= 0.04 m) and the measured height
+  (top of the box) of standing people against the truth (paper: within 0.06 m);
+* detection (paper section 3.3.1): a sequence with 0-4 people walking random paths,
+  appearing and disappearing (entering / leaving), one carrying a box, one standing
+  beside furniture; recall, precision and F1 (paper: 76.9 %, 99.9 %, 0.87), matching
+  detections to people one to one within 0.5 m on the floor. Every missed person is
+  put down to the segmentation (no candidate cluster holds most of the person's voxels
+  with most of its own voxels the person's) or to the classifier (such a candidate
+  exists but a view was not classified Human).
+
+Writes results/voxel_sim/ (or --out): results.json, config.json.
+
+    python experiments/voxel_sim.py            # the full study (several minutes of CPU)
+    python experiments/voxel_sim.py --quick    # 2 + 3 frames (the test)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lsn import __version__
+from lsn.config import to_dict
+from lsn.eval import DetectionCounts, match_positions
+from lsn.sim.camera import KINECT_V2, DepthSensorRig, camera_pose_looking_at
+from lsn.sim.motion import PeopleTrack, Stander, Walker, free_floor_obstacles, random_path
+from lsn.sim.people import sample_body
+from lsn.sim.rooms import make_scene
+from lsn.sim.scene import Scene
+from lsn.voxel.clustering import ClusterConfig
+from lsn.voxel.detector import VoxelCnnDetector, VoxelDetectorConfig
+from lsn.voxel.merge import MergeConfig, voxel_keys
+
+logger = logging.getLogger("voxel_sim")
+MATCH_RADIUS = 0.5
+
+
+def ceiling_poses(scene: Scene, n: int = 6, ring: float = 0.45, aim: float = 0.12) -> list[np.ndarray]:
+    """``n`` sensors just under the ceiling on a ring round the room centre, tilted to look across it."""
+    lo, hi = scene.bounds_min, scene.bounds_max
+    c = 0.5 * (lo + hi)
+    half = 0.5 * float(min(hi[0] - lo[0], hi[1] - lo[1]))
+    top = float(hi[2]) - 0.1
+    poses = []
+    for k in range(n):
+        a = 2 * np.pi * k / n
+        u = np.array([np.cos(a), np.sin(a)])
+        eye = np.r_[c[:2] + 2 * ring * half * u, top]
+        tgt = np.r_[c[:2] - 2 * aim * half * u, 0.0]
+        poses.append(camera_pose_looking_at(eye, tgt))
+    return poses
+
+
+def detector_config(scene: Scene) -> VoxelDetectorConfig:
+    """The detector's volume of interest: the room inside its walls, 0.08-2.5 m above the floor."""
+    lo, hi = scene.bounds_min, scene.bounds_max
+    merge = MergeConfig(volume_min=(float(lo[0]) + 0.1, float(lo[1]) + 0.1, 0.08),
+                        volume_max=(float(hi[0]) - 0.1, float(hi[1]) - 0.1, 2.5))
+    return VoxelDetectorConfig(merge=merge, cluster=ClusterConfig())
+
+
+def _cluster_keys(cl, shape) -> np.ndarray:
+    ny, nz = shape[1], shape[2]
+    i = cl.indices
+    return np.unique((i[:, 0] * ny + i[:, 1]) * nz + i[:, 2])
+
+
+def _person_keys(frame, merge: MergeConfig, pid: int) -> np.ndarray:
+    clouds = [f.points[f.person_id == pid] for f in frame.frames]
+    keys, _ = voxel_keys(clouds, [f.pose for f in frame.frames], merge)
+    return np.unique(keys)
+
+
+def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures: dict, errors: list) -> dict:
+    """Detect in one simulated frame, match to the truth, and attribute every miss."""
+    cfg = det.config_
+    res = det.analyse(frame.points, frame.poses)
+    truths = [p for p in frame.people]
+    tru_xy = np.array([p.position[:2] for p in truths]) if truths else np.zeros((0, 2))
+    det_xy = np.array([d.position[:2] for d in res.detections]) if res.detections else np.zeros((0, 2))
+    m = match_positions(det_xy, tru_xy, MATCH_RADIUS)
+    counts.add(m.n_true_positives, m.n_false_positives, m.n_false_negatives)
+    shape = res.cloud.intensity.shape
+    cand_keys = [_cluster_keys(res.clusters[i], shape) for i in res.candidates]
+    all_keys = {i: _cluster_keys(c, shape) for i, c in enumerate(res.clusters)}
+    for di, ti in m.pairs:
+        d, p = res.detections[di], truths[ti]
+        errors.append({"dx": float(d.position[0] - p.position[0]), "dy": float(d.position[1] - p.position[1]),
+                       "height": float(d.height), "true_height": float(p.height), "pose": p.pose})
+    for ti in m.unmatched_truths:
+        p = truths[ti]
+        pk = _person_keys(frame, cfg.merge, p.person_id)
+        if len(pk) == 0:
+            failures["segmentation: not seen"] += 1
+            continue
+        segmented = any(
+            len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * max(len(pk), 1)
+            and len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * len(ck)
+            for ck in cand_keys
+        )
+        if segmented:
+            failures["classifier: candidate not classified Human"] += 1
+            continue
+        # Why no candidate: the cluster holding most of the person was gated out, or merged / split.
+        best = max(all_keys.values(), key=lambda ck: len(np.intersect1d(pk, ck, assume_unique=True)), default=None)
+        share = 0.0 if best is None else len(np.intersect1d(pk, best, assume_unique=True)) / len(best)
+        if best is not None and share < 0.5:
+            failures["segmentation: merged with another object or person"] += 1
+        else:
+            failures["segmentation: cluster failed the gates (partial, split, small)"] += 1
+    return {"t": frame.stamp, "n_people": len(truths), "n_detections": len(res.detections),
+            "tp": m.n_true_positives, "fp": m.n_false_positives, "fn": m.n_false_negatives,
+            "seconds": res.seconds}
+
+
+def _free_spot(rng: np.random.Generator, scene: Scene, taken: list[np.ndarray], gap: float) -> np.ndarray:
+    for _ in range(500):
+        p = random_path(rng, scene, 2, min_leg=0.1)[0]
+        if all(np.linalg.norm(p - q) >= gap for q in taken):
+            return p
+    raise RuntimeError("no free floor spot found")
+
+
+def accuracy_study(det: VoxelCnnDetector, base: Scene, rig: DepthSensorRig, n_frames: int, rng) -> dict:
+    counts = DetectionCounts()
+    failures: dict = _failure_dict()
+    errors: list = []
+    for k in range(n_frames):
+        taken: list[np.ndarray] = []
+        agents = []
+        for j in range(2):
+            pos = _free_spot(rng, base, taken, 1.5)
+            taken.append(pos)
+            agents.append(Stander(j, sample_body(rng), pos, float(rng.uniform(0, 2 * np.pi)), "standing", arms="down"))
+        frame = rig.render(PeopleTrack(agents).scene_at(base, 0.0), rng, stamp=float(k))
+        score_frame(det, frame, counts, failures, errors)
+    dx = np.array([e["dx"] for e in errors])
+    dy = np.array([e["dy"] for e in errors])
+    dh = np.array([e["height"] - e["true_height"] for e in errors])
+    return {
+        "frames": n_frames, "people": 2 * n_frames, "detected": len(errors), "counts": counts.as_dict(),
+        "mean_abs_error_x": float(np.mean(np.abs(dx))) if len(dx) else None,
+        "mean_abs_error_y": float(np.mean(np.abs(dy))) if len(dy) else None,
+        "mean_abs_error_xy_axes": float(np.mean(np.abs(np.r_[dx, dy]))) if len(dx) else None,
+        "mean_error_x": float(np.mean(dx)) if len(dx) else None,
+        "mean_error_y": float(np.mean(dy)) if len(dy) else None,
+        "height_error_mean": float(np.mean(dh)) if len(dh) else None,
+        "height_error_std": float(np.std(dh)) if len(dh) else None,
+        "height_abs_error_max": float(np.max(np.abs(dh))) if len(dh) else None,
+        "failures": failures,
+        "samples": errors,
+    }
+
+
+def _failure_dict() -> dict:
+    return {"segmentation: not seen": 0, "segmentation: merged with another object or person": 0,
+            "segmentation: cluster failed the gates (partial, split, small)": 0,
+            "classifier: candidate not classified Human": 0}
+
+
+def sequence_agents(base: Scene, rng: np.random.Generator, duration: float) -> list:
+    """Four walkers entering and leaving at staggered times (one carrying a box) and one person beside furniture."""
+    agents: list = []
+    starts = [0.0, 2.0, 0.25 * duration, 0.5 * duration]
+    for j, t0 in enumerate(starts):
+        pose = "carrying" if j == 1 else "walking"
+        path = random_path(rng, base, 5)
+        speed = 1.1 if pose == "carrying" else float(rng.uniform(1.0, 1.5))
+        agents.append(Walker(j, sample_body(rng), path, speed, pose, t0, "leave", float(rng.random())))
+    # A person standing close to a piece of furniture for the middle of the sequence.
+    lo, hi = max(free_floor_obstacles(base), key=lambda r: float(np.prod(r[1] - r[0])))
+    spot = np.array([hi[0] + 0.25, 0.5 * (lo[1] + hi[1])])
+    if not (base.bounds_min[0] + 0.4 < spot[0] < base.bounds_max[0] - 0.4):
+        spot = np.array([lo[0] - 0.25, 0.5 * (lo[1] + hi[1])])
+    agents.append(Stander(4, sample_body(rng), spot, 0.0, "standing", arms="down",
+                          start_time=0.2 * duration, end_time=0.8 * duration))
+    return agents
+
+
+def sequence_study(det: VoxelCnnDetector, base: Scene, rig: DepthSensorRig, n_frames: int, step: float, rng) -> dict:
+    duration = n_frames * step
+    track = PeopleTrack(sequence_agents(base, rng, duration))
+    counts = DetectionCounts()
+    failures = _failure_dict()
+    errors: list = []
+    per_frame = []
+    for k in range(n_frames):
+        t = k * step
+        frame = rig.render(track.scene_at(base, t), rng, stamp=t)
+        per_frame.append(score_frame(det, frame, counts, failures, errors))
+    hist = np.bincount([f["n_people"] for f in per_frame], minlength=6).tolist()
+    return {"frames": n_frames, "step_s": step, "frames_by_people": hist, "counts": counts.as_dict(),
+            "failures": failures, "per_frame": per_frame}
+
+
+def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
+    rng = np.random.default_rng(seed)
+    base = make_scene("laboratory_empty", rng, size=(8.0, 8.0))
+    poses = ceiling_poses(base)
+    rig = DepthSensorRig(poses, KINECT_V2)
+    det = VoxelCnnDetector.load(model) if model else VoxelCnnDetector.load_default()
+    det.config = detector_config(base)
+    t0 = time.perf_counter()
+    acc = accuracy_study(det, base, rig, 2 if quick else 20, rng)
+    seq = sequence_study(det, base, rig, 3 if quick else 80, 0.5, rng)
+    results = {"lsn_version": __version__, "seed": seed, "quick": quick, "accuracy": acc, "sequence": seq,
+               "paper": {"mean_abs_error": 0.037, "height": "1.76 +- 0.06 m for 1.75 m", "recall": 0.769,
+                         "precision": 0.999, "f1": 0.87},
+               "seconds": time.perf_counter() - t0}
+    config = {"detector": to_dict(det.config_), "sensors": [p.tolist() for p in poses], "camera": "KINECT_V2",
+              "scene": {"kind": "laboratory_empty", "size": [8.0, 8.0], "objects": len(base.objects)},
+              "match_radius_m": MATCH_RADIUS, "model": str(model) if model else "lsn/models/voxel_default"}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    (out / "config.json").write_text(json.dumps(config, indent=1) + "\n", encoding="utf-8")
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "results" / "voxel_sim")
+    ap.add_argument("--quick", action="store_true", help="2 accuracy frames and 3 sequence frames")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    r = run(args.out, args.quick, args.seed, args.model)
+    a, s = r["accuracy"], r["sequence"]["counts"]
+    print(f"accuracy: {a['detected']}/{a['people']} standing people detected, mean |dx|,|dy| "
+          f"{a['mean_abs_error_xy_axes']}, height error {a['height_error_mean']} +- {a['height_error_std']}")
+    print(f"sequence: recall {s['recall']:.3f} precision {s['precision']:.3f} f1 {s['f1']:.3f}; "
+          f"failures {r['sequence']['failures']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

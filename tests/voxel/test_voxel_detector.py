@@ -1,0 +1,101 @@
+"""The detector end to end on ray-cast multi-Kinect frames, with the shipped model; its CLI; the sequence file."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from lsn.errors import DataFileError, ModelFileError, NotFittedError
+from lsn.voxel.commands import COMMANDS
+from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
+from lsn.voxel.sequence import DepthSequence, load_sequence, save_sequence
+from lsn.voxel.synthetic import Box, SyntheticPerson, ceiling_sensors, render_frame
+
+pytest.importorskip("torch")  # CI installs the cnn extra (.ci/setup), so this always runs there
+HALF_RES = (256, 212, 70.6, 60.0)  # a Kinect v2 at half resolution: 4x faster to ray cast, still ~3 cm pixels at 5 m
+
+
+def _cli(argv: list[str], capsys) -> str:
+    verb, target, *rest = argv
+    cmd = next(c for c in COMMANDS if c.verb == verb and c.target == target)
+    p = argparse.ArgumentParser()
+    cmd.add_arguments(p)
+    assert cmd.run(p.parse_args(rest)) == 0
+    return capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def detector() -> VoxelCnnDetector:
+    return VoxelCnnDetector.load_default()
+
+
+@pytest.fixture(scope="module")
+def frame():
+    people = [SyntheticPerson(0, 3.5, 5.0, 1.80), SyntheticPerson(1, 6.2, 4.2, 1.62), SyntheticPerson(2, 5.0, 6.8, 1.72)]
+    structures = [Box((7.6, 7.0, 0.0), (8.8, 8.2, 1.2)), Box((1.5, 1.5, 0.0), (2.1, 2.1, 0.3))]  # a machine, a crate
+    poses = ceiling_sensors()
+    clouds, _ = render_frame(people, poses, np.random.default_rng(11), structures=structures, camera=HALF_RES)
+    return people, clouds, poses
+
+
+def test_finds_the_people_and_not_the_structures(detector, frame):
+    people, clouds, poses = frame
+    res = detector.analyse(clouds, poses)
+    found = res.detections
+    assert len(found) == 3
+    for p in people:
+        d = min(found, key=lambda d: np.hypot(d.position[0] - p.x, d.position[1] - p.y))
+        assert np.hypot(d.position[0] - p.x, d.position[1] - p.y) < 0.06
+        assert abs(d.height - p.height) <= 0.06  # the top of the box is the measured height
+        assert d.box_min[2] <= 0.2 and min(d.scores) >= 0.5
+    # The machine (1.2 m block) is a candidate cluster and is rejected by the classifier.
+    assert len(res.candidates) >= 4
+    assert set(res.seconds) == {"merge", "cluster", "flatten", "classify"}
+
+
+def test_either_view_rule_finds_at_least_as_many(detector, frame):
+    _, clouds, poses = frame
+    both = detector.detect(clouds, poses)
+    either = VoxelCnnDetector(VoxelDetectorConfig(require_both_views=False), detector.classifier_).detect(clouds, poses)
+    assert len(either) >= len(both)
+
+
+def test_save_load_keeps_config_and_outputs(detector, frame, tmp_path):
+    _, clouds, poses = frame
+    cfg = VoxelDetectorConfig(threshold=0.7)
+    det = VoxelCnnDetector(cfg, detector.classifier_)
+    det.save(tmp_path / "d")
+    back = VoxelCnnDetector.load(tmp_path / "d")
+    assert back.config_ == cfg
+    a = [d.as_dict() for d in det.detect(clouds, poses)]
+    b = [d.as_dict() for d in back.detect(clouds, poses)]
+    assert a == b
+
+
+def test_unfitted_and_bad_files():
+    with pytest.raises(NotFittedError):
+        VoxelCnnDetector().detect([np.zeros((1, 3))], [np.eye(4)])
+    with pytest.raises(ModelFileError):
+        VoxelCnnDetector.load(DEFAULT_MODEL.parent / "no_such_model.npz")
+
+
+def test_detect_command_on_a_recorded_sequence(frame, tmp_path, capsys):
+    people, clouds, poses = frame
+    seq = DepthSequence(np.stack(poses), np.stack(clouds)[None].astype(np.float32))
+    path = save_sequence(tmp_path / "seq.npz", seq)
+    assert load_sequence(path).clouds.shape == (1, 6, 212, 256, 3)
+    out = [json.loads(line) for line in _cli(["detect", "voxel", str(path), "--json"], capsys).splitlines()]
+    assert len(out) == 1 and len(out[0]["detections"]) == 3
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(DataFileError):
+        load_sequence(tmp_path / "bad.npz")
+
+
+def test_bench_command_reports_every_stage(capsys):
+    res = json.loads(_cli(["bench", "voxel", "--frames", "1", "--repeats", "1", "--sensors", "2", "--json"], capsys))
+    assert set(res["ms_per_stage"]) == {"merge", "cluster", "flatten", "classify", "total"}
+    assert res["frames_per_second"] > 0 and res["sensors"] == 2 and res["points_per_frame"] > 100_000
+    assert res["max_rss_mb"] > 0

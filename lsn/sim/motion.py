@@ -347,7 +347,7 @@ def crossing_walkers(
     on a random side, crosses through a random point inside, and leaves on another
     side, starting at a random time in ``time_range``. With
     ``group_probability`` the next ones (a group of up to ``max_group``) walk
-    side by side with the first, 0.4-0.6 m apart, at the same speed.
+    side by side with the first, 0.5-0.6 m apart, at the same speed.
     """
     lo = np.asarray(area_min, dtype=np.float64)[:2]
     hi = np.asarray(area_max, dtype=np.float64)[:2]
@@ -376,7 +376,7 @@ def crossing_walkers(
         left, right = 0.0, 0.0
         for m in range(min(n_mates, n - len(out))):
             # companions side by side, alternately left and right of the row: same speed and timing
-            gap = float(rng.uniform(0.4, 0.6))
+            gap = float(rng.uniform(0.5, 0.6))  # side by side with swinging arms
             if m % 2 == 0:
                 left += gap
                 off = left
@@ -393,8 +393,10 @@ def _offset_path(path: np.ndarray, offset: float) -> np.ndarray:
     """The polyline moved ``offset`` m to the left of its direction (mitred at corners)."""
     seg = np.diff(path, axis=0)
     normals = np.stack([-seg[:, 1], seg[:, 0]], axis=1) / np.linalg.norm(seg, axis=1, keepdims=True)
-    pn = np.concatenate([normals[:1], 0.5 * (normals[:-1] + normals[1:]), normals[-1:]])
-    pn /= np.linalg.norm(pn, axis=1, keepdims=True)
+    # a mitred corner keeps every leg parallel to its original at distance ``offset``
+    n1, n2 = normals[:-1], normals[1:]
+    mitre = (n1 + n2) / np.maximum(1.0 + np.einsum("ij,ij->i", n1, n2), 1.0 / 9.0)[:, None]
+    pn = np.concatenate([normals[:1], mitre, normals[-1:]])
     return path + offset * pn
 
 

@@ -702,8 +702,13 @@ def _try_group(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Generator, 
     for _ in range(tries):
         lay = layouts[int(rng.choice(len(layouts), p=areas / areas.sum()))]
         centre = rng.uniform(lay.lo + 0.8, np.maximum(lay.hi - 0.8, lay.lo + 0.8 + 1e-6))
-        arrangement = "line" if pose != "standing" else "auto"
-        members = place_group(rng, n, centre, (0.4, 0.6), arrangement=arrangement)
+        if pose == "standing":
+            members = place_group(rng, n, centre, (0.4, 0.6))
+        else:
+            # walking side by side, all facing the way they go, far enough apart for swinging arms
+            facing = float(rng.uniform(-np.pi, np.pi))
+            members = [(xy, facing) for xy, _ in place_group(rng, n, centre, (0.5, 0.6), arrangement="line",
+                                                               yaw=facing)]
         built = []
         ok = True
         for pid, shape, (xy, yaw) in zip(pids, shapes, members):

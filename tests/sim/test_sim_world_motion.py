@@ -127,7 +127,7 @@ def test_crossing_walkers_enter_and_leave() -> None:
         inside = w.waypoints[1]
         assert np.all(inside > lo) and np.all(inside < hi)
         assert not w.state(w.start_time - 0.1)[0] and not w.state(w.end_time + 0.1)[0]
-    # companions start together, side by side 0.4-0.6 m from their nearest neighbour
+    # companions start together, side by side 0.5-0.6 m from their nearest neighbour
     groups: dict[float, list[Walker]] = {}
     for w in walkers:
         groups.setdefault(w.start_time, []).append(w)
@@ -138,7 +138,7 @@ def test_crossing_walkers_enter_and_leave() -> None:
         xy = np.array([w.state(t0 + 0.5)[1] for w in members])
         d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
         np.fill_diagonal(d, np.inf)
-        assert np.all(d.min(axis=1) > 0.39) and np.all(d.min(axis=1) < 0.61), d
+        assert np.all(d.min(axis=1) > 0.49) and np.all(d.min(axis=1) < 0.61), d
     big = crossing_walkers(np.random.default_rng(0), lo, hi, 20, group_probability=1.0, max_group=5)
     sizes = {}
     for w in big:

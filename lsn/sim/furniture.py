@@ -58,13 +58,14 @@ __all__ = [
 class Seat:
     """Where a sitter goes: floor point (2,) below the hip centre, facing ``yaw`` (rad), seat surface ``height`` (m).
 
-    ``at_table`` marks a seat at a desk or table (the sitter may rest the forearms on it).
+    ``table_height`` is the top of the desk or table in front of the seat (None: no table);
+    the sitter may rest the forearms on it.
     """
 
     position: np.ndarray
     yaw: float
     height: float
-    at_table: bool = False
+    table_height: float | None = None
 
 
 def _place(center: np.ndarray | tuple[float, float], yaw: float) -> np.ndarray:
@@ -242,10 +243,14 @@ def chair(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, style: 
 
 def chair_seat(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, seat_height: float = 0.45,
                depth: float = 0.44, style: str = "four_legs") -> Seat:
-    """Where the sitter of :func:`chair` with the same arguments goes: hips 13 cm in front of the backrest."""
+    """Where the sitter of :func:`chair` with the same arguments goes: hips 13.5 cm in front of the backrest.
+
+    An average pelvis then just touches the backrest; :func:`lsn.sim.rooms.make_scene` moves heavier
+    sitters forward.
+    """
     c = np.asarray(center, dtype=np.float64)[:2]
-    back = -depth / 2 - (0.05 if style == "office" else 0.0)
-    offset = 0.0 if style == "stool" else back + 0.13
+    backrest_front = -depth / 2 + (-0.005 if style == "office" else 0.04)
+    offset = 0.0 if style == "stool" else backrest_front + 0.135
     return Seat(c + offset * np.array([np.cos(yaw), np.sin(yaw)]), float(yaw), float(seat_height))
 
 
@@ -281,7 +286,7 @@ def sofa_seats(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, wi
     n = max(1, int(inner // 0.6))
     fwd = np.array([np.cos(yaw), np.sin(yaw)])
     left = np.array([-np.sin(yaw), np.cos(yaw)])
-    x = -depth / 2 + 0.22 + 0.14
+    x = -depth / 2 + 0.22 + 0.135
     return [Seat(c + x * fwd + ((k + 0.5) / n - 0.5) * inner * left, float(yaw), float(seat_height)) for k in range(n)]
 
 

@@ -384,7 +384,7 @@ def _make_pose(pose: str, d: _Dims, *, phase: float, seat_height: float | None, 
         knee = hip - shin_fwd
         legs = (_Leg(hip, knee, np.radians(6), 0.0), _Leg(hip, knee, np.radians(6), 0.0))
         name = arms or "lap"
-        trunk = np.radians(-6) + jitter(4)
+        trunk = np.radians(-3) + jitter(3)
         head = jitter(5)
         if name == "lap":
             pair = (_Arm(_unit(0.25, 0.1, -1.0), _unit(1.0, 0.0, -0.25), _unit(1.0, 0.0, -0.3), world=True),

@@ -289,7 +289,7 @@ def _desk_set(rng: np.random.Generator, *, monitors: int | None = None) -> tuple
         cc = centre + _rot2(yaw) @ local
         cyaw = yaw + np.pi + float(rng.normal(0.0, 0.15))
         objs += fu.chair(cc, cyaw, style=chair_style, seat_height=seat_h, armrests=arms, name=f"{name}/chair")
-        return objs, [replace(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=chair_style), at_table=True)]
+        return objs, [replace(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=chair_style), table_height=0.74)]
 
     return build, depth, width
 
@@ -329,7 +329,8 @@ def _dining_set(rng: np.random.Generator, *, low: bool = False) -> Builder:
             cc = centre + r @ local
             cyaw = float(np.arctan2(*(r @ -out)[::-1])) + jit[k]
             objs += fu.chair(cc, cyaw, style=style, seat_height=seat_h, name=f"{name}/chair{k}")
-            seats.append(replace(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=style), at_table=not low))
+            seats.append(replace(fu.chair_seat(cc, cyaw, seat_height=seat_h, style=style),
+                                 table_height=None if low else h))
         return objs, seats
 
     return build
@@ -463,27 +464,28 @@ def _furnish_laboratory(lay: _Layout, rng: np.random.Generator) -> None:
     for _ in range(int(rng.integers(2, 5))):
         w, d = float(rng.uniform(1.4, 2.4)), float(rng.uniform(0.7, 0.9))
         n_stools = int(rng.integers(0, 3))
-        seat_h = float(rng.uniform(0.55, 0.68))
+        seat_h = float(rng.uniform(0.55, 0.62))
         stuff_seed = int(rng.integers(1 << 31))
 
         def build(c: np.ndarray, y: float, nm: str, w=w, d=d, n_stools=n_stools, seat_h=seat_h,
                   stuff_seed=stuff_seed) -> tuple[list[SceneObject], list[fu.Seat]]:
-            objs = fu.table(c, y, width=w, depth=d, height=0.9, leg=0.05, apron=True, name=f"{nm}/bench")
+            objs = fu.table(c, y, width=w, depth=d, height=0.9, leg=0.05, apron=False, name=f"{nm}/bench")
             r2 = _rot2(y)
             srng = np.random.default_rng(stuff_seed)
             for k in range(int(srng.integers(1, 4))):
                 size = srng.uniform([0.2, 0.2, 0.1], [0.5, 0.5, 0.45])
-                local = np.array([srng.uniform(-d / 2 + size[0] / 2, d / 2 - size[0] / 2) * 0.5,
+                # on the back half, clear of the forearms of whoever sits at the front
+                local = np.array([srng.uniform(-d / 2 + size[0] / 2, max(-size[0] / 2, -d / 2 + size[0] / 2)),
                                   srng.uniform(-w / 2 + size[1] / 2, w / 2 - size[1] / 2)])
                 xy = c + r2 @ local
                 objs.append(SceneObject(f"{nm}/equipment{k}", ObjectClass.OTHER,
                                         g.oriented_box((xy[0], xy[1], 0.9 + size[2] / 2), size, y)))
             seats = []
             for k in range(n_stools):
-                local = np.array([d / 2 + 0.3, ((k + 0.5) / n_stools - 0.5) * (w - 0.4)])
+                local = np.array([d / 2 + 0.4, ((k + 0.5) / n_stools - 0.5) * (w - 0.4)])
                 sc = c + r2 @ local
                 objs += fu.chair(sc, y + np.pi, style="stool", seat_height=seat_h, name=f"{nm}/stool{k}")
-                seats.append(replace(fu.chair_seat(sc, y + np.pi, seat_height=seat_h, style="stool"), at_table=True))
+                seats.append(replace(fu.chair_seat(sc, y + np.pi, seat_height=seat_h, style="stool"), table_height=0.9))
             return objs, seats
 
         if rng.random() < 0.5:
@@ -737,12 +739,14 @@ def _seat_person(layouts: list[_Layout], crowd: _Crowd, rng: np.random.Generator
     for k in order:
         lay, entry = free[int(k)]
         seat, unit = entry
-        if seat.at_table:
-            arms = str(rng.choice(SITTING_ARMS, p=[0.3, 0.5, 0.1, 0.1]))
+        if seat.table_height is not None and 0.2 <= seat.table_height - seat.height <= 0.34:
+            arms = str(rng.choice(SITTING_ARMS, p=[0.3, 0.5, 0.1, 0.1]))  # forearms may rest on the table
         else:
             arms = str(rng.choice(SITTING_ARMS, p=[0.6, 0.0, 0.2, 0.2]))
-        objs, truth = make_person(pid, shape, "sitting", seat.position, seat.yaw, seat_height=seat.height, arms=arms,
-                                  rng=rng)
+        # a fuller body sits further forward, clear of the backrest
+        forward = 0.07 * shape.build * np.array([np.cos(seat.yaw), np.sin(seat.yaw)])
+        objs, truth = make_person(pid, shape, "sitting", seat.position + forward, seat.yaw, seat_height=seat.height,
+                                  arms=arms, rng=rng)
         lo, hi = _aabb2(objs)
         others = [r for j, r in enumerate(lay.units) if j != unit]
         if (_overlaps(lo, hi, crowd.rects, 0.05) or _overlaps(lo, hi, others, 0.0)

@@ -94,6 +94,11 @@ def test_chair_seat_puts_the_sitter_on_the_chair(style: str, yaw: float) -> None
     if style != "stool":
         back = [x for x in objs[0].mesh.vertices if x[2] > 0.7]
         assert (np.array(back)[:, :2] - seat.position).dot(fwd).max() < -0.05  # the backrest is behind the sitter
+        # an average sitter's back just touches the backrest's front, it does not sink into it
+        local = (v[:, :2] - [2.0, -1.0]) @ g.rot_z(yaw)[:2, :2]
+        band = (v[:, 2] > 0.46 + 0.1) & (v[:, 2] < 0.46 + 0.4) & (np.abs(local[:, 1]) < 0.2)
+        front_face = -0.22 + (-0.005 if style == "office" else 0.04)
+        assert local[band, 0].min() > front_face - 0.02
 
 
 def test_door_leaf_closed_and_open() -> None:

@@ -4,22 +4,29 @@ The camera ray casts one ray per pixel through the pinhole model and turns the
 exact depth into a measurement with the effects of the real sensors:
 
 * axial noise whose standard deviation grows with the square of the depth,
-  ``sigma_z = c0 + c1 z + c2 z^2``. The Kinect v1 default is the model of
-  Nguyen, Izadi & Lovell (2012), ``0.0012 + 0.0019 (z - 0.4)^2`` m: 1.9 mm at
-  1 m, 25 mm at 4 m, 41 mm at 5 m, in line with Khoshelham & Elberink (2012),
-  who report a random error growing quadratically to about 4 cm at 5 m;
+  ``sigma_z = c0 + c1 z + c2 z^2`` (the total error, quantisation included).
+  :data:`KINECT_V1` uses ``0.0005 + 0.0009 z^2`` m (1.4 mm at 1 m, 8.6 mm at
+  3 m, 23 mm at 5 m), fitted to the plane residuals of the shared real Kinect
+  clouds (``results/sim_realism``); :data:`KINECT_V1_LITERATURE` uses the model
+  of Nguyen, Izadi & Lovell (2012), ``0.0012 + 0.0019 (z - 0.4)^2`` m (1.9 mm at
+  1 m, 41 mm at 5 m), in line with Khoshelham & Elberink (2012), who report a
+  random error growing quadratically to about 4 cm at 5 m;
 * disparity quantisation: the Kinect v1 measures disparity in steps of 1/8 px
   with a 7.5 cm baseline and an IR focal length of 580 px, so depth comes in
   steps of ``z^2 / (8 * 0.075 * 580)``: 11.5 mm at 2 m, 46 mm at 4 m, 72 mm at
   5 m (the steps of the shared real cloud office1.pcd are 11.5, 26, 46.5 and
-  72 mm at 2, 3, 4 and 5 m);
-* the projector shadow: the pattern projector sits 7.5 cm to the right of the
-  IR camera (+x), so background just left of a foreground edge receives no
-  pattern and returns nothing (computed exactly along the epipolar rows);
+  72 mm at 2, 3, 4 and 5 m); then the OpenNI driver's whole millimetres;
+* the projector shadow: with the pattern projector ``projector_baseline`` along
+  +x of the IR camera (negative: along -x), background just beside a foreground
+  edge receives no pattern and returns nothing (computed exactly along the
+  epipolar rows). Off in :data:`KINECT_V1`: the shared real clouds, registered to
+  the colour camera, show no consistent shadow side;
 * missing returns at depth edges (a pixel whose 3x3 neighbourhood jumps by more
   than ``edge_jump`` of its depth drops out with ``edge_dropout_prob``), and at
   grazing incidence; flying pixels between foreground and background (ToF);
-* range limits and a fading of returns between ``falloff_start`` and ``range_max``.
+* range limits, a fading of returns between ``falloff_start`` and
+  ``range_max``, and the invalid image border of a depth image registered to
+  the colour camera.
 
 Output is an organized cloud in the optical frame (x right, y down, z forward),
 NaN where nothing was seen, with the ground truth of every pixel.
@@ -49,31 +56,33 @@ class DepthCameraConfig:
     intrinsics: CameraIntrinsics = field(default_factory=CameraIntrinsics, description="pinhole intrinsics of the depth image")
     range_min: float = field(0.5, description="nearest depth measured (m); nearer surfaces give no return")
     range_max: float = field(8.0, description="farthest depth ever measured (m)")
-    falloff_start: float = field(4.5, description="depth (m) beyond which returns fade out linearly, none left at range_max")
-    noise_c0: float = field(0.0015, description="axial noise sigma_z = c0 + c1 z + c2 z^2: constant term (m)")
-    noise_c1: float = field(-0.00152, description="axial noise: linear coefficient (1)")
-    noise_c2: float = field(0.0019, description="axial noise: quadratic coefficient (1/m)")
+    falloff_start: float = field(5.5, description="depth (m) beyond which returns fade out linearly, none left at range_max")
+    noise_c0: float = field(0.0005, description="axial noise sigma_z = c0 + c1 z + c2 z^2: constant term (m)")
+    noise_c1: float = field(0.0, description="axial noise: linear coefficient (1)")
+    noise_c2: float = field(0.0009, description="axial noise: quadratic coefficient (1/m)")
     noise_includes_quantisation: bool = field(
         True, description="the noise model is the total error: the Gaussian part is reduced by the quantisation's share"
     )
+    depth_resolution: float = field(0.001, description="depth is finally rounded to this step (m; OpenNI: 1 mm); 0 disables")
     disparity_step_px: float = field(0.125, description="disparity quantisation step (px); 0 disables quantisation")
     disparity_baseline: float = field(0.075, description="stereo baseline used for the disparity quantisation (m)")
     disparity_focal: float = field(580.0, description="IR focal length used for the disparity quantisation (px)")
     projector_baseline: float = field(
-        0.075, description="offset of the pattern projector along +x (m); casts shadows left of edges; 0 disables"
+        0.0, description="offset of the pattern projector along +x (m; Kinect v1 hardware 0.075): shadows left of "
+        "foreground edges; negative: along -x, shadows to the right; 0 disables"
     )
     edge_jump: float = field(0.05, description="relative depth jump within 3x3 pixels that marks a depth edge")
-    edge_dropout_prob: float = field(0.5, description="probability that a depth-edge pixel returns nothing")
+    edge_dropout_prob: float = field(0.1, description="probability that a depth-edge pixel returns nothing")
     flying_pixel_prob: float = field(
         0.0, description="probability that a kept depth-edge pixel lies between foreground and background (ToF)"
     )
-    grazing_start_deg: float = field(70.0, description="incidence angle (deg) beyond which returns start to drop out")
-    grazing_end_deg: float = field(85.0, description="incidence angle (deg) beyond which nothing returns")
+    grazing_start_deg: float = field(85.0, description="incidence angle (deg) beyond which returns start to drop out")
+    grazing_end_deg: float = field(89.5, description="incidence angle (deg) beyond which nothing returns")
     dropout_prob: float = field(0.0, description="probability that any pixel returns nothing")
     invalid_border: tuple[int, int, int, int] = field(
-        (8, 30, 15, 8),
+        (8, 32, 17, 9),
         description="image margins (left, right, top, bottom, px) that never return, as a depth image registered "
-        "to the colour camera (the shared real Kinect clouds: 0-17, 30, 15, 5-13 px)",
+        "to the colour camera (median of the shared real Kinect clouds)",
     )
     colors: bool = field(True, description="also render a class-coloured, shaded colour image")
 
@@ -86,6 +95,8 @@ class DepthCameraConfig:
             raise InputError("DepthCameraConfig: grazing_start_deg must not exceed grazing_end_deg")
         if len(self.invalid_border) != 4 or min(self.invalid_border) < 0:
             raise InputError(f"DepthCameraConfig.invalid_border must be 4 margins >= 0, got {self.invalid_border}")
+        if self.depth_resolution < 0.0 or self.disparity_step_px < 0.0:
+            raise InputError("DepthCameraConfig: depth_resolution and disparity_step_px must be >= 0")
         for name in ("edge_dropout_prob", "flying_pixel_prob", "dropout_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"DepthCameraConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
@@ -96,7 +107,10 @@ class DepthCameraConfig:
         return np.maximum(self.noise_c0 + self.noise_c1 * z + self.noise_c2 * z * z, 0.0)
 
     def quantisation_step(self, z: np.ndarray) -> np.ndarray:
-        """Depth step (m) of the disparity quantisation at depth ``z`` (0 without quantisation)."""
+        """Depth step (m) of the disparity quantisation at depth ``z`` (0 without quantisation).
+
+        The final rounding to ``depth_resolution`` comes on top.
+        """
         z = np.asarray(z, dtype=np.float64)
         if self.disparity_step_px <= 0.0:
             return np.zeros_like(z)
@@ -104,7 +118,10 @@ class DepthCameraConfig:
 
 
 KINECT_V1 = DepthCameraConfig()
-"""Kinect v1 / Asus Xtion (structured light), 640x480, fx = fy = 525."""
+"""Kinect v1 / Asus Xtion (structured light) through OpenNI, 640x480, fx = fy = 525, as measured on the real clouds."""
+
+KINECT_V1_LITERATURE = DepthCameraConfig(noise_c0=0.0015, noise_c1=-0.00152, noise_c2=0.0019)
+"""Kinect v1 with the noise model of Nguyen et al. (2012): 1.9 mm at 1 m, 41 mm at 5 m."""
 
 KINECT_V2 = DepthCameraConfig(
     intrinsics=CameraIntrinsics(
@@ -124,6 +141,7 @@ KINECT_V2 = DepthCameraConfig(
     noise_c2=0.0003,
     noise_includes_quantisation=False,
     disparity_step_px=0.0,
+    depth_resolution=0.0,
     projector_baseline=0.0,
     edge_dropout_prob=0.2,
     flying_pixel_prob=0.3,
@@ -341,7 +359,7 @@ class DepthCamera(RangeSensor):
         if cfg.edge_dropout_prob > 0.0:
             keep_p[edge] *= 1.0 - cfg.edge_dropout_prob
         keep = geom & (rng.random(n, dtype=np.float32) < keep_p) & self._inside
-        if cfg.projector_baseline > 0.0:
+        if cfg.projector_baseline != 0.0:
             keep &= ~self._projector_shadow(z_img).ravel()
 
         # axial noise, then disparity quantisation (float32: depth to better than 1 um)
@@ -349,20 +367,25 @@ class DepthCamera(RangeSensor):
         zk = z[ik]
         sigma = (np.float32(cfg.noise_c2) * zk + np.float32(cfg.noise_c1)) * zk + np.float32(cfg.noise_c0)
         np.maximum(sigma, 0.0, out=sigma)
-        if cfg.disparity_step_px > 0.0:
-            bf_step = np.float32(cfg.disparity_baseline * cfg.disparity_focal / cfg.disparity_step_px)
-            if cfg.noise_includes_quantisation:
-                step = zk * zk / bf_step  # the depth step; uniform rounding adds step^2 / 12 of variance
-                sigma *= sigma
+        bf_step = np.float32(cfg.disparity_baseline * cfg.disparity_focal / max(cfg.disparity_step_px, 1e-12))
+        if cfg.noise_includes_quantisation and (cfg.disparity_step_px > 0.0 or cfg.depth_resolution > 0.0):
+            # uniform rounding to a step q adds q^2 / 12 of variance: take it off the Gaussian part
+            sigma *= sigma
+            if cfg.disparity_step_px > 0.0:
+                step = zk * zk / bf_step
                 sigma -= step * step / np.float32(12.0)
-                np.maximum(sigma, 0.0, out=sigma)
-                np.sqrt(sigma, out=sigma)
+            sigma -= np.float32(cfg.depth_resolution**2 / 12.0)
+            np.maximum(sigma, 0.0, out=sigma)
+            np.sqrt(sigma, out=sigma)
         zn = rng.standard_normal(len(ik), dtype=np.float32)
         zn *= sigma
         zn += zk
         if cfg.disparity_step_px > 0.0:
             q = np.rint(bf_step / np.maximum(zn, np.float32(1e-3)))  # disparity in steps
             zn = bf_step / np.maximum(q, np.float32(1.0))
+        if cfg.depth_resolution > 0.0:
+            res = np.float32(cfg.depth_resolution)
+            zn = np.rint(zn / res) * res
         ok = (zn >= cfg.range_min) & (zn <= cfg.range_max)  # noise may push a depth past the limits
         ik, zn = ik[ok], zn[ok]
         depth = np.full(n, np.nan)
@@ -410,7 +433,7 @@ class DepthCamera(RangeSensor):
         return c
 
     def _projector_shadow(self, z_img: np.ndarray) -> np.ndarray:
-        """Pixels the pattern projector (at +x) cannot reach, shape (h, w), bool.
+        """Pixels the pattern projector (at +x; -x for a negative baseline) cannot reach, shape (h, w), bool.
 
         ``z_img`` is the exact depth, (h, w) float32, a large value (1e3) where nothing was hit.
         Along each row the projector column of a pixel is ``u - f b / z``; a pixel is in shadow
@@ -418,8 +441,13 @@ class DepthCamera(RangeSensor):
         hit map to their own column and shadow nothing).
         """
         cfg = self.config
+        if cfg.projector_baseline < 0.0:  # the mirror image: projector at -x
+            return self._shadow_of(z_img[:, ::-1], -cfg.projector_baseline)[:, ::-1]
+        return self._shadow_of(z_img, cfg.projector_baseline)
+
+    def _shadow_of(self, z_img: np.ndarray, baseline: float) -> np.ndarray:
         h, w = z_img.shape
-        fb = np.float32(cfg.intrinsics.fx * cfg.projector_baseline)
+        fb = np.float32(self.config.intrinsics.fx * baseline)
         up = np.arange(w, dtype=np.float32)[None, :] - fb / z_img
         # running minimum of the projector column over the pixels strictly to the right
         right_min = np.empty_like(up)
@@ -517,6 +545,7 @@ def render_multi(
 
 __all__ = [
     "KINECT_V1",
+    "KINECT_V1_LITERATURE",
     "KINECT_V2",
     "DepthCamera",
     "DepthCameraConfig",

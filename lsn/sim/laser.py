@@ -1,13 +1,17 @@
 """2D laser scanners: SICK LMS200 by default, any ``sensor_msgs/LaserScan`` geometry on request.
 
-Each beam is cast as ``n_sub_rays`` rays spread over the beam's divergence. The
-range is the centre ray's, with Gaussian noise and the sensor's resolution; when
-the sub-rays straddle an edge (one departs by more than ``mixed_gap`` from the
-plane the centre ray hit),
-the beam returns, with probability ``mixed_prob``, a *mixed* range anywhere
-between the foreground and the background (the veiling effect of real
-scanners); such beams carry no label. Beams drop out at grazing incidence and
-at random (dark surfaces).
+Each beam is cast as ``n_sub_rays`` rays spread over the beam's divergence.
+With ``range_model="centre"`` the range is the centre ray's; when the sub-rays
+straddle an edge (one departs by more than ``mixed_gap`` from the plane the
+centre ray hit), the beam returns, with probability ``mixed_prob``, a *mixed*
+range anywhere between the foreground and the background (the veiling effect
+of real scanners). With ``range_model="footprint"`` the range is the mean of
+the sub-rays that hit, and the beam returns when at least ``min_hit_fraction``
+of them hit: a beam half on a leg still returns, at a range pulled towards what
+else it covers (this widens and flattens leg clusters as in the real bags).
+Either way a beam whose sub-rays meet different surfaces is *mixed* and carries
+no label. Then Gaussian noise and the sensor's resolution; beams drop out at
+grazing incidence and at random (dark surfaces).
 
 No return: the beam's range is ``no_return_value`` of the config (``inf`` by
 default, as ROS drivers of the LMS200 and the shared benchmark bag write; the
@@ -20,6 +24,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -45,8 +50,13 @@ class LaserConfig:
     noise_sigma: float = field(0.015, description="range noise standard deviation (m)")
     noise_sigma_per_m: float = field(0.0, description="extra range noise per metre of range (m/m)")
     range_resolution: float = field(0.001, description="ranges are rounded to this step (m); 0 disables")
-    beam_divergence_deg: float = field(0.25, description="full angular width of a beam (deg), for mixed measurements")
+    beam_divergence_deg: float = field(0.25, description="full angular width of a beam (deg), spanned by the sub-rays")
     n_sub_rays: int = field(3, description="rays cast per beam across its width, odd (1: no mixed measurements)")
+    range_model: Literal["centre", "footprint"] = field(
+        "centre", description="a beam's range: the centre ray's (mixed between surfaces with mixed_prob), or the mean "
+        "of the sub-rays that hit (the beam footprint)"
+    )
+    min_hit_fraction: float = field(0.3, description="footprint model: share of the sub-rays that must hit for a return")
     mixed_gap: float = field(
         0.05, description="a sub-ray farther than this (m) from the plane the centre ray hit makes the beam an edge beam"
     )
@@ -67,7 +77,9 @@ class LaserConfig:
             raise InputError(f"LaserConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
         if not math.isfinite(self.angle_increment) or self.angle_increment == 0.0:
             raise InputError("LaserConfig.angle_increment must be finite and non-zero")
-        for name in ("mixed_prob", "dropout_prob"):
+        if self.range_model not in ("centre", "footprint"):
+            raise InputError(f"LaserConfig.range_model must be 'centre' or 'footprint', got {self.range_model!r}")
+        for name in ("mixed_prob", "dropout_prob", "min_hit_fraction"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"LaserConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
 
@@ -86,11 +98,19 @@ LEG_TRACKER_SCANNER = LaserConfig(
     angle_increment=0.006135923322290182,
     range_min=0.03,
     range_max=11.0,
-    noise_sigma=0.01,
-    beam_divergence_deg=0.25,
+    noise_sigma=0.004,
+    noise_sigma_per_m=0.0005,
+    range_model="footprint",
+    beam_divergence_deg=1.0,
+    n_sub_rays=9,
     no_return_value=0.0,
+    mount_height=0.25,
 )
-"""The scanner of the shared leg_tracker bags: 768 beams over 270 deg (0.352 deg), 11 m, no return = 0."""
+"""The scanner of the shared leg_tracker bags: 768 beams over 270 deg (0.352 deg), 11 m, no return = 0.
+
+Fitted to those bags (``results/sim_realism``): 4 mm noise (the temporal spread of static beams,
+7-8 mm at 6-8 m), a 1 deg beam footprint, 0.25 m above the floor (leg cluster points, width and depth).
+"""
 
 BENCHMARK_SCANNER = LaserConfig(
     n_beams=245,
@@ -182,15 +202,23 @@ class Laser2D(RangeSensor):
         sub_dirs = self._sub_laser @ pose[:3, :3].T
         hits = caster.cast(origin, sub_dirs)
         t_sub = hits.t.reshape(n, k)
-        c = k // 2  # the centre ray
+        c = k // 2  # the centre ray: the line of sight
         centre = np.arange(n) * k + c
-        t = t_sub[:, c]
-        pid = hits.person_id[centre]
-        cls = hits.cls[centre]
-        geom = self.in_range(t)
-        vis = visible_fractions(caster, self, pose, pid, cls, t) if visibility else {}
+        vis = visible_fractions(caster, self, pose, hits.person_id[centre], hits.cls[centre], t_sub[:, c]) \
+            if visibility else {}
+        hit_sub = self.in_range(t_sub)
+        if cfg.range_model == "footprint":
+            # the reference sub-ray: the hitting one nearest the centre
+            order = np.argsort(np.abs(np.arange(k) - c), kind="stable")
+            ref = order[np.argmax(hit_sub[:, order], axis=1)]
+        else:
+            ref = np.full(n, c)
+        ref_flat = np.arange(n) * k + ref
+        t = t_sub[np.arange(n), ref]
+        pid = hits.person_id[ref_flat]
+        cls = hits.cls[ref_flat]
 
-        cos_inc = np.abs(np.einsum("ij,ij->i", hits.normals[centre], sub_dirs[centre]))
+        cos_inc = np.abs(np.einsum("ij,ij->i", hits.normals[ref_flat], sub_dirs[ref_flat]))
         inc = np.degrees(np.arccos(np.clip(cos_inc, 0.0, 1.0)))
         span = max(cfg.grazing_end_deg - cfg.grazing_start_deg, 1e-9)
         keep_p = np.clip((cfg.grazing_end_deg - inc) / span, 0.0, 1.0) * (1.0 - cfg.dropout_prob)
@@ -198,22 +226,28 @@ class Laser2D(RangeSensor):
         u_mixed = rng.random(n)
         frac = rng.random(n)
         noise = rng.standard_normal(n)
-        keep = geom & (u_keep < keep_p)
 
-        # an edge beam: a sub-ray's range departs from the plane the centre ray hit
-        r = t.copy()
-        nrm = hits.normals[centre].astype(np.float64)
+        # an edge beam: a sub-ray's range departs from the plane the reference ray hit
+        nrm = hits.normals[ref_flat].astype(np.float64)
         with np.errstate(invalid="ignore", divide="ignore"):
-            depth_n = np.einsum("ij,ij->i", nrm, sub_dirs[centre]) * t  # n . (p_centre - origin)
+            depth_n = np.einsum("ij,ij->i", nrm, sub_dirs[ref_flat]) * t  # n . (p_ref - origin)
             expect = depth_n[:, None] / np.einsum("ij,ij->i", np.repeat(nrm, k, axis=0), sub_dirs).reshape(n, k)
             off_plane = np.abs(t_sub - expect) > cfg.mixed_gap
-        edge = keep & (off_plane | ~np.isfinite(t_sub)).any(axis=1)
-        finite = np.isfinite(t_sub)
-        both = finite.all(axis=1)
-        t_lo = np.where(finite, t_sub, np.inf).min(axis=1)
-        t_hi = np.where(finite, t_sub, -np.inf).max(axis=1)
-        mixed = edge & both & ((t_hi - t_lo) > cfg.mixed_gap) & (u_mixed < cfg.mixed_prob)
-        r[mixed] = t_lo[mixed] + frac[mixed] * (t_hi[mixed] - t_lo[mixed])
+        if cfg.range_model == "footprint":
+            n_hit = hit_sub.sum(axis=1)
+            keep = (n_hit >= math.ceil(cfg.min_hit_fraction * k - 1e-9)) & (u_keep < keep_p)
+            r = np.where(hit_sub, t_sub, 0.0).sum(axis=1) / np.maximum(n_hit, 1)
+            other_object = (hits.geometry.reshape(n, k) != hits.geometry[ref_flat][:, None]) & hit_sub
+            mixed = keep & ((off_plane & hit_sub) | other_object).any(axis=1)
+        else:
+            keep = self.in_range(t) & (u_keep < keep_p)
+            r = t.copy()
+            finite = np.isfinite(t_sub)
+            edge = keep & (off_plane | ~finite).any(axis=1)
+            t_lo = np.where(finite, t_sub, np.inf).min(axis=1)
+            t_hi = np.where(finite, t_sub, -np.inf).max(axis=1)
+            mixed = edge & finite.all(axis=1) & ((t_hi - t_lo) > cfg.mixed_gap) & (u_mixed < cfg.mixed_prob)
+            r[mixed] = t_lo[mixed] + frac[mixed] * (t_hi[mixed] - t_lo[mixed])
         r = np.where(keep, r + (cfg.noise_sigma + cfg.noise_sigma_per_m * np.where(keep, r, 0.0)) * noise, np.inf)
         if cfg.range_resolution > 0.0:
             r = np.round(r / cfg.range_resolution) * cfg.range_resolution

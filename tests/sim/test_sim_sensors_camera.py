@@ -10,6 +10,7 @@ import pytest
 from lsn.errors import InputError
 from lsn.sim.camera import (
     KINECT_V1,
+    KINECT_V1_LITERATURE,
     KINECT_V2,
     DepthCamera,
     DepthCameraConfig,
@@ -29,7 +30,7 @@ def box(lo, hi) -> Mesh:
 
 
 IDEAL = dataclasses.replace(
-    KINECT_V1, noise_c0=0.0, noise_c1=0.0, noise_c2=0.0, disparity_step_px=0.0, projector_baseline=0.0,
+    KINECT_V1, noise_c0=0.0, noise_c1=0.0, noise_c2=0.0, disparity_step_px=0.0, depth_resolution=0.0, projector_baseline=0.0,
     edge_dropout_prob=0.0, grazing_start_deg=90.0, grazing_end_deg=90.0, falloff_start=8.0, colors=False,
     invalid_border=(0, 0, 0, 0),
 )
@@ -87,38 +88,56 @@ def test_box_projects_where_it_should():
     assert len(z_other) > 100 and z_other.max() <= 3.1 + 1e-5
 
 
-@pytest.mark.parametrize("d", [1.0, 2.0, 4.0])
-def test_depth_noise_follows_the_quadratic_model(d):
-    cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
+def slanted_wall(d: float, yaw_deg: float = 25.0) -> Scene:
+    """A wall through (d, 0, 1.5) turned by ``yaw_deg`` about the vertical: its depth varies across the image."""
+    a = np.radians(yaw_deg)
+    along = np.array([np.sin(a), np.cos(a), 0.0]) * 40.0
+    c = np.array([d, 0.0, 1.5])
+    v = np.array([c - along + [0, 0, -20], c + along + [0, 0, -20], c + along + [0, 0, 20], c - along + [0, 0, 20]])
+    s = Scene("slanted")
+    s.add(SceneObject("wall", ObjectClass.WALL, Mesh(v, np.array([[0, 1, 2], [0, 2, 3]]))))
+    return s
+
+
+@pytest.mark.parametrize(("cfg", "d"), [(KINECT_V1, 1.0), (KINECT_V1, 2.0), (KINECT_V1, 4.0), (KINECT_V1_LITERATURE, 3.0)])
+def test_depth_noise_follows_the_quadratic_model(cfg, d):
+    """Residuals against the exact depth, in units of the model's sigma at that depth, have unit spread."""
+    scene = slanted_wall(d)
+    truth = DepthCamera(IDEAL).render(scene, POSE, np.random.default_rng(0)).points[100:380, 100:540, 2]
+    cam = DepthCamera(dataclasses.replace(cfg, colors=False))
     rng = np.random.default_rng(1)
-    z = np.concatenate([cam.render(wall_scene(d), POSE, rng, visibility=False).points[100:380, 100:540, 2].ravel()
-                        for _ in range(2)])
-    z = z[np.isfinite(z)]
-    assert len(z) > 200_000
-    expected = float(KINECT_V1.noise_sigma(d))
-    assert abs(np.std(z - d) / expected - 1.0) < 0.12
-    assert abs(np.mean(z - d)) < 0.3 * expected
+    z = cam.render(scene, POSE, rng, visibility=False).points[100:380, 100:540, 2]
+    ok = np.isfinite(z)
+    assert ok.mean() > 0.97
+    r = (z[ok] - truth[ok]) / cfg.noise_sigma(truth[ok])
+    assert abs(np.std(r) - 1.0) < 0.1
+    assert abs(np.mean(r)) < 0.1
+    assert 0.6 * d < truth.min() and truth.max() < 1.6 * d  # the wall's depth spans many quantisation steps
 
 
-def test_noise_model_matches_the_literature_values():
-    # Khoshelham & Elberink 2012 / Nguyen et al. 2012: ~2 mm at 1 m, ~4 cm at 5 m, growing with z^2
-    assert 0.0015 < KINECT_V1.noise_sigma(1.0) < 0.0025
-    assert 0.035 < KINECT_V1.noise_sigma(5.0) < 0.045
-    s2, s4 = KINECT_V1.noise_sigma(2.0), KINECT_V1.noise_sigma(4.0)
-    assert 3.5 < s4 / s2 < 5.0  # about (4/2)^2: (z - 0.4)^2 plus a constant
+def test_noise_models_match_the_measured_and_the_literature_values():
+    # fitted to the shared real clouds (results/sim_realism): 1.0 mm at 0.6-0.9 m, 22-27 mm at 5 m
+    assert 0.0009 < KINECT_V1.noise_sigma(0.75) < 0.0012
+    assert 0.020 < KINECT_V1.noise_sigma(5.0) < 0.027
+    # Khoshelham & Elberink 2012 / Nguyen et al. 2012: ~2 mm at 1 m, ~4 cm at 5 m
+    assert 0.0015 < KINECT_V1_LITERATURE.noise_sigma(1.0) < 0.0025
+    assert 0.035 < KINECT_V1_LITERATURE.noise_sigma(5.0) < 0.045
+    for cfg in (KINECT_V1, KINECT_V1_LITERATURE):  # both grow about as z^2
+        assert 3.0 < cfg.noise_sigma(4.0) / cfg.noise_sigma(2.0) < 5.0
 
 
 @pytest.mark.parametrize("d", [2.0, 4.0])
 def test_disparity_quantisation_steps(d):
     cam = DepthCamera(dataclasses.replace(KINECT_V1, colors=False))
-    z = cam.render(wall_scene(d), POSE, np.random.default_rng(2), visibility=False).points[..., 2]
+    z = cam.render(slanted_wall(d), POSE, np.random.default_rng(2), visibility=False).points[..., 2]
     levels, counts = np.unique(np.round(z[np.isfinite(z)], 7), return_counts=True)
-    near = levels[counts >= 50]  # every level the noise reaches often
+    near = levels[(counts >= 50) & (np.abs(levels - d) < 0.2 * d)]  # the levels around d, each seen often
     steps = np.diff(near)
     mid = (near[1:] + near[:-1]) / 2
     expected = mid * mid / (8 * 0.075 * 580.0)  # 1/8 px disparity, 7.5 cm baseline, 580 px
-    assert len(steps) >= 4 and len(levels) < 40
-    np.testing.assert_allclose(steps, expected, rtol=0.03)
+    assert len(steps) >= 6
+    np.testing.assert_allclose(steps, expected, atol=0.0011)  # then whole millimetres
+    assert np.allclose(levels * 1000, np.round(levels * 1000), atol=1e-3)
 
 
 def test_nothing_outside_the_range_limits():
@@ -129,8 +148,9 @@ def test_nothing_outside_the_range_limits():
     too_far = cam.render(wall_scene(9.0), POSE, rng)
     assert np.isnan(too_far.points).all()
     fading = cam.render(wall_scene(6.0), POSE, rng)
-    frac = fading.valid[15:-8, 8:-30].mean()  # inside the invalid border
-    assert abs(frac - (8.0 - 6.0) / (8.0 - 4.5)) < 0.05  # returns fade out between 4.5 and 8 m
+    frac = fading.valid[17:-9, 8:-32].mean()  # inside the invalid border
+    expected = (KINECT_V1.range_max - 6.0) / (KINECT_V1.range_max - KINECT_V1.falloff_start)
+    assert abs(frac - expected) < 0.05  # returns fade out between falloff_start and range_max
     nothing = cam.render(Scene("empty"), POSE, rng)
     assert np.isnan(nothing.points).all() and (nothing.person_id == -1).all()
 
@@ -149,6 +169,12 @@ def test_projector_shadow_left_of_a_foreground_box():
     assert abs(len(gap_left) - expected) <= 1.5
     assert gap_left.max() == left - 1  # the band touches the box
     assert np.isfinite(row[right + 1 :]).all()  # nothing missing to the right
+    # a projector on the other side shadows the other side
+    mirrored = DepthCamera(dataclasses.replace(cfg, projector_baseline=-0.075)).render(s, POSE, np.random.default_rng(0))
+    row = mirrored.points[240, :, 2]
+    assert np.isfinite(row[:left]).all()
+    gap_right = np.flatnonzero(np.isnan(row[right + 1 :]))
+    assert abs(len(gap_right) - expected) <= 1.5 and gap_right.min() == 0
 
 
 def test_edge_dropout_and_flying_pixels():
@@ -171,8 +197,8 @@ def test_edge_dropout_and_flying_pixels():
 def test_invalid_border_of_a_registered_depth_image():
     frame = DepthCamera(dataclasses.replace(KINECT_V1, colors=False)).render(wall_scene(2.0), POSE, np.random.default_rng(6))
     v = frame.valid
-    assert not v[:, :8].any() and not v[:, -30:].any() and not v[:15].any() and not v[-8:].any()
-    assert v[15:-8, 8:-30].mean() > 0.99
+    assert not v[:, :8].any() and not v[:, -32:].any() and not v[:17].any() and not v[-9:].any()
+    assert v[17:-9, 8:-32].mean() > 0.99
     with pytest.raises(InputError, match="invalid_border"):
         DepthCameraConfig(invalid_border=(0, -1, 0, 0))
 

@@ -101,6 +101,33 @@ def test_mixed_measurements_lie_between_the_surfaces_and_carry_no_label():
     assert not clean.mixed.any()
 
 
+def test_footprint_beams_widen_a_thin_pole_and_mix_at_its_edges():
+    s = Scene("pole")
+    s.add(SceneObject("pole", ObjectClass.PILLAR, cylinder(2.0, 0.0, 0.03, 0.0, 1.0)))
+    quiet = dict(noise_sigma=0.0, noise_sigma_per_m=0.0, dropout_prob=0.0)
+    centre = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, range_model="centre", n_sub_rays=1, **quiet))
+    foot = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, **quiet))
+    assert LEG_TRACKER_SCANNER.range_model == "footprint" and LEG_TRACKER_SCANNER.beam_divergence_deg == 1.0
+    pose = laser_pose(0.0, 0.0, 0.0, 0.25)
+    fc = centre.render(s, pose, np.random.default_rng(0))
+    ff = foot.render(s, pose, np.random.default_rng(0))
+    n_c, n_f = fc.scan.valid().sum(), ff.scan.valid().sum()
+    assert abs(n_c - np.degrees(2 * np.arcsin(0.03 / 2.0)) / np.degrees(0.006135923)) <= 1
+    assert n_f >= n_c + 1  # a beam that half covers the pole still returns
+    r = ff.scan.ranges[ff.scan.valid()]
+    assert (r > 1.97 - 0.001).all() and (r < 2.03).all()
+    assert (ff.object_class[ff.scan.valid()] == int(ObjectClass.PILLAR)).all()  # nothing behind: no mixing
+    # with a wall behind, the beams over the pole's edges mix the two surfaces
+    s.add(SceneObject("wall", ObjectClass.WALL, box((3.0, -20.0, 0.0), (3.2, 20.0, 2.5))))
+    fw = foot.render(s, pose, np.random.default_rng(0))
+    a = fw.scan.angles()
+    m = fw.mixed & (np.abs(a) < np.radians(3))
+    assert m.sum() >= 2
+    assert ((fw.scan.ranges[m] > 1.97) & (fw.scan.ranges[m] < 3.0)).all()
+    assert (fw.person_id[m] == -1).all() and (fw.object_class[m] == -1).all()
+    assert not (fw.mixed & (np.abs(a) > np.radians(5))).any()  # the flat wall alone never mixes
+
+
 def test_grazing_beams_drop_out():
     s = Scene("corridor")
     s.add(SceneObject("wall", ObjectClass.WALL, box((-1.0, 1.0, 0.0), (30.0, 1.2, 2.5))))

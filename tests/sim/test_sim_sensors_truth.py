@@ -9,7 +9,7 @@ import pytest
 
 from lsn.errors import InputError
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, render_multi, robot_camera_pose, room_corner_poses
-from lsn.sim.laser import Laser2D
+from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
 from lsn.sim.occlusion import occlude_person
 from lsn.sim.people import BodyShape, make_person
 from lsn.sim.raycast import RayCaster
@@ -50,7 +50,7 @@ CAM = robot_camera_pose(0.0, 0.0, 0.0, height=1.1, tilt=np.radians(5))
 
 def on_surface_tolerance(z: np.ndarray, cfg=KINECT_V1, n_sigma: float = 6.0) -> np.ndarray:
     """Noise bound: of 10^5 Gaussian points hundreds lie beyond 3 sigma, a few beyond 5, none beyond 6."""
-    return n_sigma * cfg.noise_sigma(z) + cfg.quantisation_step(z) / 2 + 1e-3
+    return n_sigma * cfg.noise_sigma(z) + cfg.quantisation_step(z) / 2 + cfg.depth_resolution / 2 + 1e-3
 
 
 def per_label_distances(scene: Scene, pts: np.ndarray, pid: np.ndarray, cls: np.ndarray):
@@ -96,6 +96,17 @@ def test_every_laser_point_lies_on_the_surface_of_its_label():
     d = per_label_distances(scene, pts[good], pid[good], cls[good])
     assert (d < 4 * 0.015 + 0.002).all()
     assert np.mean(d > 3 * 0.015 + 0.001) < 0.01
+    # the footprint model: a point is the mean range of its beam's sub-rays on one surface
+    foot = Laser2D(LEG_TRACKER_SCANNER)
+    frame = foot.render(scene, foot.pose_at(0.0, 0.0, 0.0), np.random.default_rng(1))
+    pts, pid, cls = frame.points_world()
+    assert set(np.unique(pid)) >= {0, 1, 2}
+    good = ~frame.mixed[frame.scan.valid()]
+    r = frame.scan.ranges[frame.scan.valid()][good]
+    d = per_label_distances(scene, pts[good], pid[good], cls[good])
+    sigma = LEG_TRACKER_SCANNER.noise_sigma + LEG_TRACKER_SCANNER.noise_sigma_per_m * r
+    assert (d < 4 * sigma + r * np.tan(np.radians(0.5)) + LEG_TRACKER_SCANNER.mixed_gap).all()
+    assert np.median(d) < 0.005
 
 
 def test_every_multi_sensor_point_lies_on_the_surface_of_its_label():

@@ -18,7 +18,15 @@ from lsn import __version__
 from lsn.errors import LsnError
 
 # Modules that define commands, in the order their verbs appear in --help.
-COMMAND_MODULES: tuple[str, ...] = ("lsn.commands", "lsn.io.commands")
+COMMAND_MODULES: tuple[str, ...] = (
+    "lsn.demo",
+    "lsn.sim.commands",
+    "lsn.rgbd.commands",
+    "lsn.laser.commands",
+    "lsn.voxel.commands",
+    "lsn.io.commands",
+    "lsn.commands",
+)
 
 VERBS: dict[str, str] = {
     "demo": "simulate an office with people, detect them, and draw the result",

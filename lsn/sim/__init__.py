@@ -21,7 +21,7 @@ from typing import Any
 # name -> module; imported on first use, so that ``import lsn.sim.scene`` stays light
 _EXPORTS = {
     **dict.fromkeys(
-        ("KINECT_V1", "KINECT_V2", "DepthCamera", "DepthCameraConfig", "DepthSensorRig", "camera_pose_looking_at",
+        ("KINECT_V1", "KINECT_V1_LITERATURE", "KINECT_V2", "DepthCamera", "DepthCameraConfig", "DepthSensorRig", "camera_pose_looking_at",
          "render_multi", "robot_camera_pose", "room_corner_poses"),
         "lsn.sim.camera",
     ),
@@ -34,7 +34,7 @@ _EXPORTS = {
     "RayCaster": "lsn.sim.raycast",
     "make_scene": "lsn.sim.rooms",
     **dict.fromkeys(("Mesh", "ObjectClass", "PersonTruth", "Scene", "SceneObject"), "lsn.sim.scene"),
-    **dict.fromkeys(("SequenceConfig", "render_sequence", "write_sequence"), "lsn.sim.sequence"),
+    **dict.fromkeys(("SequenceConfig", "render_sequence", "sensor_start", "write_sequence"), "lsn.sim.sequence"),
 }
 
 
@@ -54,6 +54,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "BENCHMARK_SCANNER",
     "KINECT_V1",
+    "KINECT_V1_LITERATURE",
     "KINECT_V2",
     "LEG_TRACKER_SCANNER",
     "SICK_LMS200",
@@ -81,5 +82,6 @@ __all__ = [
     "render_sequence",
     "robot_camera_pose",
     "room_corner_poses",
+    "sensor_start",
     "write_sequence",
 ]

@@ -124,7 +124,7 @@ def default_world(config: SequenceConfig, rng: np.random.Generator) -> World:
     return lambda t: track.scene_at(base, t)
 
 
-def _sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 1.0) -> tuple[np.ndarray, float]:
+def sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 1.0) -> tuple[np.ndarray, float]:
     """Where the robot sensor starts: a free floor point and the yaw facing the people.
 
     The sensor looks at a random person and those within 4 m of them (their centroid; the
@@ -162,6 +162,9 @@ def _sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 
     return best, math.atan2(d[1], d[0])
 
 
+_sensor_start = sensor_start  # the name lsn.laser.simdata imported first
+
+
 # ----------------------------------------------------------------------------- rendering
 def render_sequence(config: SequenceConfig, world: World | None = None) -> Iterator[Frame]:
     """Render ``config.n_frames`` frames of ``world`` (default :func:`default_world`) with the configured sensor.
@@ -174,7 +177,7 @@ def render_sequence(config: SequenceConfig, world: World | None = None) -> Itera
     world_rng, sensor_rng, noise_rng = rng.spawn(3)
     world = default_world(config, world_rng) if world is None else world
     first = world(0.0)
-    start, yaw = _sensor_start(first, sensor_rng)
+    start, yaw = sensor_start(first, sensor_rng)
     heading = np.array([math.cos(yaw), math.sin(yaw)])
     camera = DepthCamera(config.camera)
     laser = Laser2D(config.laser)

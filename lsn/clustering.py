@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
@@ -84,8 +84,8 @@ def cluster_layers(
         i, j = pairs.i[close], pairs.j[close]
     same = layers[i] == layers[j]
     i, j = i[same], j[same]
-    graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(m, m))
-    _, comp = connected_components(graph, directed=False)
+    graph = csr_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(m, m))
+    _, comp = connected_components(graph, directed=True, connection="weak")  # = undirected components
     sizes = np.bincount(comp)
     big = sizes >= config.min_size
     # number the kept components by (layer, first point)

@@ -159,8 +159,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         plane = _ransac_horizontal(rest, up, cos_tilt, config, rng)
         if plane is None:
             break
-        dist = np.abs(rest @ plane[:3] + plane[3])
-        inl = dist < config.inlier_distance
+        inl = _distance(rest, plane) < config.inlier_distance
         if inl.sum() < need:
             break
         for _ in range(2):
@@ -168,7 +167,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
             if fit[:3] @ up < cos_tilt:  # the band caught a steep face: keep the hypothesis
                 break
             plane = fit
-            inl = np.abs(rest @ plane[:3] + plane[3]) < config.inlier_distance
+            inl = _distance(rest, plane) < config.inlier_distance
         planes.append((plane, int(inl.sum())))
         rest = rest[~inl]
     if not planes:
@@ -229,16 +228,24 @@ def _ransac_horizontal(
         return None
     # support of every hypothesis over a fixed subset (enough to rank them)
     sub = p[: min(len(p), 2000)]
-    support = (np.abs(sub @ n.T + d) < config.inlier_distance).sum(axis=0)
+    dist = sub[:, 0, None] * n[:, 0] + sub[:, 1, None] * n[:, 1] + sub[:, 2, None] * n[:, 2] + d  # no BLAS threads
+    support = (np.abs(dist) < config.inlier_distance).sum(axis=0)
     best = int(np.argmax(support))
     return np.array([n[best, 0], n[best, 1], n[best, 2], d[best]])
 
 
+def _distance(p: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    return np.abs(p[:, 0] * plane[0] + p[:, 1] * plane[1] + p[:, 2] * plane[2] + plane[3])
+
+
 def _refit(p: np.ndarray, up: np.ndarray) -> np.ndarray:
     """Least-squares plane through ``p``, normal towards the sensor (the origin)."""
-    mu = p.mean(axis=0)
-    _, _, vt = np.linalg.svd(p - mu, full_matrices=False)
-    n = vt[2]
+    cols = [np.ascontiguousarray(p[:, j]) for j in range(3)]
+    mu = np.array([c.mean() for c in cols])
+    d = [c - m for c, m in zip(cols, mu)]
+    cov = np.array([[np.dot(d[a], d[b]) for b in range(3)] for a in range(3)])  # 1-D dots: no BLAS threads
+    _, vecs = np.linalg.eigh(cov)
+    n = vecs[:, 0]
     if n @ mu > 0:  # sensor (origin) on the positive side: d = -n . mu > 0
         n = -n
     return np.array([n[0], n[1], n[2], -n @ mu])
@@ -247,7 +254,11 @@ def _refit(p: np.ndarray, up: np.ndarray) -> np.ndarray:
 def transform_points(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
     """Apply a 4x4 transform to (n, 3) points."""
     t = np.asarray(transform, dtype=np.float64)
-    return points @ t[:3, :3].T + t[:3, 3]
+    p = np.asarray(points, dtype=np.float64)
+    out = np.empty(p.shape)
+    for j in range(3):
+        out[:, j] = p[:, 0] * t[j, 0] + p[:, 1] * t[j, 1] + p[:, 2] * t[j, 2] + t[j, 3]
+    return out
 
 
 def invert_pose(transform: np.ndarray) -> np.ndarray:

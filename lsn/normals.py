@@ -114,16 +114,16 @@ def _pair_normals(m: int, pairs: NeighbourPairs) -> tuple[np.ndarray, np.ndarray
     A pair (i, j) with displacement d = p_j - p_i adds +d to i's first moment and -d to j's,
     and d d^T to both second moments (about the point itself: no cancellation).
     """
-    both = np.concatenate([pairs.i, pairs.j])
-    count = 1.0 + np.bincount(both, minlength=m)
+    i, j = pairs.i, pairs.j
+    count = 1.0 + np.bincount(i, minlength=m) + np.bincount(j, minlength=m)
     inv = 1.0 / count
     dx, dy, dz = pairs.d[:, 0].copy(), pairs.d[:, 1].copy(), pairs.d[:, 2].copy()
 
     def first(w: np.ndarray) -> np.ndarray:
-        return (np.bincount(pairs.i, weights=w, minlength=m) - np.bincount(pairs.j, weights=w, minlength=m)) * inv
+        return (np.bincount(i, weights=w, minlength=m) - np.bincount(j, weights=w, minlength=m)) * inv
 
     def second(w: np.ndarray) -> np.ndarray:
-        return np.bincount(both, weights=np.concatenate([w, w]), minlength=m) * inv
+        return (np.bincount(i, weights=w, minlength=m) + np.bincount(j, weights=w, minlength=m)) * inv
 
     sx, sy, sz = first(dx), first(dy), first(dz)
     a11 = second(dx * dx) - sx * sx
@@ -161,18 +161,22 @@ def smallest_eigenvectors(
     r = np.clip(det / (2.0 * safe**3), -1.0, 1.0)
     phi = np.arccos(r) / 3.0
     lam = q + 2.0 * pp * np.cos(phi + 2.0 * np.pi / 3.0)  # smallest eigenvalue
-    # rows of A - lam I; the eigenvector is orthogonal to all of them
-    r0 = np.stack([a11 - lam, a12, a13], axis=1)
-    r1 = np.stack([a12, a22 - lam, a23], axis=1)
-    r2 = np.stack([a13, a23, a33 - lam], axis=1)
-    c01, c02, c12 = np.cross(r0, r1), np.cross(r0, r2), np.cross(r1, r2)
-    n01 = np.einsum("ij,ij->i", c01, c01)
-    n02 = np.einsum("ij,ij->i", c02, c02)
-    n12 = np.einsum("ij,ij->i", c12, c12)
-    best = np.where((n01 >= n02)[:, None], c01, c02)
-    nbest = np.maximum(n01, n02)
-    best = np.where((n12 > nbest)[:, None], c12, best)
-    nbest = np.maximum(nbest, n12)
+    # rows of A - lam I: r0 = (d1, a12, a13), r1 = (a12, d2, a23), r2 = (a13, a23, d3); the
+    # eigenvector is orthogonal to all of them: take the longest of their cross products
+    d1, d2, d3 = a11 - lam, a22 - lam, a33 - lam
+    c01 = (a12 * a23 - a13 * d2, a13 * a12 - d1 * a23, d1 * d2 - a12 * a12)  # r0 x r1
+    c02 = (a12 * d3 - a13 * a23, a13 * a13 - d1 * d3, d1 * a23 - a12 * a13)  # r0 x r2
+    c12 = (d2 * d3 - a23 * a23, a23 * a13 - a12 * d3, a12 * a23 - d2 * a13)  # r1 x r2
+    n01 = c01[0] ** 2 + c01[1] ** 2 + c01[2] ** 2
+    n02 = c02[0] ** 2 + c02[1] ** 2 + c02[2] ** 2
+    n12 = c12[0] ** 2 + c12[1] ** 2 + c12[2] ** 2
+    use01 = n01 >= n02
+    nbest = np.where(use01, n01, n02)
+    use12 = n12 > nbest
+    nbest = np.where(use12, n12, nbest)
+    best = np.empty((len(q), 3))
+    for k in range(3):
+        best[:, k] = np.where(use12, c12[k], np.where(use01, c01[k], c02[k]))
     scale = (q * q) ** 2 * 1e-14 + 1e-300  # relative: |row x row|^2 ~ q^4; below is "no defined normal"
     good = (nbest > scale) & (pp > 0)
     out = np.zeros_like(best)

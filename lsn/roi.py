@@ -63,25 +63,39 @@ def crop(points: np.ndarray, pose: np.ndarray, config: RoiConfig = RoiConfig()) 
     r, s = t[:3, :3], t[:3, 3]
     # Column arithmetic, not (n, 3) @ (3, 3): numpy's small-matrix BLAS path and axis-0
     # reductions over 3 columns are an order of magnitude slower on this data.
-    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    # The bounds are tested in float32 on contiguous coordinate rows (about 3x faster than
+    # float64 column views of the (n, 3) array); the kept points are then moved in float64.
+    # |a - centre| <= half-width tests both bounds in one comparison; NaN / inf fail it.
+    x, y, z = np.array(p.T, dtype=np.float32, order="C")
+    rf = r.astype(np.float32)
     with np.errstate(invalid="ignore", over="ignore"):
-        fz = x * r[2, 0] + y * r[2, 1] + z * r[2, 2] + s[2]  # NaN / inf fail every bound below
-        mask = fz >= config.min_height
-        mask &= fz <= config.max_height
-        if config.distance == "horizontal":
-            dx = x * r[0, 0] + y * r[0, 1] + z * r[0, 2]  # minus the sensor: its offset cancels
-            dy = x * r[1, 0] + y * r[1, 1] + z * r[1, 2]
-            d2 = dx * dx
-            d2 += dy * dy
-        elif config.distance == "range":
-            d2 = x * x + y * y + z * z
-        else:
+        hz = x * rf[2, 0]  # height relative to the sensor
+        hz += y * rf[2, 1]
+        hz += z * rf[2, 2]
+        lo, hi = config.min_height - s[2], config.max_height - s[2]
+        mask = np.abs(hz - np.float32((lo + hi) / 2)) <= np.float32((hi - lo) / 2)
+        if config.distance == "depth":
             d2 = z * np.abs(z)  # signed: points behind the sensor fail min_distance
-        mask &= d2 >= config.min_distance**2
-        mask &= d2 <= config.max_distance**2
+        else:
+            d2 = x * x
+            d2 += y * y
+            d2 += z * z
+            if config.distance == "horizontal":  # |p|^2 = horizontal^2 + vertical^2 (R is a rotation)
+                d2 -= hz * hz
+        lo2, hi2 = config.min_distance**2, config.max_distance**2
+        mask &= np.abs(d2 - np.float32((lo2 + hi2) / 2)) <= np.float32((hi2 - lo2) / 2)
     index = np.flatnonzero(mask)
-    kx, ky, kz = np.take(x, index), np.take(y, index), np.take(z, index)
-    kept = np.empty((len(index), 3))
+    return rigid_transform(np.take(p, index, axis=0), r, s), index
+
+
+def rigid_transform(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """``points @ rotation.T + translation`` for (n, 3) points, by columns.
+
+    Not a BLAS matmul on purpose: OpenBLAS threads an (n, 3) x (3, 3) product, and on a busy
+    machine its threads wait for cores: measured 180 ms wall for 110k points against 3 ms here.
+    """
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    out = np.empty((len(points), 3))
     for j in range(3):
-        kept[:, j] = kx * r[j, 0] + ky * r[j, 1] + kz * r[j, 2] + s[j]
-    return kept, index
+        out[:, j] = x * rotation[j, 0] + y * rotation[j, 1] + z * rotation[j, 2] + translation[j]
+    return out

@@ -2,9 +2,12 @@
 
 The defaults are the paper's parameters (3 cm voxels, 25 cm layers, 2 x 3 cm clustering
 threshold, ROI 0.5-5 m and 0-2 m, at least 3 clusters per person) with the fast
-neighbourhoods (3x3x3 voxel-block normals and 26-neighbour clustering) and the
-side-by-side-safe "chain" assembly; ``pipelines/rgbd_paper.toml`` restores the paper's
-k-nearest-neighbour normals, radius clustering and 2-NN assembly.
+neighbourhoods (3x3x3 voxel-block normals and 26-neighbour clustering), the additional
+statistical features (they raised the held-out detection rates at equal false positives),
+a person-width check (a person's widest cluster is at least 15 cm wide: removed the one false
+positive left on the real people-free clouds, a 7 cm wide pole) and the side-by-side-safe
+"chain" assembly; ``pipelines/rgbd_paper.toml`` restores the paper's
+k-nearest-neighbour normals, radius clustering, base descriptor and 2-NN assembly.
 """
 
 from __future__ import annotations
@@ -49,6 +52,9 @@ class DecisionConfig:
     """Turning cluster probabilities into people; labelling clusters for training."""
 
     threshold: float = field(0.5, description="a cluster is 'person' when its forest probability is at least this")
+    min_person_width: float = field(
+        0.15, description="a person's widest cluster must be at least this wide (m); thin poles and edges are not people"
+    )
     label_purity: float = field(0.8, description="training: a cluster is positive (negative) when at least this fraction of its points is (is not) a person")
 
     def __post_init__(self) -> None:
@@ -71,7 +77,7 @@ class SurfaceNormalConfig:
     clustering: ClusteringConfig = field(
         default_factory=lambda: ClusteringConfig(method="grid"), description="Euclidean clustering per layer"
     )
-    features: FeatureConfig = field(default_factory=FeatureConfig, description="cluster descriptor")
+    features: FeatureConfig = field(default_factory=lambda: FeatureConfig(extra=True), description="cluster descriptor")
     forest: ForestConfig = field(default_factory=ForestConfig, description="random forest")
     decision: DecisionConfig = field(default_factory=DecisionConfig, description="cluster decision and input checks")
     assembly: AssemblyConfig = field(default_factory=AssemblyConfig, description="bottom-up assembly into people")

@@ -32,7 +32,7 @@ from lsn.forest import ForestClassifier, TreeEnsemble, load_model, save_model
 from lsn.layering import assign_layers
 from lsn.normals import estimate_normals
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
-from lsn.roi import crop
+from lsn.roi import crop, rigid_transform
 from lsn.voxel_grid import VoxelGrid, Voxels
 
 log = logging.getLogger(__name__)
@@ -396,27 +396,36 @@ class SurfaceNormalDetector:
         c = self.config
         person = np.flatnonzero(prob >= c.decision.threshold)
         groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly)
+        if c.decision.min_person_width > 0 and groups:
+            width = seg.features[:, self.feature_names_.index("width")]
+            groups = [g for g in groups if width[person[g]].max() >= c.decision.min_person_width]
         if not groups:
             return []
         back = invert_pose(seg.pose)
         r, tr = back[:3, :3], back[:3, 3]
-        point_cluster = seg.labels[seg.voxels.inverse]  # cluster of each kept point
+        # person of each kept point through its cluster (one gather, no per-person isin)
+        person_of_cluster = np.full(seg.n_clusters + 1, -1, dtype=np.int64)
+        for k, g in enumerate(groups):
+            person_of_cluster[person[g]] = k
+        point_person = person_of_cluster[seg.labels[seg.voxels.inverse]]  # label -1 -> last entry, -1
+        sel = np.flatnonzero(point_person >= 0)
+        order = sel[np.argsort(point_person[sel], kind="stable")]
+        bounds = np.searchsorted(point_person[order], np.arange(len(groups) + 1))
         out = []
-        for g in groups:
+        for k, g in enumerate(groups):
             ids = person[g]
-            member = np.isin(point_cluster, ids)
-            pts_f = seg.kept[member]
-            pts_s = pts_f @ r.T + tr
+            pts_f = seg.kept[order[bounds[k] : bounds[k + 1]]]
+            pts_s = rigid_transform(pts_f, r, tr)
             pos_f = pts_f.mean(axis=0)
             det = Detection(
-                position=pos_f @ r.T + tr,
+                position=rigid_transform(pos_f[None], r, tr)[0],
                 box_min=pts_s.min(axis=0),
                 box_max=pts_s.max(axis=0),
                 height=float(pts_f[:, 2].max()),
                 score=float(prob[ids].mean()),
                 n_clusters=len(ids),
                 floor_position=pos_f,
-                clusters=[seg.voxels.centroids[seg.labels == k] @ r.T + tr for k in ids] if return_clusters else None,
+                clusters=[rigid_transform(seg.voxels.centroids[seg.labels == cid], r, tr) for cid in ids] if return_clusters else None,
                 points=pts_s if return_clusters else None,
                 cluster_ids=ids if return_clusters else None,
             )

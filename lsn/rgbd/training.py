@@ -2,14 +2,19 @@
 
 The paper's procedure, done in :mod:`lsn.sim`:
 
-* **negatives**: every cluster of frames of rooms with nobody in them (walls, tables, desks,
-  chairs, sofas, shelves, cupboards, boxes, bins, plants, pillars, coat stands, whiteboards,
-  door frames), seen by a Kinect v1 model from varied robot poses;
+* **negatives**: every cluster of frames of rooms with nobody in them, seen by a Kinect v1
+  model from varied robot poses: rooms furnished here (walls, tables, desks, chairs, sofas,
+  shelves, cupboards, boxes, bins, plants, pillars, coat stands, whiteboards, door frames,
+  the camera often near a side wall so that walls are also seen at grazing angles) and the
+  empty variants of :func:`lsn.sim.rooms.make_scene` (office, laboratory, corridor, living
+  room, entrance);
 * **positives**: the clusters of frames of an otherwise empty room holding only people
   (1-3 people of random build, clothing and pose: standing, walking, running, sitting on a
   chair, bending, crouching, carrying; a sitter's chair is there too). A cluster is
   positive when at least ``label_purity`` of its points lie on a person; clusters of the
   room or of a chair in those frames are negatives too.
+* optionally (``n_mixed_frames``, default 0) furnished rooms with people, every cluster
+  labelled by its purity; measured, it did not help.
 
 Every frame draws its room size, furniture, people, camera height and tilt from one seeded
 ``numpy.random.Generator``, so a seed fixes the training set.
@@ -34,8 +39,10 @@ log = logging.getLogger(__name__)
 class TrainingConfig:
     """How many simulated frames of each kind, and how they vary."""
 
-    n_negative_frames: int = field(120, description="frames of people-free furnished rooms")
+    n_negative_frames: int = field(120, description="frames of people-free furnished rooms (own layouts)")
+    n_room_negative_frames: int = field(80, description="frames of people-free lsn.sim.rooms rooms (office, lab, ...)")
     n_positive_frames: int = field(120, description="frames of empty rooms holding only people")
+    n_mixed_frames: int = field(0, description="frames of lsn.sim.rooms rooms with people (clusters labelled by purity)")
     max_people: int = field(3, description="most people in a positive frame")
     poses: tuple[str, ...] = field(
         ("standing", "standing", "walking", "walking", "running", "sitting", "sitting", "bending", "crouching", "carrying"),
@@ -48,8 +55,13 @@ class TrainingConfig:
     seed: int = field(0, description="seed of everything drawn")
 
     def __post_init__(self) -> None:
-        if self.n_negative_frames < 1 or self.n_positive_frames < 1:
-            raise InputError("TrainingConfig: need at least one frame of each kind")
+        if self.n_negative_frames + self.n_room_negative_frames < 1 or self.n_positive_frames < 1:
+            raise InputError("TrainingConfig: need at least one negative and one positive frame")
+
+    @property
+    def n_frames(self) -> int:
+        """All frames."""
+        return self.n_negative_frames + self.n_room_negative_frames + self.n_positive_frames + self.n_mixed_frames
 
 
 @dataclass(frozen=True)
@@ -121,8 +133,14 @@ def _furniture(rng: np.random.Generator, centre: tuple[float, float], yaw: float
 def _camera(rng: np.random.Generator, config: TrainingConfig, w: float, d: float) -> tuple[np.ndarray, float, tuple]:
     from lsn.sim.camera import robot_camera_pose
 
-    x, y = float(rng.uniform(0.3, 0.8)), float(rng.uniform(0.35 * d, 0.65 * d))
-    yaw = float(rng.uniform(-0.35, 0.35))
+    # near the west wall looking into the room; often close to a side wall too, so that walls
+    # are also seen at grazing angles (where the Kinect's depth steps cut them into strips)
+    x = float(rng.uniform(0.3, 0.8))
+    if rng.random() < 0.4:
+        y = float(rng.choice([rng.uniform(0.4, 1.2), rng.uniform(d - 1.2, d - 0.4)]))
+    else:
+        y = float(rng.uniform(0.35 * d, 0.65 * d))
+    yaw = float(rng.uniform(-0.6, 0.6))
     h = float(rng.uniform(*config.camera_height))
     tilt = math.radians(float(rng.uniform(*config.camera_tilt_deg)))
     return robot_camera_pose(x, y, yaw, height=h, tilt=tilt), yaw, (x, y)
@@ -142,6 +160,8 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFr
 
     rng = np.random.default_rng(config.seed)
     camera = DepthCamera()
+    yield from _room_frames(config, rng, camera, config.n_room_negative_frames, people=False)
+    yield from _room_frames(config, rng, camera, config.n_mixed_frames, people=True)
     for k in range(config.n_negative_frames + config.n_positive_frames):
         negative = k < config.n_negative_frames
         w, d = float(rng.uniform(4.5, 8.0)), float(rng.uniform(4.0, 8.0))
@@ -204,9 +224,34 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFr
                        list(frame.people))
 
 
+_ROOM_KINDS = ("office", "laboratory", "corridor", "living_room", "entrance")
+
+
+def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera, n: int, *, people: bool) -> Iterator[SimFrame]:
+    """Frames of :func:`lsn.sim.rooms.make_scene` rooms seen from a robot pose inside them."""
+    from lsn.sim.camera import robot_camera_pose
+    from lsn.sim.rooms import make_scene
+
+    for _ in range(n):
+        kind = str(rng.choice(_ROOM_KINDS))
+        scene = make_scene(kind if people else f"{kind}_empty", rng, ceiling=False)
+        lo, hi = np.asarray(scene.bounds_min), np.asarray(scene.bounds_max)
+        # a camera near a random wall, looking across the room (a robot's view)
+        side = int(rng.integers(4))
+        u = float(rng.uniform(0.2, 0.8))
+        x = [lo[0] + 0.4, hi[0] - 0.4, lo[0] + u * (hi[0] - lo[0]), lo[0] + u * (hi[0] - lo[0])][side]
+        y = [lo[1] + u * (hi[1] - lo[1]), lo[1] + u * (hi[1] - lo[1]), lo[1] + 0.4, hi[1] - 0.4][side]
+        yaw = [0.0, math.pi, math.pi / 2, -math.pi / 2][side] + float(rng.uniform(-0.6, 0.6))
+        pose = robot_camera_pose(x, y, yaw, height=float(rng.uniform(*config.camera_height)),
+                                 tilt=math.radians(float(rng.uniform(*config.camera_tilt_deg))))
+        frame = camera.render(scene, pose, rng, visibility=False)
+        yield SimFrame(frame.points, frame.person_id.astype(np.int64), frame.pose, "mixed" if people else "negative",
+                       list(frame.people))
+
+
 def training_set(
-    detector, config: TrainingConfig = TrainingConfig(), *, progress: bool = False
-) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
+    detector, config: TrainingConfig = TrainingConfig(), *, progress: bool = False, return_kinds: bool = False
+) -> tuple:
     """Cluster features and labels of the simulated frames for ``detector`` (a SurfaceNormalDetector).
 
     Returns
@@ -215,15 +260,17 @@ def training_set(
     y : ndarray of shape (n_samples,) in {0, 1}
     counts : dict
         Frames and samples of each kind.
+    kinds : ndarray of shape (n_samples,) str
+        Only with ``return_kinds``: "negative", "positive" or "mixed", the frame kind of each sample.
     """
-    xs, ys = [], []
-    counts = {"negative_frames": 0, "positive_frames": 0, "positives": 0, "negatives_from_empty_rooms": 0,
-              "negatives_from_people_frames": 0, "ambiguous_skipped": 0}
+    xs, ys, kinds = [], [], []
+    counts = {"negative_frames": 0, "positive_frames": 0, "mixed_frames": 0, "positives": 0,
+              "negatives_from_empty_rooms": 0, "negatives_from_people_frames": 0, "ambiguous_skipped": 0}
     frames = simulate_frames(config)
     if progress:
         from tqdm import tqdm
 
-        frames = tqdm(frames, total=config.n_negative_frames + config.n_positive_frames, desc="simulating")
+        frames = tqdm(frames, total=config.n_frames, desc="simulating")
     for fr in frames:
         seg = detector.segment(fr.cloud, fr.pose)
         y = detector.cluster_labels(seg, fr.person_id)
@@ -238,4 +285,7 @@ def training_set(
         use = y >= 0
         xs.append(seg.features[use])
         ys.append(y[use])
+        kinds.append(np.full(int(use.sum()), fr.kind))
+    if return_kinds:
+        return np.concatenate(xs), np.concatenate(ys), counts, np.concatenate(kinds)
     return np.concatenate(xs), np.concatenate(ys), counts

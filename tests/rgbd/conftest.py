@@ -12,11 +12,16 @@ def small_camera(rng: np.random.Generator) -> Camera:
 
 
 @pytest.fixture(scope="session")
-def analytic_detector() -> SurfaceNormalDetector:
+def analytic_frames() -> list[RGBDFrame]:
     rng = np.random.default_rng(0)
     frames = []
     for k in range(14):
         scene, cam = random_scene(rng, n_people=0 if k % 2 else 3, n_boxes=4, camera=small_camera(rng))
         cloud, pid, pose = render(scene, cam, rng)
         frames.append(RGBDFrame(cloud, pose, pid))
-    return SurfaceNormalDetector().fit(frames)
+    return frames
+
+
+@pytest.fixture(scope="session")
+def analytic_detector(analytic_frames) -> SurfaceNormalDetector:
+    return SurfaceNormalDetector().fit(analytic_frames)

@@ -67,10 +67,13 @@ def test_bench_on_a_file(rgbd_cli, scene_file, analytic_detector, tmp_path, caps
 
 
 @pytest.mark.parametrize("preset", PIPELINES, ids=[p.stem for p in PIPELINES])
-def test_every_preset_loads_and_runs(preset, analytic_detector, scene_file, tmp_path):
+def test_every_preset_loads_and_runs(preset, analytic_detector, analytic_frames, scene_file, tmp_path):
     config = load_toml(SurfaceNormalConfig, preset)
-    analytic_detector.save(tmp_path / "m.npz")
-    det = SurfaceNormalDetector.load(tmp_path / "m.npz", config)
+    if config.features == analytic_detector.config.features:
+        analytic_detector.save(tmp_path / "m.npz")  # the same descriptor: the model loads into the preset
+        det = SurfaceNormalDetector.load(tmp_path / "m.npz", config)
+    else:  # another descriptor (the paper's): train for it
+        det = SurfaceNormalDetector(config).fit(analytic_frames)
     path, pose, _ = scene_file
     from lsn.io.cloud import read_cloud
 

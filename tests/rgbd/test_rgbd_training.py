@@ -1,0 +1,26 @@
+"""Simulated training frames: kinds, labels and sample counts as the paper's capture procedure."""
+
+import numpy as np
+
+from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.training import TrainingConfig, simulate_frames, training_set
+
+
+def test_frames_of_each_kind_and_their_samples():
+    cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, seed=3)
+    frames = list(simulate_frames(cfg))
+    kinds = [f.kind for f in frames]
+    assert kinds.count("negative") == 2 and kinds.count("positive") == 2
+    for f in frames:
+        assert f.cloud.shape == (480, 640, 3) and f.person_id.shape == (480, 640)
+        has_people = (f.person_id >= 0).any()
+        assert has_people == (f.kind == "positive")
+    x, y, counts = training_set(SurfaceNormalDetector(), cfg)
+    assert counts["negative_frames"] == 2 and counts["positive_frames"] == 2
+    assert counts["positives"] == int((y == 1).sum()) > 0
+    assert counts["negatives_from_empty_rooms"] + counts["negatives_from_people_frames"] == int((y == 0).sum()) > 0
+    assert x.shape[0] == len(y) and np.isfinite(x).all()
+    # a seed fixes the set
+    x2, y2, _ = training_set(SurfaceNormalDetector(), cfg)
+    np.testing.assert_array_equal(y, y2)
+    np.testing.assert_allclose(x, x2)

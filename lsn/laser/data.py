@@ -12,13 +12,19 @@ never by shuffled scans (neighbouring scans are near copies).
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
-from collections.abc import Sequence
+import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from lsn import __version__
+from lsn.config import to_dict
+from lsn.data import cache_dir
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
 from lsn.laser.features import FeatureConfig, compute_features
@@ -185,6 +191,38 @@ def cluster_set_from_scans(
     )
 
 
+def _cache_key(path: Path, what: dict) -> Path | None:
+    """The cache file of a derived cluster set (None when the cache is disabled)."""
+    if os.environ.get("LSN_LASER_NO_CACHE") == "1":
+        return None
+    st = path.stat()
+    blob = json.dumps({"file": str(path.resolve()), "size": st.st_size, "mtime_ns": st.st_mtime_ns,
+                       "lsn": __version__, **what}, sort_keys=True)
+    return cache_dir() / "laser_clusters" / (hashlib.sha256(blob.encode()).hexdigest()[:24] + ".npz")
+
+
+def _cached(path: Path, what: dict, build: Callable[[], ClusterSet]) -> ClusterSet:
+    """``build()``, memoised on disk in :func:`lsn.data.cache_dir` (derived data only; never beside the bags)."""
+    key = _cache_key(path, what)
+    if key is not None and key.is_file():
+        try:
+            with np.load(key, allow_pickle=False) as z:
+                meta = json.loads(z["meta"].tobytes().decode())
+                return ClusterSet(z["X"], z["y"], z["group"], z["scan"], z["centroid"], meta["sources"],
+                                  tuple(meta["feature_names"]), meta["stats"])
+        except (OSError, ValueError, KeyError) as exc:
+            log.warning("ignoring unreadable cache file %s (%s)", key, exc)
+    cs = build()
+    if key is not None:
+        key.parent.mkdir(parents=True, exist_ok=True)
+        meta = {"sources": cs.sources, "feature_names": list(cs.feature_names), "stats": cs.stats}
+        tmp = key.with_name(key.name + ".tmp.npz")
+        np.savez(tmp, X=cs.X, y=cs.y, group=cs.group, scan=cs.scan, centroid=cs.centroid,
+                 meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+        os.replace(tmp, key)
+    return cs
+
+
 def load_positive_bag(
     path: str | Path,
     seg_config: SegmentationConfig,
@@ -192,14 +230,27 @@ def load_positive_bag(
     match_radius: float = 0.05,
     ignore_radius: float = 0.15,
 ) -> ClusterSet:
-    """Clusters of a leg_tracker positive bag (``/training_scan`` + ``/leg_cluster_positions``)."""
+    """Clusters of a leg_tracker positive bag (``/training_scan`` + ``/leg_cluster_positions``).
+
+    The result is cached in :func:`lsn.data.cache_dir` keyed by the bag (path, size, time),
+    the configs and the lsn version; ``LSN_LASER_NO_CACHE=1`` disables the cache.
+    """
     from lsn.io.bag import read_labelled_scans
 
-    pairs = read_labelled_scans(path, "/training_scan", "/leg_cluster_positions")
-    return cluster_set_from_scans(
-        [p[0] for p in pairs], [p[1] for p in pairs], Path(path).name, seg_config, feat_config, match_radius,
-        ignore_radius,
-    )
+    path = Path(path)
+
+    def build() -> ClusterSet:
+        pairs = read_labelled_scans(path, "/training_scan", "/leg_cluster_positions")
+        return cluster_set_from_scans(
+            [p[0] for p in pairs], [p[1] for p in pairs], path.name, seg_config, feat_config, match_radius,
+            ignore_radius,
+        )
+
+    if not path.is_file():
+        return build()  # the reader raises the clear DataFileError
+    what = {"kind": "positive", "seg": to_dict(seg_config), "feat": to_dict(feat_config),
+            "match_radius": match_radius, "ignore_radius": ignore_radius}
+    return _cached(path, what, build)
 
 
 def load_negative_bag(
@@ -208,13 +259,23 @@ def load_negative_bag(
     feat_config: FeatureConfig,
     topics: Sequence[str] = NEGATIVE_TOPICS,
 ) -> ClusterSet:
-    """Clusters of a bag with nobody in it: every cluster of every topic is background (one source per topic)."""
+    """Clusters of a bag with nobody in it: every cluster of every topic is background (one source per topic).
+
+    Cached like :func:`load_positive_bag`.
+    """
     from lsn.io.bag import read_scans
 
-    sets = [
-        cluster_set_from_scans(read_scans(path, t), None, f"{Path(path).name}:{t}", seg_config, feat_config)
-        for t in topics
-    ]
+    path = Path(path)
+    sets = []
+    for t in topics:
+        def build(t: str = t) -> ClusterSet:
+            return cluster_set_from_scans(read_scans(path, t), None, f"{path.name}:{t}", seg_config, feat_config)
+
+        if not path.is_file():
+            sets.append(build())
+            continue
+        what = {"kind": "negative", "topic": t, "seg": to_dict(seg_config), "feat": to_dict(feat_config)}
+        sets.append(_cached(path, what, build))
     return ClusterSet.concatenate(sets)
 
 

@@ -3,8 +3,9 @@
 Every laser point of a cluster is moved into the camera frame by the laser -> camera
 extrinsic and projected into the image with the camera intrinsics. A point is *on a
 person* when a person-mask pixel within ``window_px`` of its projection has a depth that
-agrees with the point's own depth within ``depth_tolerance`` (people walk: the camera
-frame and the scan are not taken at the same instant, hence the tolerance). A cluster
+agrees with the point's own depth within ``depth_tolerance``, or, searching sideways along
+the image row, within ``lateral_tolerance`` metres (people walk: the camera frame and the
+scan are not taken at the same instant, hence the tolerances). A cluster
 is a leg when at least ``min_fraction`` of its points in the image are on a person,
 background otherwise, and unlabelled (-1) when too few of its points fall in the image
 (the camera sees less than the laser).
@@ -50,13 +51,16 @@ class LabellingConfig:
 
     depth_tolerance: float = field(0.25, description="largest |mask depth - laser depth| (m) of a point on a person")
     window_px: int = field(2, description="half-size (px) of the window searched around each projected point")
+    lateral_tolerance: float = field(
+        0.0, description="also search sideways along the image row up to this distance (m at the point's depth): walking offset"
+    )
     min_fraction: float = field(0.5, description="fraction of a cluster's in-image points on a person that makes it a leg")
     min_in_image: float = field(0.5, description="clusters with a smaller fraction of their points in the image stay unlabelled")
     use_depth: bool = field(True, description="check depth agreement (False: the mask alone decides)")
 
     def __post_init__(self) -> None:
-        if self.depth_tolerance <= 0 or self.window_px < 0:
-            raise InputError("LabellingConfig: depth_tolerance must be > 0 and window_px >= 0")
+        if self.depth_tolerance <= 0 or self.window_px < 0 or self.lateral_tolerance < 0:
+            raise InputError("LabellingConfig: depth_tolerance must be > 0, window_px and lateral_tolerance >= 0")
         if not (0 < self.min_fraction <= 1 and 0 < self.min_in_image <= 1):
             raise InputError("LabellingConfig: min_fraction and min_in_image must lie in (0, 1]")
 
@@ -261,7 +265,11 @@ def label_clusters(
             raise InputError(f"mask of frame {s} has shape {lab.shape}, the camera model {(camera.height, camera.width)}")
         idx = np.flatnonzero(inside & (point_scan == s))
         hit = np.zeros(idx.size, dtype=bool)
-        for du, dv in offs:
+        reach = np.maximum(w, np.ceil(camera.fx * config.lateral_tolerance / np.maximum(z[idx], 1e-3))).astype(np.int64)
+        wide = [(du, 0) for du in range(-int(reach.max()), int(reach.max()) + 1) if abs(du) > w] if reach.max() > w else []
+        for du, dv in offs + wide:
+            if abs(du) > w and not np.any(reach >= abs(du)):
+                continue
             uu = np.clip(ui[idx] + du, 0, camera.width - 1)
             vv = np.clip(vi[idx] + dv, 0, camera.height - 1)
             ok = lab[vv, uu] >= 0
@@ -269,6 +277,8 @@ def label_clusters(
                 d = np.asarray(pm.depth)[vv, uu]
                 with np.errstate(invalid="ignore"):
                     ok &= np.abs(d - z[idx]) <= config.depth_tolerance
+            if abs(du) > w:
+                ok &= reach >= abs(du)
             hit |= ok
         on_person[idx] = hit
     n_in = np.add.reduceat(inside.astype(np.float64), seg.start)

@@ -1,0 +1,72 @@
+"""The --quick preset of every laser study runs and writes tables with a real property of the numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lsn import experiment
+from lsn.experiment import read_csv
+
+pytestmark = pytest.mark.real_data
+
+
+def _run(name: str, out, *extra: str) -> None:
+    assert experiment.run(name, ["--quick", "--out", str(out), *extra]) == 0
+    assert (out / "config.json").is_file()
+
+
+def test_table3_quick(real_data, tmp_path):
+    _run("laser_table3", tmp_path)
+    rows = read_csv(tmp_path / "table3.csv")
+    assert {r["classifier"] for r in rows} == {"random_forest", "decision_tree", "mlp", "adaboost"}
+    folds = read_csv(tmp_path / "folds.csv")
+    assert len([f for f in folds if f["classifier"] == "random_forest"]) == 2 * 3
+    for r in rows:  # at the paper's 1:9.2 class ratio every classifier is near or above "all background"
+        assert float(r["accuracy_mean"]) > float(r["majority_baseline"]) - 0.06
+    assert (tmp_path / "table3.png").is_file()
+
+
+def test_heldout_quick(real_data, tmp_path):
+    _run("laser_heldout", tmp_path)
+    t5 = read_csv(tmp_path / "table5.csv")[0]
+    assert int(t5["legs"]) * 2 == int(t5["n"])  # balanced test set
+    assert int(t5["train_legs"]) == int(t5["train_background"])
+    t6 = read_csv(tmp_path / "table6.csv")[0]
+    assert float(t6["obs_pos_pred_pos_pct"]) + float(t6["obs_pos_pred_neg_pct"]) == pytest.approx(100.0)
+    assert float(t5["accuracy"]) > 0.6  # the balanced forest beats a coin
+    assert len(read_csv(tmp_path / "table4.csv")) == 4
+
+
+def test_sources_quick(real_data, tmp_path):
+    _run("laser_sources", tmp_path)
+    rows = read_csv(tmp_path / "maxf1.csv")
+    assert len(rows) == 3 * 4
+    assert {(r["train"], r["test"]) for r in rows} == {(a, b) for a in ("real", "sim") for b in ("real", "sim")}
+    sim_sim = [float(r["max_f1"]) for r in rows if r["train"] == "sim" and r["test"] == "sim"]
+    assert min(sim_sim) > 0.5  # true simulated labels are learnable
+    assert (tmp_path / "pr_curves.png").is_file()
+
+
+def test_people_quick(real_data, tmp_path):
+    _run("laser_people", tmp_path)
+    rows = read_csv(tmp_path / "people.csv")
+    def recall(single: str) -> float:
+        return next(float(r["recall"]) for r in rows if r["single_leg"] == single and r["people"] == "all people"
+                    and r["radius_m"] == "0.75" and r["fp_counted_in"] == "annotated")
+    # lone legs as people can only add detections
+    assert recall("always") >= recall("occluded") >= recall("never") - 1e-12
+    assert recall("always") > 0.3
+    assert (tmp_path / "people.png").is_file()
+
+
+def test_autolabel_quick(tmp_path):
+    _run("laser_autolabel", tmp_path)
+    rows = read_csv(tmp_path / "agreement.csv")
+    def prec(tol: str, delay: str = "0") -> float:
+        return next(float(r["precision"]) for r in rows if r["depth_tolerance_m"] == tol
+                    and r["camera_delay_s"] == delay and r["lateral_tolerance_m"] == "0")
+    assert prec("0.25") > prec("none")  # the depth check rejects background inside a person's mask
+    assert prec("0.25") > 0.9
+    tr = read_csv(tmp_path / "training.csv")
+    assert all(np.isfinite(float(r["max_f1"])) for r in tr)

@@ -2,10 +2,11 @@
 
 Prints the median and best wall-clock time (ms) over ``--repeat`` runs of:
 building the ray-casting BVH of a scene instant, ray casting a 640x480 Kinect v1
-frame (the cast alone, and the whole frame with noise, dropouts, labels,
-visible fractions and, separately, the colour image), a 2D laser scan, and
-three Kinect v2 wall sensors, for an office with three people. Also compares
-Open3D thread counts. Each row gives the median and best wall-clock time and
+frame (the cast alone; the whole frame with noise, dropouts, labels and visible
+fractions from a moving camera, and from a still one that reuses its hits on the
+static objects; without visible fractions; with the colour image), 2D laser
+scans, and three Kinect v2 wall sensors, for an office with three people. Also
+compares Open3D thread counts. Each row gives the median and best wall-clock time and
 the median CPU time of the process (all its threads): on a machine shared with
 other jobs the CPU time is the honest figure, an upper bound of the wall time on
 an idle machine.
@@ -27,7 +28,7 @@ import numpy as np
 import open3d as o3d
 
 from lsn.sim.camera import KINECT_V1, DepthCamera, DepthSensorRig, robot_camera_pose, room_corner_poses
-from lsn.sim.laser import Laser2D
+from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
 from lsn.sim.raycast import RayCaster
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import Scene
@@ -93,21 +94,31 @@ def run(repeat: int = 20, seed: int = 0) -> list[tuple[str, float, float, float]
     n_tri = sum(len(o.mesh.triangles) for o in scene.objects)
     seen = cam.render(caster, pose, rng)
     people = ", ".join(f"{k}: {v:.2f}" for k, v in sorted(seen.visible_fraction.items()))
+    # a moving camera: a new pose every frame (more poses than the camera caches)
+    moving = [robot_camera_pose(x, y, yaw + math.radians(0.1 * i), 1.1, math.radians(10)) for i in range(64)]
+    step = iter(range(10**9))
+    leg = Laser2D(LEG_TRACKER_SCANNER)
     rows = [
         (f"(scene check: {int(seen.valid.sum())} points, {int((seen.person_id >= 0).sum())} on people; visible {people})",
          0.0, 0.0, 0.0),
         (f"BVH build ({len(scene.objects)} objects, {n_tri} triangles)", *_time(lambda: RayCaster(scene), repeat)),
         ("Kinect v1 640x480: ray cast only", *_time(lambda: cam._cache_pose(pose) or caster.cast_packed(cam._rays), repeat)),
-        ("Kinect v1 640x480 frame (BVH build + full model)", *_time(lambda: cam.render(scene, pose, rng), repeat)),
-        ("Kinect v1 frame on a built BVH", *_time(lambda: cam.render(caster, pose, rng), repeat)),
-        ("Kinect v1 frame, no visible fractions", *_time(lambda: cam.render(caster, pose, rng, visibility=False), repeat)),
-        ("Kinect v1 frame with colour image", *_time(lambda: cam_rgb.render(caster, pose, rng), repeat)),
+        ("Kinect v1 frame, moving camera (BVH build + cast + model)",
+         *_time(lambda: cam.render(scene, moving[next(step) % 64], rng), repeat)),
+        ("Kinect v1 frame, still camera (static hits reused)", *_time(lambda: cam.render(scene, pose, rng), repeat)),
+        ("Kinect v1 frame, still camera, no reuse", *_time(lambda: cam.render(caster, pose, rng, reuse_static=False), repeat)),
+        ("Kinect v1 frame, moving camera, no visible fractions",
+         *_time(lambda: cam.render(caster, moving[next(step) % 64], rng, visibility=False), repeat)),
+        ("Kinect v1 frame, moving camera, with colour image",
+         *_time(lambda: cam_rgb.render(caster, moving[next(step) % 64], rng), repeat)),
         ("LMS200 scan (361 beams x 3 sub-rays)", *_time(lambda: laser.render(caster, lpose, rng), repeat)),
-        ("3 Kinect v2 wall sensors 512x424 (one rig)", *_time(lambda: rig.render(caster, rng), repeat)),
+        ("leg_tracker scan (768 beams x 9 sub-rays, footprint)", *_time(lambda: leg.render(caster, lpose, rng), repeat)),
+        ("3 Kinect v2 wall sensors 512x424 (one rig, still)", *_time(lambda: rig.render(caster, rng), repeat)),
     ]
     for nt in (1, 2):
         single = RayCaster(scene, nthreads=nt)
-        rows.append((f"Kinect v1 frame, Open3D nthreads={nt}", *_time(lambda s=single: cam.render(s, pose, rng), repeat)))
+        rows.append((f"Kinect v1 frame, moving camera, Open3D nthreads={nt}",
+                     *_time(lambda s=single: cam.render(s, moving[next(step) % 64], rng), repeat)))
     return rows
 
 

@@ -43,8 +43,8 @@ import numpy as np
 from lsn.config import field
 from lsn.errors import InputError
 from lsn.sim.frames import CameraIntrinsics, MultiDepthFrame, RGBDFrame
-from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, pack_rays, visible_fractions
-from lsn.sim.scene import Scene
+from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, visible_fractions
+from lsn.sim.scene import ObjectClass, Scene, SceneObject
 
 log = logging.getLogger(__name__)
 
@@ -238,10 +238,13 @@ class DepthCamera(RangeSensor):
         inside[top : intr.height - bottom, left : intr.width - right] = True
         self._inside = inside.ravel()
         self._pose_key: bytes | None = None
-        self._pose_cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self._dirs_world = np.zeros((0, 3))
-        self._dirs_world32 = np.zeros((0, 3), np.float32)
+        self._pose_cache: dict[bytes, np.ndarray] = {}
+        self._u_cam = np.ascontiguousarray(self._dirs_cam[:, 0], dtype=np.float32)
+        self._v_cam = np.ascontiguousarray(self._dirs_cam[:, 1], dtype=np.float32)
+        self._dirs_world = np.zeros((0, 3), np.float32)
         self._rays = np.zeros((0, 6), np.float32)
+        # first hits on the static objects, per (pose, static objects): reused while a camera stands still
+        self._static_hits: dict[tuple, tuple[list[SceneObject], Hits]] = {}
 
     def _cache_pose(self, pose: np.ndarray) -> None:
         """Make the world rays of ``pose`` current, keeping those of the last few poses."""
@@ -249,18 +252,26 @@ class DepthCamera(RangeSensor):
         if key == self._pose_key:
             return
         if key not in self._pose_cache:
-            # einsum, not matmul: an (n, 3) x (3, 3) product is far slower through BLAS
-            dirs = np.einsum("ij,kj->ik", self._dirs_cam, pose[:3, :3])
-            rays = pack_rays(pose[:3, 3], dirs)
+            # world direction = R @ (u, v, 1), column by column in float32 (a BLAS (n, 3) x (3, 3)
+            # product is far slower); the rays as Open3D takes them, (n, 6) float32
+            r = pose[:3, :3].astype(np.float32)
+            rays = np.empty((len(self._u_cam), 6), dtype=np.float32)
+            rays[:, :3] = pose[:3, 3]
+            for k in range(3):
+                col = rays[:, 3 + k]
+                np.multiply(self._u_cam, r[k, 0], out=col)
+                col += self._v_cam * r[k, 1]
+                col += r[k, 2]
             if len(self._pose_cache) >= 8:
                 self._pose_cache.pop(next(iter(self._pose_cache)))
-            self._pose_cache[key] = (dirs, rays, np.ascontiguousarray(rays[:, 3:]))
-        self._dirs_world, self._rays, self._dirs_world32 = self._pose_cache[key]
+            self._pose_cache[key] = rays
+        self._rays = self._pose_cache[key]
+        self._dirs_world = self._rays[:, 3:]
         self._pose_key = key
 
     # -- RangeSensor -----------------------------------------------------------------
     def sight_rays(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Camera centre (3,) and the world direction of every pixel's ray with unit depth, (h*w, 3)."""
+        """Camera centre (3,) and the world direction of every pixel's ray with unit depth, (h*w, 3) float32."""
         pose = _check_pose(pose)
         self._cache_pose(pose)
         return pose[:3, 3].copy(), self._dirs_world
@@ -305,6 +316,7 @@ class DepthCamera(RangeSensor):
         *,
         stamp: float = 0.0,
         visibility: bool = True,
+        reuse_static: bool = True,
     ) -> RGBDFrame:
         """Render one frame.
 
@@ -320,6 +332,11 @@ class DepthCamera(RangeSensor):
             Time of the frame (s).
         visibility : bool
             Compute ``visible_fraction`` (one extra small cast per person).
+        reuse_static : bool
+            When the camera renders from a pose it rendered before, reuse its first hits on
+            the static objects (everything but people and what they carry) if those are the
+            same objects, and cast only the rays that can meet the people. The frame is the
+            same as without reuse.
 
         Returns
         -------
@@ -332,8 +349,10 @@ class DepthCamera(RangeSensor):
         pose = _check_pose(pose)
         caster = as_caster(scene)
         people = list(caster.scene.people) if caster.scene is not None else []
+        key = pose.tobytes()
+        pose_seen = key == self._pose_key or key in self._pose_cache
         self._cache_pose(pose)
-        hits = caster.cast_packed(self._rays, float64=False)
+        hits = self._first_hits(caster, pose, reuse_static and pose_seen)
         z = hits.t  # float32; directions have unit depth: t is the depth
         geom = self.in_range(z)
 
@@ -421,10 +440,44 @@ class DepthCamera(RangeSensor):
             mixed=mixed.reshape(h, w),
         )
 
+    def _first_hits(self, caster: RayCaster, pose: np.ndarray, reuse_static: bool) -> Hits:
+        """First hits of every pixel's ray at ``pose``, the current one (see ``render``'s ``reuse_static``)."""
+        if not reuse_static:
+            return caster.cast_packed(self._rays, float64=False)
+        objs = caster.objects
+        is_static = [o.person_id < 0 and o.cls != ObjectClass.CARRIED for o in objs]
+        static = [o for o, st in zip(objs, is_static) if st]
+        key = (self._pose_key, tuple(id(o) for o in static))
+        if key not in self._static_hits:  # (the objects are held, so their ids stay theirs)
+            if len(self._static_hits) >= 4:
+                self._static_hits.pop(next(iter(self._static_hits)))
+            self._static_hits[key] = (static, RayCaster(static, nthreads=caster.nthreads).cast_packed(
+                self._rays, float64=False))
+        base = self._static_hits[key][1]
+        static_index = np.array([-1] + [i for i, st in enumerate(is_static) if st], dtype=np.int64)
+        obj = static_index[base.geometry]  # into caster.objects, -1 for no hit
+        t, cls, pid, nrm = base.t, base.cls, base.person_id, base.normals
+        moving = [i for i, st in enumerate(is_static) if not st]
+        if moving:
+            mask = np.zeros(len(t), dtype=bool)
+            for i in moving:
+                lo, hi = objs[i].mesh.vertices.min(axis=0), objs[i].mesh.vertices.max(axis=0)
+                mask[self.roi(pose, lo, hi)] = True
+            ids = np.flatnonzero(mask)
+            dyn = RayCaster([objs[i] for i in moving], nthreads=caster.nthreads).cast_packed(
+                self._rays[ids], float64=False)
+            near = dyn.t < t[ids]
+            sel = ids[near]
+            t, cls, pid, nrm, obj = t.copy(), cls.copy(), pid.copy(), nrm.copy(), obj.copy()
+            t[sel], cls[sel], pid[sel], nrm[sel] = dyn.t[near], dyn.cls[near], dyn.person_id[near], dyn.normals[near]
+            obj[sel] = np.array([-1, *moving], dtype=np.int64)[dyn.geometry[near]]
+        return Hits(t=t, geometry=(obj + 1).astype(np.uint32), cls=cls, person_id=pid, normals=nrm,
+                    _gid_to_obj=np.arange(-1, len(objs), dtype=np.int64))
+
     def _cos_incidence(self, hits: Hits) -> np.ndarray:
         """|cos| of the angle between each pixel's ray and the normal it hit, float32 (h*w,)."""
         nr = hits.normals
-        d = self._dirs_world32
+        d = self._dirs_world
         c = nr[:, 0] * d[:, 0]
         c += nr[:, 1] * d[:, 1]
         c += nr[:, 2] * d[:, 2]

@@ -181,3 +181,21 @@ def test_seeded_frames_repeat_and_differ_between_seeds():
     o1 = occlude_person(scene, 1, CAM, 0.5, np.random.default_rng(3))
     o2 = occlude_person(scene, 1, CAM, 0.5, np.random.default_rng(3))
     np.testing.assert_array_equal(o1.objects[-1].mesh.vertices, o2.objects[-1].mesh.vertices)
+
+
+def test_a_still_camera_reusing_its_static_hits_renders_the_same_frames():
+    base = room([], table=True)
+    cam, ref = DepthCamera(), DepthCamera()
+    for k, x in enumerate((2.0, 2.3, 2.6)):  # a person walking towards the camera's axis
+        s = Scene(base.kind, objects=list(base.objects), people=[], bounds_min=base.bounds_min,
+                  bounds_max=base.bounds_max)
+        objs, truth = make_person(0, BodyShape(), "walking", (x, 0.3 * k - 0.3), np.pi, phase=0.2 * k)
+        s.objects.extend(objs)
+        s.people.append(truth)
+        a = cam.render(s, CAM, np.random.default_rng(k))
+        b = ref.render(s, CAM, np.random.default_rng(k), reuse_static=False)
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_array_equal(a.person_id, b.person_id)
+        np.testing.assert_array_equal(a.object_class, b.object_class)
+        assert a.visible_fraction == b.visible_fraction and (a.person_id == 0).sum() > 1000
+    assert len(cam._static_hits) == 1  # the static room was cast once

@@ -64,16 +64,19 @@ def bench(
     Returns
     -------
     dict
-        ``median_ms``, ``fps``, ``stages_ms`` (median per stage), ``min_ms``, ``peak_traced_mib``,
+        ``median_ms``, ``fps``, ``stages_ms`` (median per stage), ``min_ms``, ``cpu_ms`` (median CPU
+        time of the process per frame: on a shared machine the wall time also counts waiting), ``peak_traced_mib``,
         ``max_rss_mib``, ``n_people``, ``n_points``, ``repeat``.
     """
     kwargs = {"pose": pose, "auto_floor": auto_floor, "floor_plane": floor_plane}
     for _ in range(warmup):
         people = detector.detect(cloud, **kwargs)
-    totals, stages = [], {s: [] for s in STAGES}
+    totals, cpu, stages = [], [], {s: [] for s in STAGES}
     for _ in range(repeat):
         t = time.perf_counter()
+        c = time.process_time()
         people = detector.detect(cloud, **kwargs)
+        cpu.append((time.process_time() - c) * 1e3)
         totals.append((time.perf_counter() - t) * 1e3)
         for s in STAGES:
             stages[s].append(detector.timings_.get(s, 0.0))
@@ -85,6 +88,7 @@ def bench(
     return {
         "median_ms": med,
         "min_ms": float(np.min(totals)),
+        "cpu_ms": float(np.median(cpu)),
         "fps": 1000.0 / med if med > 0 else math.inf,
         "stages_ms": {s: float(np.median(v)) for s, v in stages.items()},
         "peak_traced_mib": peak / 2**20,

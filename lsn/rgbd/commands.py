@@ -164,7 +164,8 @@ def _bench_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(res))
     else:
-        print(f"{desc}: {res['median_ms']:.1f} ms median ({res['fps']:.1f} frames/s, min {res['min_ms']:.1f} ms), "
+        print(f"{desc}: {res['median_ms']:.1f} ms median ({res['fps']:.1f} frames/s, min {res['min_ms']:.1f} ms, "
+              f"CPU {res['cpu_ms']:.1f} ms), "
               f"{res['n_people']} people, peak traced {res['peak_traced_mib']:.0f} MiB, max RSS {res['max_rss_mib']:.0f} MiB")
         for s in STAGES:
             print(f"  {s:<9} {res['stages_ms'][s]:7.2f} ms")

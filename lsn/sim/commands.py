@@ -32,8 +32,19 @@ def _run(args: argparse.Namespace) -> int:
     }
     config = dataclasses.replace(config, **{k: v for k, v in overrides.items() if v is not None})
     manifest = write_sequence(config, args.out, overwrite=args.overwrite)
-    print(f"wrote {config.n_frames} {config.sensor} frames of a {config.scene} with {config.n_people} people: {manifest}")
+    print(f"wrote {config.n_frames} {config.sensor} frames ({config.scene} scene, {config.n_people} people): {manifest}")
     return 0
+
+
+def _add_bench_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--repeat", type=int, default=20, help="timed runs per case")
+    p.add_argument("--seed", type=int, default=0, help="seed of the benchmark office")
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    from lsn.sim.bench import main
+
+    return main(["--repeat", str(args.repeat), "--seed", str(args.seed)])
 
 
 COMMANDS = [
@@ -43,5 +54,12 @@ COMMANDS = [
         help="write a simulated sequence (clouds or scans, labels, manifest) to a folder",
         add_arguments=_add_arguments,
         run=_run,
-    )
+    ),
+    Command(
+        verb="bench",
+        target="sim",
+        help="time the simulated sensors (Kinect frame, laser scans, wall sensors) on an office with three people",
+        add_arguments=_add_bench_arguments,
+        run=_run_bench,
+    ),
 ]

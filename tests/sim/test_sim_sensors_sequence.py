@@ -16,8 +16,8 @@ from lsn.sim.sequence import SequenceConfig, render_sequence
 
 
 def simulate(*argv: str) -> int:
-    (cmd,) = COMMANDS
-    assert cmd.verb == "simulate" and cmd.target is None
+    (cmd,) = [c for c in COMMANDS if c.verb == "simulate"]
+    assert cmd.target is None
     parser = argparse.ArgumentParser()
     cmd.add_arguments(parser)
     return cmd.run(parser.parse_args(list(argv)))
@@ -112,3 +112,14 @@ def test_the_package_exports_resolve_lazily():
     assert sim.KINECT_V1.intrinsics.fx == 525.0 and sim.SICK_LMS200.n_beams == 361
     with pytest.raises(AttributeError):
         sim.no_such_name  # noqa: B018
+
+
+def test_the_commands_plug_into_the_lsn_cli(monkeypatch):
+    import lsn.cli
+
+    monkeypatch.setattr(lsn.cli, "COMMAND_MODULES", ("lsn.sim.commands",))
+    parser = lsn.cli.build_parser()
+    args = parser.parse_args(["simulate", "--out", "x", "--sensor", "laser", "--frames", "4"])
+    assert args.sensor == "laser" and args.frames == 4
+    bench = parser.parse_args(["bench", "sim", "--repeat", "3"])
+    assert bench.repeat == 3 and bench._run is [c for c in COMMANDS if c.verb == "bench"][0].run

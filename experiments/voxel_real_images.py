@@ -38,10 +38,15 @@ logger = logging.getLogger("voxel_real_images")
 FULL_EPOCHS = {("indoor", "paper"): 6, ("indoor", "native"): 20, ("all", "paper"): 2, ("all", "native"): 15}
 
 
-def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], threads: int = 1) -> dict:
+def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], threads: int = 1,
+        append: bool = False, epochs: dict | None = None) -> dict:
     root = data_path("voxel", "dybedal")
     results: dict = {"lsn_version": __version__, "seed": seed, "quick": quick, "runs": []}
     config: dict = {"split": [0.6, 0.3, 0.1], "seed": seed, "quick": quick, "presets": {}}
+    if append and (out / "results.json").is_file():  # add runs to an earlier invocation's
+        results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+        config = json.loads((out / "config.json").read_text(encoding="utf-8"))
+    epochs = {**FULL_EPOCHS, **(epochs or {})}
     for set_name in sets:
         names, labels = list_names(root, read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None)
         if quick:  # a stratified few hundred images
@@ -52,8 +57,8 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
         tr, va, te = data.subset(train_i), data.subset(val_i), data.subset(test_i)
         logger.info("%s: %d images (%d train, %d val, %d test)", set_name, len(data), len(tr), len(va), len(te))
         for preset in presets:
-            epochs = 1 if quick else FULL_EPOCHS[(set_name, preset)]
-            model = VoxelImageClassifier.from_preset(preset, epochs=epochs, seed=seed, threads=threads)
+            n_epochs = 1 if quick else epochs[(set_name, preset)]
+            model = VoxelImageClassifier.from_preset(preset, epochs=n_epochs, seed=seed, threads=threads)
             model.fit(tr.images, tr.labels, validation=(va.images, va.labels))
             val, test = evaluate(model, va), evaluate(model, te)
             t0 = time.perf_counter()
@@ -66,7 +71,7 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
                 "n_train": len(tr),
                 "n_val": len(va),
                 "n_test": len(te),
-                "epochs": epochs,
+                "epochs": n_epochs,
                 "train_seconds": model.train_seconds_,
                 "infer_ms_per_image": infer_ms,
                 "validation": val,
@@ -126,6 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--sets", default="indoor,all", help="comma list of: indoor, all")
     ap.add_argument("--presets", default="native,paper", help=f"comma list of: {', '.join(PRESETS)}")
+    ap.add_argument("--append", action="store_true", help="add the runs to the results already in --out")
+    ap.add_argument("--epochs", action="append", default=[], metavar="SET:PRESET=N",
+                    help="override the epochs of one run, e.g. all:paper=1 (repeatable)")
     ap.add_argument("--threads", type=int, default=1,
                     help="torch CPU threads (default 1: on a shared machine more threads thrash)")
     args = ap.parse_args(argv)
@@ -135,7 +143,15 @@ def main(argv: list[str] | None = None) -> int:
     bad = [s for s in sets if s not in ("indoor", "all")] + [p for p in presets if p not in PRESETS]
     if bad:
         ap.error(f"unknown set/preset: {bad}")
-    res = run(args.out, args.quick, args.seed, sets, presets, args.threads)
+    overrides = {}
+    for item in args.epochs:
+        try:
+            key, n = item.split("=")
+            set_name, preset = key.split(":")
+            overrides[(set_name, preset)] = int(n)
+        except ValueError:
+            ap.error(f"--epochs {item!r}: expected SET:PRESET=N")
+    res = run(args.out, args.quick, args.seed, sets, presets, args.threads, args.append, overrides)
     for r in res["runs"]:
         print(f"{r['set']:7s} {r['preset']:7s} val {r['validation']['accuracy']:.4f} test {r['test']['accuracy']:.4f} "
               f"train {r['train_seconds']:.0f} s")

@@ -13,7 +13,10 @@ Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
   detections to people one to one within 0.5 m on the floor. Every missed person is
   put down to the segmentation (no candidate cluster holds most of the person's voxels
   with most of its own voxels the person's) or to the classifier (such a candidate
-  exists but a view was not classified Human).
+  exists but a view was not classified Human). False positives are put down to the object
+  class most of their voxels come from. The sequence is scored twice: with the shipped
+  model (real images only) and with that model fine-tuned on candidates of 12 other
+  simulated lab layouts (the paper likewise re-trained with images of the new site).
 
 Writes results/voxel_sim/ (or --out): results.json, config.json.
 
@@ -24,6 +27,7 @@ Writes results/voxel_sim/ (or --out): results.json, config.json.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import sys
@@ -34,15 +38,19 @@ import numpy as np
 
 from lsn import __version__
 from lsn.config import to_dict
+from lsn.data import data_path
 from lsn.eval import DetectionCounts, match_positions
 from lsn.sim.camera import KINECT_V2, DepthSensorRig, camera_pose_looking_at
 from lsn.sim.motion import PeopleTrack, Stander, Walker, free_floor_obstacles, random_path
 from lsn.sim.people import sample_body
 from lsn.sim.rooms import make_scene
-from lsn.sim.scene import Scene
+from lsn.sim.scene import ObjectClass, Scene
 from lsn.voxel.clustering import ClusterConfig
-from lsn.voxel.detector import VoxelCnnDetector, VoxelDetectorConfig
+from lsn.voxel.cnn import VoxelImageClassifier
+from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
+from lsn.voxel.flatten import flatten_cluster
 from lsn.voxel.merge import MergeConfig, voxel_keys
+from lsn.voxel.training import list_names, read_labelled_images, split_indices
 
 logger = logging.getLogger("voxel_sim")
 MATCH_RADIUS = 0.5
@@ -84,7 +92,21 @@ def _person_keys(frame, merge: MergeConfig, pid: int) -> np.ndarray:
     return np.unique(keys)
 
 
-def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures: dict, errors: list) -> dict:
+def _class_keys(frame, merge: MergeConfig) -> dict[str, np.ndarray]:
+    """Voxel keys of the points of every object class in the frame."""
+    classes = np.unique(np.concatenate([np.unique(f.object_class) for f in frame.frames]))
+    out = {}
+    for c in classes:
+        if c < 0:
+            continue
+        keys, _ = voxel_keys([f.points[f.object_class == c] for f in frame.frames], [f.pose for f in frame.frames], merge)
+        if len(keys):
+            out[ObjectClass(int(c)).name] = np.unique(keys)
+    return out
+
+
+def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures: dict, errors: list,
+                false_positives: dict | None = None) -> dict:
     """Detect in one simulated frame, match to the truth, and attribute every miss."""
     cfg = det.config_
     res = det.analyse(frame.points, frame.poses)
@@ -100,6 +122,13 @@ def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures:
         d, p = res.detections[di], truths[ti]
         errors.append({"dx": float(d.position[0] - p.position[0]), "dy": float(d.position[1] - p.position[1]),
                        "height": float(d.height), "true_height": float(p.height), "pose": p.pose})
+    if false_positives is not None and len(m.unmatched_detections):
+        by_class = _class_keys(frame, cfg.merge)
+        for di in m.unmatched_detections:
+            ck = _cluster_keys(res.clusters[res.detected[di]], shape)
+            share = {k: len(np.intersect1d(ck, v, assume_unique=True)) for k, v in by_class.items()}
+            top = max(share, key=share.get) if share else "unknown"
+            false_positives[top] = false_positives.get(top, 0) + 1
     for ti in m.unmatched_truths:
         p = truths[ti]
         pk = _person_keys(frame, cfg.merge, p.person_id)
@@ -196,14 +225,75 @@ def sequence_study(det: VoxelCnnDetector, base: Scene, rig: DepthSensorRig, n_fr
     counts = DetectionCounts()
     failures = _failure_dict()
     errors: list = []
+    false_positives: dict = {}
     per_frame = []
     for k in range(n_frames):
         t = k * step
         frame = rig.render(track.scene_at(base, t), rng, stamp=t)
-        per_frame.append(score_frame(det, frame, counts, failures, errors))
+        per_frame.append(score_frame(det, frame, counts, failures, errors, false_positives))
+        logger.info("frame %d/%d: %s", k + 1, n_frames, counts.as_dict())
     hist = np.bincount([f["n_people"] for f in per_frame], minlength=6).tolist()
     return {"frames": n_frames, "step_s": step, "frames_by_people": hist, "counts": counts.as_dict(),
-            "failures": failures, "per_frame": per_frame}
+            "failures": failures, "false_positives_by_object_class": false_positives, "per_frame": per_frame}
+
+
+def lab_training_images(det: VoxelCnnDetector, n_layouts: int, seed: int) -> tuple[list, list, dict]:
+    """Flattened candidates of other lab layouts (seeds never used for testing), labelled from the simulator's truth.
+
+    Each layout gives one empty frame (every candidate is NotHuman: door frames, shelves,
+    workbenches) and one frame with three people standing or walking (a candidate is Human
+    when most of its voxels are one person's and it holds most of that person's voxels).
+    """
+    images, labels = [], []
+    stats = {"layouts": n_layouts, "human": 0, "not_human": 0}
+    for k in range(n_layouts):
+        rng = np.random.default_rng(seed + k)
+        base = make_scene("laboratory_empty", rng, size=(8.0, 8.0))
+        rig = DepthSensorRig(ceiling_poses(base), KINECT_V2)
+        cfg = detector_config(base)
+        lab_det = VoxelCnnDetector(cfg, det.classifier_)
+        agents = []
+        taken: list[np.ndarray] = []
+        for j in range(3):
+            pos = _free_spot(rng, base, taken, 1.2)
+            taken.append(pos)
+            agents.append(Stander(j, sample_body(rng), pos, float(rng.uniform(0, 2 * np.pi)),
+                                  str(rng.choice(["standing", "standing", "carrying"]))))
+        for scene in (base, PeopleTrack(agents).scene_at(base, 0.0)):
+            frame = rig.render(scene, rng)
+            res = lab_det.analyse(frame.points, frame.poses)
+            shape = res.cloud.intensity.shape
+            person_keys = {p.person_id: _person_keys(frame, cfg.merge, p.person_id) for p in frame.people}
+            for i in res.candidates:
+                c = res.clusters[i]
+                ck = _cluster_keys(c, shape)
+                human = any(
+                    len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * max(len(ck), 1)
+                    and len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * max(len(pk), 1)
+                    for pk in person_keys.values()
+                )
+                for img in flatten_cluster(c):
+                    images.append(img)
+                    labels.append(int(human))
+                stats["human" if human else "not_human"] += 2
+    return images, labels, stats
+
+
+def adapt(det: VoxelCnnDetector, n_layouts: int, seed: int, epochs: int, real_fraction: float = 0.1
+          ) -> tuple[VoxelCnnDetector, dict]:
+    """Fine-tune the shipped classifier on simulated-lab candidates plus as many real images (replay)."""
+    t0 = time.perf_counter()
+    sim_imgs, sim_y, stats = lab_training_images(det, n_layouts, seed)
+    folder = data_path("voxel", "dybedal")
+    names, labels = list_names(folder)
+    pick = split_indices(labels, [real_fraction, 1 - real_fraction], seed)[0]  # 0.1: 1,152 real images
+    real = read_labelled_images(folder, [names[i] for i in pick])
+    clf = VoxelImageClassifier.load(DEFAULT_MODEL)
+    clf.warm_start = True
+    clf.train = dataclasses.replace(clf.train_, epochs=epochs, learning_rate=0.005, seed=seed, threads=1)
+    clf.fit(list(real.images) + sim_imgs, np.r_[real.labels, np.asarray(sim_y, dtype=np.int64)])
+    stats |= {"real_images": len(real), "epochs": epochs, "seconds": time.perf_counter() - t0}
+    return VoxelCnnDetector(det.config, clf), stats
 
 
 def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
@@ -215,8 +305,14 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
     det.config = detector_config(base)
     t0 = time.perf_counter()
     acc = accuracy_study(det, base, rig, 2 if quick else 20, rng)
+    seq_state = rng.bit_generator.state  # the adapted detector sees exactly the same sequence
     seq = sequence_study(det, base, rig, 3 if quick else 80, 0.5, rng)
+    adapted, adapt_stats = adapt(det, 1 if quick else 12, seed + 1000, 1 if quick else 3, 0.02 if quick else 0.1)
+    rng.bit_generator.state = seq_state
+    seq_adapted = sequence_study(adapted, base, rig, 3 if quick else 80, 0.5, rng)
+    seq_adapted["adaptation"] = adapt_stats
     results = {"lsn_version": __version__, "seed": seed, "quick": quick, "accuracy": acc, "sequence": seq,
+               "sequence_lab_adapted": seq_adapted,
                "paper": {"mean_abs_error": 0.037, "height": "1.76 +- 0.06 m for 1.75 m", "recall": 0.769,
                          "precision": 0.999, "f1": 0.87},
                "seconds": time.perf_counter() - t0}
@@ -242,7 +338,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"accuracy: {a['detected']}/{a['people']} standing people detected, mean |dx|,|dy| "
           f"{a['mean_abs_error_xy_axes']}, height error {a['height_error_mean']} +- {a['height_error_std']}")
     print(f"sequence: recall {s['recall']:.3f} precision {s['precision']:.3f} f1 {s['f1']:.3f}; "
-          f"failures {r['sequence']['failures']}")
+          f"failures {r['sequence']['failures']}; false positives {r['sequence']['false_positives_by_object_class']}")
+    s2 = r["sequence_lab_adapted"]
+    print(f"lab-adapted: recall {s2['counts']['recall']:.3f} precision {s2['counts']['precision']:.3f} "
+          f"f1 {s2['counts']['f1']:.3f}; failures {s2['failures']}; false positives {s2['false_positives_by_object_class']}")
     return 0
 
 

@@ -39,7 +39,9 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
     dict
         ``frames_per_second``, ``ms_per_stage`` (merge, cluster, flatten, classify, total: means
         over frames), ``ms_total_p95``, ``points_per_frame``, ``candidates_per_frame``,
-        ``peak_traced_mb`` (Python allocations of one frame, tracemalloc), ``max_rss_mb``.
+        ``peak_traced_mb`` (Python allocations of one frame, tracemalloc), ``max_rss_mb``,
+        ``cpu_ms_per_frame`` and ``frames_per_cpu_second`` (process CPU time: on a shared machine
+        the wall-clock rate falls with the load, the CPU time much less).
     """
     config = config or BenchConfig()
     if config.threads:
@@ -52,12 +54,13 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
     n_points = float(np.mean([sum(int(np.isfinite(c[..., 0]).sum()) for c in f) for f in frames]))
     detector.analyse(frames[0], poses)  # warm-up: imports, allocations, torch kernels
     stages: dict[str, list[float]] = {"merge": [], "cluster": [], "flatten": [], "classify": []}
-    totals, n_cand = [], []
+    totals, cpu, n_cand = [], [], []
     for _ in range(config.repeats):
         for f in frames:
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             res = detector.analyse(f, poses)
             totals.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             for k in stages:
                 stages[k].append(res.seconds[k])
             n_cand.append(len(res.candidates))
@@ -73,6 +76,8 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
         "frames_per_second": 1.0 / float(np.mean(totals)),
         "ms_per_stage": ms,
         "ms_total_p95": 1000 * float(np.percentile(totals, 95)),
+        "cpu_ms_per_frame": 1000 * float(np.mean(cpu)),
+        "frames_per_cpu_second": 1.0 / float(np.mean(cpu)),
         "timed_frames": len(totals),
         "sensors": config.sensors,
         "points_per_frame": n_points,

@@ -55,6 +55,8 @@ class Cluster:
     origin : ndarray of shape (3,)
         Floor-frame corner of grid voxel (0, 0, 0).
     voxel_size : float
+    index_min, index_max : ndarray of shape (3,), int64
+        Smallest and largest grid index along x, y, z (computed from ``indices`` when not given).
     """
 
     label: int
@@ -62,20 +64,20 @@ class Cluster:
     intensity: np.ndarray
     origin: np.ndarray
     voxel_size: float
+    index_min: np.ndarray = None  # type: ignore[assignment]
+    index_max: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if len(self.indices) == 0:
+            raise InputError("a Cluster needs at least one voxel")
+        if self.index_min is None:
+            object.__setattr__(self, "index_min", self.indices.min(axis=0))
+        if self.index_max is None:
+            object.__setattr__(self, "index_max", self.indices.max(axis=0))
 
     @property
     def n_voxels(self) -> int:
         return int(len(self.indices))
-
-    @property
-    def index_min(self) -> np.ndarray:
-        """Smallest grid index along x, y, z (3,)."""
-        return self.indices.min(axis=0)
-
-    @property
-    def index_max(self) -> np.ndarray:
-        """Largest grid index along x, y, z (3,)."""
-        return self.indices.max(axis=0)
 
     @property
     def box_min(self) -> np.ndarray:
@@ -128,7 +130,10 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None) -> li
     config = config or ClusterConfig()
     nx, ny, nz = cloud.intensity.shape
     flat = cloud.intensity.ravel()
-    keys = np.flatnonzero(flat > config.min_intensity)  # sorted
+    # Sorted keys of the occupied voxels (intensities are never negative, so > 0 is "non-zero").
+    keys = cloud.occupied_keys()
+    if config.min_intensity > 0.0:
+        keys = keys[flat[keys] > config.min_intensity]
     if len(keys) == 0:
         return []
     ix, rem = np.divmod(keys, ny * nz)
@@ -153,9 +158,12 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None) -> li
     bounds = np.cumsum(counts[big])[:-1]
     idx_all = np.column_stack([ix[order], iy[order], iz[order]])
     val_all = flat[keys[order]]
+    starts = np.r_[0, bounds]
+    lo_all = np.minimum.reduceat(idx_all, starts, axis=0)
+    hi_all = np.maximum.reduceat(idx_all, starts, axis=0)
     return [
-        Cluster(int(lab), idx, val, cloud.origin, cloud.voxel_size)
-        for lab, idx, val in zip(big, np.split(idx_all, bounds), np.split(val_all, bounds))
+        Cluster(int(lab), idx, val, cloud.origin, cloud.voxel_size, lo, hi)
+        for lab, idx, val, lo, hi in zip(big, np.split(idx_all, bounds), np.split(val_all, bounds), lo_all, hi_all)
     ]
 
 

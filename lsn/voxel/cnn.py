@@ -252,6 +252,9 @@ class VoxelImageClassifier:
         Training settings; default the ``native`` preset.
     show_progress : bool
         Log one line per epoch at INFO level.
+    warm_start : bool
+        When fitted already, ``fit`` goes on training the current network (fine-tuning, e.g.
+        on a new environment's images) instead of starting from a fresh initialisation.
 
     Attributes
     ----------
@@ -262,10 +265,12 @@ class VoxelImageClassifier:
     train_seconds_ : float
     """
 
-    def __init__(self, cnn: CnnConfig | None = None, train: TrainConfig | None = None, show_progress: bool = True):
+    def __init__(self, cnn: CnnConfig | None = None, train: TrainConfig | None = None, show_progress: bool = True,
+                 warm_start: bool = False):
         self.cnn = cnn
         self.train = train
         self.show_progress = show_progress
+        self.warm_start = warm_start
 
     @classmethod
     def from_preset(cls, name: str, **train_overrides: Any) -> VoxelImageClassifier:
@@ -313,7 +318,8 @@ class VoxelImageClassifier:
             torch.set_num_threads(tr.threads)
         torch.manual_seed(tr.seed)
         rng = np.random.default_rng(tr.seed)
-        net = build_network(cnn)
+        previous = getattr(self, "network_", None)
+        net = previous if (self.warm_start and previous is not None) else build_network(cnn)
         opt = torch.optim.SGD(net.parameters(), lr=tr.learning_rate, momentum=tr.momentum, weight_decay=tr.weight_decay)
         steps_per_epoch = math.ceil(len(y) / tr.batch_size)
         total = max(1, tr.epochs * steps_per_epoch)

@@ -91,6 +91,8 @@ class FrameAnalysis:
     scores : ndarray of shape (n_candidates, 2)
         Human probability of each candidate's xz and yz view.
     detections : list of VoxelDetection
+    detected : list of int
+        Index into ``clusters`` of each detection.
     seconds : dict of str to float
         Time of each stage: merge, cluster, flatten, classify.
     """
@@ -100,6 +102,7 @@ class FrameAnalysis:
     candidates: list[int]
     scores: np.ndarray
     detections: list[VoxelDetection]
+    detected: list[int]
     seconds: dict[str, float]
 
 
@@ -165,7 +168,7 @@ class VoxelCnnDetector:
         t2 = time.perf_counter()
         scores = clf.predict_proba(images)[:, 1].reshape(-1, 2) if images else np.zeros((0, 2))
         t3 = time.perf_counter()
-        detections = []
+        detections, detected = [], []
         for i, (s_xz, s_yz) in zip(candidates, scores):
             ok = (min(s_xz, s_yz) if cfg.require_both_views else max(s_xz, s_yz)) >= cfg.threshold
             if ok:
@@ -174,8 +177,9 @@ class VoxelCnnDetector:
                     VoxelDetection(c.center, c.box_min, c.box_max, float(min(s_xz, s_yz)),
                                    (float(s_xz), float(s_yz)), c.n_voxels)
                 )
+                detected.append(i)
         seconds = {"merge": merge_seconds, "cluster": t1 - t0, "flatten": t2 - t1, "classify": t3 - t2}
-        return FrameAnalysis(cloud, clusters, candidates, scores, detections, seconds)
+        return FrameAnalysis(cloud, clusters, candidates, scores, detections, detected, seconds)
 
     def detect(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[VoxelDetection]:
         """People in one frame.

@@ -75,11 +75,18 @@ class VoxelCloud:
     origin : ndarray of shape (3,)
         Floor-frame position of the lower corner of voxel (0, 0, 0).
     voxel_size : float
+    keys : ndarray of shape (n_occupied,), int64, or None
+        Sorted flat indices of the non-empty voxels, when known (saves a scan of the grid).
     """
 
     intensity: np.ndarray
     origin: np.ndarray
     voxel_size: float
+    keys: np.ndarray | None = None
+
+    def occupied_keys(self) -> np.ndarray:
+        """Sorted flat indices (into ``intensity.ravel()``) of the non-empty voxels."""
+        return self.keys if self.keys is not None else np.flatnonzero(self.intensity.ravel())
 
     def occupied(self) -> tuple[np.ndarray, np.ndarray]:
         """Indices (n, 3) int and intensities (n,) of the non-empty voxels."""
@@ -116,6 +123,13 @@ def _check_pose(pose: np.ndarray, name: str) -> np.ndarray:
     return p
 
 
+def _axis(pose: np.ndarray, axis: int, x: np.ndarray, y: np.ndarray, z: np.ndarray, lo: np.ndarray,
+          inv: float) -> np.ndarray:
+    """Voxel coordinate (continuous) along floor ``axis`` of sensor-frame points (x, y, z)."""
+    r = [float(c) for c in pose[axis, :3] * inv]  # Python floats keep float32 clouds float32
+    return x * r[0] + y * r[1] + z * r[2] + float((pose[axis, 3] - lo[axis]) * inv)
+
+
 def voxel_keys(
     clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray], config: MergeConfig
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -147,20 +161,19 @@ def voxel_keys(
     for i, (cloud, pose) in enumerate(zip(clouds, poses)):
         pts = _sensor_points(cloud, f"clouds[{i}]")
         p = _check_pose(pose, f"poses[{i}]")
-        # Column by column (1-D passes are several times faster than (n, 3) fancy indexing).
+        # Column by column (1-D passes are several times faster than (n, 3) fancy indexing or matmul).
         x, y, z = (np.ascontiguousarray(pts[:, k]) for k in range(3))
+        v = _axis(p, 2, x, y, z, lo, inv)
+        # The height test first: it removes the floor, most of a ceiling sensor's returns (NaN fails it too).
+        sel = np.flatnonzero((v >= 0) & (v < nz))
+        x, y, z, vz = x[sel], y[sel], z[sel], v[sel]
         r2 = x * x + y * y + z * z
-        keep = (r2 >= r2min) & (r2 <= r2max)  # NaN (no return) fails both
-        key = np.zeros(len(pts), dtype=np.int64)
-        for axis, n_axis in enumerate((nx, ny, nz)):
-            # Sensor -> floor frame, then voxel coordinate along this axis from the volume's corner.
-            r = [float(c) for c in p[axis, :3] * inv]  # Python floats keep float32 clouds float32
-            v = x * r[0] + y * r[1] + z * r[2] + float((p[axis, 3] - lo[axis]) * inv)
-            keep &= (v >= 0) & (v < n_axis)
-            key *= n_axis
-            with np.errstate(invalid="ignore"):  # NaN rows are cast to garbage, then dropped by keep
-                key += v.astype(np.int64)  # truncation == floor where v >= 0, the only kept values
-        all_keys.append(key[keep])
+        keep = (r2 >= r2min) & (r2 <= r2max)
+        vx, vy = _axis(p, 0, x, y, z, lo, inv), _axis(p, 1, x, y, z, lo, inv)
+        keep &= (vx >= 0) & (vx < nx) & (vy >= 0) & (vy < ny)
+        # Truncation == floor for the kept (non-negative) coordinates.
+        key = (vx[keep].astype(np.int64) * ny + vy[keep].astype(np.int64)) * nz + vz[keep].astype(np.int64)
+        all_keys.append(key)
         all_w.append(r2[keep].astype(np.float64) * ref2)
     if not all_keys:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
@@ -188,5 +201,10 @@ def merge_clouds(
     config = config or MergeConfig()
     keys, weights = voxel_keys(clouds, poses, config)
     shape = config.grid_shape
-    grid = np.bincount(keys, weights=weights, minlength=shape[0] * shape[1] * shape[2]).reshape(shape)
-    return VoxelCloud(grid, np.asarray(config.volume_min, dtype=np.float64), float(config.voxel_size))
+    n = shape[0] * shape[1] * shape[2]
+    grid = np.bincount(keys, weights=weights, minlength=n).reshape(shape)
+    # The occupied voxels from a boolean mark: scanning 1 byte a voxel is far cheaper than the float grid.
+    mark = np.zeros(n, dtype=bool)
+    mark[keys] = True
+    occupied = np.flatnonzero(mark)
+    return VoxelCloud(grid, np.asarray(config.volume_min, dtype=np.float64), float(config.voxel_size), occupied)

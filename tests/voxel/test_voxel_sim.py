@@ -1,0 +1,31 @@
+"""The simulation study of the voxel detector runs end to end on a reduced configuration (lsn.sim, six Kinect v2)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch")  # CI installs the cnn extra (.ci/setup), so this always runs there
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_voxel_sim_quick(tmp_path):
+    out = subprocess.run([sys.executable, str(REPO / "experiments" / "voxel_sim.py"), "--quick", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads((tmp_path / "results.json").read_text())
+    acc = res["accuracy"]
+    # Standing people in the open, seen by six ceiling sensors: all found, within a voxel or two.
+    assert acc["detected"] == acc["people"] == 4
+    assert acc["mean_abs_error_xy_axes"] <= 0.06
+    assert abs(acc["height_error_mean"]) <= 0.06
+    seq = res["sequence"]
+    assert seq["frames"] == 3 and sum(seq["frames_by_people"]) == 3
+    c = seq["counts"]
+    assert c["tp"] + c["fn"] == sum(f["n_people"] for f in seq["per_frame"])
+    assert sum(seq["failures"].values()) == c["fn"]
+    assert sum(seq["false_positives_by_object_class"].values()) == c["fp"]

@@ -71,7 +71,7 @@ def bench(
     kwargs = {"pose": pose, "auto_floor": auto_floor, "floor_plane": floor_plane}
     for _ in range(warmup):
         people = detector.detect(cloud, **kwargs)
-    totals, cpu, stages = [], [], {s: [] for s in STAGES}
+    totals, cpu, stages, stages_cpu = [], [], {s: [] for s in STAGES}, {s: [] for s in STAGES}
     for _ in range(repeat):
         t = time.perf_counter()
         c = time.process_time()
@@ -80,6 +80,7 @@ def bench(
         totals.append((time.perf_counter() - t) * 1e3)
         for s in STAGES:
             stages[s].append(detector.timings_.get(s, 0.0))
+            stages_cpu[s].append(detector.cpu_timings_.get(s, 0.0))
     tracemalloc.start()
     detector.detect(cloud, **kwargs)
     _, peak = tracemalloc.get_traced_memory()
@@ -91,6 +92,7 @@ def bench(
         "cpu_ms": float(np.median(cpu)),
         "fps": 1000.0 / med if med > 0 else math.inf,
         "stages_ms": {s: float(np.median(v)) for s, v in stages.items()},
+        "stages_cpu_ms": {s: float(np.median(v)) for s, v in stages_cpu.items()},
         "peak_traced_mib": peak / 2**20,
         "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "n_people": len(people),

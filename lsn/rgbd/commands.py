@@ -167,8 +167,9 @@ def _bench_run(args: argparse.Namespace) -> int:
         print(f"{desc}: {res['median_ms']:.1f} ms median ({res['fps']:.1f} frames/s, min {res['min_ms']:.1f} ms, "
               f"CPU {res['cpu_ms']:.1f} ms), "
               f"{res['n_people']} people, peak traced {res['peak_traced_mib']:.0f} MiB, max RSS {res['max_rss_mib']:.0f} MiB")
+        print(f"  {'stage':<9} {'wall ms':>8} {'CPU ms':>8}")
         for s in STAGES:
-            print(f"  {s:<9} {res['stages_ms'][s]:7.2f} ms")
+            print(f"  {s:<9} {res['stages_ms'][s]:8.2f} {res['stages_cpu_ms'][s]:8.2f}")
     return 0
 
 

@@ -160,7 +160,9 @@ class SurfaceNormalDetector:
     training_ : dict
         Sample counts of the training run (saved with the model).
     timings_ : dict of str to float
-        Milliseconds per stage of the last :meth:`detect` call.
+        Milliseconds (wall clock) per stage of the last :meth:`detect` call.
+    cpu_timings_ : dict of str to float
+        Milliseconds of process CPU time per stage of the last :meth:`detect` call.
     last_pose_ : ndarray of shape (4, 4)
         Sensor-to-floor pose used by the last :meth:`detect` call.
     """
@@ -169,6 +171,7 @@ class SurfaceNormalDetector:
         self.config = config if config is not None else SurfaceNormalConfig()
         self._grid = VoxelGrid(self.config.voxel)
         self.timings_: dict[str, float] = {}
+        self.cpu_timings_: dict[str, float] = {}
 
     # ------------------------------------------------------------------ helpers
     def _as_cloud(self, cloud: np.ndarray) -> np.ndarray:
@@ -217,16 +220,17 @@ class SurfaceNormalDetector:
     def segment(self, cloud: np.ndarray, pose: np.ndarray) -> Segmentation:
         """Run the stages up to the features on one sensor-frame ``cloud`` with a known ``pose``."""
         c = self.config
-        t = time.perf_counter()
-        timings = self.timings_
+        t, tc = time.perf_counter(), time.process_time()
+        timings, cpu = self.timings_, self.cpu_timings_
         p = self._as_cloud(cloud)
         self._check_units(p)
 
         def lap(name: str) -> None:
-            nonlocal t
-            now = time.perf_counter()
+            nonlocal t, tc
+            now, now_c = time.perf_counter(), time.process_time()
             timings[name] = (now - t) * 1e3
-            t = now
+            cpu[name] = (now_c - tc) * 1e3
+            t, tc = now, now_c
 
         # 1. region of interest, into the floor frame
         kept, index = crop(p, pose, c.roi)
@@ -373,23 +377,20 @@ class SurfaceNormalDetector:
             Positions and boxes in the cloud's own frame; empty when nothing is in the ROI.
         """
         clf = self._require_fitted()
-        self.timings_ = {}
-        t0 = time.perf_counter()
+        self.timings_, self.cpu_timings_ = {}, {}
+        t0, c0 = time.perf_counter(), time.process_time()
         pose_ = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, auto_floor=auto_floor)
         self.timings_["pose"] = (time.perf_counter() - t0) * 1e3
+        self.cpu_timings_["pose"] = (time.process_time() - c0) * 1e3
         self.last_pose_ = pose_
         seg = self.segment(cloud, pose_)
-        t = time.perf_counter()
-        if seg.n_clusters == 0:
-            self.timings_.update(forest=0.0, assembly=0.0, total=(time.perf_counter() - t0) * 1e3)
-            return []
-        prob = clf.predict_proba(seg.features)
-        t1 = time.perf_counter()
-        self.timings_["forest"] = (t1 - t) * 1e3
-        detections = self._assemble(seg, prob, return_clusters)
-        t2 = time.perf_counter()
-        self.timings_["assembly"] = (t2 - t1) * 1e3
-        self.timings_["total"] = (t2 - t0) * 1e3
+        t, c = time.perf_counter(), time.process_time()
+        prob = clf.predict_proba(seg.features) if seg.n_clusters else np.zeros(0)
+        t1, c1 = time.perf_counter(), time.process_time()
+        detections = self._assemble(seg, prob, return_clusters) if seg.n_clusters else []
+        t2, c2 = time.perf_counter(), time.process_time()
+        self.timings_.update(forest=(t1 - t) * 1e3, assembly=(t2 - t1) * 1e3, total=(t2 - t0) * 1e3)
+        self.cpu_timings_.update(forest=(c1 - c) * 1e3, assembly=(c2 - c1) * 1e3, total=(c2 - c0) * 1e3)
         return detections
 
     def _assemble(self, seg: Segmentation, prob: np.ndarray, return_clusters: bool) -> list[Detection]:

@@ -36,6 +36,7 @@ def test_three_cylinders_found_at_their_positions_in_the_camera_frame(analytic_d
         assert len(again) == 3
         np.testing.assert_allclose(sorted(p.position[0] for p in again), sorted(p.position[0] for p in people), atol=0.03)
     assert set(analytic_detector.timings_) >= {"roi", "voxel", "normals", "clusters", "features", "forest", "assembly"}
+    assert set(analytic_detector.cpu_timings_) == set(analytic_detector.timings_)
 
 
 def test_return_clusters_gives_points_of_each_person(analytic_detector):

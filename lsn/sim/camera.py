@@ -255,13 +255,11 @@ class DepthCamera(RangeSensor):
             # world direction = R @ (u, v, 1), column by column in float32 (a BLAS (n, 3) x (3, 3)
             # product is far slower); the rays as Open3D takes them, (n, 6) float32
             r = pose[:3, :3].astype(np.float32)
-            rays = np.empty((len(self._u_cam), 6), dtype=np.float32)
+            u, v = self._u_cam, self._v_cam
+            rays = np.empty((len(u), 6), dtype=np.float32)
             rays[:, :3] = pose[:3, 3]
             for k in range(3):
-                col = rays[:, 3 + k]
-                np.multiply(self._u_cam, r[k, 0], out=col)
-                col += self._v_cam * r[k, 1]
-                col += r[k, 2]
+                rays[:, 3 + k] = u * r[k, 0] + v * r[k, 1] + r[k, 2]
             if len(self._pose_cache) >= 8:
                 self._pose_cache.pop(next(iter(self._pose_cache)))
             self._pose_cache[key] = rays
@@ -280,16 +278,16 @@ class DepthCamera(RangeSensor):
         """Depths inside [range_min, range_max]."""
         return (t >= self.config.range_min) & (t <= self.config.range_max)
 
-    def roi(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> np.ndarray:
-        """Pixels (flat indices) inside the image rectangle that the box projects to."""
+    def _roi_rect(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> tuple[int, int, int, int] | None:
+        """Image rectangle (v0, v1, u0, u1), inclusive, that the box projects to; None when it is empty."""
         intr = self.config.intrinsics
         pose = _check_pose(pose)
         corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
         cam = (corners - pose[:3, 3]) @ pose[:3, :3]
         if np.all(cam[:, 2] <= 1e-3):  # all behind the camera
-            return np.zeros(0, dtype=np.int64)
+            return None
         if np.any(cam[:, 2] <= 1e-3):  # around the camera: any pixel may see it
-            return np.arange(intr.width * intr.height)
+            return 0, intr.height - 1, 0, intr.width - 1
         u = intr.fx * cam[:, 0] / cam[:, 2] + intr.cx
         v = intr.fy * cam[:, 1] / cam[:, 2] + intr.cy
         u0 = max(int(math.floor(u.min())) - 1, 0)
@@ -297,9 +295,28 @@ class DepthCamera(RangeSensor):
         v0 = max(int(math.floor(v.min())) - 1, 0)
         v1 = min(int(math.ceil(v.max())) + 1, intr.height - 1)
         if u0 > u1 or v0 > v1:
+            return None
+        return v0, v1, u0, u1
+
+    def roi(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> np.ndarray:
+        """Pixels (flat indices) inside the image rectangle that the box projects to."""
+        rect = self._roi_rect(pose, box_min, box_max)
+        if rect is None:
             return np.zeros(0, dtype=np.int64)
+        v0, v1, u0, u1 = rect
         vv, uu = np.mgrid[v0 : v1 + 1, u0 : u1 + 1]
-        return (vv * intr.width + uu).ravel()
+        return (vv * self.config.intrinsics.width + uu).ravel()
+
+    def select_in_roi(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray,
+                      mask: np.ndarray) -> np.ndarray:
+        """Flat indices of the pixels in the box's image rectangle where ``mask`` (h*w,) is True."""
+        intr = self.config.intrinsics
+        rect = self._roi_rect(pose, box_min, box_max)
+        if rect is None:
+            return np.zeros(0, dtype=np.int64)
+        v0, v1, u0, u1 = rect
+        rr, cc = np.nonzero(mask.reshape(intr.height, intr.width)[v0 : v1 + 1, u0 : u1 + 1])
+        return (rr + v0) * intr.width + (cc + u0)
 
     def far_bound(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> float:
         """Largest depth of the box's corners (the ray parameter is the depth)."""
@@ -459,10 +476,12 @@ class DepthCamera(RangeSensor):
         t, cls, pid, nrm = base.t, base.cls, base.person_id, base.normals
         moving = [i for i, st in enumerate(is_static) if not st]
         if moving:
-            mask = np.zeros(len(t), dtype=bool)
+            intr = self.config.intrinsics
+            mask = np.zeros((intr.height, intr.width), dtype=bool)
             for i in moving:
-                lo, hi = objs[i].mesh.vertices.min(axis=0), objs[i].mesh.vertices.max(axis=0)
-                mask[self.roi(pose, lo, hi)] = True
+                rect = self._roi_rect(pose, objs[i].mesh.vertices.min(axis=0), objs[i].mesh.vertices.max(axis=0))
+                if rect is not None:
+                    mask[rect[0] : rect[1] + 1, rect[2] : rect[3] + 1] = True
             ids = np.flatnonzero(mask)
             dyn = RayCaster([objs[i] for i in moving], nthreads=caster.nthreads).cast_packed(
                 self._rays[ids], float64=False)

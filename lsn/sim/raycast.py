@@ -206,6 +206,12 @@ class RangeSensor:
         """Indices of the sight rays that can meet the box ``box_min``..``box_max`` (all by default)."""
         return np.arange(self.sight_rays(pose)[1].shape[0])
 
+    def select_in_roi(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray,
+                      mask: np.ndarray) -> np.ndarray:
+        """Indices of the sight rays in the box's region of interest where ``mask`` (n_rays,) is True."""
+        idx = self.roi(pose, box_min, box_max)
+        return idx[mask[idx]]
+
     def far_bound(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> float:
         """A ray parameter beyond which no sight ray is inside the box (its farthest corner's distance)."""
         corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
@@ -283,12 +289,14 @@ def visible_fractions(
     for k in caster.person_ids:
         seen = int(counts[k]) if k < len(counts) else 0
         lo, hi = caster.person_box(k)
-        idx = sensor.roi(pose, lo, hi)
+        far = sensor.far_bound(pose, lo, hi)
+        if far <= 0.0:  # behind the sensor
+            out[k] = 0.0
+            continue
         # rays that may meet the body behind something else: their first hit is not the person
         # and lies before the far side of the person's box (the others show the body or miss it)
-        far = sensor.far_bound(pose, lo, hi)
-        shows_k = seen_body[idx] & (person_id_seen[idx] == k)
-        behind = idx[~shows_k & (t_seen[idx] < far)]
+        shows_k = seen_body & (person_id_seen == k)
+        behind = sensor.select_in_roi(pose, lo, hi, ~shows_k & (t_seen < far))
         alone = caster.alone(k).cast(origin, dirs[behind])
         hidden = int(np.count_nonzero((alone.cls == int(ObjectClass.PERSON)) & sensor.in_range(alone.t)))
         out[k] = seen / (seen + hidden) if seen + hidden else 0.0

@@ -10,7 +10,7 @@ import pytest
 from lsn.errors import InputError
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, render_multi, robot_camera_pose, room_corner_poses
 from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
-from lsn.sim.occlusion import occlude_person
+from lsn.sim.occlusion import hidden_fraction, occlude_person
 from lsn.sim.people import BodyShape, make_person
 from lsn.sim.raycast import RayCaster
 from lsn.sim.scene import Mesh, ObjectClass, Scene, SceneObject
@@ -151,6 +151,7 @@ def test_occlude_person_hides_the_asked_fraction_from_below(fraction):
     assert cupboard.mesh.vertices[:, 2].min() == 0.0  # it stands on the floor
     frame = DepthCamera().render(occluded, CAM, np.random.default_rng(5))
     assert abs(frame.visible_fraction[0] - (1.0 - fraction)) < 0.1
+    assert abs(hidden_fraction(scene, 0, DepthCamera(), CAM, cupboard.mesh) - fraction) < 0.03
     # the hidden part is the lower body: what remains visible is the top
     pts, pid, _ = frame.points_world()
     assert pts[pid == 0, 2].min() > 0.5

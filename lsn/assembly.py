@@ -12,7 +12,9 @@ Two rules (``AssemblyConfig.rule``):
   above it whose best one below is it, cost = horizontal offset + ``gap_penalty`` per
   skipped layer). Each cluster then has at most one link up and one down, so a chain cannot
   branch into a neighbour: two people side by side stay two chains, even when one layer's
-  cluster spans both of them (it joins one chain only). Chains with at least
+  cluster spans both of them (it joins one chain only). Optionally (``attach_distance``) a
+  cluster left out of every chain joins the chain that has a member in its own layer close by
+  (the other half of a torso split by a chair's backrest). Chains with at least
   ``min_clusters`` clusters are people.
 """
 
@@ -39,6 +41,9 @@ class AssemblyConfig:
     max_layer_gap: int = field(2, description="chain: a link may skip up to this many layers minus one")
     gap_penalty: float = field(0.1, description="chain: cost (m) added per skipped layer when choosing a match")
     neighbours: int = field(2, description="paper: nearest neighbours each centre is linked to")
+    attach_distance: float = field(
+        0.0, description="chain: an unlinked cluster joins the chain with a member in its layer this close (m); 0: never"
+    )
 
     def __post_init__(self) -> None:
         if self.min_clusters < 1 or self.max_layer_gap < 1 or self.neighbours < 1:
@@ -81,6 +86,8 @@ def assemble(
         i, j = _chain_links(c, layers, config)
     graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
     n_comp, comp = connected_components(graph, directed=False)
+    if config.rule == "chain" and config.attach_distance > 0:
+        comp = _attach(c, layers, comp, config.attach_distance)
     people = []
     for k in range(n_comp):
         members = np.flatnonzero(comp == k)
@@ -88,6 +95,27 @@ def assemble(
             people.append(members[np.argsort(layers[members], kind="stable")])
     people.sort(key=lambda m: int(m.min()))
     return people
+
+
+def _attach(c: np.ndarray, layers: np.ndarray, comp: np.ndarray, distance: float) -> np.ndarray:
+    """Unlinked clusters join the chain of the nearest same-layer member within ``distance``.
+
+    A layer of a person can hold two clusters (the two sides of a torso split by a chair's
+    backrest or an arm); the mutual matching keeps one of them. Only clusters that are chains
+    of their own are attached, and only to chains of two or more, so chains never merge.
+    """
+    sizes = np.bincount(comp)
+    single = np.flatnonzero(sizes[comp] == 1)
+    member = np.flatnonzero(sizes[comp] >= 2)
+    if len(single) == 0 or len(member) == 0:
+        return comp
+    d = np.linalg.norm(c[single, None, :2] - c[None, member, :2], axis=2)
+    d[layers[single][:, None] != layers[member][None, :]] = np.inf
+    best = np.argmin(d, axis=1)
+    ok = d[np.arange(len(single)), best] <= distance
+    comp = comp.copy()
+    comp[single[ok]] = comp[member[best[ok]]]
+    return comp
 
 
 def _paper_links(c: np.ndarray, threshold: float, k: int) -> tuple[np.ndarray, np.ndarray]:

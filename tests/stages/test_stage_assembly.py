@@ -38,3 +38,14 @@ def test_two_clusters_are_not_a_person_and_a_skipped_layer_is_bridged():
     keep = layers != 2  # one misclassified layer in the middle
     people = assemble(c[keep], layers[keep], 0.25, AssemblyConfig(rule="chain", max_layer_gap=2))
     assert len(people) == 1 and len(people[0]) == 4
+
+
+def test_attach_joins_the_other_half_of_a_split_layer_but_never_a_neighbour():
+    c, layers = _chain(2.0, 0.0, n=2)  # a chain of two (too short) ...
+    half = np.array([[2.0, 0.15, c[0, 2]]])  # ... plus the other half of its lowest layer, 15 cm aside
+    other = _chain(2.0, 0.45, n=2)[0]  # a second short chain 0.45 m away
+    pts = np.concatenate([c, half, other])
+    lay = np.array([0, 1, 0, 0, 1])
+    assert assemble(pts, lay, 0.25, AssemblyConfig(attach_distance=0.0)) == []
+    people = assemble(pts, lay, 0.25, AssemblyConfig(attach_distance=0.2))
+    assert len(people) == 1 and sorted(people[0].tolist()) == [0, 1, 2]

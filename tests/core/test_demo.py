@@ -1,0 +1,24 @@
+import json
+
+import pytest
+
+from lsn.cli import main
+from lsn.errors import DataFileError
+
+
+def test_demo_finds_the_three_simulated_people(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out)]) == 0
+    summary = json.loads((out / "detections.json").read_text())
+    # The fixed office (seed 0) holds three people: a standing, a walking and a sitting one.
+    assert len(summary["truth_world_xy"]) == 3
+    assert summary["matched"] == 3
+    assert summary["false_positives"] == 0
+    assert (out / "demo.png").stat().st_size > 10_000
+    assert "3 of 3 true people matched" in capsys.readouterr().out
+    # A second run does not overwrite the first one's output without being asked.
+    with pytest.raises(DataFileError, match="overwrite"):
+        from lsn.demo import run_demo
+
+        run_demo(out)
+    assert main(["demo", "--out", str(out), "--overwrite"]) == 0

@@ -67,6 +67,18 @@ class _Table:
         return self.buf
 
 
+class _CleanTable:
+    """A reusable dense int32 table that holds -1 except while a :class:`CellIndex` uses it."""
+
+    def __init__(self) -> None:
+        self.buf = np.full(0, -1, dtype=np.int32)
+
+    def get(self, size: int) -> np.ndarray:
+        if self.buf.size < size:
+            self.buf = np.full(max(size, int(self.buf.size * 1.5)), -1, dtype=np.int32)
+        return self.buf
+
+
 class CellIndex:
     """Lookup of voxel ids by integer cell, over a padded bounding box of cells.
 
@@ -78,7 +90,7 @@ class CellIndex:
         Cells of margin around the box so that offsets up to ``pad`` never wrap.
     """
 
-    def __init__(self, cells: np.ndarray, pad: int = 2, table: _Table | None = None) -> None:
+    def __init__(self, cells: np.ndarray, pad: int = 2, table: _Table | _CleanTable | None = None) -> None:
         cells = np.asarray(cells, dtype=np.int64)
         self.m = len(cells)
         cols = [np.ascontiguousarray(cells[:, j]) for j in range(3)]
@@ -90,12 +102,18 @@ class CellIndex:
         self.keys = (cols[0] - lo[0]) * self.stride[0] + (cols[1] - lo[1]) * self.stride[1] + (cols[2] - lo[2])
         total = int(np.prod(self.dims))
         self.dense = total <= _MAX_TABLE
+        self.clean = isinstance(table, _CleanTable)
         if self.dense:
             self.table = (table or _Table()).get(total)
             self.table[self.keys] = np.arange(self.m, dtype=np.int32)
         else:
             self.order = np.argsort(self.keys)
             self.sorted_keys = self.keys[self.order]
+
+    def release(self) -> None:
+        """Give a clean table back clean (its entries to -1)."""
+        if self.dense and self.clean:
+            self.table[self.keys] = -1
 
     def offset_key(self, offset: tuple[int, int, int]) -> int:
         """Linear key difference of an integer cell offset."""
@@ -107,6 +125,8 @@ class CellIndex:
             return np.full(len(keys), -1, dtype=np.int64)
         if self.dense:
             cand = self.table[keys]
+            if self.clean:  # only this index's entries are set: no validation needed
+                return cand
             np.clip(cand, 0, self.m - 1, out=cand)  # stale entries of earlier calls: validate
             return np.where(self.keys[cand] == keys, cand, -1)
         pos = np.searchsorted(self.sorted_keys, keys)
@@ -142,7 +162,7 @@ class NeighbourPairs:
     d2: np.ndarray
 
 
-def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: _Table | None = None) -> NeighbourPairs:
+def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: _CleanTable | None = None) -> NeighbourPairs:
     """Pairs of voxels in 26-neighbouring cells (13 table lookups, no tree).
 
     Parameters
@@ -151,13 +171,16 @@ def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: _Table | No
     cells : ndarray of shape (m, 3) int64
         Distinct integer cells of the voxels.
     """
-    index = CellIndex(cells, pad=1, table=table)
+    index = CellIndex(cells, pad=1, table=table if table is not None else _CleanTable())
     ii, jj = [], []
-    for off in HALF_OFFSETS:
-        found = index.find(index.keys + index.offset_key(off))
-        src = np.flatnonzero(found >= 0)
-        ii.append(src)
-        jj.append(np.take(found, src))
+    try:
+        for off in HALF_OFFSETS:
+            found = index.find(index.keys + index.offset_key(off))
+            src = np.flatnonzero(found >= 0)
+            ii.append(src)
+            jj.append(np.take(found, src).astype(np.int64))
+    finally:
+        index.release()
     i = np.concatenate(ii) if ii else np.zeros(0, dtype=np.int64)
     j = np.concatenate(jj) if jj else np.zeros(0, dtype=np.int64)
     d = np.empty((len(i), 3))
@@ -179,10 +202,11 @@ class VoxelGrid:
     def __init__(self, config: VoxelConfig = VoxelConfig()) -> None:
         self.config = config
         self._table = _Table()
+        self._clean = _CleanTable()
 
     def pairs(self, voxels: Voxels) -> NeighbourPairs:
         """:func:`neighbour_pairs` of ``voxels``, reusing this grid's lookup table."""
-        return neighbour_pairs(voxels.centroids, voxels.cells, self._table)
+        return neighbour_pairs(voxels.centroids, voxels.cells, self._clean)
 
     def __call__(self, points: np.ndarray) -> Voxels:
         """Subsample ``points`` of shape (n, 3) (finite float64) into voxel centroids."""

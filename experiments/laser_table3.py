@@ -5,8 +5,8 @@ Folds never split neighbouring scans: blocks of ``--block`` consecutive scans of
 recording are dealt to folds at random (each repetition a new deal). The paper's set had
 2,100 legs and 19,337 background clusters (1 : 9.2); ``--neg-ratio`` draws that many
 background clusters per leg (0 keeps all, 1 : 46 here). Classifiers as in the paper's
-Weka runs: random forest (50 trees), J48-like entropy tree, MLP (one hidden layer of 16; 3
-repetitions only, it is slow on 2 shared cores), and AdaBoost with 50
+Weka runs: random forest (30 trees), J48-like entropy tree, MLP (one hidden layer of 16, 100
+epochs; 2 repetitions only, it is slow on 2 shared cores), and AdaBoost with 50
 stumps (the baseline of section 4.1), on the paper's three features and on the
 leg_tracker set.
 
@@ -26,6 +26,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.exceptions import ConvergenceWarning
 
 from lsn.config import to_dict
@@ -43,16 +44,29 @@ PAPER = {"J48": 96.34, "Multilayer Perceptron": 90.20, "Random Forest": 96.75, "
 
 def classifiers(quick: bool) -> dict[str, ClassifierConfig]:
     return {
-        "random_forest": ClassifierConfig(kind="random_forest", n_estimators=10 if quick else 50, min_samples_leaf=1,
+        "random_forest": ClassifierConfig(kind="random_forest", n_estimators=10 if quick else 30, min_samples_leaf=1,
                                           class_weight="none"),
         "decision_tree": ClassifierConfig(kind="decision_tree", min_samples_leaf=2, class_weight="none"),
-        "mlp": ClassifierConfig(kind="mlp", mlp_hidden=(16,), mlp_max_iter=30 if quick else 150),
+        "mlp": ClassifierConfig(kind="mlp", mlp_hidden=(16,), mlp_max_iter=30 if quick else 100),
         "adaboost": ClassifierConfig(kind="adaboost", adaboost_stumps=50),
     }
 
 
+def _one_repeat(X: np.ndarray, y: np.ndarray, fold: np.ndarray, folds: int, ccfg: ClassifierConfig,
+                seed: int) -> list[dict]:
+    """One repetition of k-fold CV: per fold the test size, accuracy, F1 and balanced accuracy."""
+    warnings.filterwarnings("ignore", category=ConvergenceWarning)
+    out = []
+    for k in range(folds):
+        te = fold == k
+        clf = LegClassifier(ccfg, random_state=seed).fit(X[~te], y[~te])
+        s = binary_scores(y[te], clf.decision_scores(X[te]), 0.5)
+        out.append({"n_test": s["n"], "accuracy": s["accuracy"], "f1": s["f1"], "balanced_accuracy": s["balanced_accuracy"]})
+    return out
+
+
 def run(out: Path, quick: bool, seed: int, repeats: int, folds: int, block: int, neg_ratio: float,
-        feature_sets: list[str], other_repeats: int, mlp_repeats: int) -> dict:
+        feature_sets: list[str], other_repeats: int, mlp_repeats: int, jobs: int = 1) -> dict:
     from lsn.data import data_path
 
     seg = SegmentationConfig()
@@ -78,24 +92,27 @@ def run(out: Path, quick: bool, seed: int, repeats: int, folds: int, block: int,
             mask[sub_rng.choice(n_idx, n_keep, replace=False)] = True
             cs = cs.subset(mask)
         logger.info("%s: %d clusters, %d legs", fs, len(cs), int(cs.y.sum()))
+        tasks = []
         for name, ccfg in classifiers(quick).items():
-            accs = []
             n_rep = repeats if i_fs == 0 else min(repeats, other_repeats)
             if name == "mlp":
                 n_rep = min(n_rep, mlp_repeats)
             for r in range(n_rep):
-                fold = block_folds(cs, folds, block, np.random.default_rng(rng.integers(2**63)))
-                for k in range(folds):
-                    te = fold == k
-                    clf = LegClassifier(ccfg, random_state=seed + r).fit(cs.X[~te], cs.y[~te])
-                    s = binary_scores(cs.y[te], clf.decision_scores(cs.X[te]), 0.5)
-                    rows.append({"features": fs, "classifier": name, "repeat": r, "fold": k, "n_test": s["n"],
-                                 "accuracy": s["accuracy"], "f1": s["f1"], "balanced_accuracy": s["balanced_accuracy"]})
-                    accs.append(s["accuracy"])
-            f1s = [row["f1"] for row in rows if row["features"] == fs and row["classifier"] == name]
+                tasks.append((name, ccfg, r, int(rng.integers(2**62))))
+        results = Parallel(n_jobs=jobs)(
+            delayed(_one_repeat)(cs.X, cs.y, block_folds(cs, folds, block, np.random.default_rng(fseed)), folds, ccfg,
+                                 seed + r)
+            for name, ccfg, r, fseed in tasks
+        )
+        for (name, _, r, _), res in zip(tasks, results):
+            rows += [{"features": fs, "classifier": name, "repeat": r, "fold": k, **v} for k, v in enumerate(res)]
+        for name in classifiers(quick):
+            sel = [row for row in rows if row["features"] == fs and row["classifier"] == name]
+            accs = [row["accuracy"] for row in sel]
             summary.append({"features": fs, "classifier": name, "clusters": len(cs), "legs": int(cs.y.sum()),
                             "accuracy_mean": float(np.mean(accs)), "accuracy_std": float(np.std(accs)),
-                            "f1_mean": float(np.mean(f1s)), "folds": len(accs),
+                            "f1_mean": float(np.mean([row["f1"] for row in sel])), "folds": len(accs),
+                            "repeats": len({row["repeat"] for row in sel}),
                             "majority_baseline": float(1 - cs.y.mean())})
             logger.info("%s %s: accuracy %.4f +- %.4f", fs, name, np.mean(accs), np.std(accs))
     out.mkdir(parents=True, exist_ok=True)
@@ -104,7 +121,7 @@ def run(out: Path, quick: bool, seed: int, repeats: int, folds: int, block: int,
     write_json(out / "paper.json", {"table3_accuracy_percent": PAPER, "class_ratio": "2100 legs : 19337 background"})
     write_run_config(out, {
         "quick": quick, "seed": seed, "repeats": repeats, "folds": folds, "block_scans": block, "neg_ratio": neg_ratio,
-        "feature_sets": feature_sets, "repeats_of_other_feature_sets": other_repeats, "mlp_repeats": mlp_repeats, "segmentation": to_dict(seg),
+        "feature_sets": feature_sets, "repeats_of_other_feature_sets": other_repeats, "mlp_repeats": mlp_repeats, "jobs": jobs, "segmentation": to_dict(seg),
         "classifiers": {k: to_dict(v) for k, v in classifiers(quick).items()},
         "seconds": time.perf_counter() - t_start,
     })
@@ -156,8 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--block", type=int, default=20, help="consecutive scans kept in one fold (default 20)")
     p.add_argument("--neg-ratio", type=float, default=9.2, help="background clusters per leg (0: all; default the paper's 9.2)")
     p.add_argument("--features", nargs="+", default=None, help="feature sets (default: paper leg_tracker)")
-    p.add_argument("--other-repeats", type=int, default=2, help="repetitions for the feature sets after the first (default 2)")
-    p.add_argument("--mlp-repeats", type=int, default=3, help="repetitions of the (slow) MLP (default 3)")
+    p.add_argument("--other-repeats", type=int, default=1, help="repetitions for the feature sets after the first (default 1)")
+    p.add_argument("--mlp-repeats", type=int, default=2, help="repetitions of the (slow) MLP (default 2)")
+    p.add_argument("--jobs", type=int, default=1, help="parallel worker processes (joblib; default 1)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     out = args.out or results_root() / "laser_table3"
@@ -165,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     folds = args.folds or (3 if args.quick else 10)
     sets = args.features or (["paper"] if args.quick else ["paper", "leg_tracker"])
     warnings.filterwarnings("ignore", category=ConvergenceWarning)
-    run(out, args.quick, args.seed, repeats, folds, args.block, args.neg_ratio, sets, args.other_repeats, args.mlp_repeats)
+    run(out, args.quick, args.seed, repeats, folds, args.block, args.neg_ratio, sets, args.other_repeats, args.mlp_repeats, args.jobs)
     return 0
 
 

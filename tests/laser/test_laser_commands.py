@@ -69,3 +69,23 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
 def test_missing_bag_is_a_clear_error(monkeypatch, capsys, tmp_path):
     assert _main(monkeypatch, ["detect", "laser", str(tmp_path / "nope.bag")]) == 1
     assert "nope.bag" in capsys.readouterr().err
+
+
+def test_every_laser_pipeline_loads_and_unknown_keys_are_refused(tmp_path):
+    from pathlib import Path
+
+    from lsn.config import load_toml
+    from lsn.errors import ConfigError
+    from lsn.laser.detector import LaserDetectorConfig
+
+    files = sorted(Path(__file__).resolve().parents[2].joinpath("pipelines").glob("laser_*.toml"))
+    assert {f.stem for f in files} >= {"laser_default", "laser_paper", "laser_adaboost", "laser_adaptive"}
+    kinds = {f.stem: load_toml(LaserDetectorConfig, f).classifier.kind for f in files}
+    assert kinds["laser_adaboost"] == "adaboost" and kinds["laser_paper"] == "random_forest"
+    assert load_toml(LaserDetectorConfig, files[0]).segmentation.jump_distance > 0
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[segmentation]\njump_distanse = 0.1\n")
+    with pytest.raises(ConfigError, match="jump_distanse"):
+        load_toml(LaserDetectorConfig, bad)
+    # the shipped model was made with the default pipeline
+    assert LaserLegDetector.load(DEFAULT_MODEL).cfg == load_toml(LaserDetectorConfig, files[[f.stem for f in files].index("laser_default")])

@@ -16,7 +16,9 @@ Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
   exists but a view was not classified Human). False positives are put down to the object
   class most of their voxels come from. The sequence is scored twice: with the shipped
   model (real images only) and with that model fine-tuned on candidates of 12 other
-  simulated lab layouts (the paper likewise re-trained with images of the new site).
+  simulated lab layouts (the paper likewise re-trained with images of the new site); and,
+  beyond the paper, with the shipped model after removing the static background learnt
+  from one frame of the empty lab.
 
 Writes results/voxel_sim/ (or --out): results.json, config.json.
 
@@ -311,8 +313,14 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
     rng.bit_generator.state = seq_state
     seq_adapted = sequence_study(adapted, base, rig, 3 if quick else 80, 0.5, rng)
     seq_adapted["adaptation"] = adapt_stats
+    # Beyond the paper: the static background (one frame of the empty lab) removed before clustering.
+    bg_det = VoxelCnnDetector(det.config, det.classifier_)
+    empty = rig.render(base, np.random.default_rng(seed + 7))
+    bg_det.fit_background([(empty.points, empty.poses)])
+    rng.bit_generator.state = seq_state
+    seq_background = sequence_study(bg_det, base, rig, 3 if quick else 80, 0.5, rng)
     results = {"lsn_version": __version__, "seed": seed, "quick": quick, "accuracy": acc, "sequence": seq,
-               "sequence_lab_adapted": seq_adapted,
+               "sequence_lab_adapted": seq_adapted, "sequence_background_removed": seq_background,
                "paper": {"mean_abs_error": 0.037, "height": "1.76 +- 0.06 m for 1.75 m", "recall": 0.769,
                          "precision": 0.999, "f1": 0.87},
                "seconds": time.perf_counter() - t0}
@@ -342,6 +350,9 @@ def main(argv: list[str] | None = None) -> int:
     s2 = r["sequence_lab_adapted"]
     print(f"lab-adapted: recall {s2['counts']['recall']:.3f} precision {s2['counts']['precision']:.3f} "
           f"f1 {s2['counts']['f1']:.3f}; failures {s2['failures']}; false positives {s2['false_positives_by_object_class']}")
+    s3 = r["sequence_background_removed"]
+    print(f"background removed: recall {s3['counts']['recall']:.3f} precision {s3['counts']['precision']:.3f} "
+          f"f1 {s3['counts']['f1']:.3f}; failures {s3['failures']}; false positives {s3['false_positives_by_object_class']}")
     return 0
 
 

@@ -32,6 +32,9 @@ class VoxelDetectorConfig:
     cluster: ClusterConfig = field(default_factory=ClusterConfig, description="segmentation and candidate gates")
     threshold: float = field(0.5, description="a view is 'Human' when its Human probability is at least this")
     require_both_views: bool = field(True, description="a person needs both views 'Human' (the paper); else either")
+    background_dilation: int = field(
+        1, description="voxels by which the static background of fit_background is grown before it is removed"
+    )
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -119,6 +122,9 @@ class VoxelCnnDetector:
     ----------
     classifier_ : VoxelImageClassifier
         The fitted classifier (after ``fit`` or ``load``).
+    background_ : ndarray of shape (nx, ny, nz), bool, or None
+        Static voxels removed before clustering (after :meth:`fit_background`; not part of the paper's
+        method, and not saved with the model: it belongs to one installation of the sensors).
     """
 
     def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
@@ -130,6 +136,37 @@ class VoxelCnnDetector:
     @property
     def config_(self) -> VoxelDetectorConfig:
         return self.config or VoxelDetectorConfig()
+
+    def fit_background(self, frames: Sequence[tuple[Sequence[np.ndarray], Sequence[np.ndarray]]]) -> VoxelCnnDetector:
+        """Learn the static background from frames of the empty scene: ``[(clouds, poses), ...]``; returns self.
+
+        Every voxel occupied in any of them, grown by ``background_dilation`` voxels, is
+        removed from later frames before clustering, so people next to machines or shelves
+        are no longer merged with them, and static structures are never candidates.
+        """
+        from scipy import ndimage
+
+        cfg = self.config_
+        occupied = np.zeros(cfg.merge.grid_shape, dtype=bool)
+        for clouds, poses in frames:
+            occupied |= merge_clouds(clouds, poses, cfg.merge).intensity > 0
+        if cfg.background_dilation > 0:
+            occupied = ndimage.binary_dilation(occupied, np.ones((3, 3, 3), dtype=bool),
+                                               iterations=cfg.background_dilation)
+        self.background_ = occupied
+        return self
+
+    def _remove_background(self, cloud: VoxelCloud) -> VoxelCloud:
+        bg = getattr(self, "background_", None)
+        if bg is None:
+            return cloud
+        if bg.shape != cloud.intensity.shape:
+            raise InputError(f"background grid {bg.shape} does not match the cloud's grid {cloud.intensity.shape}")
+        keys = cloud.occupied_keys()
+        static = bg.ravel()[keys]
+        grid = cloud.intensity.copy()
+        grid.ravel()[keys[static]] = 0.0
+        return VoxelCloud(grid, cloud.origin, cloud.voxel_size, keys[~static])
 
     def fit(
         self,
@@ -159,6 +196,7 @@ class VoxelCnnDetector:
         clf = self._check_fitted()
         cfg = self.config_
         t0 = time.perf_counter()
+        cloud = self._remove_background(cloud)
         clusters = cluster_voxels(cloud, cfg.cluster)
         candidates = [i for i, c in enumerate(clusters) if is_candidate(c, cfg.cluster)]
         t1 = time.perf_counter()

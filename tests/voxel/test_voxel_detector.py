@@ -99,3 +99,22 @@ def test_bench_command_reports_every_stage(capsys):
     assert set(res["ms_per_stage"]) == {"merge", "cluster", "flatten", "classify", "total"}
     assert res["frames_per_second"] > 0 and res["sensors"] == 2 and res["points_per_frame"] > 100_000
     assert res["max_rss_mb"] > 0
+
+
+def test_background_removal_separates_a_person_touching_a_machine(detector):
+    machine = [Box((7.42, 7.0, 0.0), (8.8, 8.2, 1.2))]
+    person = [SyntheticPerson(0, 7.25, 7.6, 1.75)]
+    poses = ceiling_sensors()
+    rng = np.random.default_rng(4)
+    empty, _ = render_frame([], poses, rng, structures=machine, camera=HALF_RES)
+    busy, _ = render_frame(person, poses, rng, structures=machine, camera=HALF_RES)
+    plain = detector.analyse(busy, poses)
+    # The person and the machine are one cluster, 1.75 m high and about 1.6 m wide: a candidate, but not Human.
+    near = [d for d in plain.detections if np.hypot(d.position[0] - 7.25, d.position[1] - 7.6) < 0.1]
+    assert near == []
+    det = VoxelCnnDetector(detector.config_, detector.classifier_).fit_background([(empty, poses)])
+    found = det.detect(busy, poses)
+    assert len(found) == 1
+    # Measured 0.081 m: the grown background also takes the person's voxels next to the machine.
+    assert np.hypot(found[0].position[0] - 7.25, found[0].position[1] - 7.6) < 0.1
+    assert det.detect(empty, poses) == []

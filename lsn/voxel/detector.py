@@ -116,7 +116,8 @@ class VoxelCnnDetector:
     ----------
     config : VoxelDetectorConfig, optional
     classifier : VoxelImageClassifier, optional
-        An unfitted classifier for :meth:`fit` (default: the ``native`` preset) or a fitted one.
+        An unfitted classifier for :meth:`fit` (default: the ``native`` preset), or a fitted
+        one, which :meth:`detect` then uses as it is.
 
     Attributes
     ----------
@@ -130,8 +131,6 @@ class VoxelCnnDetector:
     def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
         self.config = config
         self.classifier = classifier
-        if classifier is not None and getattr(classifier, "network_", None) is not None:
-            self.classifier_ = classifier
 
     @property
     def config_(self) -> VoxelDetectorConfig:
@@ -181,6 +180,8 @@ class VoxelCnnDetector:
 
     def _check_fitted(self) -> VoxelImageClassifier:
         clf = getattr(self, "classifier_", None)
+        if clf is None and self.classifier is not None and getattr(self.classifier, "network_", None) is not None:
+            clf = self.classifier  # given already fitted (e.g. a loaded classifier)
         if clf is None:
             raise NotFittedError("VoxelCnnDetector is not fitted: call fit(), load() or load_default() first")
         return clf
@@ -250,7 +251,9 @@ class VoxelCnnDetector:
             config = from_dict(VoxelDetectorConfig, cfg_data) if cfg_data is not None else VoxelDetectorConfig()
         except (ConfigError, InputError) as exc:
             raise ModelFileError(f"{model_paths(path)[1]}: bad detector configuration: {exc}") from exc
-        return cls(config, clf)
+        det = cls(config, clf)
+        det.classifier_ = clf
+        return det
 
     @classmethod
     def load_default(cls, config: VoxelDetectorConfig | None = None) -> VoxelCnnDetector:

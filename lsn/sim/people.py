@@ -7,8 +7,8 @@ segment lengths follow standard anthropometric proportions of body height H
 0.818 H, chin 0.87 H; thigh 0.245 H, shank 0.246 H, upper arm 0.186 H, forearm
 0.146 H, hand 0.108 H, foot 0.152 H. Girths are those of adults (calf diameter
 about 12 cm, thigh 17 cm, hips 35 cm wide), scaled by build and widened by
-clothing, so that a leg cut by a laser at 30 cm is 10-16 cm wide as in the real
-leg-tracker scans.
+clothing, so that a leg cut by a laser at 25-30 cm is 11-17 cm wide as in the real
+leg-tracker scans; trouser legs hang straight from the calf down to the hem.
 
 Body frame: x forward (the facing direction), y to the person's left, z up,
 origin on the floor below the hip centre. :func:`make_person` places that frame
@@ -181,6 +181,9 @@ def _dims(shape: BodyShape) -> _Dims:
     cl = shape.clothing
     trousers = 0.004 + 0.016 * shape.loose
     leg_add = {"trousers": trousers, "skirt": 0.003, "dress": 0.003, "coat": trousers}[cl]
+    # trouser legs hang from the knee as a straight tube down to the hem instead of following the calf and
+    # ankle: real leg-tracker legs at 0.5-2 m are 14-18 cm wide (results/sim_realism)
+    tube = (0.063 + 0.012 * shape.loose) * lg if cl in ("trousers", "coat") else 0.0
     trunk_add = {"trousers": 0.01, "skirt": 0.01, "dress": 0.008, "coat": 0.03}[cl]
     arm_add = 0.015 if cl == "coat" else 0.006
     shoe = 0.008
@@ -200,8 +203,8 @@ def _dims(shape: BodyShape) -> _Dims:
         heel=0.028 * h,
         r_thigh=(0.085 * lg * hpf + leg_add + 0.003, 0.056 * lg + leg_add),
         r_knee=0.050 * lg + leg_add,
-        r_calf=0.058 * lg + leg_add,
-        r_ankle=0.034 * lg + leg_add,
+        r_calf=max(0.058 * lg + leg_add, tube),
+        r_ankle=max(0.034 * lg + leg_add, tube),
         r_upper_arm=(0.047 * lg + arm_add, 0.038 * lg + arm_add),
         r_forearm=(0.036 * lg + arm_add, 0.026 * lg + arm_add * 0.7),
         hand_radii=(0.016 * s, 0.042 * s, 0.5 * 0.108 * h * 0.92),
@@ -487,8 +490,10 @@ def _body(d: _Dims, shape: BodyShape, p: _Pose) -> tuple[list[Mesh], Mesh, dict[
         shin_dir = _sagittal(leg.hip_flex - leg.knee_flex, side, 0.5 * leg.abduction)
         calf = knee + 0.3 * d.shin * shin_dir
         ankle = knee + d.shin * shin_dir
+        # a wide trouser hem ends a little above the ankle joint, its rounded end clear of the floor
+        hem = ankle - max(0.0, d.r_ankle + 0.01 - d.ankle_h) * shin_dir
         caps += [(hip, knee, d.r_thigh[0], d.r_thigh[1]), (knee, calf, d.r_knee, d.r_calf),
-                 (calf, ankle, d.r_calf, d.r_ankle)]
+                 (calf, hem, d.r_calf, d.r_ankle)]
         rf = g.rot_z(side * np.radians(7)) @ g.rot_y(-leg.foot_pitch)
         fx, fy, fz = d.foot_radii
         centre = ankle + rf @ np.array([fx - d.heel - 0.01, 0.0, -d.ankle_h + fz])

@@ -103,14 +103,28 @@ def test_running_has_larger_stride_and_lean() -> None:
 
 
 def test_leg_width_at_laser_height_is_realistic() -> None:
-    """A shin cut at 30 cm is 10-16 cm wide, as the legs of the real leg-tracker scans."""
+    """A shin cut at 30 cm is 9-18 cm wide, as the legs of the real leg-tracker scans (median 14-15 cm at 1-2 m)."""
     for build, loose in ((0.0, 0.0), (0.5, 0.5), (1.0, 1.0)):
         for clothing in ("trousers", "skirt"):
             shape = BodyShape(height=1.75, build=build, clothing=clothing, loose=loose)
             cut = g.slice_points(make_person(0, shape, "standing", (0, 0), 0.0)[0][0].mesh, 0.30)
             left = cut[cut[:, 1] > 0]
             width = np.ptp(left[:, 1])
-            assert 0.09 <= width <= 0.17, (build, clothing, width)
+            assert 0.09 <= width <= 0.18, (build, clothing, width)
+
+
+def test_trouser_legs_hang_straight_down_to_the_hem() -> None:
+    """Below the calf a trouser leg keeps its width (a tube, >= 12.5 cm for a medium body); a bare shin tapers."""
+
+    def width(clothing: str, z: float) -> float:
+        shape = BodyShape(height=1.75, build=0.5, clothing=clothing, loose=0.5)
+        cut = g.slice_points(make_person(0, shape, "standing", (0, 0), 0.0)[0][0].mesh, z)
+        return float(np.ptp(cut[cut[:, 1] > 0][:, 1]))
+
+    for z in (0.12, 0.20, 0.25):
+        assert width("trousers", z) >= 0.125, z
+    assert width("trousers", 0.12) > 0.9 * width("trousers", 0.30)
+    assert width("skirt", 0.12) < 0.8 * width("skirt", 0.30)  # bare calf and ankle under a skirt
 
 
 def test_skirt_and_coat_cover_the_legs() -> None:

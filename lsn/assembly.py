@@ -37,10 +37,15 @@ class AssemblyConfig:
 
     rule: Literal["paper", "chain"] = field("chain", description="paper: 2-NN graph within 2 x slice height; chain: mutual vertical links")
     min_clusters: int = field(3, description="clusters a person needs (3 x 25 cm ~ 45 cm of body)")
-    max_offset: float = field(0.25, description="chain: largest horizontal offset between linked cluster centres (m)")
+    max_offset: float = field(
+        0.55, description="chain: largest horizontal offset between linked cluster centres (m); a sitter's thighs and torso are ~0.4 m apart"
+    )
     max_layer_gap: int = field(2, description="chain: a link may skip up to this many layers minus one")
     gap_penalty: float = field(0.1, description="chain: cost (m) added per skipped layer when choosing a match")
     neighbours: int = field(2, description="paper: nearest neighbours each centre is linked to")
+    max_missing_layers: int = field(
+        1, description="chain: layers a person's chain may skip in all (a pole or desk edge skips more)"
+    )
     attach_distance: float = field(
         0.0, description="chain: an unlinked cluster joins the chain with a member in its layer this close (m); 0: never"
     )
@@ -91,8 +96,13 @@ def assemble(
     people = []
     for k in range(n_comp):
         members = np.flatnonzero(comp == k)
-        if len(members) >= config.min_clusters:
-            people.append(members[np.argsort(layers[members], kind="stable")])
+        if len(members) < config.min_clusters:
+            continue
+        if config.rule == "chain":
+            span = int(layers[members].max() - layers[members].min()) + 1
+            if span - len(np.unique(layers[members])) > config.max_missing_layers:
+                continue
+        people.append(members[np.argsort(layers[members], kind="stable")])
     people.sort(key=lambda m: int(m.min()))
     return people
 

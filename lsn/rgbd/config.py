@@ -5,8 +5,9 @@ threshold, ROI 0.5-5 m and 0-2 m, at least 3 clusters per person) with the fast
 neighbourhoods (3x3x3 voxel-block normals and 26-neighbour clustering), the additional
 statistical features (they raised the held-out detection rates at equal false positives),
 a person-width check (a person's widest cluster is at least 15 cm wide: removed the one false
-positive left on the real people-free clouds, a 7 cm wide pole) and the side-by-side-safe
-"chain" assembly; ``pipelines/rgbd_paper.toml`` restores the paper's
+positive left on the real people-free clouds, a 7 cm wide pole), a person-height check (top at
+least 1.0 m: half of the held-out false positives were lower, 1 % of the people) and the
+side-by-side-safe "chain" assembly (horizontal links up to 0.55 m, at most one skipped layer); ``pipelines/rgbd_paper.toml`` restores the paper's
 k-nearest-neighbour normals, radius clustering, base descriptor and 2-NN assembly.
 """
 
@@ -52,6 +53,9 @@ class DecisionConfig:
     """Turning cluster probabilities into people; labelling clusters for training."""
 
     threshold: float = field(0.5, description="a cluster is 'person' when its forest probability is at least this")
+    min_person_height: float = field(
+        1.0, description="a person's highest point must be at least this high (m); the 1st percentile of held-out people is 1.08 m"
+    )
     min_person_width: float = field(
         0.15, description="a person's widest cluster must be at least this wide (m); thin poles and edges are not people"
     )

@@ -416,6 +416,8 @@ class SurfaceNormalDetector:
         for k, g in enumerate(groups):
             ids = person[g]
             pts_f = seg.kept[order[bounds[k] : bounds[k + 1]]]
+            if pts_f[:, 2].max() < c.decision.min_person_height:
+                continue
             pts_s = rigid_transform(pts_f, r, tr)
             pos_f = pts_f.mean(axis=0)
             det = Detection(

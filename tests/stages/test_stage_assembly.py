@@ -49,3 +49,11 @@ def test_attach_joins_the_other_half_of_a_split_layer_but_never_a_neighbour():
     assert assemble(pts, lay, 0.25, AssemblyConfig(attach_distance=0.0)) == []
     people = assemble(pts, lay, 0.25, AssemblyConfig(attach_distance=0.2))
     assert len(people) == 1 and sorted(people[0].tolist()) == [0, 1, 2]
+
+
+def test_a_chain_skipping_two_layers_is_not_a_person():
+    z = (np.array([0, 2, 4, 5]) + 0.5) * 0.25  # layers 0, 2, 4, 5: two layers missing (a desk edge, a pole)
+    c = np.c_[np.full(4, 2.0), np.zeros(4), z]
+    layers = np.array([0, 2, 4, 5])
+    assert assemble(c, layers, 0.25, AssemblyConfig(max_missing_layers=1)) == []
+    assert len(assemble(c, layers, 0.25, AssemblyConfig(max_missing_layers=2))) == 1

@@ -15,6 +15,8 @@ wants them for ``pose="sitting"``.
 Sizes are taken from common catalogue furniture (EN 1335 office chairs, EN 527
 desks): seats 0.42-0.48 m high, tables and desks 0.72-0.76 m, chair and table
 legs 2.5-5 cm thick, the 80 cm low cupboard of the RGB-D paper's occlusion test.
+Small floor clutter (bags, radiators, floor lamps, bins, single boxes) is what a
+laser at 0.2-0.4 m mostly sees of a real room besides walls and furniture legs.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from lsn.sim.scene import Mesh, ObjectClass, SceneObject
 
 __all__ = [
     "Seat",
+    "bag",
     "bench",
     "bench_seats",
     "bin_",
@@ -40,11 +43,13 @@ __all__ = [
     "cupboard",
     "desk",
     "door_frame",
+    "floor_lamp",
     "footprint",
     "lamp_post",
     "monitor",
     "pillar",
     "plant",
+    "radiator",
     "shelf",
     "sofa",
     "sofa_seats",
@@ -414,6 +419,38 @@ def bin_(center: np.ndarray | tuple[float, float], *, kind: str = "round", radiu
     else:
         raise InputError(f"bin kind must be round, square or tall, got {kind!r}")
     return [SceneObject(name, ObjectClass.BIN, Mesh.concatenate(parts))]
+
+
+def bag(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, width: float = 0.32, depth: float = 0.16,
+        height: float = 0.40, name: str = "bag") -> list[SceneObject]:
+    """A bag or backpack standing on the floor: a rounded block ``width`` (y) x ``depth`` (x) x ``height`` (class OTHER)."""
+    _positive(width=width, depth=depth, height=height)
+    body = g.superellipsoid(np.array([0.0, 0.0, height / 2]), (depth / 2, width / 2, height / 2), exponent=0.5,
+                            vertical_exponent=0.45, segments=12, rings=6)
+    return [_obj(name, ObjectClass.OTHER, [body], _place(center, yaw))]
+
+
+def radiator(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, width: float = 1.0, height: float = 0.6,
+             depth: float = 0.1, clearance: float = 0.12, name: str = "radiator") -> list[SceneObject]:
+    """A panel radiator on two feet, its back to a wall behind it (local -x), ``clearance`` m above the floor."""
+    _positive(width=width, height=height, depth=depth, clearance=clearance)
+    parts = [_box((-depth / 2, -width / 2, clearance), (depth / 2, width / 2, clearance + height))]
+    for sy in (-1, 1):
+        y = sy * (width / 2 - 0.1)
+        parts.append(_box((-depth / 2, y - 0.02, 0.0), (-depth / 2 + 0.04, y + 0.02, clearance + 0.01)))
+    return [_obj(name, ObjectClass.OTHER, parts, _place(center, yaw))]
+
+
+def floor_lamp(center: np.ndarray | tuple[float, float], *, height: float = 1.6, pole_radius: float = 0.015,
+               base_radius: float = 0.15, name: str = "floor_lamp") -> list[SceneObject]:
+    """A standard lamp: a flat round base, a thin pole and a shade on top (class OTHER)."""
+    _positive(height=height, pole_radius=pole_radius, base_radius=base_radius)
+    c = np.asarray(center, dtype=np.float64)
+    p0 = np.array([c[0], c[1], 0.0])
+    parts = [g.cylinder(p0, p0 + [0.0, 0.0, 0.03], base_radius, segments=14),
+             g.cylinder(p0 + [0.0, 0.0, 0.02], p0 + [0.0, 0.0, height - 0.25], pole_radius, segments=8),
+             g.frustum(p0 + [0.0, 0.0, height - 0.27], p0 + [0.0, 0.0, height], 0.2, 0.13, segments=14)]
+    return [SceneObject(name, ObjectClass.OTHER, Mesh.concatenate(parts))]
 
 
 # ----------------------------------------------------------------------------- plants, structure

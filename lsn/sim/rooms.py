@@ -34,6 +34,7 @@ from lsn.sim.scene import Mesh, ObjectClass, PersonTruth, Scene, SceneObject
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "CLUTTER_KINDS",
     "ROOM_KINDS",
     "SCENE_KINDS",
     "add_person_behind_cupboard",
@@ -107,7 +108,11 @@ class _Layout:
         if np.any(lo < self.lo - 1e-9) or np.any(hi > self.hi + 1e-9):
             return False
         rects = self.units + (self.keepout if keepout else [])
-        return all(np.any(lo >= r_hi + margin) or np.any(hi <= r_lo - margin) for r_lo, r_hi in rects)
+        if not rects:
+            return True
+        r = np.array(rects)  # (n, 2 (lo, hi), 2 (x, y))
+        apart = np.any(lo >= r[:, 1] + margin, axis=1) | np.any(hi <= r[:, 0] - margin, axis=1)
+        return bool(apart.all())
 
     def add_door(self, door: _Door, depth: float = 1.0) -> None:
         self.doors.append(door)
@@ -439,6 +444,90 @@ def _simple(kind: str, rng: np.random.Generator, lay: _Layout, against_wall: boo
         sampler = _wall_sampler(lay, rng, d, 1.0) if against_wall else _free_sampler(lay, rng, inset=0.7)
         return _try_place(lay, rng, kind, build, sampler)
     raise InputError(f"unknown furniture kind {kind!r}")
+
+
+# ----------------------------------------------------------------------------- floor clutter
+
+CLUTTER_KINDS = ("bin", "box", "bag", "plant_pot", "chair", "stool", "side_table", "floor_lamp", "radiator")
+"""Small floor-level items :func:`make_scene` scatters over the free floor (``clutter`` scales how many)."""
+
+_CLUTTER_WEIGHTS = {"bin": 0.14, "box": 0.10, "bag": 0.14, "plant_pot": 0.10, "chair": 0.18, "stool": 0.10,
+                    "side_table": 0.10, "floor_lamp": 0.06, "radiator": 0.04}
+_CLUTTER_PER_M2 = {"office": 0.64, "laboratory": 0.56, "corridor": 0.40, "living_room": 0.64, "entrance": 0.40,
+                   "outdoor": 0.0, "kitchen": 0.48, "bedroom": 0.48, "hall": 0.32}
+# a laser at 0.2-0.4 m sees a real room as many small clusters (the shared negative_2.bag: 31 per scan, median
+# 0.24 m wide, 9 points); the furnished rooms alone gave 14, 0.51 m, 18 points; these densities give about
+# 24, 0.24 m, 9 points (results/sim_realism)
+
+
+def _clutter_item(kind: str, rng: np.random.Generator, lay: _Layout) -> tuple[Builder, Callable[[], tuple[np.ndarray, float]], float]:
+    """Builder, pose sampler and margin of one clutter item of ``kind``."""
+    wall = bool(rng.random() < 0.5)
+    base = float(rng.uniform(0.0, np.pi / 2))  # free-standing: any heading, but at most four builds per item
+    free = _free_sampler(lay, rng, yaws=[base + k * np.pi / 2 for k in range(4)])
+    if kind == "bin":
+        bk = str(rng.choice(["round", "square"]))
+        r, h = float(rng.uniform(0.1, 0.18)), float(rng.uniform(0.25, 0.45))
+        build = lambda c, y, nm: _only(fu.bin_(c, kind=bk, radius=r, height=h, name=nm))  # noqa: E731
+        return build, _wall_sampler(lay, rng, 2 * r, 2 * r) if wall else free, 0.05
+    if kind == "box":
+        seed = int(rng.integers(1 << 31))
+        build = lambda c, y, nm: _only(fu.boxes(c, y, np.random.default_rng(seed), n=1, name=nm))  # noqa: E731
+        return build, _wall_sampler(lay, rng, 0.6, 0.6) if wall else free, 0.05
+    if kind == "bag":
+        w, d, h = float(rng.uniform(0.25, 0.4)), float(rng.uniform(0.12, 0.22)), float(rng.uniform(0.25, 0.45))
+        build = lambda c, y, nm: _only(fu.bag(c, y, width=w, depth=d, height=h, name=nm))  # noqa: E731
+        return build, _wall_sampler(lay, rng, d, w) if wall else free, 0.05
+    if kind == "plant_pot":
+        h, pr = float(rng.uniform(0.45, 0.9)), float(rng.uniform(0.1, 0.17))
+        fr = float(rng.uniform(0.12, min(0.22, h - 0.3)))
+        seed = int(rng.integers(1 << 31))
+        build = lambda c, y, nm: _only(fu.plant(c, np.random.default_rng(seed), height=h, pot_radius=pr,  # noqa: E731
+                                                pot_height=min(0.3, 0.4 * h), foliage_radius=fr, name=nm))
+        return build, _wall_sampler(lay, rng, 2 * fr, 2 * fr, gap=0.05) if wall else free, 0.05
+    if kind in ("chair", "stool"):
+        style = "stool" if kind == "stool" else str(rng.choice(["four_legs", "four_legs", "office"]))
+        sh = float(rng.uniform(0.43, 0.5)) if style != "stool" else float(rng.uniform(0.45, 0.7))
+        build = lambda c, y, nm: _only(fu.chair(c, y, style=style, seat_height=sh, name=nm))  # noqa: E731
+        return build, _wall_sampler(lay, rng, 0.5, 0.5, gap=0.1) if wall else free, 0.1
+    if kind == "side_table":
+        w, h = float(rng.uniform(0.4, 0.7)), float(rng.uniform(0.45, 0.75))
+        leg = float(rng.uniform(0.025, 0.045))
+        rnd = bool(rng.random() < 0.5)
+        build = lambda c, y, nm: _only(fu.table(c, y, width=w, depth=w, height=h, leg=leg, round_legs=rnd,  # noqa: E731
+                                                apron=False, name=nm))
+        return build, _wall_sampler(lay, rng, w, w) if wall else free, 0.08
+    if kind == "floor_lamp":
+        h = float(rng.uniform(1.4, 1.8))
+        build = lambda c, y, nm: _only(fu.floor_lamp(c, height=h, name=nm))  # noqa: E731
+        return build, _wall_sampler(lay, rng, 0.4, 0.4, gap=0.05), 0.05
+    if kind == "radiator":
+        w, h = float(rng.uniform(0.5, 1.4)), float(rng.uniform(0.3, 0.7))
+        build = lambda c, y, nm: _only(fu.radiator(c, y, width=w, height=h, name=nm))  # noqa: E731
+        return build, _wall_sampler(lay, rng, 0.1, w, gap=0.04), 0.05
+    raise InputError(f"unknown clutter kind {kind!r}")
+
+
+def _add_clutter(lay: _Layout, rng: np.random.Generator, density: float,
+                 avoid: Sequence[tuple[np.ndarray, np.ndarray]] = ()) -> None:
+    """Scatter about ``density`` x the room kind's share of small items over the free floor of ``lay``.
+
+    Items go where they fit: clear of the furniture, of the door approaches, of ``avoid``
+    (people, a robot's route) and inside the room.
+    """
+    n = int(rng.poisson(density * _CLUTTER_PER_M2.get(lay.name, 0.4) * lay.area()))
+    if n == 0:
+        return
+    kinds = list(_CLUTTER_WEIGHTS)
+    p = np.array([_CLUTTER_WEIGHTS[k] for k in kinds])
+    n_keepout = len(lay.keepout)
+    lay.keepout += list(avoid)
+    try:
+        for kind in rng.choice(kinds, size=min(n, 80), p=p / p.sum()):
+            build, sampler, margin = _clutter_item(str(kind), rng, lay)
+            _try_place(lay, rng, f"clutter_{kind}", build, sampler, tries=15, margin=margin)
+    finally:
+        del lay.keepout[n_keepout:]
 
 
 # ----------------------------------------------------------------------------- furnishing per room kind
@@ -836,8 +925,9 @@ def make_scene(
     size: tuple[float, float] | None = None,
     ceiling: bool = True,
     group_probability: float | None = None,
+    clutter: float = 1.0,
 ) -> Scene:
-    """A seeded random room of ``kind`` with furniture and people.
+    """A seeded random room of ``kind`` with furniture, floor clutter and people.
 
     Parameters
     ----------
@@ -858,6 +948,12 @@ def make_scene(
     group_probability : float or None
         Chance that two or more people of the same standing/walking pose form a
         group 0.4-0.6 m apart (default 0.5 at an entrance or outdoors, 0.25 else).
+    clutter : float
+        How much small floor clutter (:data:`CLUTTER_KINDS`: bins, boxes, bags, plant pots,
+        chairs, stools, side tables, floor lamps, radiators) to scatter, as a multiple of the
+        room kind's default density (0.3-0.65 items per m^2 tried; what fits stays; 0: none, outdoors none). It is
+        placed last, around the people, so the furniture and the people are those of
+        ``clutter=0`` for the same seed.
 
     Returns
     -------
@@ -871,6 +967,8 @@ def make_scene(
     room = kind.removesuffix("_empty")
     if empty and (n_people or poses):
         raise InputError(f"an {kind!r} scene has no people; got n_people={n_people}, poses={poses}")
+    if not 0.0 <= clutter <= 5.0:
+        raise InputError(f"clutter must be 0-5 (a multiple of the default density), got {clutter}")
     (xr, yr, hr) = _ROOM_SIZES[room]
     if size is not None:
         sx, sy = float(size[0]), float(size[1])
@@ -905,7 +1003,19 @@ def make_scene(
         scene.objects += lay.objects[n_before:]  # chairs brought for sitters
         scene.objects += crowd.objects
         scene.people += crowd.truths
+    if clutter > 0:
+        n_before = len(lay.objects)
+        _add_clutter(lay, rng, clutter, _crowd_rects(scene) + lay.no_people)
+        scene.objects += lay.objects[n_before:]
     return scene
+
+
+def _crowd_rects(scene: Scene) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Floor footprint of every person of a scene, 0.1 m wider on each side."""
+    out = []
+    for p in scene.people:
+        out.append((np.asarray(p.box_min[:2]) - 0.1, np.asarray(p.box_max[:2]) + 0.1))
+    return out
 
 
 def make_apartment(
@@ -914,11 +1024,13 @@ def make_apartment(
     n_people: int = 5,
     n_sitting: int = 2,
     ceiling: bool = True,
+    clutter: float = 1.0,
 ) -> tuple[Scene, dict[str, np.ndarray]]:
     """A furnished flat (living room, kitchen, hall, bedroom, study) for the search scenario of issue 3.
 
     Like the paper's "Who is who?" test: ``n_people`` people spread over the
-    rooms, ``n_sitting`` of them seated (on sofas, chairs, the bed), the others standing.
+    rooms, ``n_sitting`` of them seated (on sofas, chairs, the bed), the others standing;
+    ``clutter`` scales the small floor items of every room as in :func:`make_scene`.
 
     Returns
     -------
@@ -930,6 +1042,8 @@ def make_apartment(
     """
     if not 0 <= n_sitting <= n_people <= 12:
         raise InputError(f"make_apartment: need 0 <= n_sitting <= n_people <= 12, got {n_sitting}, {n_people}")
+    if not 0.0 <= clutter <= 5.0:
+        raise InputError(f"make_apartment: clutter must be 0-5 (a multiple of the default density), got {clutter}")
     sx = float(rng.uniform(0.9, 1.15))
     sy = float(rng.uniform(0.9, 1.15))
     x_hall0, x_hall1, x_end = 6.0 * sx, 6.0 * sx + 1.5, 6.0 * sx + 1.5 + 3.8 * sx
@@ -1020,6 +1134,12 @@ def make_apartment(
         scene.objects += lay.objects[n_before[name]:]  # chairs brought for sitters
     scene.objects += crowd.objects
     scene.people += crowd.truths
+    if clutter > 0:
+        people = _crowd_rects(scene)
+        for lay in rooms.values():
+            n_before_clutter = len(lay.objects)
+            _add_clutter(lay, rng, clutter, people + lay.no_people)
+            scene.objects += lay.objects[n_before_clutter:]
     views: dict[str, np.ndarray] = {}
     for name, lay in rooms.items():
         door = front_door if name == "hall" else hall_doors[name]

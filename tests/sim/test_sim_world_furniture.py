@@ -33,6 +33,9 @@ BUILT = {
     "door": (fu.door_frame((1.0, 2.0), 0.3, leaf_angle=0.8), C.DOOR_FRAME),
     "coat_stand": (fu.coat_stand((1.0, 2.0), 0.3, coat=True, hat=True), C.COAT_STAND),
     "whiteboard": (fu.whiteboard((1.0, 2.0), 0.3), C.OTHER),
+    "bag": (fu.bag((1.0, 2.0), 0.3), C.OTHER),
+    "radiator": (fu.radiator((1.0, 2.0), 0.3), C.OTHER),
+    "floor_lamp": (fu.floor_lamp((1.0, 2.0)), C.OTHER),
 }
 
 

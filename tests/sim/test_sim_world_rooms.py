@@ -163,6 +163,34 @@ def test_groups_stand_close() -> None:
         assert np.sum((d.min(axis=1) >= 0.4 - 1e-9) & (d.min(axis=1) <= 0.6 + 1e-9)) >= 2
 
 
+def test_clutter_is_added_last_on_free_floor() -> None:
+    """Floor clutter comes on top of the same furniture and people, clear of both; 0 turns it off."""
+    kinds: set[str] = set()
+    for kind in ("office", "corridor", "laboratory"):
+        plain = make_scene(kind, np.random.default_rng(11), n_people=3, clutter=0.0)
+        full = make_scene(kind, np.random.default_rng(11), n_people=3)
+        clutter = [o for o in full.objects if "_clutter_" in o.name.split("/")[0]]
+        rest = Scene(full.kind, [o for o in full.objects if o not in clutter], full.people, full.bounds_min,
+                     full.bounds_max)
+        assert _same(plain, rest), kind
+        assert not any("_clutter_" in o.name for o in plain.objects)
+        # a few items per 10 m^2, each small: what a laser at 0.25 m sees as leg-sized clusters
+        area = float(np.prod(full.bounds_max[:2] - full.bounds_min[:2]))
+        units = unit_footprints(full)
+        items = {k: fp for k, fp in units.items() if "_clutter_" in k}
+        assert len(items) >= 0.1 * area, (kind, len(items), area)
+        assert all(np.all(fp[1] - fp[0] < 1.5) for fp in items.values())
+        kinds |= {k.split("_clutter_")[1] for k in items}
+        for p in full.people:
+            if p.pose == "sitting":
+                continue
+            for name, fp in items.items():
+                assert _disjoint((p.box_min[:2], p.box_max[:2]), fp, 0.05), (kind, name)
+    assert kinds >= {"chair", "stool", "bin", "bag", "box"}
+    with pytest.raises(InputError, match="clutter"):
+        make_scene("office", np.random.default_rng(0), clutter=-1.0)
+
+
 def test_bad_kind() -> None:
     with pytest.raises(InputError, match="kind"):
         make_scene("castle", np.random.default_rng(0))

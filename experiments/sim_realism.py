@@ -10,15 +10,16 @@ seeded run: the same command gives the same files.
 Laser: the six positive leg_tracker bags are clustered as leg_tracker does
 (Euclidean, 0.13 m, >= 3 points) and the cluster nearest each marked leg position
 is measured (points, width |P1 Pn|, depth from the chord) against range. The same
-is done on simulated scans of walking people at 0.5-5 m within +-15 deg, for the
-simulator's leg_tracker scanner as it is, with its noise set to the measured value,
-and with a beam-footprint model (a prototype of a recommended change), each at
-several scanner heights. Background: clusters of ``negative_2.bag`` versus
-simulated empty rooms.
+is done on simulated scans of walking people at 0.5-5 m within +-15 deg, with the
+simulator's own leg_tracker scanner (``lsn.sim.laser.LEG_TRACKER_SCANNER``, its
+defaults: beam footprint, 4 mm noise) at several scanner heights. Background:
+clusters of ``negative_2.bag`` versus simulated empty rooms (``lsn.sim.rooms``,
+with their floor clutter) at the preset's mount height.
 
-Kinect v1: the four shared PCL clouds versus simulated desk and office frames:
-plane-fit depth noise, the depth quantisation steps, missing returns per tile,
-invalid borders, and the missing returns at depth edges (projector shadow).
+Kinect v1: the four shared PCL clouds versus simulated desk and office frames
+rendered with ``KINECT_V1`` as it is (and, for the noise, the literature model
+``KINECT_V1_LITERATURE``): plane-fit depth noise, the depth quantisation steps,
+missing returns per tile, invalid borders, and the missing returns at depth edges.
 """
 
 import argparse
@@ -26,7 +27,7 @@ import dataclasses
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ from lsn.io import read_cloud, read_labelled_scans, read_scans
 from lsn.scan import LaserScan
 from lsn.sim import geometry as g
 from lsn.sim import realism as R
-from lsn.sim.camera import KINECT_V1, DepthCamera, DepthCameraConfig, camera_pose_looking_at
+from lsn.sim.camera import KINECT_V1, KINECT_V1_LITERATURE, DepthCamera, DepthCameraConfig, camera_pose_looking_at
 from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D, LaserConfig, laser_pose
 from lsn.sim.people import make_person, sample_body
 from lsn.sim.raycast import RayCaster
@@ -51,18 +52,8 @@ RANGE_EDGES = np.round(np.arange(0.0, 5.01, 0.5), 2)
 DEPTH_EDGES = np.round(np.arange(0.5, 5.51, 0.25), 2)
 LEG_STATS = ("n_points", "width", "depth")
 ROOM_KINDS = ("office_empty", "laboratory_empty", "corridor_empty", "living_room_empty", "entrance_empty")
-MEASURED_LASER_NOISE = 0.004  # m: temporal std of static background beams in the positive bags, 0-6 m (see README)
-
-
-@dataclass(frozen=True)
-class Footprint:
-    """A beam-footprint laser model (prototype, not in lsn.sim.laser): the range of a beam is the
-    mean range of the sub-rays that hit, spread over ``divergence_deg``; it returns when at least
-    ``min_hit_fraction`` of them hit."""
-
-    divergence_deg: float = 1.0
-    n_sub_rays: int = 9
-    min_hit_fraction: float = 0.3
+LASER_VARIANTS = ("leg_tracker",)  # the simulator's LEG_TRACKER_SCANNER as it is, at each height of the sweep
+KINECT_MODELS = {"sim": KINECT_V1, "sim_literature_noise": KINECT_V1_LITERATURE}
 
 
 @dataclass(frozen=True)
@@ -71,6 +62,7 @@ class Settings:
     seed: int = 7
     n_people: int = 360
     heights: tuple[float, ...] = (0.18, 0.25, 0.30, 0.40)
+    background_height: float = LEG_TRACKER_SCANNER.mount_height
     bags: tuple[int, ...] = POSITIVE_BAGS
     negative_topics: tuple[str, ...] = ("/left_scan", "/right_scan", "/rear_scan")
     negative_every: int = 2
@@ -80,15 +72,16 @@ class Settings:
                              "frame_20121214T142256.332395.pcd", "office1.pcd")
     n_desk_frames: int = 3
     n_office_frames: int = 3
-    footprint: Footprint = Footprint()
+    kinect_models: tuple[str, ...] = field(default=tuple(KINECT_MODELS))
 
     @staticmethod
     def make(quick: bool, seed: int) -> "Settings":
         if not quick:
             return Settings(quick=False, seed=seed)
-        return Settings(quick=True, seed=seed, n_people=30, heights=(0.18, 0.30), bags=(2,),
+        return Settings(quick=True, seed=seed, n_people=80, heights=(0.25,), bags=(4,),
                         negative_topics=("/left_scan",), negative_every=20, n_rooms=2, scans_per_room=4,
-                        pcds=("frame_20121214T142255.814212.pcd",), n_desk_frames=1, n_office_frames=0)
+                        pcds=("frame_20121214T142255.814212.pcd",), n_desk_frames=1, n_office_frames=0,
+                        kinect_models=("sim",))
 
 
 # ----------------------------------------------------------------------------- laser: legs
@@ -137,46 +130,21 @@ def static_beam_noise(bags: list[list[tuple[LaserScan, np.ndarray]]]) -> dict[st
             "q25": b.q25.tolist(), "q75": b.q75.tolist()}
 
 
-def footprint_scan(caster: RayCaster, pose: np.ndarray, cfg: LaserConfig, fp: Footprint,
-                   rng: np.random.Generator) -> LaserScan:
-    """A scan of the beam-footprint prototype: mean range of the sub-rays that hit, noise, 1 mm steps."""
-    a = cfg.angles
-    k = fp.n_sub_rays
-    offs = math.radians(fp.divergence_deg) * (np.arange(k) / max(k - 1, 1) - 0.5) if k > 1 else np.zeros(1)
-    sub = (a[:, None] + offs[None, :]).ravel()
-    dirs = np.column_stack([np.cos(sub), np.sin(sub), np.zeros_like(sub)]) @ pose[:3, :3].T
-    t = caster.cast(pose[:3, 3], dirs).t.reshape(len(a), k)
-    hit = np.isfinite(t) & (t >= cfg.range_min) & (t <= cfg.range_max)
-    n_hit = hit.sum(axis=1)
-    r = np.where(hit, t, 0.0).sum(axis=1) / np.maximum(n_hit, 1)
-    r = r + cfg.noise_sigma * rng.standard_normal(len(a))
-    if cfg.range_resolution > 0:
-        r = np.round(r / cfg.range_resolution) * cfg.range_resolution
-    ok = (n_hit >= fp.min_hit_fraction * k) & (r >= cfg.range_min) & (r <= cfg.range_max)
-    return LaserScan(np.where(ok, r, cfg.no_return_value), cfg.angle_min, cfg.angle_increment, cfg.range_min,
-                     cfg.range_max, frame_id=cfg.frame_id)
-
-
 def sim_legs(settings: Settings) -> dict[tuple[str, float], R.ClusterShapes]:
     """Arc clusters (+-15 deg, < 5 m) of simulated walking people, per (variant, scanner height)."""
     rng = np.random.default_rng(settings.seed)
-    as_is = Laser2D(LEG_TRACKER_SCANNER)
-    quiet_cfg = dataclasses.replace(LEG_TRACKER_SCANNER, noise_sigma=MEASURED_LASER_NOISE)
-    quiet = Laser2D(quiet_cfg)
-    out: dict[tuple[str, float], list[R.ClusterShapes]] = {
-        (v, h): [] for v in ("as_is", "noise_4mm", "footprint") for h in settings.heights}
+    laser = Laser2D(LEG_TRACKER_SCANNER)
+    out: dict[tuple[str, float], list[R.ClusterShapes]] = {(v, h): [] for v in LASER_VARIANTS for h in settings.heights}
     for _ in range(settings.n_people):
         dist = rng.uniform(0.5, 5.0)
         bearing = math.radians(rng.uniform(-15.0, 15.0))
         body = sample_body(rng)
         objs, truth = make_person(0, body, "walking", (dist * math.cos(bearing), dist * math.sin(bearing)),
                                   rng.uniform(-math.pi, math.pi), phase=rng.random(), rng=rng)
-        caster = RayCaster(Scene("legs", objs, [truth]))
+        scene = Scene("legs", objs, [truth])
         for h in settings.heights:
             pose = laser_pose(0.0, 0.0, 0.0, h)
-            out[("as_is", h)].append(R.arc_clusters(as_is.render(caster, pose, rng, visibility=False).scan))
-            out[("noise_4mm", h)].append(R.arc_clusters(quiet.render(caster, pose, rng, visibility=False).scan))
-            out[("footprint", h)].append(R.arc_clusters(footprint_scan(caster, pose, quiet_cfg, settings.footprint, rng)))
+            out[("leg_tracker", h)].append(R.arc_clusters(laser.render(scene, pose, rng, visibility=False).scan))
     return {key: R.ClusterShapes.concatenate(v) for key, v in out.items()}
 
 
@@ -320,19 +288,17 @@ def real_kinect(settings: Settings) -> KinectStats:
     return st
 
 
-def sim_kinect(settings: Settings, cfg: DepthCameraConfig, *, openni: bool = False, seed_offset: int = 2) -> KinectStats:
-    """Statistics of simulated desk and office frames; ``openni`` applies :func:`as_openni` to each."""
+def sim_kinect(settings: Settings, name: str, cfg: DepthCameraConfig, *, seed_offset: int = 2) -> KinectStats:
+    """Statistics of simulated desk and office frames rendered with ``cfg`` (the same scenes for every model)."""
     rng = np.random.default_rng(settings.seed + seed_offset)
     cam = DepthCamera(dataclasses.replace(cfg, colors=False))
     st = KinectStats.empty()
-    post = as_openni if openni else (lambda p: p)
-    tag = "tuned" if openni else "as_is"
     for i in range(settings.n_desk_frames):
         scene, pose = desk_scene(rng)
-        st.add(f"sim_{tag}_desk_{i}", post(cam.render(scene, pose, rng, visibility=False).points))
+        st.add(f"{name}_desk_{i}", cam.render(scene, pose, rng, visibility=False).points)
     for i in range(settings.n_office_frames):
         scene, pose = office_view(rng)
-        st.add(f"sim_{tag}_office_{i}", post(cam.render(scene, pose, rng, visibility=False).points))
+        st.add(f"{name}_office_{i}", cam.render(scene, pose, rng, visibility=False).points)
     return st
 
 
@@ -384,11 +350,12 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
     units = {"n_points": "points per cluster", "width": "width |P1 Pn| (m)", "depth": "depth from chord (m)"}
     for ax, stat in zip(axes, LEG_STATS):
         _band(ax, x, R.binned_summary(real.range, getattr(real, stat), RANGE_EDGES), "real (6 bags)", "k")
-        for variant, color in (("as_is", "tab:red"), ("noise_4mm", "tab:orange"), ("footprint", "tab:blue")):
-            h = best[variant]
-            sh = sims[(variant, h)]
+        for h, color in zip(heights, ("tab:purple", "tab:blue", "tab:orange", "tab:red")):
+            if h not in (best["leg_tracker"], LEG_TRACKER_SCANNER.mount_height):
+                continue
+            sh = sims[("leg_tracker", h)]
             _band(ax, x, R.binned_summary(sh.range, getattr(sh, stat), RANGE_EDGES),
-                  f"sim {variant} h={h:.2f} m", color, "--", 0.12)
+                  f"sim LEG_TRACKER_SCANNER h={h:.2f} m", color, "--", 0.12)
         ax.set_xlabel("range (m)")
         ax.set_ylabel(units[stat])
         if stat == "n_points":
@@ -403,7 +370,7 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     for ax, stat in zip(axes, LEG_STATS):
-        for variant, color in (("as_is", "tab:red"), ("noise_4mm", "tab:orange"), ("footprint", "tab:blue")):
+        for variant, color in zip(LASER_VARIANTS, ("tab:blue",)):
             ax.plot(heights, [mismatch(real, sims[(variant, h)], stat) for h in heights], "o-", color=color, label=variant)
         ax.set_xlabel("scanner height (m)")
         ax.set_ylabel(f"{stat}: mean |sim - real| / IQR_real")
@@ -453,7 +420,7 @@ def plot_kinect(out: Path, real: KinectStats, sims: dict[str, KinectStats], cfg:
     import matplotlib.pyplot as plt
 
     x = 0.5 * (DEPTH_EDGES[1:] + DEPTH_EDGES[:-1])
-    colors = {"sim_as_is": "tab:red", "sim_tuned": "tab:blue"}
+    colors = {"sim": "tab:blue", "sim_literature_noise": "tab:red"}
     paths = []
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.3))
     ax = axes[0]
@@ -461,7 +428,7 @@ def plot_kinect(out: Path, real: KinectStats, sims: dict[str, KinectStats], cfg:
     for name, st in sims.items():
         _band(ax, x, R.binned_summary(st.cat("noise_z"), st.cat("noise_s"), DEPTH_EDGES), name, colors[name], "--", 0.12)
     zz = np.linspace(0.5, 5.5, 100)
-    ax.plot(zz, cfg.noise_sigma(zz), ":", color="gray", label="sim model sigma_z (total)")
+    ax.plot(zz, cfg.noise_sigma(zz), ":", color="gray", label="KINECT_V1 sigma_z (total)")
     ax.set_yscale("log")
     ax.set_xlabel("depth (m)")
     ax.set_ylabel("8x8 plane-fit residual std (m)")
@@ -520,34 +487,6 @@ def plot_kinect(out: Path, real: KinectStats, sims: dict[str, KinectStats], cfg:
 # ----------------------------------------------------------------------------- main
 
 
-TUNED_KINECT = dataclasses.replace(
-    KINECT_V1,
-    noise_c0=0.0005,  # fitted to the real plane residuals: 1.0 mm at 0.6-0.9 m, 22-27 mm on office1's back wall at 5 m
-    noise_c1=0.0,
-    noise_c2=0.0009,
-    edge_dropout_prob=0.1,  # real depth edges are bridged by missing pixels 1-37 % of the time, not ~90 %
-    grazing_start_deg=85.0,  # the real desk frames keep returns on steeply inclined surfaces
-    grazing_end_deg=89.5,
-    projector_baseline=0.0,  # the real (registered) clouds show no consistent projector shadow, see README
-)
-REAL_BORDER_PX = {"left": 8, "right": 32, "top": 17, "bottom": 9}  # invalid bands of the real desk frames (median)
-
-
-def as_openni(points: np.ndarray) -> np.ndarray:
-    """What the OpenNI driver adds to a simulated frame: depth in whole millimetres, invalid image borders."""
-    p = points.copy()
-    z = p[..., 2]
-    scale = np.where(np.isfinite(z) & (z > 0), np.round(z * 1000.0) / 1000.0 / np.where(z > 0, z, 1.0), 1.0)
-    p *= scale[..., None]
-    h, w = z.shape
-    b = REAL_BORDER_PX
-    p[: b["top"]] = np.nan
-    p[h - b["bottom"]:] = np.nan
-    p[:, : b["left"]] = np.nan
-    p[:, w - b["right"]:] = np.nan
-    return p
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sim_realism", description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a small subset (seconds), for the tests")
@@ -572,8 +511,7 @@ def main(argv: list[str] | None = None) -> int:
         rows += leg_rows("sim", variant, h, sh)
         scores[f"{variant}@{h:.2f}"] = {s: mismatch(real, sh, s) for s in LEG_STATS}
         scores[f"{variant}@{h:.2f}"]["mean"] = float(np.mean(list(scores[f"{variant}@{h:.2f}"].values())))
-    best = {v: min(settings.heights, key=lambda h, v=v: scores[f"{v}@{h:.2f}"]["mean"])
-            for v in ("as_is", "noise_4mm", "footprint")}
+    best = {v: min(settings.heights, key=lambda h, v=v: scores[f"{v}@{h:.2f}"]["mean"]) for v in LASER_VARIANTS}
     summary["leg_mismatch"] = scores
     summary["leg_best_height_m"] = best
     write_csv(out / "legs.csv", rows)
@@ -584,11 +522,15 @@ def main(argv: list[str] | None = None) -> int:
 
     summary["leg_width_median_1_2m"] = {"real": width_1_2(real),
                                         **{f"{v}@{h:.2f}": width_1_2(sims[(v, h)]) for v, h in sims}}
+    summary["leg_width_median_per_bin_m"] = {
+        "range_lo": RANGE_EDGES[:-1].tolist(),
+        "real": R.binned_summary(real.range, real.width, RANGE_EDGES).median.tolist(),
+        **{f"{v}@{h:.2f}": R.binned_summary(sh.range, sh.width, RANGE_EDGES).median.tolist()
+           for (v, h), sh in sims.items()}}
 
     # 2. background clusters
     real_bg, n_real_scans = real_background(settings)
-    sim_bg, n_sim_scans = sim_background(settings, best["footprint"],
-                                         dataclasses.replace(LEG_TRACKER_SCANNER, noise_sigma=MEASURED_LASER_NOISE))
+    sim_bg, n_sim_scans = sim_background(settings, settings.background_height, LEG_TRACKER_SCANNER)
     bg_rows = []
     for source, sh, n in (("real", real_bg, n_real_scans), ("sim", sim_bg, n_sim_scans)):
         row = {"source": source, "scans": n, "clusters": len(sh), "clusters_per_scan": len(sh) / max(n, 1)}
@@ -603,9 +545,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # 3. Kinect v1
     real_k = real_kinect(settings)
-    sim_k = {"sim_as_is": sim_kinect(settings, KINECT_V1)}
-    if not settings.quick:
-        sim_k["sim_tuned"] = sim_kinect(settings, TUNED_KINECT, openni=True)
+    sim_k = {name: sim_kinect(settings, name, KINECT_MODELS[name]) for name in settings.kinect_models}
     k_rows = kinect_rows("real", real_k)
     for name, st in sim_k.items():
         k_rows += kinect_rows(name, st)
@@ -626,13 +566,8 @@ def main(argv: list[str] | None = None) -> int:
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     write_json(out / "summary.json", summary)
     write_run_config(out, {"experiment": "sim_realism", "settings": dataclasses.asdict(settings),
-                           "laser_as_is": dataclasses.asdict(LEG_TRACKER_SCANNER),
-                           "laser_noise_4mm": {"noise_sigma": MEASURED_LASER_NOISE},
-                           "kinect_as_is": dataclasses.asdict(KINECT_V1),
-                           "kinect_tuned": {k: getattr(TUNED_KINECT, k) for k in
-                                            ("noise_c0", "noise_c1", "noise_c2", "edge_dropout_prob", "grazing_start_deg",
-                                             "grazing_end_deg", "projector_baseline")},
-                           "kinect_tuned_openni_output": {"depth_rounding_m": 0.001, "invalid_border_px": REAL_BORDER_PX},
+                           "laser_leg_tracker": dataclasses.asdict(LEG_TRACKER_SCANNER),
+                           **{f"kinect_{n}": dataclasses.asdict(KINECT_MODELS[n]) for n in settings.kinect_models},
                            "range_edges_m": RANGE_EDGES.tolist(), "depth_edges_m": DEPTH_EDGES.tolist()})
     log.info("sim_realism written to %s in %.1f s", out, summary["seconds"])
     return 0

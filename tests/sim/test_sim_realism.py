@@ -12,6 +12,7 @@ from lsn import experiment
 from lsn.errors import InputError
 from lsn.scan import LaserScan
 from lsn.sim import realism as R
+from lsn.sim.laser import LEG_TRACKER_SCANNER
 
 
 def test_euclidean_clusters_link_below_radius_and_drop_small_ones():
@@ -138,14 +139,22 @@ def test_quick_experiment_on_the_real_recordings(real_data, tmp_path):
     # every marked leg of the bag is a cluster of ours: leg_tracker's clustering is reproduced
     legs = summary["real_legs"]
     assert legs["legs_matched"] >= 0.98 * legs["legs_marked"] and legs["match_distance_median_m"] < 1e-4
-    # real legs at 1-2 m are 5-25 cm wide
+    # real legs at 1-2 m are 5-25 cm wide (positive_4.bag: 0.148 m)
     widths = summary["leg_width_median_1_2m"]
     assert 0.05 < widths["real"] < 0.25
-    # the simulated legs at the best height lie within half the real inter-quartile range of the real median
-    rows = [r.split(",") for r in (tmp_path / "legs.csv").read_text().splitlines()[1:]]
-    iqr = [float(r[9]) - float(r[8]) for r in rows if r[0] == "real" and r[3] == "width" and r[4] in ("1", "1.5")]
-    best = summary["leg_best_height_m"]["noise_4mm"]
-    assert abs(widths[f"noise_4mm@{best:.2f}"] - widths["real"]) < 0.5 * np.mean(iqr)
+    # the simulator's leg_tracker scanner at its mount height sees simulated legs as wide as the real ones
+    # (within 2 cm; thin trouser legs that follow the calf and ankle gave 0.11-0.12 m)
+    assert abs(widths[f"leg_tracker@{LEG_TRACKER_SCANNER.mount_height:.2f}"] - widths["real"]) < 0.02
+    # simulated Kinect plane-fit noise near 1 m within a factor of 2 of the real (the literature model: 2.2x)
+    noise_k = summary["kinect_plane_residual_median_m"]
+    for depth in ("0.875", "1.125"):
+        assert 0.5 < noise_k["sim"][depth] / noise_k["real"][depth] < 2.0, depth
+    # background: the cluttered simulated rooms give small clusters as the real negative bag does
+    # (median width 0.24 m real; furnished rooms without clutter: 0.46-0.51 m)
+    real_bg, sim_bg = summary["background"]
+    assert real_bg["source"] == "real" and sim_bg["source"] == "sim"
+    assert abs(sim_bg["width_p50"] - real_bg["width_p50"]) < 0.1
+    assert 0.5 < sim_bg["clusters_per_scan"] / real_bg["clusters_per_scan"] < 2.0
     # real Kinect depth noise grows with range (desk frame: 0.6-1.7 m)
     noise = summary["kinect_plane_residual_median_m"]["real"]
     depths = sorted(noise, key=float)

@@ -395,7 +395,10 @@ class SurfaceNormalDetector:
 
     def _assemble(self, seg: Segmentation, prob: np.ndarray, return_clusters: bool) -> list[Detection]:
         c = self.config
-        person = np.flatnonzero(prob >= c.decision.threshold)
+        is_person = prob >= c.decision.threshold
+        if c.decision.max_cluster_width > 0:
+            is_person &= seg.features[:, self.feature_names_.index("width")] <= c.decision.max_cluster_width
+        person = np.flatnonzero(is_person)
         groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly)
         if c.decision.min_person_width > 0 and groups:
             width = seg.features[:, self.feature_names_.index("width")]

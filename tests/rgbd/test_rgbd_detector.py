@@ -71,3 +71,13 @@ def test_bad_input_gives_clear_errors_or_nothing(analytic_detector):
         det.detect(np.full((48, 64, 3), np.nan), auto_floor=True)
     with pytest.raises(ValueError, match="fit"):
         SurfaceNormalDetector().detect(cloud, pose=p3)
+
+
+def test_two_people_side_by_side_stay_two(analytic_detector):
+    # two 0.2 m cylinders 0.5 m apart (centre to centre), across the line of sight: a 10 cm gap
+    scene = AnalyticScene([], [Cylinder(2.5, -0.25, 0.2, 1.75, person_id=0), Cylinder(2.5, 0.25, 0.2, 1.7, person_id=1)])
+    cloud, _, pose = render(scene, Camera(scale=0.5, pitch_deg=8.0))
+    people = analytic_detector.detect(cloud, pose=pose)
+    assert len(people) == 2
+    ys = sorted(p.floor_position[1] for p in people)
+    assert ys[0] < -0.1 and ys[1] > 0.1

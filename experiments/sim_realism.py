@@ -12,7 +12,8 @@ Laser: the six positive leg_tracker bags are clustered as leg_tracker does
 is measured (points, width |P1 Pn|, depth from the chord) against range. The same
 is done on simulated scans of walking people at 0.5-5 m within +-15 deg, with the
 simulator's own leg_tracker scanner (``lsn.sim.laser.LEG_TRACKER_SCANNER``, its
-defaults: beam footprint, 4 mm noise) at several scanner heights. Background:
+defaults: beam footprint, 4 mm noise) at several scanner heights, and with narrower
+beam footprints (0.7 and 0.5 deg) at its mount height. Background:
 clusters of ``negative_2.bag`` versus simulated empty rooms (``lsn.sim.rooms``,
 with their floor clutter) at the preset's mount height.
 
@@ -52,7 +53,13 @@ RANGE_EDGES = np.round(np.arange(0.0, 5.01, 0.5), 2)
 DEPTH_EDGES = np.round(np.arange(0.5, 5.51, 0.25), 2)
 LEG_STATS = ("n_points", "width", "depth")
 ROOM_KINDS = ("office_empty", "laboratory_empty", "corridor_empty", "living_room_empty", "entrance_empty")
-LASER_VARIANTS = ("leg_tracker",)  # the simulator's LEG_TRACKER_SCANNER as it is, at each height of the sweep
+LASER_VARIANTS = {
+    # the simulator's LEG_TRACKER_SCANNER as it is, at each height of the sweep
+    "leg_tracker": LEG_TRACKER_SCANNER,
+    # the same with a narrower beam footprint, at the preset's mount height only: is 1 deg still right?
+    "footprint_0.7deg": dataclasses.replace(LEG_TRACKER_SCANNER, beam_divergence_deg=0.7, n_sub_rays=7),
+    "footprint_0.5deg": dataclasses.replace(LEG_TRACKER_SCANNER, beam_divergence_deg=0.5, n_sub_rays=5),
+}
 KINECT_MODELS = {"sim": KINECT_V1, "sim_literature_noise": KINECT_V1_LITERATURE}
 
 
@@ -62,6 +69,7 @@ class Settings:
     seed: int = 7
     n_people: int = 360
     heights: tuple[float, ...] = (0.18, 0.25, 0.30, 0.40)
+    beam_variants: tuple[str, ...] = ("footprint_0.7deg", "footprint_0.5deg")
     background_height: float = LEG_TRACKER_SCANNER.mount_height
     bags: tuple[int, ...] = POSITIVE_BAGS
     negative_topics: tuple[str, ...] = ("/left_scan", "/right_scan", "/rear_scan")
@@ -81,7 +89,7 @@ class Settings:
         return Settings(quick=True, seed=seed, n_people=80, heights=(0.25,), bags=(4,),
                         negative_topics=("/left_scan",), negative_every=20, n_rooms=2, scans_per_room=4,
                         pcds=("frame_20121214T142255.814212.pcd",), n_desk_frames=1, n_office_frames=0,
-                        kinect_models=("sim",))
+                        kinect_models=("sim",), beam_variants=())
 
 
 # ----------------------------------------------------------------------------- laser: legs
@@ -133,8 +141,10 @@ def static_beam_noise(bags: list[list[tuple[LaserScan, np.ndarray]]]) -> dict[st
 def sim_legs(settings: Settings) -> dict[tuple[str, float], R.ClusterShapes]:
     """Arc clusters (+-15 deg, < 5 m) of simulated walking people, per (variant, scanner height)."""
     rng = np.random.default_rng(settings.seed)
-    laser = Laser2D(LEG_TRACKER_SCANNER)
-    out: dict[tuple[str, float], list[R.ClusterShapes]] = {(v, h): [] for v in LASER_VARIANTS for h in settings.heights}
+    runs = [("leg_tracker", h) for h in settings.heights]
+    runs += [(v, LEG_TRACKER_SCANNER.mount_height) for v in settings.beam_variants]
+    lasers = {v: Laser2D(LASER_VARIANTS[v]) for v, _ in runs}
+    out: dict[tuple[str, float], list[R.ClusterShapes]] = {key: [] for key in runs}
     for _ in range(settings.n_people):
         dist = rng.uniform(0.5, 5.0)
         bearing = math.radians(rng.uniform(-15.0, 15.0))
@@ -142,9 +152,9 @@ def sim_legs(settings: Settings) -> dict[tuple[str, float], R.ClusterShapes]:
         objs, truth = make_person(0, body, "walking", (dist * math.cos(bearing), dist * math.sin(bearing)),
                                   rng.uniform(-math.pi, math.pi), phase=rng.random(), rng=rng)
         scene = Scene("legs", objs, [truth])
-        for h in settings.heights:
+        for v, h in runs:
             pose = laser_pose(0.0, 0.0, 0.0, h)
-            out[("leg_tracker", h)].append(R.arc_clusters(laser.render(scene, pose, rng, visibility=False).scan))
+            out[(v, h)].append(R.arc_clusters(lasers[v].render(scene, pose, rng, visibility=False).scan))
     return {key: R.ClusterShapes.concatenate(v) for key, v in out.items()}
 
 
@@ -350,12 +360,12 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
     units = {"n_points": "points per cluster", "width": "width |P1 Pn| (m)", "depth": "depth from chord (m)"}
     for ax, stat in zip(axes, LEG_STATS):
         _band(ax, x, R.binned_summary(real.range, getattr(real, stat), RANGE_EDGES), "real (6 bags)", "k")
-        for h, color in zip(heights, ("tab:purple", "tab:blue", "tab:orange", "tab:red")):
-            if h not in (best["leg_tracker"], LEG_TRACKER_SCANNER.mount_height):
-                continue
-            sh = sims[("leg_tracker", h)]
+        shown = [("leg_tracker", h) for h in heights if h in (best["leg_tracker"], LEG_TRACKER_SCANNER.mount_height)]
+        shown += [key for key in sims if key[0] != "leg_tracker"]
+        for (v, h), color in zip(shown, ("tab:blue", "tab:orange", "tab:green", "tab:red")):
+            sh = sims[(v, h)]
             _band(ax, x, R.binned_summary(sh.range, getattr(sh, stat), RANGE_EDGES),
-                  f"sim LEG_TRACKER_SCANNER h={h:.2f} m", color, "--", 0.12)
+                  f"sim {v} h={h:.2f} m", color, "--", 0.12)
         ax.set_xlabel("range (m)")
         ax.set_ylabel(units[stat])
         if stat == "n_points":
@@ -370,8 +380,10 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     for ax, stat in zip(axes, LEG_STATS):
-        for variant, color in zip(LASER_VARIANTS, ("tab:blue",)):
-            ax.plot(heights, [mismatch(real, sims[(variant, h)], stat) for h in heights], "o-", color=color, label=variant)
+        ax.plot(heights, [mismatch(real, sims[("leg_tracker", h)], stat) for h in heights], "o-", color="tab:blue",
+                label="LEG_TRACKER_SCANNER (1 deg footprint)")
+        for (v, h), color in zip([k for k in sims if k[0] != "leg_tracker"], ("tab:orange", "tab:green")):
+            ax.plot([h], [mismatch(real, sims[(v, h)], stat)], "s", color=color, label=v)
         ax.set_xlabel("scanner height (m)")
         ax.set_ylabel(f"{stat}: mean |sim - real| / IQR_real")
         ax.grid(alpha=0.3)
@@ -511,7 +523,7 @@ def main(argv: list[str] | None = None) -> int:
         rows += leg_rows("sim", variant, h, sh)
         scores[f"{variant}@{h:.2f}"] = {s: mismatch(real, sh, s) for s in LEG_STATS}
         scores[f"{variant}@{h:.2f}"]["mean"] = float(np.mean(list(scores[f"{variant}@{h:.2f}"].values())))
-    best = {v: min(settings.heights, key=lambda h, v=v: scores[f"{v}@{h:.2f}"]["mean"]) for v in LASER_VARIANTS}
+    best = {"leg_tracker": min(settings.heights, key=lambda h: scores[f"leg_tracker@{h:.2f}"]["mean"])}
     summary["leg_mismatch"] = scores
     summary["leg_best_height_m"] = best
     write_csv(out / "legs.csv", rows)
@@ -566,7 +578,8 @@ def main(argv: list[str] | None = None) -> int:
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     write_json(out / "summary.json", summary)
     write_run_config(out, {"experiment": "sim_realism", "settings": dataclasses.asdict(settings),
-                           "laser_leg_tracker": dataclasses.asdict(LEG_TRACKER_SCANNER),
+                           **{f"laser_{v}": dataclasses.asdict(LASER_VARIANTS[v])
+                              for v in ("leg_tracker", *settings.beam_variants)},
                            **{f"kinect_{n}": dataclasses.asdict(KINECT_MODELS[n]) for n in settings.kinect_models},
                            "range_edges_m": RANGE_EDGES.tolist(), "depth_edges_m": DEPTH_EDGES.tolist()})
     log.info("sim_realism written to %s in %.1f s", out, summary["seconds"])

@@ -1011,10 +1011,10 @@ def make_scene(
 
 
 def _crowd_rects(scene: Scene) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Floor footprint of every person of a scene, 0.1 m wider on each side."""
+    """Floor footprint of every person of a scene, 0.3 m wider on each side (room to stand and walk)."""
     out = []
     for p in scene.people:
-        out.append((np.asarray(p.box_min[:2]) - 0.1, np.asarray(p.box_max[:2]) + 0.1))
+        out.append((np.asarray(p.box_min[:2]) - 0.3, np.asarray(p.box_max[:2]) + 0.3))
     return out
 
 

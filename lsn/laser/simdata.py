@@ -110,8 +110,14 @@ def simulate(config: SimRecordingConfig) -> list[SimRecording]:
     for k in range(config.n_sequences):
         room = config.scenes[k % len(config.scenes)]
         seq = SequenceConfig(scene=room, sensor="laser", n_people=config.n_people, seed=config.seed * 1000 + k)
-        w_rng, s_rng, n_rng = root.spawn(3)
-        world = default_world(seq, w_rng)
+        for attempt in range(5):  # a crowded room may hold no free paths: draw another room
+            w_rng, s_rng, n_rng = root.spawn(3)
+            try:
+                world = default_world(seq, w_rng)
+                break
+            except InputError:
+                if attempt == 4:
+                    raise
         first = world(0.0)
         start, yaw = _sensor_start(first, s_rng)
         lpose = laser.pose_at(float(start[0]), float(start[1]), yaw)

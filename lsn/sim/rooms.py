@@ -456,8 +456,8 @@ _CLUTTER_WEIGHTS = {"bin": 0.14, "box": 0.10, "bag": 0.14, "plant_pot": 0.10, "c
 _CLUTTER_PER_M2 = {"office": 0.64, "laboratory": 0.56, "corridor": 0.40, "living_room": 0.64, "entrance": 0.40,
                    "outdoor": 0.0, "kitchen": 0.48, "bedroom": 0.48, "hall": 0.32}
 # a laser at 0.2-0.4 m sees a real room as many small clusters (the shared negative_2.bag: 31 per scan, median
-# 0.24 m wide, 9 points); the furnished rooms alone gave 14, 0.51 m, 18 points; these densities give about
-# 24, 0.24 m, 9 points (results/sim_realism)
+# 0.24 m wide, 9 points); the furnished rooms alone gave 14, 0.51 m, 18 points; these densities give
+# 23, 0.27 m, 10 points (results/sim_realism)
 
 
 def _clutter_item(kind: str, rng: np.random.Generator, lay: _Layout) -> tuple[Builder, Callable[[], tuple[np.ndarray, float]], float]:

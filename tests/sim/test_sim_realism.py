@@ -143,8 +143,8 @@ def test_quick_experiment_on_the_real_recordings(real_data, tmp_path):
     widths = summary["leg_width_median_1_2m"]
     assert 0.05 < widths["real"] < 0.25
     # the simulator's leg_tracker scanner at its mount height sees simulated legs as wide as the real ones
-    # (within 2 cm; thin trouser legs that follow the calf and ankle gave 0.11-0.12 m)
-    assert abs(widths[f"leg_tracker@{LEG_TRACKER_SCANNER.mount_height:.2f}"] - widths["real"]) < 0.02
+    # (within 1 cm: 0.149 vs 0.148 m; trouser legs that followed the calf and ankle gave 0.132 m here)
+    assert abs(widths[f"leg_tracker@{LEG_TRACKER_SCANNER.mount_height:.2f}"] - widths["real"]) < 0.01
     # simulated Kinect plane-fit noise near 1 m within a factor of 2 of the real (the literature model: 2.2x)
     noise_k = summary["kinect_plane_residual_median_m"]
     for depth in ("0.875", "1.125"):

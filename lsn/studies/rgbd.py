@@ -1,0 +1,597 @@
+"""The RGB-D (local surface normals) paper's studies: simulated data and the per-job computations.
+
+Each public function here is one job of :class:`lsn.studies.runner.StudyRunner` (module level,
+importable, arguments that hash well for joblib.Memory: ints, floats, strings, tuples).
+
+* :func:`slice_features`: the clusters of simulated frames of one person (and a room's
+  furniture) at every slice height, for one occlusion level (Objective 1);
+* :func:`cv_error`: 10-fold grouped cross-validated classification error of the forest on them;
+* :func:`detection_case`: one subject's frames of one test case of Table 1 (Objective 2);
+* :func:`search_run`: one run of the apartment search scenario of Table 2 (Objective 3);
+* :func:`compare_classifiers`: random forest, AdaBoost and an SVM on the same folds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from typing import Any
+
+import numpy as np
+
+from lsn.errors import InputError
+
+log = logging.getLogger(__name__)
+
+OCCLUSION_LEVELS: tuple[float, ...] = (0.0, 0.5, 0.7)
+CASES: tuple[str, ...] = ("standing", "sitting", "occluded", "not_moving", "walking", "running")
+PAPER_TABLE2: tuple[tuple[int, int, int, int, int], ...] = (
+    (3, 2, 0, 0, 2), (3, 1, 1, 1, 2), (2, 2, 1, 0, 1), (3, 2, 0, 0, 2), (2, 1, 1, 1, 2),
+    (2, 2, 1, 0, 1), (2, 1, 1, 1, 1), (3, 2, 0, 0, 2), (3, 1, 0, 1, 2), (3, 1, 0, 1, 1))
+"""The paper's Table 2 per run: TP standing, TP sitting, FN standing, FN sitting, FP (run 2 as printed)."""
+PAPER_TABLE1: dict[str, float] = {"standing": 87.29, "sitting": 74.94, "occluded": 82.35, "not_moving": 87.29,
+                                  "walking": 86.32, "running": 86.71}
+
+
+# ----------------------------------------------------------------------------- shared helpers
+
+
+def _detector(slice_height: float | None = None, extra: bool | None = None):
+    """A detector with the shipped defaults, optionally another slice height / descriptor (not fitted)."""
+    from lsn.rgbd.config import SurfaceNormalConfig
+    from lsn.rgbd.detector import SurfaceNormalDetector
+
+    cfg = SurfaceNormalConfig()
+    if slice_height is not None:
+        cfg = dataclasses.replace(cfg, layering=dataclasses.replace(cfg.layering, slice_height=float(slice_height)))
+    if extra is not None:
+        cfg = dataclasses.replace(cfg, features=dataclasses.replace(cfg.features, extra=bool(extra)))
+    return SurfaceNormalDetector(cfg)
+
+
+def _obstacles(scene) -> list[tuple[np.ndarray, np.ndarray]]:
+    from lsn.sim.motion import free_floor_obstacles
+
+    return free_floor_obstacles(scene)
+
+
+def _clear(xy: np.ndarray, rects: list[tuple[np.ndarray, np.ndarray]], r: float, lo: np.ndarray, hi: np.ndarray) -> bool:
+    if np.any(xy - r < lo) or np.any(xy + r > hi):
+        return False
+    return all(np.any(xy + r < a) or np.any(xy - r > b) for a, b in rects)
+
+
+def _spot_in_view(rng: np.random.Generator, rects: list, lo: np.ndarray, hi: np.ndarray, cam_xy: np.ndarray,
+                  cam_yaw: float, *, distance: tuple[float, float] = (1.2, 4.5), fov: float = math.radians(50),
+                  r: float = 0.35, tries: int = 300) -> np.ndarray | None:
+    """A free floor point ``distance`` from the camera inside its horizontal field of view."""
+    for _ in range(tries):
+        d = rng.uniform(*distance)
+        b = cam_yaw + rng.uniform(-fov / 2, fov / 2)
+        xy = cam_xy + d * np.array([math.cos(b), math.sin(b)])
+        if _clear(xy, rects, r, lo, hi):
+            return xy
+    return None
+
+
+def _corner_camera(rng: np.random.Generator, scene, height: tuple[float, float] = (1.0, 1.4)):
+    """A still robot camera near a random corner of the room, looking across it: (pose, xy, yaw)."""
+    from lsn.sim.camera import robot_camera_pose
+
+    lo, hi = np.asarray(scene.bounds_min[:2]), np.asarray(scene.bounds_max[:2])
+    rects = _obstacles(scene)
+    centre = (lo + hi) / 2
+    for _ in range(100):
+        c = np.array([rng.choice([lo[0] + 0.4, hi[0] - 0.4]), rng.choice([lo[1] + 0.4, hi[1] - 0.4])])
+        c = c + rng.uniform(-0.2, 0.2, 2) * (centre - c) / np.maximum(np.abs(centre - c), 1e-6)
+        if _clear(c, rects, 0.25, lo, hi):
+            break
+    yaw = math.atan2(centre[1] - c[1], centre[0] - c[0]) + float(rng.normal(0, 0.1))
+    pose = robot_camera_pose(float(c[0]), float(c[1]), yaw, height=float(rng.uniform(*height)),
+                             tilt=math.radians(float(rng.uniform(5, 15))))
+    return pose, c, yaw
+
+
+def _in_view(xy: np.ndarray, cam_xy: np.ndarray, cam_yaw: float, distance: tuple[float, float] = (0.7, 4.8),
+             half_fov: float = math.radians(30)) -> bool:
+    d = np.asarray(xy) - cam_xy
+    r = float(np.hypot(*d))
+    b = math.atan2(d[1], d[0]) - cam_yaw
+    return distance[0] <= r <= distance[1] and abs(math.atan2(math.sin(b), math.cos(b))) <= half_fov
+
+
+def _view_path(rng: np.random.Generator, rects: list, lo: np.ndarray, hi: np.ndarray, cam_xy: np.ndarray,
+               cam_yaw: float, n: int = 10) -> np.ndarray:
+    """Waypoints (k, 2) on free floor inside the camera's view, 1.0-4.6 m away, legs >= 1 m with a free midpoint."""
+    pts: list[np.ndarray] = []
+    for _ in range(60 * n):
+        if len(pts) == n:
+            break
+        p = _spot_in_view(rng, rects, lo, hi, cam_xy, cam_yaw, distance=(1.0, 4.6), fov=math.radians(60), r=0.3)
+        if p is None:
+            break
+        if pts and (np.linalg.norm(p - pts[-1]) < 1.0 or not _clear((p + pts[-1]) / 2, rects, 0.25, lo, hi)):
+            continue
+        pts.append(p)
+    if len(pts) < 2:
+        raise InputError("no free path in the camera's view")
+    return np.array(pts)
+
+
+def _with(scene, objects: list, people: list):
+    from lsn.sim.scene import Scene
+
+    return Scene(kind=scene.kind, objects=list(scene.objects) + list(objects), people=list(scene.people) + list(people),
+                 bounds_min=scene.bounds_min.copy(), bounds_max=scene.bounds_max.copy())
+
+
+def subjects(n: int, seed: int) -> list:
+    """``n`` simulated subjects of varied build and height (BodyShape), reproducible from ``seed``.
+
+    Heights are spread evenly over 1.55-1.92 m (shuffled), builds over 0.1-0.9, sexes alternate.
+    """
+    from lsn.sim.people import sample_body
+
+    rng = np.random.default_rng([seed, 7])
+    heights = rng.permutation(np.linspace(1.55, 1.92, n))
+    builds = rng.permutation(np.linspace(0.1, 0.9, n))
+    out = []
+    for k in range(n):
+        b = sample_body(rng)
+        fields = {f.name for f in dataclasses.fields(b)}
+        changes: dict[str, Any] = {}
+        if "height" in fields:
+            changes["height"] = float(heights[k])
+        if "build" in fields:
+            changes["build"] = float(builds[k])
+        out.append(dataclasses.replace(b, **changes))
+    return out
+
+
+# ----------------------------------------------------------------------------- Objective 1: slice height
+
+
+def _occlusion_scene(rng: np.random.Generator, kind: str, min_unobstructed: float = 0.8):
+    """A furnished people-free room with one standing person in a robot camera's view: (scene, pose).
+
+    The furniture blocks at most ``1 - min_unobstructed`` of the person's lines of sight, so that
+    the occlusion levels are the cupboard's.
+    """
+    from lsn.sim.people import make_person, sample_body
+    from lsn.sim.rooms import make_scene
+
+    for _ in range(20):
+        scene = make_scene(f"{kind}_empty", rng, ceiling=False)
+        pose, cam_xy, yaw = _corner_camera(rng, scene)
+        lo, hi = np.asarray(scene.bounds_min[:2]), np.asarray(scene.bounds_max[:2])
+        xy = _spot_in_view(rng, _obstacles(scene), lo, hi, cam_xy, yaw, distance=(2.0, 4.5), fov=math.radians(40))
+        if xy is None:
+            continue
+        pose_name = str(rng.choice(["standing", "standing", "walking"]))
+        facing = float(rng.uniform(-math.pi, math.pi))
+        objs, truth = make_person(0, sample_body(rng), pose_name, xy, facing, phase=float(rng.random()), rng=rng)
+        scene = _with(scene, objs, [truth])
+        if _unobstructed(scene, pose) >= min_unobstructed:
+            return scene, pose
+    raise InputError(f"no free spot in sight for a person in {kind} rooms")
+
+
+def _unobstructed(scene, pose: np.ndarray) -> float:
+    """Fraction of person 0's lines of sight that the rest of the scene does not block."""
+    from lsn.sim.camera import DepthCamera
+    from lsn.sim.raycast import RayCaster, person_sight_counts
+
+    _, t_p, t_o = person_sight_counts(RayCaster(scene), DepthCamera(), pose, 0)
+    seen = np.isfinite(t_p)
+    return float(np.mean(t_p[seen] < t_o[seen])) if seen.any() else 0.0
+
+
+def slice_features(level: float, chunk: int, n_frames: int, heights: tuple[float, ...], seed: int,
+                   noise: float = 0.01) -> dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Cluster features and labels of ``n_frames`` simulated frames at every slice height, one occlusion level.
+
+    Frame ``i`` of chunk ``chunk`` is drawn from seed ``(seed, chunk, i)`` whatever the level, so the
+    three levels see the same rooms, people and camera poses; ``level`` > 0 adds a cupboard hiding
+    that fraction of the person (:func:`lsn.sim.occlusion.occlude_person`). Gaussian noise of
+    ``noise`` m is added to every point on top of the Kinect model (the paper added noise too).
+    The room's furniture blocks at most 20 % of the person (the occlusion levels are the
+    cupboard's). A cluster is a person (1) when at least half its points lie on the person,
+    else 0: every cluster is used, mixed person/cupboard clusters included.
+
+    Returns
+    -------
+    dict of float to (x, y, group)
+        Per slice height: features (n, f), labels (n,) in {0, 1}, frame number (n,) (the CV groups).
+    """
+    from lsn.sim.camera import DepthCamera
+    from lsn.sim.occlusion import occlude_person
+
+    camera = DepthCamera()
+    detectors = {h: _detector(h) for h in heights}
+    out: dict[float, list] = {h: [] for h in heights}
+    kinds = ("office", "laboratory", "living_room", "corridor", "entrance")
+    for i in range(n_frames):
+        rng = np.random.default_rng([seed, chunk, i])
+        scene, pose = _occlusion_scene(rng, kinds[(chunk * n_frames + i) % len(kinds)])
+        render_rng = np.random.default_rng([seed, chunk, i, int(round(level * 100))])
+        if level > 0:
+            scene = occlude_person(scene, 0, pose, level, render_rng)
+        frame = camera.render(scene, pose, render_rng, visibility=False)
+        cloud = frame.points + render_rng.normal(0.0, noise, frame.points.shape).astype(frame.points.dtype)
+        pid = frame.person_id.reshape(-1)
+        for h, det in detectors.items():
+            seg = det.segment(cloud, frame.pose)
+            if seg.n_clusters == 0:
+                continue
+            person = pid[seg.index] >= 0
+            cl = seg.labels[seg.voxels.inverse]
+            ok = cl >= 0
+            tot = np.bincount(cl[ok], minlength=seg.n_clusters)
+            pos = np.bincount(cl[ok], weights=person[ok], minlength=seg.n_clusters)
+            y = (pos / np.maximum(tot, 1) >= 0.5).astype(np.int64)
+            out[h].append((seg.features.astype(np.float32), y, np.full(seg.n_clusters, chunk * n_frames + i)))
+    return {h: (np.concatenate([a for a, _, _ in v]) if v else np.zeros((0, 0), np.float32),
+                np.concatenate([b for _, b, _ in v]) if v else np.zeros(0, np.int64),
+                np.concatenate([c for _, _, c in v]) if v else np.zeros(0, np.int64)) for h, v in out.items()}
+
+
+def _balance(x: np.ndarray, y: np.ndarray, g: np.ndarray, ratio: float, rng: np.random.Generator):
+    """Keep all positives and at most ``ratio`` x as many negatives (drawn at random)."""
+    pos, neg = np.flatnonzero(y == 1), np.flatnonzero(y == 0)
+    k = int(min(len(neg), max(1, round(ratio * len(pos)))))
+    keep = np.sort(np.concatenate([pos, rng.choice(neg, k, replace=False)]))
+    return x[keep], y[keep], g[keep]
+
+
+def _model(name: str, seed: int, n_estimators: int):
+    from sklearn.ensemble import AdaBoostClassifier, RandomForestClassifier
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    from lsn.forest import ForestConfig
+
+    if name == "random_forest":
+        c = ForestConfig(n_estimators=n_estimators, seed=seed)
+        return RandomForestClassifier(n_estimators=c.n_estimators, max_depth=c.max_depth,
+                                      min_samples_leaf=c.min_samples_leaf, max_features=c.max_features,
+                                      class_weight="balanced" if c.balanced else None, random_state=seed, n_jobs=1)
+    if name == "adaboost":
+        return AdaBoostClassifier(n_estimators=100, random_state=seed)
+    if name == "svm":
+        return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=10.0, gamma="scale", class_weight="balanced",
+                                                   random_state=seed))
+    raise InputError(f"unknown classifier {name!r}")
+
+
+def cv_error(x: np.ndarray, y: np.ndarray, groups: np.ndarray, folds: int, seed: int, *,
+             classifier: str = "random_forest", n_estimators: int = 60, neg_ratio: float = 2.0,
+             columns: tuple[int, ...] | None = None) -> list[dict[str, float]]:
+    """Grouped stratified k-fold CV (no frame split across folds): per fold error, balanced error, sizes.
+
+    ``neg_ratio`` keeps at most that many negatives per positive (drawn with ``seed``) before the
+    folds are dealt; ``columns`` selects feature columns (None: all).
+    """
+    from sklearn.model_selection import StratifiedGroupKFold
+
+    rng = np.random.default_rng(seed)
+    if columns is not None:
+        x = x[:, list(columns)]
+    if neg_ratio > 0:
+        x, y, groups = _balance(x, y, groups, neg_ratio, rng)
+    cv = StratifiedGroupKFold(n_splits=folds, shuffle=True, random_state=seed)
+    out = []
+    for k, (tr, te) in enumerate(cv.split(x, y, groups)):
+        if len(np.unique(y[tr])) < 2 or len(te) == 0:
+            continue
+        model = _model(classifier, seed + k, n_estimators).fit(x[tr], y[tr])
+        p = model.predict(x[te])
+        t = y[te]
+        fnr = float(np.mean(p[t == 1] != 1)) if np.any(t == 1) else float("nan")
+        fpr = float(np.mean(p[t == 0] != 0)) if np.any(t == 0) else float("nan")
+        out.append({"fold": k, "n_test": int(len(te)), "n_test_positive": int((t == 1).sum()),
+                    "error": float(np.mean(p != t)), "balanced_error": float(np.nanmean([fnr, fpr])),
+                    "miss_rate": fnr, "false_alarm_rate": fpr})
+    return out
+
+
+def slice_cv(level: float, height: float, parts: list, folds: int, seed: int, n_estimators: int,
+             neg_ratio: float) -> list[dict[str, float]]:
+    """:func:`cv_error` of one (slice height, level): ``parts`` are that height's (x, y, group) of each chunk."""
+    x = np.concatenate([p[0] for p in parts if len(p[1])])
+    y = np.concatenate([p[1] for p in parts if len(p[1])])
+    g = np.concatenate([p[2] for p in parts if len(p[1])])
+    rows = cv_error(x, y, g, folds, seed, n_estimators=n_estimators, neg_ratio=neg_ratio)
+    n_pos = int((y == 1).sum())
+    for r in rows:
+        r.update({"slice_height": height, "occlusion": level, "n_clusters": int(len(y)), "n_positive": n_pos})
+    return rows
+
+
+# ----------------------------------------------------------------------------- Objective 2: Table 1
+
+
+def _count(detector, frame, truths: np.ndarray, dont: np.ndarray, radius: float) -> tuple[int, int, int]:
+    from lsn.eval.matching import match_positions
+
+    dets = detector.detect(frame.points, pose=frame.pose)
+    pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+    m = match_positions(pos, truths.reshape(-1, 2), radius)
+    rest = pos[m.unmatched_detections]
+    fp = len(rest)
+    if len(dont) and len(rest):
+        fp = match_positions(rest, dont.reshape(-1, 2), radius).n_false_positives
+    return m.n_true_positives, m.n_false_negatives, fp
+
+
+def _split_truth(frame, pose: np.ndarray, min_visible: float, max_visible: float = 1.01) -> tuple[np.ndarray, np.ndarray]:
+    truths, dont = [], []
+    for p in frame.people:
+        dist = float(np.linalg.norm(p.position[:2] - pose[:2, 3]))
+        v = frame.visible_fraction.get(p.person_id, 0.0)
+        ok = min_visible <= v <= max_visible and 0.7 <= dist <= 4.8
+        (truths if ok else dont).append(p.position[:2])
+    return np.array(truths).reshape(-1, 2), np.array(dont).reshape(-1, 2)
+
+
+def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects: int = 10,
+                   model: str = "", radius: float = 0.5) -> dict[str, Any]:
+    """One subject's ``n_frames`` frames of one Table 1 test case, detected by the shipped model.
+
+    Cases (a still robot camera in a room corner, 1.0-1.4 m high):
+
+    * standing: laboratory or living room (alternating subjects), a new random spot and facing every 5 frames;
+    * sitting: on a chair put on a random free spot, a new one every 5 frames;
+    * occluded: standing behind an 80 cm cupboard (:func:`lsn.sim.rooms.add_person_behind_cupboard`),
+      a new spot every 5 frames; only frames with >= 30 % of the body hidden count;
+    * not_moving: one spot for all frames, the person swaying slightly;
+    * walking: the building entrance, the subject among a group of 1-5 people walking random paths;
+    * running: the subject jogging random paths (2.5-3.5 m/s), frames at random times.
+
+    A person counts when >= 30 % of the body is in sight, 0.7-4.8 m away; detections within
+    ``radius`` m of a person that does not count are neither hits nor false positives.
+    """
+    from lsn.rgbd.detector import SurfaceNormalDetector
+    from lsn.sim import furniture as fu
+    from lsn.sim.camera import DepthCamera
+    from lsn.sim.motion import PeopleTrack, Stander, Walker
+    from lsn.sim.people import make_person, sample_body
+    from lsn.sim.rooms import add_person_behind_cupboard, make_scene
+
+    if case not in CASES:
+        raise InputError(f"case must be one of {CASES}, got {case!r}")
+    detector = SurfaceNormalDetector.load(model) if model else SurfaceNormalDetector.default()
+    body = subjects(n_subjects, seed)[subject]
+    rng = np.random.default_rng([seed, CASES.index(case), subject])
+    env = "entrance" if case == "walking" else ("laboratory", "living_room")[subject % 2]
+    base = make_scene(f"{env}_empty", rng, ceiling=False)
+    pose, cam_xy, cam_yaw = _corner_camera(rng, base)
+    lo, hi = np.asarray(base.bounds_min[:2]), np.asarray(base.bounds_max[:2])
+    rects = _obstacles(base)
+    camera = DepthCamera()
+    tp = fn = fp = used = 0
+    hidden: list[float] = []
+    people_per_frame: list[int] = []
+    track = None
+    times = None
+    if case in ("walking", "running"):
+        if case == "walking":
+            n = int(rng.integers(1, 6))
+            agents = [Walker(k, body if k == 0 else sample_body(rng), _view_path(rng, rects, lo, hi, cam_xy, cam_yaw),
+                             float(rng.uniform(1.0, 1.6)), "walking", float(rng.uniform(0, 2)) if k else 0.0, "stay",
+                             float(rng.random())) for k in range(n)]
+        else:
+            agents = [Walker(0, body, _view_path(rng, rects, lo, hi, cam_xy, cam_yaw, 16), float(rng.uniform(2.5, 3.5)), "running", 0.0,
+                             "leave", float(rng.random()))]
+        track = PeopleTrack(agents)
+        end = min(a.end_time for a in agents)
+        times = rng.uniform(0.0, end, 40 * n_frames)
+    spot = None
+    attempts = 0
+    while used < n_frames and attempts < 40 * n_frames:
+        attempts += 1
+        k = attempts - 1
+        if track is not None:
+            t = float(times[k])
+            _, now = track.at(t)
+            if not any(_in_view(p.position[:2], cam_xy, cam_yaw) for p in now):
+                continue  # nobody in sight: the paper's change detection skips such frames
+            scene = track.scene_at(base, t)
+        elif case == "not_moving":
+            if spot is None:
+                spot = _spot_in_view(rng, rects, lo, hi, cam_xy, cam_yaw)
+                facing = float(rng.uniform(-math.pi, math.pi))
+            st = Stander(0, body, spot, facing, sway=0.3)
+            scene = PeopleTrack([st]).scene_at(base, 0.2 * k)
+        else:
+            if k % 5 == 0 or spot is None:
+                spot = _spot_in_view(rng, rects, lo, hi, cam_xy, cam_yaw, distance=(1.8, 4.5) if case == "occluded"
+                                     else (1.2, 4.5))
+                facing = float(rng.uniform(-math.pi, math.pi))
+                phase = float(rng.random())
+                seed_k = int(rng.integers(1 << 30))
+            if spot is None:
+                continue
+            prng = np.random.default_rng(seed_k)
+            if case == "standing":
+                objs, truth = make_person(0, body, "standing", spot, facing, phase=phase, rng=prng)
+                scene = _with(base, objs, [truth])
+            elif case == "sitting":
+                objs = fu.chair(spot, facing, style=str(prng.choice(["four_legs", "office"])))
+                seat = fu.chair_seat(spot, facing)
+                p_objs, truth = make_person(0, body, "sitting", seat.position, seat.yaw, seat_height=seat.height,
+                                            rng=prng)
+                scene = _with(base, objs + p_objs, [truth])
+            else:
+                scene = _with(base, [], [])
+                try:
+                    add_person_behind_cupboard(scene, prng, 0, cam_xy, cam_yaw, shape=body, distance=(1.8, 4.5),
+                                               fov=math.radians(45))
+                except InputError:
+                    spot = None
+                    continue
+        frame = camera.render(scene, pose, rng, visibility=True)
+        if case == "occluded":
+            v = frame.visible_fraction.get(0, 0.0)
+            if v > 0.7:  # less than 30 % hidden: not this test case
+                continue
+            hidden.append(1.0 - v)
+        truths, dont = _split_truth(frame, pose, 0.3)
+        if case != "walking" and not np.any(np.all(np.isclose(truths, frame.people[0].position[:2]), axis=1)):
+            continue  # the subject is out of sight (the paper's change detection skips such frames)
+        if not len(truths):
+            continue
+        a, b, c = _count(detector, frame, truths, dont, radius)
+        tp, fn, fp, used = tp + a, fn + b, fp + c, used + 1
+        people_per_frame.append(len(truths))
+    return {"case": case, "subject": subject, "environment": env, "frames": used, "people": tp + fn,
+            "detected": tp, "missed": fn, "false_positives": fp,
+            "mean_hidden": float(np.mean(hidden)) if hidden else float("nan"),
+            "max_people_in_frame": int(max(people_per_frame, default=0))}
+
+
+# ----------------------------------------------------------------------------- Objective 3: Table 2
+
+
+def fuse_detections(points: np.ndarray, radius: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """Detections (n, 2) from many frames in the world frame, fused: a greedy running-mean clustering.
+
+    Returns
+    -------
+    centres : ndarray of shape (k, 2)
+    counts : ndarray of shape (k,) int
+        Detections fused into each centre.
+    """
+    centres: list[np.ndarray] = []
+    counts: list[int] = []
+    for p in np.asarray(points, dtype=np.float64).reshape(-1, 2):
+        if centres:
+            d = np.linalg.norm(np.array(centres) - p, axis=1)
+            j = int(np.argmin(d))
+            if d[j] <= radius:
+                counts[j] += 1
+                centres[j] = centres[j] + (p - centres[j]) / counts[j]
+                continue
+        centres.append(p.copy())
+        counts.append(1)
+    return np.array(centres).reshape(-1, 2), np.array(counts, dtype=np.int64)
+
+
+def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, radius: float = 0.6,
+               camera_height: float = 1.15, model: str = "") -> dict[str, Any]:
+    """One run of the search scenario in a simulated apartment (:func:`lsn.sim.rooms.make_apartment`).
+
+    Five people (three standing, two sitting); the robot visits the rooms' viewpoints in a random
+    order along :func:`lsn.sim.rooms.apartment_route`, sweeping left and right at each viewpoint
+    (:class:`lsn.sim.motion.SensorPath`), a frame every ``frame_step`` s at ``camera_height`` m. Detections
+    are fused in the world frame (:func:`fuse_detections`); a fused detection seen in at least
+    ``min_hits`` frames is a found person; found people are matched to the truth by Hungarian
+    assignment within ``radius`` m (a person found more than once counts once: extra fused
+    detections near a person are neither TP nor FP).
+    """
+    from lsn.eval.matching import match_positions
+    from lsn.rgbd.detector import SurfaceNormalDetector
+    from lsn.sim.camera import DepthCamera, robot_camera_pose
+    from lsn.sim.motion import SensorPath
+    from lsn.sim.rooms import apartment_route, make_apartment
+
+    detector = SurfaceNormalDetector.load(model) if model else SurfaceNormalDetector.default()
+    rng = np.random.default_rng([seed, run])
+    scene, views = make_apartment(rng, n_people=5, n_sitting=2, ceiling=False)
+    order = [str(r) for r in rng.permutation(sorted(views))]
+    route = apartment_route(scene, views, order)
+    stops = [int(np.argmin(np.linalg.norm(route - views[r][:2], axis=1))) for r in order]
+    path = SensorPath(route, speed=0.5, height=camera_height, look_around=tuple(sorted(set(stops))),
+                      start_yaw=float(views[order[0]][2]))
+    camera = DepthCamera()
+    from lsn.sim.raycast import RayCaster
+
+    caster = RayCaster(scene)
+    found: list[np.ndarray] = []
+    n_frames = 0
+    for t in path.times(1.0 / frame_step):
+        x, y, yaw = path.pose2d(float(t))
+        pose = robot_camera_pose(float(x), float(y), float(yaw), height=camera_height, tilt=math.radians(10))
+        frame = camera.render(caster, pose, rng, visibility=False, reuse_static=False)
+        n_frames += 1
+        for d in detector.detect(frame.points, pose=frame.pose):
+            found.append(d.floor_position[:2])
+    centres, counts = fuse_detections(np.array(found).reshape(-1, 2), 0.5)
+    people = centres[counts >= min_hits]
+    truth = np.array([p.position[:2] for p in scene.people])
+    sitting = np.array([p.pose == "sitting" for p in scene.people])
+    m = match_positions(people, truth, radius)
+    matched_truth = np.zeros(len(truth), bool)
+    for _, j in m.pairs:
+        matched_truth[j] = True
+    # unmatched fused detections near a person already found: a person found more than once, counted once
+    extra = people[m.unmatched_detections]
+    if len(extra):
+        near = np.min(np.linalg.norm(extra[:, None] - truth[None], axis=2), axis=1) <= radius
+        fp = int((~near).sum())
+        dup = int(near.sum())
+    else:
+        fp = dup = 0
+    return {"run": run, "order": " ".join(order), "frames": n_frames, "route_length_m": float(
+        np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1))),
+        "tp_standing": int((matched_truth & ~sitting).sum()), "tp_sitting": int((matched_truth & sitting).sum()),
+        "fn_standing": int((~matched_truth & ~sitting).sum()),
+        "fn_sitting": int((~matched_truth & sitting).sum()), "fp": fp, "duplicates": dup,
+        "n_standing": int((~sitting).sum()), "n_sitting": int(sitting.sum()),
+        "raw_detections": int(len(found))}
+
+
+# ----------------------------------------------------------------------------- Objective 4: classifiers
+
+
+def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clusters of the detector's own kind of simulated training frames (:mod:`lsn.rgbd.training`).
+
+    About ``n_frames`` frames, a third each of furnished people-free rooms, people-free
+    lsn.sim.rooms rooms and people-only rooms, drawn from ``seed`` (use one the shipped model
+    was not trained on). Features with the additional statistical features (the base
+    descriptor is their first columns); unambiguous clusters only, as in training.
+
+    Returns
+    -------
+    x : ndarray (n, f) float32
+    y : ndarray (n,) in {0, 1}
+    groups : ndarray (n,) int, the frame of each cluster
+    """
+    from lsn.rgbd.training import TrainingConfig, simulate_frames
+
+    n3 = max(1, n_frames // 3)
+    cfg = TrainingConfig(n_negative_frames=n3, n_room_negative_frames=n3, n_positive_frames=n3, seed=seed)
+    det = _detector(extra=True)
+    xs, ys, gs = [], [], []
+    for k, fr in enumerate(simulate_frames(cfg)):
+        seg = det.segment(fr.cloud, fr.pose)
+        y = det.cluster_labels(seg, fr.person_id)
+        if fr.kind == "negative":
+            y = np.where(y >= 0, 0, -1)
+        use = y >= 0
+        xs.append(seg.features[use].astype(np.float32))
+        ys.append(y[use])
+        gs.append(np.full(int(use.sum()), k))
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(gs)
+
+
+def base_columns() -> tuple[int, ...]:
+    """Columns of the paper's base descriptor (normal histograms, width, depth) in the extra layout."""
+    from lsn.features import FeatureConfig, feature_names
+
+    base = feature_names(FeatureConfig(extra=False))
+    full = feature_names(FeatureConfig(extra=True))
+    if full[:len(base)] != base:
+        raise InputError("the extended feature layout does not start with the base descriptor")
+    return tuple(range(len(base)))
+
+
+def compare_classifiers(name: str, x: np.ndarray, y: np.ndarray, groups: np.ndarray, folds: int, seed: int,
+                        classifier: str, columns: tuple[int, ...] | None, neg_ratio: float) -> list[dict[str, Any]]:
+    """One classifier on one data set: :func:`cv_error` rows tagged with the data set and classifier."""
+    rows = cv_error(x, y, groups, folds, seed, classifier=classifier, neg_ratio=neg_ratio, columns=columns)
+    for r in rows:
+        r.update({"dataset": name, "classifier": classifier, "features": "base" if columns is not None else "base+extra"})
+    return rows

@@ -8,9 +8,10 @@ a person-width check (a person's widest cluster is at least 15 cm wide: removed 
 positive left on the real people-free clouds, a 7 cm wide pole), a person-height check (top at
 least 1.0 m: half of the held-out false positives were lower, 1 % of the people) and the
 side-by-side-safe "chain" assembly (horizontal links up to 0.55 m, at most one skipped layer)
-whose clusters are at most 0.6 m wide (a layer cluster holding two people side by side stays
-out of both chains: merged pairs 27 % -> 0 %); ``pipelines/rgbd_paper.toml`` restores the paper's
-k-nearest-neighbour normals, radius clustering, base descriptor and 2-NN assembly.
+whose clusters are at most 0.8 m wide (a layer cluster holding two people side by side stays
+out of both chains: merged pairs 27 % -> 3 %; a sitter merged with the chair back is ~0.7 m).
+``pipelines/rgbd_paper.toml`` restores the paper's k-nearest-neighbour normals, radius
+clustering, base descriptor and 2-NN assembly, without the checks.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ class DecisionConfig:
         1.0, description="a person's highest point must be at least this high (m); the 1st percentile of held-out people is 1.08 m"
     )
     max_cluster_width: float = field(
-        0.6, description="clusters wider than this (m) are not person parts (two people side by side in one cluster); 0: no limit"
+        0.8, description="clusters wider than this (m) are not person parts (two people side by side in one cluster); 0: no limit"
     )
     min_person_width: float = field(
         0.15, description="a person's widest cluster must be at least this wide (m); thin poles and edges are not people"

@@ -453,50 +453,52 @@ CLUTTER_KINDS = ("bin", "box", "bag", "plant_pot", "chair", "stool", "side_table
 
 _CLUTTER_WEIGHTS = {"bin": 0.14, "box": 0.10, "bag": 0.14, "plant_pot": 0.10, "chair": 0.18, "stool": 0.10,
                     "side_table": 0.10, "floor_lamp": 0.06, "radiator": 0.04}
-_CLUTTER_PER_M2 = {"office": 0.64, "laboratory": 0.56, "corridor": 0.40, "living_room": 0.64, "entrance": 0.40,
-                   "outdoor": 0.0, "kitchen": 0.48, "bedroom": 0.48, "hall": 0.32}
+_CLUTTER_PER_M2 = {"office": 0.80, "laboratory": 0.70, "corridor": 0.50, "living_room": 0.80, "entrance": 0.50,
+                   "outdoor": 0.0, "kitchen": 0.60, "bedroom": 0.60, "hall": 0.40}
 # a laser at 0.2-0.4 m sees a real room as many small clusters (the shared negative_2.bag: 31 per scan, median
 # 0.24 m wide, 9 points); the furnished rooms alone gave 14, 0.51 m, 18 points; these densities give
-# 23, 0.27 m, 10 points (results/sim_realism)
+# 21, 0.30 m, 11 points, keeping walkways open (results/sim_realism)
 
 
 def _clutter_item(kind: str, rng: np.random.Generator, lay: _Layout) -> tuple[Builder, Callable[[], tuple[np.ndarray, float]], float]:
     """Builder, pose sampler and margin of one clutter item of ``kind``."""
-    wall = bool(rng.random() < 0.5)
+    # mostly along the walls; a free-standing item keeps 0.7 m from everything so that walkways stay open
+    wall = bool(rng.random() < 0.75)
+    m = 0.0 if wall else 0.7
     base = float(rng.uniform(0.0, np.pi / 2))  # free-standing: any heading, but at most four builds per item
     free = _free_sampler(lay, rng, yaws=[base + k * np.pi / 2 for k in range(4)])
     if kind == "bin":
         bk = str(rng.choice(["round", "square"]))
         r, h = float(rng.uniform(0.1, 0.18)), float(rng.uniform(0.25, 0.45))
         build = lambda c, y, nm: _only(fu.bin_(c, kind=bk, radius=r, height=h, name=nm))  # noqa: E731
-        return build, _wall_sampler(lay, rng, 2 * r, 2 * r) if wall else free, 0.05
+        return build, _wall_sampler(lay, rng, 2 * r, 2 * r) if wall else free, max(0.05, m)
     if kind == "box":
         seed = int(rng.integers(1 << 31))
         build = lambda c, y, nm: _only(fu.boxes(c, y, np.random.default_rng(seed), n=1, name=nm))  # noqa: E731
-        return build, _wall_sampler(lay, rng, 0.6, 0.6) if wall else free, 0.05
+        return build, _wall_sampler(lay, rng, 0.6, 0.6) if wall else free, max(0.05, m)
     if kind == "bag":
         w, d, h = float(rng.uniform(0.25, 0.4)), float(rng.uniform(0.12, 0.22)), float(rng.uniform(0.25, 0.45))
         build = lambda c, y, nm: _only(fu.bag(c, y, width=w, depth=d, height=h, name=nm))  # noqa: E731
-        return build, _wall_sampler(lay, rng, d, w) if wall else free, 0.05
+        return build, _wall_sampler(lay, rng, d, w) if wall else free, max(0.05, m)
     if kind == "plant_pot":
         h, pr = float(rng.uniform(0.45, 0.9)), float(rng.uniform(0.1, 0.17))
         fr = float(rng.uniform(0.12, min(0.22, h - 0.3)))
         seed = int(rng.integers(1 << 31))
         build = lambda c, y, nm: _only(fu.plant(c, np.random.default_rng(seed), height=h, pot_radius=pr,  # noqa: E731
                                                 pot_height=min(0.3, 0.4 * h), foliage_radius=fr, name=nm))
-        return build, _wall_sampler(lay, rng, 2 * fr, 2 * fr, gap=0.05) if wall else free, 0.05
+        return build, _wall_sampler(lay, rng, 2 * fr, 2 * fr, gap=0.05) if wall else free, max(0.05, m)
     if kind in ("chair", "stool"):
         style = "stool" if kind == "stool" else str(rng.choice(["four_legs", "four_legs", "office"]))
         sh = float(rng.uniform(0.43, 0.5)) if style != "stool" else float(rng.uniform(0.45, 0.7))
         build = lambda c, y, nm: _only(fu.chair(c, y, style=style, seat_height=sh, name=nm))  # noqa: E731
-        return build, _wall_sampler(lay, rng, 0.5, 0.5, gap=0.1) if wall else free, 0.1
+        return build, _wall_sampler(lay, rng, 0.5, 0.5, gap=0.1) if wall else free, max(0.1, m)
     if kind == "side_table":
         w, h = float(rng.uniform(0.4, 0.7)), float(rng.uniform(0.45, 0.75))
         leg = float(rng.uniform(0.025, 0.045))
         rnd = bool(rng.random() < 0.5)
         build = lambda c, y, nm: _only(fu.table(c, y, width=w, depth=w, height=h, leg=leg, round_legs=rnd,  # noqa: E731
                                                 apron=False, name=nm))
-        return build, _wall_sampler(lay, rng, w, w) if wall else free, 0.08
+        return build, _wall_sampler(lay, rng, w, w) if wall else free, max(0.08, m)
     if kind == "floor_lamp":
         h = float(rng.uniform(1.4, 1.8))
         build = lambda c, y, nm: _only(fu.floor_lamp(c, height=h, name=nm))  # noqa: E731
@@ -951,7 +953,7 @@ def make_scene(
     clutter : float
         How much small floor clutter (:data:`CLUTTER_KINDS`: bins, boxes, bags, plant pots,
         chairs, stools, side tables, floor lamps, radiators) to scatter, as a multiple of the
-        room kind's default density (0.3-0.65 items per m^2 tried; what fits stays; 0: none, outdoors none). It is
+        room kind's default density (0.4-0.8 items per m^2 tried, three in four along the walls; what fits stays; 0: none, outdoors none). It is
         placed last, around the people, so the furniture and the people are those of
         ``clutter=0`` for the same seed.
 

@@ -62,8 +62,8 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
             model.fit(tr.images, tr.labels, validation=(va.images, va.labels))
             val, test = evaluate(model, va), evaluate(model, te)
             t0 = time.perf_counter()
-            model.predict(va.images)
-            infer_ms = (time.perf_counter() - t0) / len(va) * 1000
+            model.predict(te.images)
+            infer_ms = (time.perf_counter() - t0) / len(te) * 1000
             run_rec = {
                 "set": set_name,
                 "preset": preset,
@@ -101,6 +101,14 @@ def write(out: Path, results: dict, config: dict) -> None:
                         round(r["train_seconds"], 1), round(r["infer_ms_per_image"], 3),
                         round(r["validation"]["accuracy"], 4), round(r["test"]["accuracy"], 4),
                         r["validation"]["confusion_matrix"], r["test"]["confusion_matrix"]])
+    lines = ["| set | network | train / val / test images | epochs | CPU training (s) | inference (ms/image) "
+             "| validation accuracy | test accuracy | validation confusion [[NN, NH], [HN, HH]] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in results["runs"]:
+        lines.append(f"| {r['set']} | {r['preset']} | {r['n_train']} / {r['n_val']} / {r['n_test']} | {r['epochs']} "
+                     f"| {r['train_seconds']:.0f} | {r['infer_ms_per_image']:.2f} | {100 * r['validation']['accuracy']:.2f} % "
+                     f"| {100 * r['test']['accuracy']:.2f} % | {r['validation']['confusion_matrix']} |")
+    (out / "summary.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     plot(out, results)
 
 

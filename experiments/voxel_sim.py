@@ -205,10 +205,10 @@ def _failure_dict() -> dict:
 def sequence_agents(base: Scene, rng: np.random.Generator, duration: float) -> list:
     """Four walkers entering and leaving at staggered times (one carrying a box) and one person beside furniture."""
     agents: list = []
-    starts = [0.0, 2.0, 0.25 * duration, 0.5 * duration]
+    starts = [0.0, 1.0, 0.125 * duration, 0.4 * duration]
     for j, t0 in enumerate(starts):
         pose = "carrying" if j == 1 else "walking"
-        path = random_path(rng, base, 5)
+        path = random_path(rng, base, 10)
         speed = 1.1 if pose == "carrying" else float(rng.uniform(1.0, 1.5))
         agents.append(Walker(j, sample_body(rng), path, speed, pose, t0, "leave", float(rng.random())))
     # A person standing close to a piece of furniture for the middle of the sequence.
@@ -217,7 +217,7 @@ def sequence_agents(base: Scene, rng: np.random.Generator, duration: float) -> l
     if not (base.bounds_min[0] + 0.4 < spot[0] < base.bounds_max[0] - 0.4):
         spot = np.array([lo[0] - 0.25, 0.5 * (lo[1] + hi[1])])
     agents.append(Stander(4, sample_body(rng), spot, 0.0, "standing", arms="down",
-                          start_time=0.2 * duration, end_time=0.8 * duration))
+                          start_time=0.5 * duration, end_time=0.9 * duration))
     return agents
 
 

@@ -1,0 +1,24 @@
+"""experiments/search_scenario.py --quick: one apartment run, every person either found or missed once."""
+
+from __future__ import annotations
+
+import json
+
+from lsn import experiment
+from lsn.experiment import read_csv
+
+
+def test_quick_search_scenario(tmp_path):
+    out = tmp_path / "search_scenario"
+    assert experiment.run("search_scenario", ["--quick", "--out", str(out), "--no-progress", "--no-cache"]) == 0
+    rows = read_csv(out / "table2.csv")
+    assert [r["run"] for r in rows] == ["1", "total"]
+    r = rows[0]
+    # three standing and two sitting people; each counted once, found or missed
+    assert int(r["tp_standing"]) + int(r["fn_standing"]) == int(r["n_standing"]) == 3
+    assert int(r["tp_sitting"]) + int(r["fn_sitting"]) == int(r["n_sitting"]) == 2
+    assert int(r["tp_standing"]) >= 1 and int(r["frames"]) > 5
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["paper"]["tp_standing"] == 26 and summary["paper"]["fp"] == 16
+    assert len(read_csv(out / "paper_table2.csv")) == 10
+    assert experiment.plot(out) == [out / "table2.png"]

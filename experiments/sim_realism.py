@@ -241,9 +241,17 @@ def office_view(rng: np.random.Generator) -> tuple[Scene, np.ndarray]:
     """An empty simulated office seen from near one wall at robot height, across the room."""
     scene = make_scene("office_empty", rng, size=(float(rng.uniform(5.0, 6.0)), float(rng.uniform(4.0, 5.0))))
     lo, hi = scene.bounds_min, scene.bounds_max
-    cam = np.array([lo[0] + 0.3, rng.uniform(lo[1] + 1.0, hi[1] - 1.0), 1.0])
-    target = np.array([hi[0], (lo[1] + hi[1]) / 2 + rng.uniform(-0.5, 0.5), 0.9])
-    return scene, camera_pose_looking_at(cam, target)
+    caster = RayCaster(scene)
+    probe = DepthCamera(KINECT_V1)
+    for _ in range(50):  # a view across the room, not into a shelf or a chair beside the camera
+        cam = np.array([lo[0] + 0.3, rng.uniform(lo[1] + 1.0, hi[1] - 1.0), 1.0])
+        target = np.array([hi[0], (lo[1] + hi[1]) / 2 + rng.uniform(-0.5, 0.5), 0.9])
+        pose = camera_pose_looking_at(cam, target)
+        origin, dirs = probe.sight_rays(pose)
+        t = caster.cast(origin, dirs.reshape(-1, 3)[::97]).t
+        if np.mean(np.isfinite(t) & (t < 0.8)) < 0.02:
+            break
+    return scene, pose
 
 
 @dataclass

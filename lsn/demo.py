@@ -40,8 +40,9 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
 
     frame = simulated_frame(seed)  # 640x480 Kinect v1 view of an office with three people
     detector = SurfaceNormalDetector.load(DEFAULT_MODEL)
-    # The floor is found in the cloud itself, as on a robot that does not know its camera's mount.
-    people = detector.detect(frame.cloud, auto_floor=True, return_clusters=True)
+    # The camera's pose on the robot (sensor -> floor) is known, as on a robot with a calibrated mount;
+    # `lsn detect rgbd --floor auto` shows the automatic floor estimate instead.
+    people = detector.detect(frame.cloud, pose=frame.pose, return_clusters=True)
 
     # Compare with the simulator's truth on the floor (world frame).
     det_world = np.array([frame.pose[:3, :3] @ p.position + frame.pose[:3, 3] for p in people]).reshape(-1, 3)
@@ -63,7 +64,7 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
         ax_img.add_patch(plt.Rectangle((u.min(), v.min()), u.max() - u.min(), v.max() - v.min(),
                                        fill=False, ec="red", lw=1.5))
         ax_img.text(u.min(), v.min() - 4, f"{p.score:.2f}", color="red", fontsize=8)
-    display = DetectionDisplay.from_detector(detector, frame.cloud, people)
+    display = DetectionDisplay.from_detector(detector, frame.cloud, people, pose=frame.pose)
     display.plot(axes=(fig.add_subplot(1, 3, 2), fig.add_subplot(1, 3, 3)))
     fig.suptitle(f"lsn demo: {len(people)} people found, {match.n_true_positives} of {len(truth)} "
                  f"true people matched within 0.5 m")

@@ -389,7 +389,7 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
         times = rng.uniform(0.0, end, 40 * n_frames)
     spot = None
     attempts = 0
-    while used < n_frames and attempts < 40 * n_frames:
+    while used < n_frames and attempts < (40 if track is not None else 10) * n_frames:
         attempts += 1
         k = attempts - 1
         if track is not None:
@@ -434,12 +434,14 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
         frame = camera.render(scene, pose, rng, visibility=True)
         if case == "occluded":
             v = frame.visible_fraction.get(0, 0.0)
-            if v > 0.7:  # less than 30 % hidden: not this test case
+            if v > 0.7:  # less than 30 % hidden: not this test case; another spot
+                spot = None
                 continue
             hidden.append(1.0 - v)
         truths, dont = _split_truth(frame, pose, 0.3)
         if case != "walking" and not np.any(np.all(np.isclose(truths, frame.people[0].position[:2]), axis=1)):
-            continue  # the subject is out of sight (the paper's change detection skips such frames)
+            spot = None  # the subject is out of sight (the paper's change detection skips such frames): move on
+            continue
         if not len(truths):
             continue
         a, b, c = _count(detector, frame, truths, dont, radius)

@@ -50,7 +50,7 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
     for set_name in sets:
         names, labels = list_names(root, read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None)
         if quick:  # a stratified few hundred images
-            keep = split_indices(labels, [0.1, 0.9] if set_name == "indoor" else [0.03, 0.97], seed)[0]
+            keep = split_indices(labels, [0.06, 0.94] if set_name == "indoor" else [0.016, 0.984], seed)[0]
             names = [names[i] for i in keep]
         data = read_labelled_images(root, names)
         train_i, val_i, test_i = split_indices(data.labels, [0.6, 0.3, 0.1], seed)

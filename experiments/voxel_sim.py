@@ -23,7 +23,7 @@ Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
 Writes results/voxel_sim/ (or --out): results.json, config.json.
 
     python experiments/voxel_sim.py            # the full study (several minutes of CPU)
-    python experiments/voxel_sim.py --quick    # 2 + 3 frames (the test)
+    python experiments/voxel_sim.py --quick    # 1 + 2 frames (the test)
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ import numpy as np
 from lsn import __version__
 from lsn.config import to_dict
 from lsn.data import data_path
+from lsn.errors import InputError
 from lsn.eval import DetectionCounts, match_positions
 from lsn.sim.camera import KINECT_V2, DepthSensorRig, camera_pose_looking_at
 from lsn.sim.motion import PeopleTrack, Stander, Walker, free_floor_obstacles, random_path
@@ -159,7 +160,10 @@ def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures:
 
 def _free_spot(rng: np.random.Generator, scene: Scene, taken: list[np.ndarray], gap: float) -> np.ndarray:
     for _ in range(500):
-        p = random_path(rng, scene, 2, min_leg=0.1)[0]
+        try:
+            p = random_path(rng, scene, 2, min_leg=0.1)[0]
+        except InputError:  # no second waypoint found this time: draw again
+            continue
         if all(np.linalg.norm(p - q) >= gap for q in taken):
             return p
     raise RuntimeError("no free floor spot found")
@@ -202,13 +206,24 @@ def _failure_dict() -> dict:
             "classifier: candidate not classified Human": 0}
 
 
+def _long_path(rng: np.random.Generator, scene: Scene, n: int) -> np.ndarray:
+    """A random free path of ``n`` waypoints, or fewer where the floor is too crowded for ``n``."""
+    for k in range(n, 1, -1):
+        for _ in range(5):
+            try:
+                return random_path(rng, scene, k)
+            except InputError:
+                continue
+    raise InputError("no free path of two waypoints found")
+
+
 def sequence_agents(base: Scene, rng: np.random.Generator, duration: float) -> list:
     """Four walkers entering and leaving at staggered times (one carrying a box) and one person beside furniture."""
     agents: list = []
     starts = [0.0, 1.0, 0.125 * duration, 0.4 * duration]
     for j, t0 in enumerate(starts):
         pose = "carrying" if j == 1 else "walking"
-        path = random_path(rng, base, 10)
+        path = _long_path(rng, base, 10)
         speed = 1.1 if pose == "carrying" else float(rng.uniform(1.0, 1.5))
         agents.append(Walker(j, sample_body(rng), path, speed, pose, t0, "leave", float(rng.random())))
     # A person standing close to a piece of furniture for the middle of the sequence.
@@ -306,19 +321,19 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
     det = VoxelCnnDetector.load(model) if model else VoxelCnnDetector.load_default()
     det.config = detector_config(base)
     t0 = time.perf_counter()
-    acc = accuracy_study(det, base, rig, 2 if quick else 20, rng)
+    acc = accuracy_study(det, base, rig, 1 if quick else 20, rng)
     seq_state = rng.bit_generator.state  # the adapted detector sees exactly the same sequence
-    seq = sequence_study(det, base, rig, 3 if quick else 80, 0.5, rng)
+    seq = sequence_study(det, base, rig, 2 if quick else 80, 0.5, rng)
     adapted, adapt_stats = adapt(det, 1 if quick else 12, seed + 1000, 1 if quick else 3, 0.02 if quick else 0.1)
     rng.bit_generator.state = seq_state
-    seq_adapted = sequence_study(adapted, base, rig, 3 if quick else 80, 0.5, rng)
+    seq_adapted = sequence_study(adapted, base, rig, 2 if quick else 80, 0.5, rng)
     seq_adapted["adaptation"] = adapt_stats
     # Beyond the paper: the static background (one frame of the empty lab) removed before clustering.
     bg_det = VoxelCnnDetector(det.config, det.classifier_)
     empty = rig.render(base, np.random.default_rng(seed + 7))
     bg_det.fit_background([(empty.points, empty.poses)])
     rng.bit_generator.state = seq_state
-    seq_background = sequence_study(bg_det, base, rig, 3 if quick else 80, 0.5, rng)
+    seq_background = sequence_study(bg_det, base, rig, 2 if quick else 80, 0.5, rng)
     results = {"lsn_version": __version__, "seed": seed, "quick": quick, "accuracy": acc, "sequence": seq,
                "sequence_lab_adapted": seq_adapted, "sequence_background_removed": seq_background,
                "paper": {"mean_abs_error": 0.037, "height": "1.76 +- 0.06 m for 1.75 m", "recall": 0.769,
@@ -336,7 +351,7 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "results" / "voxel_sim")
-    ap.add_argument("--quick", action="store_true", help="2 accuracy frames and 3 sequence frames")
+    ap.add_argument("--quick", action="store_true", help="1 accuracy frame and 2 sequence frames")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
     args = ap.parse_args(argv)

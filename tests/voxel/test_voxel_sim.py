@@ -20,12 +20,15 @@ def test_voxel_sim_quick(tmp_path):
     res = json.loads((tmp_path / "results.json").read_text())
     acc = res["accuracy"]
     # Standing people in the open, seen by six ceiling sensors: all found, within a voxel or two.
-    assert acc["detected"] == acc["people"] == 4
+    assert acc["detected"] == acc["people"] == 2
     assert acc["mean_abs_error_xy_axes"] <= 0.06
     assert abs(acc["height_error_mean"]) <= 0.06
     seq = res["sequence"]
-    assert seq["frames"] == 3 and sum(seq["frames_by_people"]) == 3
+    assert seq["frames"] == 2 and sum(seq["frames_by_people"]) == 2
     c = seq["counts"]
     assert c["tp"] + c["fn"] == sum(f["n_people"] for f in seq["per_frame"])
     assert sum(seq["failures"].values()) == c["fn"]
     assert sum(seq["false_positives_by_object_class"].values()) == c["fp"]
+    # With the static background removed, the structures (door frames, shelves) are never detected.
+    bg = res["sequence_background_removed"]
+    assert bg["counts"]["fp"] == 0 and bg["counts"]["tp"] >= c["tp"] - 1

@@ -49,7 +49,7 @@ def test_loky_workers_give_the_sequential_answer():
 
 
 def test_dask_backend_on_a_local_cluster():
-    pytest.importorskip("dask.distributed", reason="the dask extra (CI installs it)")
+    # needs the dask extra (pip install "lsn[dask]"); CI installs it
     with StudyRunner(jobs=2, backend="dask", progress=False) as runner:
         out = runner.map(rgbd.fuse_detections, [(np.array([[0.0, 0.0], [0.2, 0.0]]), 0.5)] * 3, cache=False)
     assert [int(n[0]) for _, n in out] == [2, 2, 2]

@@ -11,32 +11,28 @@ Four kinds (:class:`ClassifierConfig` ``kind``):
 Fitting uses scikit-learn. Every fitted classifier is then exported to plain arrays
 (tree nodes, stump thresholds, MLP weights) and predicts from those arrays only, so
 that a classifier loaded from a file behaves exactly like the one that was saved.
-Tree ensembles are evaluated by rebuilding scikit-learn's compiled ``Tree`` objects from
-the arrays (no pickle: the arrays are plain numbers) and calling ``Tree.apply``;
-:func:`tree_apply_numpy` is the reference numpy traversal the tests compare against.
+Forest and tree are exported and evaluated by :class:`lsn.trees.TreeEnsemble`, the tree
+export and predictor shared with the RGB-D detector (equal to scikit-learn's
+``predict_proba``).
 
-The files (:func:`save_model_file` / :func:`load_model_file`) are one ``.npz`` of arrays
-(read with ``allow_pickle=False``) holding a JSON metadata string with the SHA-256 of
-every array, so a truncated or edited file is refused with :class:`ModelFileError`.
-
-The project's ``lsn/forest.py`` (npz export of scikit-learn trees) did not exist when this
-module was written; this module carries its own export for the laser detector.
+The files (:func:`save_model_file` / :func:`load_model_file`) use the one safe format of
+:mod:`lsn.model_file`: an ``.npz`` of arrays (read with ``allow_pickle=False``) holding a
+JSON metadata string with the SHA-256 of every array, so a truncated, edited, foreign or
+other-version file is refused with :class:`ModelFileError`.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
-from lsn import __version__
 from lsn.config import field
 from lsn.errors import InputError, ModelFileError, NotFittedError
+from lsn.model_file import load_arrays, save_arrays
+from lsn.trees import TreeEnsemble
 
 KINDS = ("random_forest", "decision_tree", "mlp", "adaboost")
 FORMAT = "lsn.laser.model"
@@ -76,131 +72,6 @@ class ClassifierConfig:
             raise InputError(f"ClassifierConfig.class_weight must be 'none' or 'balanced', got {self.class_weight!r}")
         if not 0.0 <= self.threshold <= 1.0:
             raise InputError(f"ClassifierConfig.threshold must lie in [0, 1], got {self.threshold}")
-
-
-# ---------------------------------------------------------------------------------------------
-# Tree arrays and their evaluation
-# ---------------------------------------------------------------------------------------------
-
-
-def _export_trees(estimators: list[Any]) -> dict[str, np.ndarray]:
-    """Concatenated node arrays of fitted scikit-learn trees (binary classification)."""
-    lefts, rights, feats, thrs, vals, starts = [], [], [], [], [], []
-    offset = 0
-    for est in estimators:
-        t = est.tree_
-        value = t.value[:, 0, :].astype(np.float64)
-        tot = value.sum(axis=1)
-        pos = np.where(tot > 0, value[:, 1] / np.where(tot > 0, tot, 1.0), 0.0) if value.shape[1] == 2 else (
-            np.full(t.node_count, float(est.classes_[0] == 1))
-        )
-        lefts.append(t.children_left.astype(np.int64))
-        rights.append(t.children_right.astype(np.int64))
-        feats.append(t.feature.astype(np.int64))
-        thrs.append(t.threshold.astype(np.float64))
-        vals.append(pos)
-        starts.append(offset)
-        offset += t.node_count
-    starts.append(offset)
-    return {
-        "tree_left": np.concatenate(lefts),
-        "tree_right": np.concatenate(rights),
-        "tree_feature": np.concatenate(feats),
-        "tree_threshold": np.concatenate(thrs),
-        "tree_value": np.concatenate(vals),
-        "tree_start": np.asarray(starts, dtype=np.int64),
-    }
-
-
-def tree_apply_numpy(arrays: dict[str, np.ndarray], X: np.ndarray) -> np.ndarray:
-    """Leaf value of every tree for every sample, by a plain numpy traversal.
-
-    Parameters
-    ----------
-    arrays : dict
-        The ``tree_*`` arrays of :func:`_export_trees`.
-    X : ndarray of shape (n_samples, n_features)
-
-    Returns
-    -------
-    ndarray of shape (n_samples, n_trees)
-        The positive-class fraction of the leaf each sample reaches in each tree.
-    """
-    starts = arrays["tree_start"]
-    left, right = arrays["tree_left"], arrays["tree_right"]
-    feat, thr, val = arrays["tree_feature"], arrays["tree_threshold"], arrays["tree_value"]
-    xs = np.asarray(X, dtype=np.float32).astype(np.float64)
-    n, n_trees = xs.shape[0], starts.size - 1
-    node = np.broadcast_to(np.zeros(n_trees, dtype=np.int64), (n, n_trees)).copy()
-    base = starts[:-1][None, :]
-    rows = np.arange(n)[:, None]
-    for _ in range(int(np.max(np.diff(starts))) if n_trees else 0):
-        g = node + base
-        leaf = left[g] < 0
-        if leaf.all():
-            break
-        f = np.where(leaf, 0, feat[g])
-        go_left = xs[rows, f] <= thr[g]
-        node = np.where(leaf, node, np.where(go_left, left[g], right[g]))
-    return val[node + base]
-
-
-def _rebuild_sklearn_trees(arrays: dict[str, np.ndarray], n_features: int) -> list[Any]:
-    """scikit-learn ``Tree`` objects holding the exported nodes (for compiled ``apply``)."""
-    from sklearn.tree._tree import NODE_DTYPE, Tree
-
-    trees = []
-    starts = arrays["tree_start"]
-    for i in range(starts.size - 1):
-        a, b = int(starts[i]), int(starts[i + 1])
-        m = b - a
-        nodes = np.zeros(m, dtype=NODE_DTYPE)
-        nodes["left_child"] = arrays["tree_left"][a:b]
-        nodes["right_child"] = arrays["tree_right"][a:b]
-        nodes["feature"] = arrays["tree_feature"][a:b]
-        nodes["threshold"] = arrays["tree_threshold"][a:b]
-        nodes["n_node_samples"] = 1
-        nodes["weighted_n_node_samples"] = 1.0
-        pos = arrays["tree_value"][a:b]
-        values = np.ascontiguousarray(np.stack([1.0 - pos, pos], axis=1)[:, None, :])
-        depth = _tree_depth(nodes["left_child"], nodes["right_child"])
-        tree = Tree(n_features, np.array([2], dtype=np.intp), 1)
-        tree.__setstate__({"max_depth": depth, "node_count": m, "nodes": nodes, "values": values})
-        trees.append(tree)
-    return trees
-
-
-def _tree_depth(left: np.ndarray, right: np.ndarray) -> int:
-    depth = np.zeros(left.size, dtype=np.int64)
-    for i in range(left.size):  # children always have larger indices than their parent
-        if left[i] >= 0:
-            depth[left[i]] = depth[i] + 1
-            depth[right[i]] = depth[i] + 1
-    return int(depth.max()) if depth.size else 0
-
-
-def _check_tree_arrays(arrays: dict[str, np.ndarray], n_features: int) -> None:
-    starts = arrays["tree_start"]
-    total = arrays["tree_left"].size
-    if starts.ndim != 1 or starts.size < 2 or starts[0] != 0 or starts[-1] != total or np.any(np.diff(starts) < 1):
-        raise ModelFileError("tree arrays: tree_start does not partition the nodes")
-    for key in ("tree_right", "tree_feature", "tree_threshold", "tree_value"):
-        if arrays[key].shape != (total,):
-            raise ModelFileError(f"tree arrays: {key} has shape {arrays[key].shape}, expected ({total},)")
-    for i in range(starts.size - 1):
-        a, b = int(starts[i]), int(starts[i + 1])
-        lf, rt, ft = arrays["tree_left"][a:b], arrays["tree_right"][a:b], arrays["tree_feature"][a:b]
-        leaf = lf < 0
-        idx = np.arange(b - a)
-        inner = ~leaf
-        if np.any(rt[leaf] >= 0) or np.any(lf[inner] <= idx[inner]) or np.any(rt[inner] <= idx[inner]):
-            raise ModelFileError(f"tree {i}: children must come after their parent")
-        if np.any(lf[inner] >= b - a) or np.any(rt[inner] >= b - a):
-            raise ModelFileError(f"tree {i}: a child index points outside the tree")
-        if np.any(ft[inner] < 0) or np.any(ft[inner] >= n_features):
-            raise ModelFileError(f"tree {i}: a split uses a feature outside 0..{n_features - 1}")
-    if not np.all(np.isfinite(arrays["tree_value"])):
-        raise ModelFileError("tree arrays: leaf values are not finite")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -263,7 +134,7 @@ class LegClassifier:
                 n_estimators=cfg.n_estimators, max_depth=depth, min_samples_leaf=cfg.min_samples_leaf,
                 max_features=mf, class_weight=cw, random_state=rs, n_jobs=1,
             ).fit(X, y)
-            arrays = _export_trees(list(est.estimators_))
+            arrays = TreeEnsemble.from_sklearn(est).arrays()
         elif cfg.kind == "decision_tree":
             from sklearn.tree import DecisionTreeClassifier
 
@@ -271,7 +142,7 @@ class LegClassifier:
                 criterion="entropy", max_depth=depth, min_samples_leaf=max(cfg.min_samples_leaf, 2),
                 class_weight=cw, random_state=rs,
             ).fit(X, y)
-            arrays = _export_trees([est])
+            arrays = TreeEnsemble.from_sklearn(est).arrays()
         elif cfg.kind == "adaboost":
             from sklearn.ensemble import AdaBoostClassifier
             from sklearn.tree import DecisionTreeClassifier
@@ -326,9 +197,7 @@ class LegClassifier:
         """Prepare the fast evaluators from ``arrays_``."""
         kind = self._cfg.kind
         if kind in ("random_forest", "decision_tree"):
-            self._trees = _rebuild_sklearn_trees(self.arrays_, self.n_features_)
-            starts = self.arrays_["tree_start"]
-            self._leaf_values = [self.arrays_["tree_value"][starts[i] : starts[i + 1]] for i in range(starts.size - 1)]
+            self._trees = TreeEnsemble.from_arrays(self.arrays_, self.n_features_)
 
     def decision_scores(self, X: np.ndarray) -> np.ndarray:
         """Leg score of every sample, in [0, 1] (forest/tree: leaf vote fraction; AdaBoost: weighted vote rescaled).
@@ -350,11 +219,7 @@ class LegClassifier:
         a = self.arrays_
         kind = self._cfg.kind
         if kind in ("random_forest", "decision_tree"):
-            x32 = np.ascontiguousarray(X, dtype=np.float32)
-            acc = np.zeros(X.shape[0])
-            for tree, vals in zip(self._trees, self._leaf_values):
-                acc += vals[tree.apply(x32)]
-            return acc / len(self._trees)
+            return self._trees.predict_proba(X)
         if kind == "adaboost":
             x32 = X.astype(np.float32).astype(np.float64)  # the same rounding as scikit-learn's trees
             go_left = x32[:, a["stump_feature"]] <= a["stump_threshold"][None, :]
@@ -384,7 +249,7 @@ class LegClassifier:
         kind = config.kind
         try:
             if kind in ("random_forest", "decision_tree"):
-                _check_tree_arrays(arrays, n_features)
+                TreeEnsemble.from_arrays(arrays, n_features)  # validates
             elif kind == "adaboost":
                 m = arrays["stump_feature"].size
                 for key in ("stump_threshold", "stump_left", "stump_right", "stump_weight"):
@@ -417,40 +282,12 @@ class LegClassifier:
 # ---------------------------------------------------------------------------------------------
 
 
-def _digest(arrays: dict[str, np.ndarray]) -> dict[str, str]:
-    out = {}
-    for key in sorted(arrays):
-        a = np.ascontiguousarray(arrays[key])
-        h = hashlib.sha256()
-        h.update(str(a.dtype).encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
-        out[key] = h.hexdigest()
-    return out
-
-
 def save_model_file(path: str | Path, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Path:
-    """Write ``arrays`` and JSON ``meta`` to one ``.npz``; the metadata records every array's SHA-256.
+    """Write ``arrays`` and JSON ``meta`` to one ``.npz`` (:func:`lsn.model_file.save_arrays`).
 
     Returns the path written (``.npz`` is appended when missing).
     """
-    path = Path(path)
-    if path.suffix != ".npz":
-        path = path.with_name(path.name + ".npz")
-    for key, a in arrays.items():
-        if np.asarray(a).dtype == object:
-            raise InputError(f"model array {key!r} has dtype object; only numeric arrays can be saved")
-    full = dict(meta)
-    full["format"] = FORMAT
-    full["format_version"] = FORMAT_VERSION
-    full["lsn_version"] = __version__
-    full["sha256"] = _digest(arrays)
-    payload = {f"a_{k}": np.asarray(v) for k, v in arrays.items()}
-    payload["meta_json"] = np.frombuffer(json.dumps(full, sort_keys=True).encode("utf-8"), dtype=np.uint8)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as fh:
-        np.savez_compressed(fh, **payload)
-    return path
+    return save_arrays(path, arrays, meta, FORMAT, FORMAT_VERSION)
 
 
 def load_model_file(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -459,35 +296,7 @@ def load_model_file(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, 
     Raises
     ------
     ModelFileError
-        Missing, not an npz, without metadata, of another format or version, or whose
-        arrays do not match the recorded SHA-256 (tampered or corrupt).
+        Missing, not an npz, without metadata, of another format, format version or lsn
+        version, or whose arrays do not match the recorded SHA-256 (tampered or corrupt).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ModelFileError(f"{path}: no such model file")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            contents = {k: z[k] for k in z.files}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
-        raise ModelFileError(f"{path}: not a readable lsn model file ({exc})") from exc
-    if "meta_json" not in contents:
-        raise ModelFileError(f"{path}: no metadata (meta_json); not an lsn laser model")
-    try:
-        meta = json.loads(contents.pop("meta_json").tobytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ModelFileError(f"{path}: metadata is not valid JSON ({exc})") from exc
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise ModelFileError(f"{path}: format {meta.get('format') if isinstance(meta, dict) else None!r}, expected {FORMAT!r}")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise ModelFileError(
-            f"{path}: model format version {meta.get('format_version')!r}; this lsn reads version {FORMAT_VERSION}"
-        )
-    arrays = {k[2:]: v for k, v in contents.items() if k.startswith("a_")}
-    expected = meta.get("sha256")
-    if not isinstance(expected, dict) or set(expected) != set(arrays):
-        raise ModelFileError(f"{path}: the arrays do not match the list recorded in the metadata")
-    got = _digest(arrays)
-    bad = sorted(k for k in arrays if got[k] != expected[k])
-    if bad:
-        raise ModelFileError(f"{path}: array(s) {', '.join(bad)} do not match their recorded SHA-256 (corrupt or edited)")
-    return arrays, meta
+    return load_arrays(path, FORMAT, FORMAT_VERSION, retrain_hint="retrain with `lsn train laser`")

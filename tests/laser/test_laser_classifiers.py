@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -10,11 +12,10 @@ from lsn.laser.classifiers import (
     KINDS,
     ClassifierConfig,
     LegClassifier,
-    _export_trees,
     load_model_file,
     save_model_file,
-    tree_apply_numpy,
 )
+from lsn.trees import TreeEnsemble
 
 
 def _blobs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -50,7 +51,7 @@ def test_scores_equal_sklearn_and_the_numpy_traversal():
     rf = LegClassifier(ClassifierConfig(n_estimators=15, min_samples_leaf=1, class_weight="none"), random_state=4).fit(X, y)
     ref = RandomForestClassifier(n_estimators=15, random_state=4, n_jobs=1).fit(X, y)
     np.testing.assert_allclose(rf.decision_scores(Xt), ref.predict_proba(Xt)[:, 1], atol=1e-12)
-    np.testing.assert_allclose(tree_apply_numpy(_export_trees(ref.estimators_), Xt).mean(axis=1),
+    np.testing.assert_allclose(TreeEnsemble.from_sklearn(ref).apply_numpy(Xt).mean(axis=1),
                                ref.predict_proba(Xt)[:, 1], atol=1e-12)
     ada = LegClassifier(ClassifierConfig(kind="adaboost"), random_state=0).fit(X, y)
     ref_a = AdaBoostClassifier(estimator=DecisionTreeClassifier(max_depth=1), n_estimators=50, random_state=0).fit(X, y)
@@ -62,6 +63,9 @@ def test_scores_equal_sklearn_and_the_numpy_traversal():
     np.testing.assert_array_equal(ada.predict(Xt), ref_a.predict(Xt))
     dt = LegClassifier(ClassifierConfig(kind="decision_tree"), random_state=0).fit(X, y)
     assert dt.arrays_["tree_start"].size == 2  # one tree, grown on entropy
+    ref_t = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=5, class_weight="balanced", random_state=0)
+    ref_t.fit(X, y)
+    np.testing.assert_allclose(dt.decision_scores(Xt), ref_t.predict_proba(Xt)[:, 1], atol=1e-12)
 
 
 def test_misuse_is_refused():
@@ -101,6 +105,16 @@ def test_tampered_or_foreign_files_are_refused(tmp_path):
         load_model_file(tmp_path / "plain.npz")
     with pytest.raises(ModelFileError, match="no such"):
         load_model_file(tmp_path / "missing.npz")
+    # another lsn version, or the RGB-D detector's format, is refused
+    with np.load(path, allow_pickle=False) as z:
+        contents = {k: z[k] for k in z.files}
+    meta = json.loads(contents["meta_json"].tobytes())
+    for key, value, msg in [("lsn_version", "99.0.0", "99.0.0"), ("format", "lsn-tree-ensemble", "format")]:
+        edited = dict(meta, **{key: value})
+        contents["meta_json"] = np.frombuffer(json.dumps(edited).encode(), dtype=np.uint8)
+        np.savez(tmp_path / "edited.npz", **contents)
+        with pytest.raises(ModelFileError, match=msg):
+            load_model_file(tmp_path / "edited.npz")
     # arrays that are consistent with their checksum but not a valid tree
     arrays = dict(clf.arrays_)
     arrays["tree_left"] = arrays["tree_left"].copy()

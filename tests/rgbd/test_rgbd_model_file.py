@@ -46,9 +46,9 @@ def test_round_trip_and_refusals(analytic_detector, tmp_path):
     # edited metadata (another detector) is refused
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
-    meta = json.loads(arrays["metadata"].tobytes())
+    meta = json.loads(arrays["meta_json"].tobytes())
     meta["detector"] = "SomethingElse"
-    arrays["metadata"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    arrays["meta_json"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
     bad = tmp_path / "bad.npz"
     with open(bad, "wb") as fh:
         np.savez(fh, **arrays)

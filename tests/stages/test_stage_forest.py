@@ -2,12 +2,16 @@
 
 import json
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lsn.errors import ModelFileError, NotFittedError
 from lsn.forest import ForestClassifier, ForestConfig, load_model, save_model
+from lsn.trees import TreeEnsemble
+
+DEFAULT_RGBD = Path(__file__).resolve().parents[2] / "lsn" / "models" / "rgbd_default.npz"
 
 
 def _data(n=400, seed=0):
@@ -28,6 +32,36 @@ def test_numpy_predictor_equals_sklearn_and_round_trips(tmp_path):
     ens, meta = load_model(path)
     assert meta["note"] == "test" and meta["n_features"] == 6
     np.testing.assert_allclose(ens.predict_proba(xt), ref, atol=1e-12)
+    # the plain numpy walk reaches the same leaves
+    np.testing.assert_allclose(ens.apply_numpy(xt).mean(axis=1), ref, atol=1e-12)
+
+
+def test_single_tree_export_equals_sklearn():
+    from sklearn.tree import DecisionTreeClassifier
+
+    x, y = _data()
+    xt, _ = _data(300, seed=2)
+    dt = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=0).fit(x, y)
+    ens = TreeEnsemble.from_sklearn(dt)
+    assert ens.n_trees == 1
+    np.testing.assert_allclose(ens.predict_proba(xt), dt.predict_proba(xt)[:, 1], atol=1e-12)
+
+
+def test_older_layout_still_loads_and_is_checked(tmp_path):
+    ens, meta = load_model(DEFAULT_RGBD)
+    assert meta["format_version"] == 1 and ens.n_features == meta["n_features"] == 40
+    x = np.random.default_rng(0).normal(size=(50, 40))
+    p = ens.predict_proba(x)
+    np.testing.assert_allclose(p, ens.apply_numpy(x).mean(axis=1), atol=1e-12)
+    assert np.all((p >= 0) & (p <= 1))
+
+    def bump_threshold(a):
+        a["threshold"] = a["threshold"] + 0.1
+
+    bad = tmp_path / "old_tampered.npz"
+    _rewrite(DEFAULT_RGBD, bad, bump_threshold)
+    with pytest.raises(ModelFileError, match="checksum"):
+        load_model(bad)
 
 
 def test_not_fitted():
@@ -50,17 +84,17 @@ def test_tampered_other_version_and_corrupt_files_are_refused(tmp_path):
     save_model(good, clf.ensemble_, {})
 
     def bump_threshold(a):
-        a["threshold"] = a["threshold"] + 0.1
+        a["a_tree_threshold"] = a["a_tree_threshold"] + 0.1
 
     def other_version(a):
-        meta = json.loads(a["metadata"].tobytes())
+        meta = json.loads(a["meta_json"].tobytes())
         meta["lsn_version"] = "99.0.0"
-        a["metadata"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+        a["meta_json"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
 
     def other_format(a):
-        meta = json.loads(a["metadata"].tobytes())
-        meta["format_version"] = 2
-        a["metadata"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+        meta = json.loads(a["meta_json"].tobytes())
+        meta["format_version"] = 3
+        a["meta_json"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
 
     for edit, msg in [(bump_threshold, "checksum"), (other_version, "99.0.0"), (other_format, "format version")]:
         bad = tmp_path / f"{edit.__name__}.npz"
@@ -70,7 +104,7 @@ def test_tampered_other_version_and_corrupt_files_are_refused(tmp_path):
     # a pickled object array inside is refused, not executed
     pick = tmp_path / "pickle.npz"
     with open(pick, "wb") as fh:
-        np.savez(fh, metadata=np.array([{"a": 1}], dtype=object))
+        np.savez(fh, meta_json=np.array([{"a": 1}], dtype=object))
     with pytest.raises(ModelFileError):
         load_model(pick)
     # truncated file

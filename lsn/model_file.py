@@ -1,0 +1,194 @@
+"""The one safe model-file format of lsn: an ``.npz`` of numeric arrays plus JSON metadata.
+
+A model file is an ``.npz`` archive read with ``allow_pickle=False`` (loading never runs
+code). It holds the model's arrays (stored under ``a_<name>``) and one ``meta_json`` array of
+UTF-8 JSON: the caller's metadata (config, feature layout, training info) plus ``format``,
+``format_version``, ``lsn_version`` and the SHA-256 of every array (dtype, shape and bytes).
+
+:func:`load_arrays` refuses, with :class:`~lsn.errors.ModelFileError`, a missing or
+unreadable file, one without metadata, of another format or format version, written by
+another lsn minor version, or whose arrays do not match their recorded checksums.
+
+It also reads the older layout of the RGB-D detector's files (``metadata`` JSON, bare array
+names and one SHA-256 over a fixed list of arrays), so that files written before the formats
+were merged still load with the same checks.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsn import __version__
+from lsn.errors import InputError, ModelFileError
+
+_META = "meta_json"
+_PREFIX = "a_"
+_RESERVED = ("format", "format_version", "lsn_version", "sha256")
+
+
+def array_digests(arrays: dict[str, np.ndarray]) -> dict[str, str]:
+    """SHA-256 (hex) of each array's dtype, shape and bytes, by name."""
+    out = {}
+    for key in sorted(arrays):
+        a = np.ascontiguousarray(arrays[key])
+        h = hashlib.sha256()
+        h.update(str(a.dtype).encode())
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+        out[key] = h.hexdigest()
+    return out
+
+
+def legacy_digest(arrays: dict[str, np.ndarray], names: tuple[str, ...]) -> str:
+    """The single SHA-256 over ``names`` (in order) of the older RGB-D layout."""
+    h = hashlib.sha256()
+    for name in names:
+        a = np.ascontiguousarray(arrays[name])
+        h.update(name.encode())
+        h.update(str(a.dtype).encode())
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def save_arrays(
+    path: str | Path,
+    arrays: dict[str, np.ndarray],
+    metadata: dict[str, Any],
+    format: str,
+    format_version: int,
+    *,
+    add_suffix: bool = True,
+) -> Path:
+    """Write numeric ``arrays`` and JSON-able ``metadata`` to one ``.npz`` model file.
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write; ``.npz`` is appended when missing and ``add_suffix`` is true.
+    arrays : dict of str to ndarray
+        Numeric arrays only (object arrays are refused with :class:`InputError`).
+    metadata : dict
+        JSON-able; must not use the keys ``format``, ``format_version``, ``lsn_version``, ``sha256``.
+    format, format_version
+        What the file holds; :func:`load_arrays` must be asked for the same.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
+    path = Path(path)
+    if add_suffix and path.suffix != ".npz":
+        path = path.with_name(path.name + ".npz")
+    clash = [k for k in _RESERVED if k in metadata]
+    if clash:
+        raise InputError(f"model metadata may not set {', '.join(clash)} (written by lsn.model_file)")
+    arrays = {k: np.asarray(v) for k, v in arrays.items()}
+    for key, a in arrays.items():
+        if a.dtype == object:
+            raise InputError(f"model array {key!r} has dtype object; only numeric arrays can be saved")
+    meta = dict(metadata)
+    meta.update(format=format, format_version=format_version, lsn_version=__version__, sha256=array_digests(arrays))
+    payload = {_PREFIX + k: v for k, v in arrays.items()}
+    payload[_META] = np.frombuffer(json.dumps(meta, sort_keys=True).encode("utf-8"), dtype=np.uint8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "wb") as fh:  # an open file: np.savez would append ".npz" to a name
+        np.savez_compressed(fh, **payload)
+    return path
+
+
+def load_arrays(
+    path: str | Path,
+    format: str,
+    format_version: int,
+    *,
+    legacy: tuple[str, int, tuple[str, ...]] | None = None,
+    retrain_hint: str = "",
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Read a model file of ``format`` / ``format_version``; never unpickles.
+
+    Parameters
+    ----------
+    path : str or Path
+    format, format_version
+        The format this caller reads.
+    legacy : (format, format_version, array names), optional
+        Also accept the older RGB-D layout of that format and version holding those arrays.
+    retrain_hint : str
+        Appended to the message refusing another lsn version (e.g. the command to retrain).
+
+    Returns
+    -------
+    arrays : dict of str to ndarray
+    metadata : dict
+        Everything recorded, including ``format``, ``format_version``, ``lsn_version``.
+
+    Raises
+    ------
+    ModelFileError
+        Missing, not an npz, without metadata, of another format, format version or lsn
+        version, or whose arrays do not match their recorded SHA-256 (tampered or corrupt).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelFileError(f"{path}: no such model file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            contents = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
+        raise ModelFileError(f"{path}: not a readable lsn model file ({exc})") from exc
+    old = legacy is not None and _META not in contents and "metadata" in contents
+    key = "metadata" if old else _META
+    if key not in contents:
+        raise ModelFileError(f"{path}: no metadata ({_META}); not an lsn model file")
+    try:
+        meta = json.loads(contents.pop(key).tobytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ModelFileError(f"{path}: metadata is not valid JSON ({exc})") from exc
+    if not isinstance(meta, dict):
+        raise ModelFileError(f"{path}: metadata is not a JSON object")
+    want_format, want_version = (legacy[0], legacy[1]) if old and legacy is not None else (format, format_version)
+    if meta.get("format") != want_format:
+        raise ModelFileError(f"{path}: format {meta.get('format')!r}, expected {format!r}")
+    if meta.get("format_version") != want_version:
+        raise ModelFileError(
+            f"{path}: model format version {meta.get('format_version')!r}; this lsn reads version {want_version}"
+        )
+    if _minor(meta.get("lsn_version")) != _minor(__version__):
+        raise ModelFileError(
+            f"{path}: written by lsn {meta.get('lsn_version')}, this is lsn {__version__}" + (f"; {retrain_hint}" if retrain_hint else "")
+        )
+    if old and legacy is not None:
+        names = legacy[2]
+        missing = [n for n in names if n not in contents]
+        if missing:
+            raise ModelFileError(f"{path}: missing arrays {', '.join(missing)}")
+        arrays = {n: contents[n] for n in names}
+        if meta.get("sha256") != legacy_digest(arrays, names):
+            raise ModelFileError(f"{path}: arrays do not match their checksum SHA-256 (corrupt or edited file)")
+        return arrays, meta
+    arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
+    expected = meta.get("sha256")
+    if not isinstance(expected, dict) or set(expected) != set(arrays):
+        raise ModelFileError(f"{path}: the arrays do not match the list recorded in the metadata")
+    got = array_digests(arrays)
+    bad = sorted(k for k in arrays if got[k] != expected[k])
+    if bad:
+        raise ModelFileError(
+            f"{path}: array(s) {', '.join(bad)} do not match their recorded checksum SHA-256 (corrupt or edited)"
+        )
+    return arrays, meta
+
+
+def _minor(version: Any) -> tuple[str, ...]:
+    return tuple(str(version).split(".")[:2])
+
+
+__all__ = ["array_digests", "load_arrays", "save_arrays"]

@@ -247,9 +247,10 @@ class LegClassifier:
         clf = cls(config)
         arrays = dict(arrays)
         kind = config.kind
+        trees: TreeEnsemble | None = None
         try:
             if kind in ("random_forest", "decision_tree"):
-                TreeEnsemble.from_arrays(arrays, n_features)  # validates
+                trees = TreeEnsemble.from_arrays(arrays, n_features)  # validates
             elif kind == "adaboost":
                 m = arrays["stump_feature"].size
                 for key in ("stump_threshold", "stump_left", "stump_right", "stump_weight"):
@@ -273,7 +274,10 @@ class LegClassifier:
             raise ModelFileError(f"{kind} model lacks the array {exc}") from exc
         clf.arrays_ = arrays
         clf.n_features_ = int(n_features)
-        clf._build()
+        if trees is None:
+            clf._build()
+        else:
+            clf._trees = trees
         return clf
 
 

@@ -32,8 +32,11 @@ def test_numpy_predictor_equals_sklearn_and_round_trips(tmp_path):
     ens, meta = load_model(path)
     assert meta["note"] == "test" and meta["n_features"] == 6
     np.testing.assert_allclose(ens.predict_proba(xt), ref, atol=1e-12)
-    # the plain numpy walk reaches the same leaves
+    # the plain numpy walk reaches the same leaves, also as the fallback of predict_proba
     np.testing.assert_allclose(ens.apply_numpy(xt).mean(axis=1), ref, atol=1e-12)
+    fallback = TreeEnsemble.from_arrays(ens.arrays(), ens.n_features)
+    object.__setattr__(fallback, "_compiled_trees", [])  # as if the compiled rebuild were unavailable
+    np.testing.assert_allclose(fallback.predict_proba(xt), ref, atol=1e-12)
 
 
 def test_single_tree_export_equals_sklearn():

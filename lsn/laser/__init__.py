@@ -14,8 +14,7 @@ Data and studies: :mod:`lsn.laser.data` (labelled clusters of the leg_tracker ba
 :mod:`lsn.laser.evaluation`, :mod:`lsn.laser.bench`, :mod:`lsn.laser.synthetic` (exact 2D ray
 casting of circles and segments, for tests). CLI: :mod:`lsn.laser.commands`.
 
->>> from lsn.laser.commands import DEFAULT_MODEL
->>> det = LaserLegDetector.load(DEFAULT_MODEL)
+>>> det = LaserLegDetector.default()          # the shipped model (lsn/models/laser_default.npz)
 >>> detection = det.detect(scan)            # legs (n, 2), leg_scores, people.positions / .scores
 """
 

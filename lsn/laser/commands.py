@@ -11,11 +11,10 @@ from pathlib import Path
 from lsn.cli import Command
 from lsn.config import load_toml, to_dict
 from lsn.errors import InputError
-from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
+from lsn.laser.detector import DEFAULT_MODEL, LaserDetectorConfig, LaserLegDetector
 
 log = logging.getLogger(__name__)
 
-DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "laser_default.npz"
 
 
 def _config(pipeline: str | None) -> LaserDetectorConfig | None:

@@ -29,6 +29,8 @@ from lsn.scan import LaserScan
 log = logging.getLogger(__name__)
 
 
+DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "laser_default.npz"
+
 @dataclass(frozen=True)
 class LaserDetectorConfig:
     """The stages of the laser detector."""
@@ -199,6 +201,13 @@ class LaserLegDetector:
             "training": self.training_info_,
         }
         return save_model_file(path, self.classifier_.arrays_, meta)
+
+    @classmethod
+    def default(cls, config: LaserDetectorConfig | None = None) -> LaserLegDetector:
+        """The model shipped with lsn (trained on the shared leg_tracker bags; its metadata says which)."""
+        if not DEFAULT_MODEL.is_file():
+            raise ModelFileError(f"{DEFAULT_MODEL}: the default model is missing; make it with `lsn train laser`")
+        return cls.load(DEFAULT_MODEL, config)
 
     @classmethod
     def load(cls, path: str | Path, config: LaserDetectorConfig | None = None) -> LaserLegDetector:

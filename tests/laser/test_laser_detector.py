@@ -154,3 +154,17 @@ def test_real_bags_held_out_bag_legs(real_file):
     assert balanced > 0.8
     assert best > 0.3
     assert acc > 0.9
+
+
+def test_default_is_the_shipped_model_and_finds_a_leg_pair():
+    from lsn.laser.detector import DEFAULT_MODEL
+
+    det = LaserLegDetector.default()
+    assert det.training_info_ == LaserLegDetector.load(DEFAULT_MODEL).training_info_
+    # Two 6 cm-radius legs 20 cm apart (centres), 1.5 m ahead of the scanner, a wall behind them.
+    scene = Scene2D(circles=[[1.5, -0.10, 0.06], [1.5, 0.10, 0.06]], segments=[[4.0, -3.0, 4.0, 3.0]])
+    scan, _ = cast(scene, noise=0.004, rng=np.random.default_rng(0))
+    out = det.detect(scan)
+    assert len(out.legs) == 2  # the wall is background
+    assert len(out.people.positions) == 1
+    assert abs(out.people.positions[0][0] - 1.5) < 0.15 and abs(out.people.positions[0][1]) < 0.1

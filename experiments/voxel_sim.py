@@ -318,7 +318,7 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
     base = make_scene("laboratory_empty", rng, size=(8.0, 8.0))
     poses = ceiling_poses(base)
     rig = DepthSensorRig(poses, KINECT_V2)
-    det = VoxelCnnDetector.load(model) if model else VoxelCnnDetector.load_default()
+    det = VoxelCnnDetector.load(model) if model else VoxelCnnDetector.default()
     det.config = detector_config(base)
     t0 = time.perf_counter()
     acc = accuracy_study(det, base, rig, 1 if quick else 20, rng)

@@ -183,7 +183,7 @@ class VoxelCnnDetector:
         if clf is None and self.classifier is not None and getattr(self.classifier, "network_", None) is not None:
             clf = self.classifier  # given already fitted (e.g. a loaded classifier)
         if clf is None:
-            raise NotFittedError("VoxelCnnDetector is not fitted: call fit(), load() or load_default() first")
+            raise NotFittedError("VoxelCnnDetector is not fitted: call fit(), load() or default() first")
         return clf
 
     def analyse(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> FrameAnalysis:
@@ -256,7 +256,7 @@ class VoxelCnnDetector:
         return det
 
     @classmethod
-    def load_default(cls, config: VoxelDetectorConfig | None = None) -> VoxelCnnDetector:
+    def default(cls, config: VoxelDetectorConfig | None = None) -> VoxelCnnDetector:
         """The detector with the model shipped in ``lsn/models/voxel_default`` (``config`` replaces its config)."""
         det = cls.load(DEFAULT_MODEL)
         if config is not None:

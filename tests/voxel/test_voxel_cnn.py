@@ -148,7 +148,7 @@ def test_without_torch_lsn_works_and_the_cnn_says_how_to_install_it(monkeypatch)
         "c = merge_clouds([pts], [np.eye(4)])\n"
         "assert c.intensity.sum() > 0\n"
         "try:\n"
-        "    VoxelCnnDetector.load_default()\n"
+        "    VoxelCnnDetector.default()\n"
         "except OptionalDependencyError as e:\n"
         "    print('OK', e)\n"
     )

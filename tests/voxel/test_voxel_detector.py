@@ -29,7 +29,7 @@ def _cli(argv: list[str], capsys) -> str:
 
 @pytest.fixture(scope="module")
 def detector() -> VoxelCnnDetector:
-    return VoxelCnnDetector.load_default()
+    return VoxelCnnDetector.default()
 
 
 @pytest.fixture(scope="module")

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import read_csv, results_root, write_csv, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -122,10 +122,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_ylabel("10-fold CV balanced error (%)")
     ax.set_title("Classifiers on the same cluster features")
     ax.legend(fontsize=7, ncol=3)
-    fig.tight_layout()
-    path = results_dir / "comparison.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, results_dir / "comparison.png")
     return [path]
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.errors import ConfigError
-from lsn.experiment import read_csv, results_root, write_csv, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -117,10 +117,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_ylabel("detection rate (%)")
     ax.set_title("Table 1: detection rate by pose and motion")
     ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    path = results_dir / "table1.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, results_dir / "table1.png")
     return [path]
 
 

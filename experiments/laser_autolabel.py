@@ -36,7 +36,7 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import read_csv, results_root, write_csv, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.labelling import CameraModel, LabellingConfig, SimulatorMasks, agreement, label_clusters, project
@@ -172,10 +172,7 @@ def plot(results_dir: Path) -> list[Path]:
         ax.set_xlabel("depth tolerance (m)")
         ax.legend(fontsize=7)
         ax.set_ylim(0, 1.02)
-    fig.tight_layout()
-    path = Path(results_dir) / "agreement.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, Path(results_dir) / "agreement.png")
     return [path]
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import read_csv, results_root, write_csv, write_json, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_negative_bag, load_positive_bag
 from lsn.laser.evaluation import balanced_subset, binary_scores, block_folds, weighted_scores
@@ -147,10 +147,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.02)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(results_dir) / "heldout.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, Path(results_dir) / "heldout.png")
     return [path]
 
 

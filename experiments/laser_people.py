@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.config import to_dict
-from lsn.experiment import read_csv, results_root, write_csv, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.laser.commands import DEFAULT_MODEL
 from lsn.laser.detector import LaserLegDetector
 from lsn.laser.evaluation import people_counts
@@ -109,10 +109,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_ylim(0, 1.02)
     ax.legend(fontsize=8)
     ax.set_title("people on person_following_outdoor_1")
-    fig.tight_layout()
-    path = Path(results_dir) / "people.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, Path(results_dir) / "people.png")
     return [path]
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import read_csv, results_root, write_csv, write_json, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import ClusterSet
 from lsn.laser.evaluation import binary_scores
@@ -140,10 +140,7 @@ def plot(results_dir: Path) -> list[Path]:
         ax.set_ylim(0, 1.02)
         ax.legend(fontsize=7, loc="lower left")
     axes[0].set_ylabel("precision")
-    fig.tight_layout()
-    path = Path(results_dir) / "pr_curves.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = save_figure(fig, Path(results_dir) / "pr_curves.png", dpi=110)
     return [path]
 
 

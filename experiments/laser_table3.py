@@ -30,7 +30,7 @@ from joblib import Parallel, delayed
 from sklearn.exceptions import ConvergenceWarning
 
 from lsn.config import to_dict
-from lsn.experiment import read_csv, results_root, write_csv, write_json, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_leg_tracker, load_negative_bag, load_positive_bag
 from lsn.laser.evaluation import binary_scores, block_folds
@@ -156,10 +156,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_ylim(min(0.8, np.nanmin(base) - 0.02), 1.0)
     ax.set_ylabel("10-fold CV accuracy")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(results_dir) / "table3.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, Path(results_dir) / "table3.png")
     return [path]
 
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import read_csv, results_root, write_csv, write_json, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -104,10 +104,7 @@ def plot(results_dir: Path) -> list[Path]:
         ax.set_title(title)
     axes[0].set_ylabel("people / false positives")
     axes[1].legend(fontsize=7)
-    fig.tight_layout()
-    path = results_dir / "table2.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, results_dir / "table2.png")
     return [path]
 
 

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.data import data_path
-from lsn.experiment import results_root, write_csv, write_json, write_run_config
+from lsn.experiment import results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.io import read_cloud, read_labelled_scans, read_scans
 from lsn.scan import LaserScan
 from lsn.sim import geometry as g
@@ -381,10 +381,7 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle("Leg clusters against range: median and IQR (real leg_tracker bags vs simulated walking people)")
-    fig.tight_layout()
-    p1 = out / "legs_vs_range.png"
-    fig.savefig(p1, dpi=110)
-    plt.close(fig)
+    p1 = save_figure(fig, out / "legs_vs_range.png", dpi=110)
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     for ax, stat in zip(axes, LEG_STATS):
@@ -397,10 +394,7 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle("Which scanner height matches? Mismatch of the per-range medians (0.5-5 m), lower is better")
-    fig.tight_layout()
-    p2 = out / "legs_height_sweep.png"
-    fig.savefig(p2, dpi=110)
-    plt.close(fig)
+    p2 = save_figure(fig, out / "legs_height_sweep.png", dpi=110)
     return [p1, p2]
 
 
@@ -426,10 +420,7 @@ def plot_background(out: Path, real: R.ClusterShapes, sim: R.ClusterShapes) -> P
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     fig.suptitle("Background clusters (0.13 m Euclidean, >= 3 points): real empty rooms vs simulated empty rooms")
-    fig.tight_layout()
-    p = out / "background_clusters.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
+    p = save_figure(fig, out / "background_clusters.png", dpi=110)
     return p
 
 
@@ -473,10 +464,7 @@ def plot_kinect(out: Path, real: KinectStats, sims: dict[str, KinectStats], cfg:
     ax.set_title("missing returns (tiles with >= 10 % valid)")
     for a in axes:
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    p = out / "kinect_noise_quantisation_density.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
+    p = save_figure(fig, out / "kinect_noise_quantisation_density.png", dpi=110)
     paths.append(p)
 
     fig, axes = plt.subplots(1, 1 + len(sims), figsize=(5 * (1 + len(sims)), 4), squeeze=False)
@@ -496,10 +484,7 @@ def plot_kinect(out: Path, real: KinectStats, sims: dict[str, KinectStats], cfg:
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     fig.suptitle("Missing returns at row depth edges: which side of a foreground edge the gap lies on")
-    fig.tight_layout()
-    p = out / "kinect_edge_gaps.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
+    p = save_figure(fig, out / "kinect_edge_gaps.png", dpi=110)
     paths.append(p)
     return paths
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import read_csv, results_root, write_csv, write_json, write_run_config
+from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -146,10 +146,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_title("Classification error vs slice height (band: 1 std over folds)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = results_dir / "slice_height.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    path = save_figure(fig, results_dir / "slice_height.png")
     return [path]
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 from lsn import __version__
 from lsn.config import to_dict
 from lsn.data import data_path
+from lsn.experiment import save_figure
 from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 
@@ -127,9 +128,7 @@ def plot(out: Path, results: dict) -> None:
     ax.set_ylabel("validation accuracy (%)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "val_accuracy.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "val_accuracy.png")
 
 
 def main(argv: list[str] | None = None) -> int:

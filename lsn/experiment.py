@@ -92,6 +92,18 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def save_figure(fig: Any, path: str | Path, *, dpi: int = 120) -> Path:
+    """Lay out, write as PNG and close a matplotlib figure; returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as indented JSON (numpy values converted, NaN/inf as null)."""
     path = Path(path)

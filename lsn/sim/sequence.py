@@ -18,7 +18,6 @@ person's ground truth with the fraction each sensor saw.
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from collections.abc import Callable, Iterator
@@ -31,6 +30,7 @@ import numpy as np
 from lsn import __version__
 from lsn.config import field, to_dict
 from lsn.errors import InputError
+from lsn.experiment import write_json
 from lsn.sim.camera import (
     KINECT_V1,
     KINECT_V2,
@@ -295,6 +295,5 @@ def write_sequence(
         "files": files,
         "frames": frames_json,
     }
-    path = out / "manifest.json"
-    path.write_text(json.dumps(manifest, indent=1, allow_nan=True), encoding="utf-8")
-    return path
+    # Strict JSON: a non-finite value (e.g. an LMS200's inf no-return range) is written as null.
+    return write_json(out / "manifest.json", manifest)

@@ -50,7 +50,13 @@ def test_simulate_rgbd_writes_clouds_labels_and_manifest(tmp_path):
 def test_simulate_laser_writes_a_bag(tmp_path):
     out = tmp_path / "laser"
     assert simulate("--out", str(out), "--sensor", "laser", "--frames", "3", "--scene", "corridor") == 0
-    manifest = json.loads((out / "manifest.json").read_text())
+
+    def strict(constant):
+        raise ValueError(f"manifest.json is not strict JSON: {constant}")
+
+    # The LMS200's no-return range is inf; the manifest stays readable by strict JSON parsers.
+    manifest = json.loads((out / "manifest.json").read_text(), parse_constant=strict)
+    assert manifest["config"]["laser"]["no_return_value"] is None
     scans = read_scans(out / manifest["files"]["scans"], manifest["files"]["topic"])
     assert len(scans) == 3 and scans[0].n_beams == 361
     assert [s.stamp for s in scans] == pytest.approx([0.0, 0.1, 0.2])

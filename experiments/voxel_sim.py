@@ -7,7 +7,8 @@ Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
   mean absolute x / y error of the reported position (centre of the cluster box)
   against the true position (paper: 0.037 m; target <= 0.04 m) and the measured height
   (top of the box) of standing people against the truth (paper: within 0.06 m);
-* detection (paper section 3.3.1): a sequence with 0-4 people walking random paths,
+* detection (paper section 3.3.1): a sequence with 0-4 people (four at once for a third of
+  it) walking random paths,
   appearing and disappearing (entering / leaving), one carrying a box, one standing
   beside furniture; recall, precision and F1 (paper: 76.9 %, 99.9 %, 0.87), matching
   detections to people one to one within 0.5 m on the floor. Every missed person is
@@ -22,7 +23,7 @@ Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
 
 Writes results/voxel_sim/ (or --out): results.json, config.json.
 
-    python experiments/voxel_sim.py            # the full study (several minutes of CPU)
+    python experiments/voxel_sim.py            # the full study (about 3 min on an idle 2-core CPU)
     python experiments/voxel_sim.py --quick    # 1 + 2 frames (the test)
 """
 
@@ -217,15 +218,34 @@ def _long_path(rng: np.random.Generator, scene: Scene, n: int) -> np.ndarray:
     raise InputError("no free path of two waypoints found")
 
 
+def _timed_path(rng: np.random.Generator, base: Scene, seconds: float, speed: float) -> np.ndarray:
+    """A random free path cut to ``seconds`` of walking at ``speed`` (shorter where the floor allows no more)."""
+    path = _long_path(rng, base, 16)
+    legs = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    want = seconds * speed
+    done = np.r_[0.0, np.cumsum(legs)]
+    if done[-1] <= want:
+        return path
+    k = int(np.searchsorted(done, want))  # the leg (k-1 -> k) on which the time runs out
+    f = (want - done[k - 1]) / legs[k - 1]
+    return np.vstack([path[:k], path[k - 1] + f * (path[k] - path[k - 1])])
+
+
 def sequence_agents(base: Scene, rng: np.random.Generator, duration: float) -> list:
-    """Four walkers entering and leaving at staggered times (one carrying a box) and one person beside furniture."""
+    """Five walkers entering and leaving in staggered time windows (one carrying a box) and one person beside furniture.
+
+    The windows (fractions of ``duration``; a walker leaves earlier when its path ends
+    sooner) make the count rise from 0 to 4, hold 4 for about a quarter of the sequence,
+    and fall back to 0: walkers 0-3 in 0.03-0.48, 0.08-0.53, 0.18-0.63, 0.28-0.73, the
+    stander 0.5-0.9 and walker 5 in 0.55-0.95.
+    """
     agents: list = []
-    starts = [0.0, 1.0, 0.125 * duration, 0.4 * duration]
-    for j, t0 in enumerate(starts):
+    windows = {0: (0.03, 0.48), 1: (0.08, 0.53), 2: (0.18, 0.63), 3: (0.28, 0.73), 5: (0.55, 0.95)}
+    for j, (a, b) in windows.items():
         pose = "carrying" if j == 1 else "walking"
-        path = _long_path(rng, base, 10)
         speed = 1.1 if pose == "carrying" else float(rng.uniform(1.0, 1.5))
-        agents.append(Walker(j, sample_body(rng), path, speed, pose, t0, "leave", float(rng.random())))
+        path = _timed_path(rng, base, (b - a) * duration, speed)
+        agents.append(Walker(j, sample_body(rng), path, speed, pose, a * duration, "leave", float(rng.random())))
     # A person standing close to a piece of furniture for the middle of the sequence.
     lo, hi = max(free_floor_obstacles(base), key=lambda r: float(np.prod(r[1] - r[0])))
     spot = np.array([hi[0] + 0.25, 0.5 * (lo[1] + hi[1])])

@@ -32,3 +32,24 @@ def test_voxel_sim_quick(tmp_path):
     # With the static background removed, the structures (door frames, shelves) are never detected.
     bg = res["sequence_background_removed"]
     assert bg["counts"]["fp"] == 0 and bg["counts"]["tp"] >= c["tp"] - 1
+
+
+def test_voxel_sim_sequence_reaches_four_people():
+    # The study's sequence (issue 5: zero to four people entering and leaving): its schedule alone, no rendering.
+    import numpy as np
+
+    sys.path.insert(0, str(REPO / "experiments"))
+    try:
+        import voxel_sim
+    finally:
+        sys.path.pop(0)
+    from lsn.sim.motion import PeopleTrack
+    from lsn.sim.rooms import make_scene
+
+    rng = np.random.default_rng(0)
+    base = make_scene("laboratory_empty", rng, size=(8.0, 8.0))
+    track = PeopleTrack(voxel_sim.sequence_agents(base, rng, 40.0))
+    counts = np.array([len(track.scene_at(base, 0.5 * k).people) for k in range(80)])
+    assert counts.max() == 4 and counts.min() == 0
+    assert np.sum(counts == 4) >= 10  # four at once for a good part of it, not a single frame
+    assert counts[0] == 0 and counts[-1] == 0  # everyone enters and leaves

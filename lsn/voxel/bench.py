@@ -1,7 +1,7 @@
 """Speed of the voxel detector end to end: merge, cluster, flatten, classify (frames/s, ms per stage, memory).
 
-Frames come from :func:`lsn.voxel.sequence.simulate_sequence` (six ceiling Kinect v2,
-512 x 424 each, so about 0.9 M returns a frame), rendered once before timing.
+Frames come from :func:`lsn.voxel.sequence.simulate_sequence` (lsn.sim lab, six ceiling Kinect v2,
+512 x 424 each, so about 0.67 M returns a frame), rendered once before timing.
 """
 
 from __future__ import annotations

@@ -121,7 +121,7 @@ def _run_eval(args: argparse.Namespace) -> int:
 def _add_detect(p: argparse.ArgumentParser) -> None:
     p.add_argument("sequence", type=Path, nargs="?", default=None, help="a .npz multi-sensor sequence")
     p.add_argument("--simulate", type=int, default=0, metavar="N",
-                   help="instead, simulate N frames of six ceiling Kinect v2 over a 10 x 10 m cell")
+                   help="instead, simulate N frames (lsn.sim) of six ceiling Kinect v2 over a furnished 10 x 10 m lab")
     p.add_argument("--max-people", type=int, default=4, help="people per simulated frame, 0..this")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulation")
     p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")

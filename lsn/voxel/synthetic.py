@@ -1,6 +1,7 @@
-"""A small ray-cast multi-Kinect scene for the voxel detector's tests and benchmark.
+"""A small ray-cast multi-Kinect scene with an analytic answer, for the voxel detector's tests.
 
-An analytic stand-in for the project simulator (:mod:`lsn.sim`): the floor, axis-
+An analytic stand-in for the project simulator (:mod:`lsn.sim`, which ``lsn detect voxel
+--simulate`` and ``lsn bench voxel`` use): the floor, axis-
 aligned boxes (machines, crates) and people built of ellipsoids (legs, torso, arms,
 head), seen by ideal Kinect v2 depth cameras (512 x 424 pixels, 70.6 x 60 deg field of
 view) with range-dependent depth noise. Every pixel also carries the id of the person

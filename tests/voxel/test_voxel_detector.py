@@ -118,3 +118,18 @@ def test_background_removal_separates_a_person_touching_a_machine(detector):
     # Measured 0.081 m: the grown background also takes the person's voxels next to the machine.
     assert np.hypot(found[0].position[0] - 7.25, found[0].position[1] - 7.6) < 0.1
     assert det.detect(empty, poses) == []
+
+
+def test_detect_command_simulates_with_lsn_sim(capsys):
+    # --simulate renders lsn.sim's furnished lab with six ceiling Kinect v2; seed 0, 3 frames: 9 people,
+    # every detection is one of them (within 0.5 m) and most of them are found.
+    out = [json.loads(line) for line in _cli(["detect", "voxel", "--simulate", "3", "--json"], capsys).splitlines()]
+    assert len(out) == 3
+    found, n_true = 0, 0
+    for rec in out:
+        truth = np.array([[t["x"], t["y"]] for t in rec["truth"]]).reshape(-1, 2)
+        n_true += len(truth)
+        for d in rec["detections"]:
+            assert np.min(np.linalg.norm(truth - np.array(d["position"][:2]), axis=1)) < 0.5
+            found += 1
+    assert n_true == 9 and found >= 5

@@ -43,7 +43,7 @@ import numpy as np
 from lsn.config import field
 from lsn.errors import InputError
 from lsn.sim.frames import CameraIntrinsics, MultiDepthFrame, RGBDFrame
-from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, visible_fractions
+from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, check_pose, visible_fractions
 from lsn.sim.scene import ObjectClass, Scene, SceneObject
 
 log = logging.getLogger(__name__)
@@ -212,13 +212,6 @@ def robot_camera_pose(x: float, y: float, yaw: float, height: float = 1.1, tilt:
     return camera_pose_looking_at(position, position + forward)
 
 
-def _check_pose(pose: np.ndarray) -> np.ndarray:
-    pose = np.asarray(pose, dtype=np.float64)
-    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
-        raise InputError(f"sensor pose must be a finite 4x4 matrix, got shape {pose.shape}")
-    return pose
-
-
 class DepthCamera(RangeSensor):
     """A simulated depth camera.
 
@@ -270,7 +263,7 @@ class DepthCamera(RangeSensor):
     # -- RangeSensor -----------------------------------------------------------------
     def sight_rays(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Camera centre (3,) and the world direction of every pixel's ray with unit depth, (h*w, 3) float32."""
-        pose = _check_pose(pose)
+        pose = check_pose(pose)
         self._cache_pose(pose)
         return pose[:3, 3].copy(), self._dirs_world
 
@@ -281,7 +274,7 @@ class DepthCamera(RangeSensor):
     def _roi_rect(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> tuple[int, int, int, int] | None:
         """Image rectangle (v0, v1, u0, u1), inclusive, that the box projects to; None when it is empty."""
         intr = self.config.intrinsics
-        pose = _check_pose(pose)
+        pose = check_pose(pose)
         corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
         cam = (corners - pose[:3, 3]) @ pose[:3, :3]
         if np.all(cam[:, 2] <= 1e-3):  # all behind the camera
@@ -320,7 +313,7 @@ class DepthCamera(RangeSensor):
 
     def far_bound(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> float:
         """Largest depth of the box's corners (the ray parameter is the depth)."""
-        pose = _check_pose(pose)
+        pose = check_pose(pose)
         corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
         return float(np.max((corners - pose[:3, 3]) @ pose[:3, 2]))
 
@@ -363,7 +356,7 @@ class DepthCamera(RangeSensor):
         intr = cfg.intrinsics
         h, w = intr.height, intr.width
         n = h * w
-        pose = _check_pose(pose)
+        pose = check_pose(pose)
         caster = as_caster(scene)
         people = list(caster.scene.people) if caster.scene is not None else []
         key = pose.tobytes()
@@ -586,7 +579,7 @@ class DepthSensorRig:
     def __init__(self, poses: list[np.ndarray], config: DepthCameraConfig = KINECT_V2) -> None:
         if not poses:
             raise InputError("DepthSensorRig: give at least one sensor pose")
-        self.poses = [_check_pose(p).copy() for p in poses]
+        self.poses = [check_pose(p).copy() for p in poses]
         self.config = config
         self.camera = DepthCamera(config)
 

@@ -32,7 +32,7 @@ from lsn.config import field
 from lsn.errors import InputError
 from lsn.scan import LaserScan
 from lsn.sim.frames import LaserFrame
-from lsn.sim.raycast import RangeSensor, RayCaster, as_caster, visible_fractions
+from lsn.sim.raycast import RangeSensor, RayCaster, as_caster, check_pose, visible_fractions
 from lsn.sim.scene import Scene
 
 log = logging.getLogger(__name__)
@@ -160,7 +160,7 @@ class Laser2D(RangeSensor):
     # -- RangeSensor -----------------------------------------------------------------
     def sight_rays(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Scanner centre (3,) and unit world direction of every beam (n_beams, 3)."""
-        pose = _check_pose(pose)
+        pose = check_pose(pose)
         return pose[:3, 3].copy(), self._dirs_laser @ pose[:3, :3].T
 
     def in_range(self, t: np.ndarray) -> np.ndarray:
@@ -194,7 +194,7 @@ class Laser2D(RangeSensor):
         LaserFrame
         """
         cfg = self.config
-        pose = _check_pose(pose)
+        pose = check_pose(pose)
         caster = as_caster(scene)
         people = list(caster.scene.people) if caster.scene is not None else []
         n, k = cfg.n_beams, cfg.n_sub_rays
@@ -275,10 +275,3 @@ class Laser2D(RangeSensor):
             stamp=float(stamp),
             mixed=mixed,
         )
-
-
-def _check_pose(pose: np.ndarray) -> np.ndarray:
-    pose = np.asarray(pose, dtype=np.float64)
-    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
-        raise InputError(f"sensor pose must be a finite 4x4 matrix, got shape {pose.shape}")
-    return pose

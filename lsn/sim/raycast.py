@@ -187,6 +187,14 @@ def as_caster(scene: Scene | RayCaster) -> RayCaster:
     raise InputError(f"expected a Scene or RayCaster, got {type(scene).__name__}")
 
 
+def check_pose(pose: np.ndarray) -> np.ndarray:
+    """A sensor -> world pose as a float64 4x4 array; :class:`InputError` unless finite and 4x4."""
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise InputError(f"sensor pose must be a finite 4x4 matrix, got shape {pose.shape}")
+    return pose
+
+
 class RangeSensor:
     """What every simulated range sensor tells the visibility and occlusion code.
 

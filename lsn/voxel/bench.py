@@ -38,7 +38,7 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
     -------
     dict
         ``frames_per_second``, ``ms_per_stage`` (merge, cluster, flatten, classify, total: means
-        over frames), ``ms_total_p95``, ``points_per_frame``, ``candidates_per_frame``,
+        over frames, wall clock), ``cpu_ms_per_stage`` (the same in process CPU time), ``ms_total_p95``, ``points_per_frame``, ``candidates_per_frame``,
         ``peak_traced_mb`` (Python allocations of one frame, tracemalloc), ``max_rss_mb``,
         ``cpu_ms_per_frame`` and ``frames_per_cpu_second`` (process CPU time: on a shared machine
         the wall-clock rate falls with the load, the CPU time much less).
@@ -54,6 +54,7 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
     n_points = float(np.mean([sum(int(np.isfinite(c[..., 0]).sum()) for c in f) for f in frames]))
     detector.analyse(frames[0], poses)  # warm-up: imports, allocations, torch kernels
     stages: dict[str, list[float]] = {"merge": [], "cluster": [], "flatten": [], "classify": []}
+    cpu_stages: dict[str, list[float]] = {k: [] for k in stages}
     totals, cpu, n_cand = [], [], []
     for _ in range(config.repeats):
         for f in frames:
@@ -63,6 +64,7 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
             cpu.append(time.process_time() - c0)
             for k in stages:
                 stages[k].append(res.seconds[k])
+                cpu_stages[k].append(res.cpu_seconds[k])
             n_cand.append(len(res.candidates))
     tracemalloc.start()
     detector.analyse(frames[0], poses)
@@ -72,9 +74,12 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
     rss_mb = rss / (1024 * 1024) if sys.platform == "darwin" else rss / 1024
     ms = {k: 1000 * float(np.mean(v)) for k, v in stages.items()}
     ms["total"] = 1000 * float(np.mean(totals))
+    cpu_ms = {k: 1000 * float(np.mean(v)) for k, v in cpu_stages.items()}
+    cpu_ms["total"] = 1000 * float(np.mean(cpu))
     return {
         "frames_per_second": 1.0 / float(np.mean(totals)),
         "ms_per_stage": ms,
+        "cpu_ms_per_stage": cpu_ms,
         "ms_total_p95": 1000 * float(np.percentile(totals, 95)),
         "cpu_ms_per_frame": 1000 * float(np.mean(cpu)),
         "frames_per_cpu_second": 1.0 / float(np.mean(cpu)),

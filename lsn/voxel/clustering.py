@@ -9,6 +9,7 @@ its bottom is at most 0.2 m above the floor (section 2.1 of the paper).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from scipy.sparse.csgraph import connected_components
 from lsn.config import field
 from lsn.errors import InputError
 from lsn.voxel.merge import VoxelCloud
+from lsn.voxel_grid import CellIndex, _CleanTable
 
 
 @dataclass(frozen=True)
@@ -119,8 +121,20 @@ def _offsets(connectivity: int) -> np.ndarray:
     return np.array(out, dtype=np.int64)
 
 
-def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None) -> list[Cluster]:
+def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
+                   table: _CleanTable | None = None) -> list[Cluster]:
     """Connected components of the occupied voxels of ``cloud`` (sparse: cost grows with occupied voxels).
+
+    Neighbours are found by :class:`lsn.voxel_grid.CellIndex` lookups (one per half-offset of the
+    neighbourhood), the components by ``scipy.sparse.csgraph.connected_components``.
+
+    Parameters
+    ----------
+    cloud : VoxelCloud
+    config : ClusterConfig, optional
+    table : lsn.voxel_grid._CleanTable, optional
+        A lookup table kept between calls (as :class:`VoxelCnnDetector` does): without one, each
+        call fills a fresh table of the occupied voxels' bounding box (several ms on a 10 m room).
 
     Returns
     -------
@@ -138,14 +152,17 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None) -> li
         return []
     ix, rem = np.divmod(keys, ny * nz)
     iy, iz = np.divmod(rem, nz)
+    # Voxel i and its neighbour j at each half-offset, looked up in a dense table (pad 1: no wrap-around).
+    index = CellIndex(np.column_stack([ix, iy, iz]), pad=1, table=table if table is not None else _CleanTable())
     rows, cols = [], []
-    for dx, dy, dz in _offsets(config.connectivity):
-        ok = (ix + dx < nx) & (iy + dy >= 0) & (iy + dy < ny) & (iz + dz >= 0) & (iz + dz < nz)
-        nb = keys + (dx * ny + dy) * nz + dz
-        pos = np.minimum(np.searchsorted(keys, nb), len(keys) - 1)
-        hit = ok & (keys[pos] == nb)
-        rows.append(np.flatnonzero(hit))
-        cols.append(pos[hit])
+    try:
+        for off in _offsets(config.connectivity):
+            found = index.find(index.keys + index.offset_key(tuple(int(o) for o in off)))
+            src = np.flatnonzero(found >= 0)
+            rows.append(src)
+            cols.append(np.take(found, src))
+    finally:
+        index.release()
     r, c = np.concatenate(rows), np.concatenate(cols)
     graph = sparse.csr_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(len(keys), len(keys)))
     _, comp = connected_components(graph, directed=False)
@@ -167,20 +184,36 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None) -> li
     ]
 
 
-def is_candidate(cluster: Cluster, config: ClusterConfig | None = None) -> bool:
-    """Whether ``cluster`` passes the height, width and floor-gap gates."""
+def candidate_mask(clusters: Sequence[Cluster], config: ClusterConfig | None = None) -> np.ndarray:
+    """Whether each of ``clusters`` passes the height, width and floor-gap gates: bool array (n_clusters,).
+
+    One vectorised test over all clusters (the same arithmetic as :attr:`Cluster.size` and
+    :attr:`Cluster.box_min`, so the same answers as :func:`is_candidate` one by one).
+    """
     config = config or ClusterConfig()
-    sx, sy, sz = cluster.size
+    if len(clusters) == 0:
+        return np.zeros(0, dtype=bool)
+    lo = np.array([c.index_min for c in clusters])
+    hi = np.array([c.index_max for c in clusters])
+    vs = np.array([c.voxel_size for c in clusters])[:, None]
+    floor = np.array([c.origin[2] for c in clusters])
+    size = (hi - lo + 1) * vs
+    width = np.maximum(size[:, 0], size[:, 1])
     eps = 1e-9
-    return bool(
-        config.min_height - eps <= sz <= config.max_height + eps
-        and max(sx, sy) >= config.min_width - eps
-        and max(sx, sy) <= config.max_width + eps
-        and cluster.box_min[2] <= config.max_floor_gap + eps
+    return (
+        (config.min_height - eps <= size[:, 2]) & (size[:, 2] <= config.max_height + eps)
+        & (width >= config.min_width - eps) & (width <= config.max_width + eps)
+        & (floor + lo[:, 2] * vs[:, 0] <= config.max_floor_gap + eps)
     )
+
+
+def is_candidate(cluster: Cluster, config: ClusterConfig | None = None) -> bool:
+    """Whether ``cluster`` passes the height, width and floor-gap gates (see :func:`candidate_mask`)."""
+    return bool(candidate_mask([cluster], config)[0])
 
 
 def candidate_clusters(cloud: VoxelCloud, config: ClusterConfig | None = None) -> list[Cluster]:
     """The clusters that pass the gates (see :func:`cluster_voxels`, :func:`is_candidate`)."""
     config = config or ClusterConfig()
-    return [c for c in cluster_voxels(cloud, config) if is_candidate(c, config)]
+    clusters = cluster_voxels(cloud, config)
+    return [c for c, ok in zip(clusters, candidate_mask(clusters, config)) if ok]

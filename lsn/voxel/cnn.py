@@ -241,6 +241,33 @@ def build_network(cnn: CnnConfig) -> Any:
     return nn.Sequential(*layers)
 
 
+def _max_pool_2x2(torch: Any, x: Any) -> Any:
+    """``max_pool2d(x, 2, 2)`` (floor mode) as two element-wise maxima of strided views.
+
+    The same values (a maximum is exact), several times faster than torch's NCHW CPU kernel on
+    these small batches (4 ms of a 10 ms forward pass of 20 native images).
+    """
+    h, w = x.shape[-2] // 2 * 2, x.shape[-1] // 2 * 2
+    rows = torch.maximum(x[..., 0:h:2, :], x[..., 1:h:2, :])
+    return torch.maximum(rows[..., 0:w:2], rows[..., 1:w:2])
+
+
+def eval_forward(torch: Any, net: Any, x: Any) -> Any:
+    """``net(x)`` in eval mode, with each 2x2 / stride-2 max pooling done by :func:`_max_pool_2x2`.
+
+    Training keeps ``torch.nn.MaxPool2d`` (its gradient goes to one element of a tie, that of the
+    element-wise maxima is split), so only inference takes this path.
+    """
+    pool = torch.nn.MaxPool2d
+    for layer in net:
+        if isinstance(layer, pool) and layer.kernel_size in (2, (2, 2)) and layer.stride in (2, (2, 2)) \
+                and layer.padding in (0, (0, 0)) and layer.dilation in (1, (1, 1)) and not layer.ceil_mode:
+            x = _max_pool_2x2(torch, x)
+        else:
+            x = layer(x)
+    return x
+
+
 class VoxelImageClassifier:
     """Human / NotHuman classifier of flattened cluster images (scikit-learn style).
 
@@ -373,10 +400,10 @@ class VoxelImageClassifier:
         net = self.network_
         net.eval()
         out = []
-        with torch.no_grad():
+        with torch.inference_mode():
             for b in range(0, len(canvas), batch_size):
                 x = _batch(torch, canvas[b : b + batch_size], sizes[b : b + batch_size], self.cnn_, None)
-                out.append(torch.softmax(net(x), dim=1).numpy().astype(np.float64))
+                out.append(torch.softmax(eval_forward(torch, net, x), dim=1).numpy().astype(np.float64))
         return np.concatenate(out) if out else np.zeros((0, len(CLASS_NAMES)))
 
     def predict_proba(self, images: Sequence[np.ndarray]) -> np.ndarray:

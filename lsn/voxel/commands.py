@@ -176,7 +176,8 @@ def _run_bench(args: argparse.Namespace) -> int:
         ms = res["ms_per_stage"]
         print(f"{res['frames_per_second']:.1f} merged frames/s of {res['sensors']} sensors "
               f"({res['points_per_frame']:.0f} points a frame, {res['candidates_per_frame']:.1f} candidates)")
-        print("ms per stage: " + ", ".join(f"{k} {v:.1f}" for k, v in ms.items()))
+        print("ms per stage (wall): " + ", ".join(f"{k} {v:.1f}" for k, v in ms.items()))
+        print("ms per stage (CPU):  " + ", ".join(f"{k} {v:.1f}" for k, v in res["cpu_ms_per_stage"].items()))
         print(f"CPU time {res['cpu_ms_per_frame']:.1f} ms a frame ({res['frames_per_cpu_second']:.1f} frames per CPU second)")
         print(f"peak traced memory {res['peak_traced_mb']:.1f} MB, max RSS {res['max_rss_mb']:.0f} MB")
     sys.stdout.flush()

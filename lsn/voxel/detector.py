@@ -16,10 +16,11 @@ import numpy as np
 
 from lsn.config import field, from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
-from lsn.voxel.clustering import Cluster, ClusterConfig, cluster_voxels, is_candidate
+from lsn.voxel.clustering import Cluster, ClusterConfig, candidate_mask, cluster_voxels
 from lsn.voxel.cnn import VoxelImageClassifier, model_paths
 from lsn.voxel.flatten import flatten_cluster
 from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds
+from lsn.voxel_grid import _CleanTable
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "voxel_default.npz"
 
@@ -97,7 +98,9 @@ class FrameAnalysis:
     detected : list of int
         Index into ``clusters`` of each detection.
     seconds : dict of str to float
-        Time of each stage: merge, cluster, flatten, classify.
+        Wall-clock time of each stage: merge, cluster, flatten, classify.
+    cpu_seconds : dict of str to float
+        Process CPU time of each stage (on a shared machine it grows much less with the load than the wall clock).
     """
 
     cloud: VoxelCloud
@@ -107,6 +110,7 @@ class FrameAnalysis:
     detections: list[VoxelDetection]
     detected: list[int]
     seconds: dict[str, float]
+    cpu_seconds: dict[str, float]
 
 
 class VoxelCnnDetector:
@@ -131,6 +135,7 @@ class VoxelCnnDetector:
     def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
         self.config = config
         self.classifier = classifier
+        self._cell_table = _CleanTable()  # scratch lookup table of the clustering, reused between frames
 
     @property
     def config_(self) -> VoxelDetectorConfig:
@@ -188,25 +193,27 @@ class VoxelCnnDetector:
 
     def analyse(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> FrameAnalysis:
         """Run every stage on one frame of several sensors (see :meth:`detect`), keeping the intermediates."""
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         cloud = merge_clouds(clouds, poses, self.config_.merge)
-        return self.analyse_cloud(cloud, merge_seconds=time.perf_counter() - t0)
+        return self.analyse_cloud(cloud, merge_seconds=time.perf_counter() - t0,
+                                  merge_cpu_seconds=time.process_time() - c0)
 
-    def analyse_cloud(self, cloud: VoxelCloud, merge_seconds: float = 0.0) -> FrameAnalysis:
-        """Cluster, flatten and classify an already merged ``cloud``."""
+    def analyse_cloud(self, cloud: VoxelCloud, merge_seconds: float = 0.0,
+                      merge_cpu_seconds: float = 0.0) -> FrameAnalysis:
+        """Cluster, flatten and classify an already merged ``cloud`` (``merge_*``: the times to report for merging)."""
         clf = self._check_fitted()
         cfg = self.config_
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         cloud = self._remove_background(cloud)
-        clusters = cluster_voxels(cloud, cfg.cluster)
-        candidates = [i for i, c in enumerate(clusters) if is_candidate(c, cfg.cluster)]
-        t1 = time.perf_counter()
+        clusters = cluster_voxels(cloud, cfg.cluster, self._cell_table)
+        candidates = [int(i) for i in np.flatnonzero(candidate_mask(clusters, cfg.cluster))]
+        c1, t1 = time.process_time(), time.perf_counter()
         images: list[np.ndarray] = []
         for i in candidates:
             images.extend(flatten_cluster(clusters[i]))
-        t2 = time.perf_counter()
+        c2, t2 = time.process_time(), time.perf_counter()
         scores = clf.predict_proba(images)[:, 1].reshape(-1, 2) if images else np.zeros((0, 2))
-        t3 = time.perf_counter()
+        c3, t3 = time.process_time(), time.perf_counter()
         detections, detected = [], []
         for i, (s_xz, s_yz) in zip(candidates, scores):
             ok = (min(s_xz, s_yz) if cfg.require_both_views else max(s_xz, s_yz)) >= cfg.threshold
@@ -218,7 +225,8 @@ class VoxelCnnDetector:
                 )
                 detected.append(i)
         seconds = {"merge": merge_seconds, "cluster": t1 - t0, "flatten": t2 - t1, "classify": t3 - t2}
-        return FrameAnalysis(cloud, clusters, candidates, scores, detections, detected, seconds)
+        cpu = {"merge": merge_cpu_seconds, "cluster": c1 - c0, "flatten": c2 - c1, "classify": c3 - c2}
+        return FrameAnalysis(cloud, clusters, candidates, scores, detections, detected, seconds, cpu)
 
     def detect(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[VoxelDetection]:
         """People in one frame.

@@ -118,16 +118,28 @@ def _check_pose(pose: np.ndarray, name: str) -> np.ndarray:
     p = np.asarray(pose, dtype=np.float64)
     if p.shape != (4, 4) or not np.all(np.isfinite(p)):
         raise InputError(f"{name} must be a finite 4x4 matrix, got shape {p.shape}")
-    if not np.allclose(p[3], [0, 0, 0, 1]) or not np.allclose(p[:3, :3] @ p[:3, :3].T, np.eye(3), atol=1e-6):
+    # np.allclose(p[3], [0, 0, 0, 1]) and np.allclose(R R^T, I, atol=1e-6), written out (several times cheaper).
+    rot = p[:3, :3]
+    if not ((np.abs(p[3] - _LAST_ROW) <= 1e-8 + 1e-5 * _LAST_ROW).all()
+            and (np.abs(rot @ rot.T - _EYE3) <= 1e-6 + 1e-5 * _EYE3).all()):
         raise InputError(f"{name} must be a rigid transform (orthonormal rotation, last row 0 0 0 1)")
     return p
 
 
-def _axis(pose: np.ndarray, axis: int, x: np.ndarray, y: np.ndarray, z: np.ndarray, lo: np.ndarray,
-          inv: float) -> np.ndarray:
-    """Voxel coordinate (continuous) along floor ``axis`` of sensor-frame points (x, y, z)."""
-    r = [float(c) for c in pose[axis, :3] * inv]  # Python floats keep float32 clouds float32
-    return x * r[0] + y * r[1] + z * r[2] + float((pose[axis, 3] - lo[axis]) * inv)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_EYE3 = np.eye(3)
+
+
+def _axis(row: np.ndarray, offset: float, xyz: np.ndarray) -> np.ndarray:
+    """``row[0] * x + row[1] * y + row[2] * z + offset`` of the rows (3, n) of ``xyz``, in its dtype."""
+    r = [float(c) for c in row]  # Python floats keep float32 clouds float32
+    out = xyz[0] * r[0]
+    tmp = xyz[1] * r[1]
+    out += tmp
+    np.multiply(xyz[2], r[2], out=tmp)
+    out += tmp
+    out += offset
+    return out
 
 
 def voxel_keys(
@@ -161,20 +173,39 @@ def voxel_keys(
     for i, (cloud, pose) in enumerate(zip(clouds, poses)):
         pts = _sensor_points(cloud, f"clouds[{i}]")
         p = _check_pose(pose, f"poses[{i}]")
-        # Column by column (1-D passes are several times faster than (n, 3) fancy indexing or matmul).
-        x, y, z = (np.ascontiguousarray(pts[:, k]) for k in range(3))
-        v = _axis(p, 2, x, y, z, lo, inv)
+        rows = p[:3, :3] * inv
+        offs = [float(v) for v in (p[:3, 3] - lo) * inv]
+        # Coordinate rows (3, n): one transposing copy, then 1-D passes (several times faster than
+        # (n, 3) column views, fancy indexing or matmul).
+        xyz = np.ascontiguousarray(pts.T)
+        v = _axis(rows[2], offs[2], xyz)
         # The height test first: it removes the floor, most of a ceiling sensor's returns (NaN fails it too).
-        sel = np.flatnonzero((v >= 0) & (v < nz))
-        x, y, z, vz = x[sel], y[sel], z[sel], v[sel]
-        r2 = x * x + y * y + z * z
-        keep = (r2 >= r2min) & (r2 <= r2max)
-        vx, vy = _axis(p, 0, x, y, z, lo, inv), _axis(p, 1, x, y, z, lo, inv)
-        keep &= (vx >= 0) & (vx < nx) & (vy >= 0) & (vy < ny)
+        ok = v >= 0
+        ok &= v < nz
+        sel = np.flatnonzero(ok)
+        xyz = np.take(xyz, sel, axis=1)
+        vz = np.take(v, sel)
+        r2 = xyz[0] * xyz[0]
+        r2 += xyz[1] * xyz[1]
+        r2 += xyz[2] * xyz[2]
+        keep = r2 >= r2min
+        keep &= r2 <= r2max
+        vx, vy = _axis(rows[0], offs[0], xyz), _axis(rows[1], offs[1], xyz)
+        keep &= vx >= 0
+        keep &= vx < nx
+        keep &= vy >= 0
+        keep &= vy < ny
+        kept = np.flatnonzero(keep)
         # Truncation == floor for the kept (non-negative) coordinates.
-        key = (vx[keep].astype(np.int64) * ny + vy[keep].astype(np.int64)) * nz + vz[keep].astype(np.int64)
+        key = np.take(vx, kept).astype(np.int64)
+        key *= ny
+        key += np.take(vy, kept).astype(np.int64)
+        key *= nz
+        key += np.take(vz, kept).astype(np.int64)
         all_keys.append(key)
-        all_w.append(r2[keep].astype(np.float64) * ref2)
+        w = np.take(r2, kept).astype(np.float64)
+        w *= ref2
+        all_w.append(w)
     if not all_keys:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     return np.concatenate(all_keys), np.concatenate(all_w)

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from scipy import ndimage
 
-from lsn.voxel.clustering import ClusterConfig, candidate_clusters, cluster_voxels, is_candidate
+from lsn.voxel.clustering import ClusterConfig, candidate_clusters, candidate_mask, cluster_voxels, is_candidate
 from lsn.voxel.merge import VoxelCloud
+from lsn.voxel_grid import _CleanTable
 
 VS = 0.04
 
@@ -58,3 +61,48 @@ def test_small_clusters_are_dropped_and_the_box_array_holds_intensities():
     box = clusters[0].box()
     assert box.shape == (3, 2, 8)
     assert box[1, 1, 7] == 7.0 and box.sum() == 2.0 * 47 + 7.0
+
+
+def _labels_by_voxel(clusters, shape):
+    out = np.full(shape, -1)
+    for k, c in enumerate(clusters):
+        out[c.indices[:, 0], c.indices[:, 1], c.indices[:, 2]] = k
+    return out
+
+
+@pytest.mark.parametrize("connectivity", [1, 2, 3])
+def test_components_are_those_of_dense_labelling_at_every_connectivity(connectivity):
+    # A random sparse grid (clusters touching the grid's faces included): the sparse table-based
+    # components must be exactly those of scipy.ndimage.label with the same neighbourhood.
+    rng = np.random.default_rng(connectivity)
+    grid = np.where(rng.random((30, 25, 20)) < 0.18, rng.uniform(0.5, 2.0, (30, 25, 20)), 0.0)
+    ref, n_ref = ndimage.label(grid > 0, ndimage.generate_binary_structure(3, connectivity))
+    table = _CleanTable()
+    # Once on another cloud first: the reused table must come back clean.
+    cluster_voxels(_cloud([((1, 1, 1), (5, 5, 5))], shape=(30, 25, 20)), ClusterConfig(), table)
+    clusters = cluster_voxels(VoxelCloud(grid, np.zeros(3), VS), ClusterConfig(connectivity=connectivity,
+                                                                                min_voxels=1), table)
+    assert len(clusters) == n_ref
+    ours = _labels_by_voxel(clusters, grid.shape)
+    occupied = grid > 0
+    # The same partition: a one-to-one map between our labels and ndimage's.
+    pairs = np.unique(np.column_stack([ours[occupied], ref[occupied]]), axis=0)
+    assert len(pairs) == n_ref
+    assert np.array_equal(table.buf, np.full(table.buf.size, -1, dtype=np.int32))
+    # Ordered by first voxel (lowest flat index), intensities carried along.
+    firsts = [np.ravel_multi_index(tuple(c.indices[0]), grid.shape) for c in clusters]
+    assert firsts == sorted(firsts)
+    assert sum(c.intensity.sum() for c in clusters) == pytest.approx(grid.sum())
+
+
+def test_candidate_mask_agrees_with_is_candidate_one_by_one():
+    boxes = [((10, 10, 1), (20, 17, 45)), ((30, 10, 0), (40, 20, 10)), ((50, 10, 0), (55, 15, 55)),
+             ((10, 40, 8), (20, 50, 40)), ((25, 30, 0), (78, 35, 40)), ((60, 60, 0), (64, 64, 40)),
+             ((62, 40, 5), (67, 45, 17))]  # the last: 0.48 m high, bottom 0.20 m (two gates at their edge)
+    clusters = cluster_voxels(_cloud(boxes), ClusterConfig())
+    cfg = ClusterConfig(min_height=0.48)
+    mask = candidate_mask(clusters, cfg)
+    # Clusters by first voxel: person, floating, too wide, too short, too tall, too thin, the edge case.
+    assert mask.tolist() == [True, False, False, False, False, False, True]
+    assert mask.tolist() == [is_candidate(c, cfg) for c in clusters]
+    assert candidate_mask([], cfg).shape == (0,)

@@ -44,6 +44,24 @@ def test_every_preset_maps_images_of_any_size_to_two_logits(name):
     assert tuple(net(x).shape) == (3, 2)
 
 
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_inference_pooling_gives_exactly_the_network_outputs(name):
+    # eval_forward replaces each 2x2 max pooling by element-wise maxima: bit-identical logits,
+    # also for odd feature-map sides (floor mode drops the last row / column).
+    from lsn.voxel.cnn import _batch, _max_pool_2x2, eval_forward
+
+    torch.manual_seed(3)
+    cnn = PRESETS[name].cnn
+    net = build_network(cnn).eval()
+    rng = np.random.default_rng(0)
+    canvas, sizes = to_canvas([rng.uniform(0, 1, (rng.integers(5, 60), rng.integers(5, 60))) for _ in range(7)])
+    x = _batch(torch, canvas, sizes, cnn, None)
+    with torch.inference_mode():
+        assert torch.equal(eval_forward(torch, net, x), net(x))
+        odd = torch.from_numpy(rng.normal(size=(3, 4, 13, 9)).astype(np.float32))
+        assert torch.equal(_max_pool_2x2(torch, odd), torch.nn.functional.max_pool2d(odd, 2, 2))
+
+
 def test_native_input_keeps_one_pixel_per_voxel_centred_and_stretch_fills_the_input():
     from lsn.voxel.cnn import _batch
 

@@ -97,6 +97,8 @@ def test_detect_command_on_a_recorded_sequence(frame, tmp_path, capsys):
 def test_bench_command_reports_every_stage(capsys):
     res = json.loads(_cli(["bench", "voxel", "--frames", "1", "--repeats", "1", "--sensors", "2", "--json"], capsys))
     assert set(res["ms_per_stage"]) == {"merge", "cluster", "flatten", "classify", "total"}
+    assert set(res["cpu_ms_per_stage"]) == set(res["ms_per_stage"])
+    assert res["cpu_ms_per_stage"]["merge"] > 0 and res["cpu_ms_per_stage"]["total"] == res["cpu_ms_per_frame"]
     assert res["frames_per_second"] > 0 and res["sensors"] == 2 and res["points_per_frame"] > 100_000
     assert res["max_rss_mb"] > 0
 

@@ -79,6 +79,17 @@ def test_bad_inputs_are_refused_with_clear_errors():
         merge_clouds([np.zeros((1, 3)), np.zeros((1, 3))], [np.eye(4)], CFG)
     with pytest.raises(InputError, match="rigid"):
         merge_clouds([np.zeros((1, 3))], [np.diag([2.0, 1, 1, 1])], CFG)
+    # The tolerances of np.allclose: 1e-8 on the last row's zeros, 1e-6 on R R^T.
+    bad_row = np.eye(4)
+    bad_row[3, 2] = 1e-7
+    with pytest.raises(InputError, match=r"poses\[0\] must be a rigid"):
+        merge_clouds([np.zeros((1, 3))], [bad_row], CFG)
+    nearly = np.eye(4)
+    nearly[0, 1] = 4e-7  # R R^T off the identity by 4e-7: accepted
+    merge_clouds([np.zeros((1, 3))], [nearly], CFG)
+    nearly[0, 1] = 2e-6
+    with pytest.raises(InputError, match="rigid"):
+        merge_clouds([np.zeros((1, 3))], [nearly], CFG)
     with pytest.raises(InputError, match=r"clouds\[0\] must have shape"):
         merge_clouds([np.zeros((4, 2))], [np.eye(4)], CFG)
     with pytest.raises(InputError, match="volume_max"):

@@ -164,7 +164,8 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
     finally:
         index.release()
     r, c = np.concatenate(rows), np.concatenate(cols)
-    graph = sparse.csr_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(len(keys), len(keys)))
+    # float64 weights in COO: connected_components converts to float64 CSR anyway (one copy fewer).
+    graph = sparse.coo_matrix((np.ones(len(r)), (r, c)), shape=(len(keys), len(keys)))
     _, comp = connected_components(graph, directed=False)
     counts = np.bincount(comp)
     big = np.flatnonzero(counts >= config.min_voxels)

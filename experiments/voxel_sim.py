@@ -119,7 +119,7 @@ def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures:
     det_xy = np.array([d.position[:2] for d in res.detections]) if res.detections else np.zeros((0, 2))
     m = match_positions(det_xy, tru_xy, MATCH_RADIUS)
     counts.add(m.n_true_positives, m.n_false_positives, m.n_false_negatives)
-    shape = res.cloud.intensity.shape
+    shape = res.cloud.shape
     cand_keys = [_cluster_keys(res.clusters[i], shape) for i in res.candidates]
     all_keys = {i: _cluster_keys(c, shape) for i, c in enumerate(res.clusters)}
     for di, ti in m.pairs:
@@ -299,7 +299,7 @@ def lab_training_images(det: VoxelCnnDetector, n_layouts: int, seed: int) -> tup
         for scene in (base, PeopleTrack(agents).scene_at(base, 0.0)):
             frame = rig.render(scene, rng)
             res = lab_det.analyse(frame.points, frame.poses)
-            shape = res.cloud.intensity.shape
+            shape = res.cloud.shape
             person_keys = {p.person_id: _person_keys(frame, cfg.merge, p.person_id) for p in frame.people}
             for i in res.candidates:
                 c = res.clusters[i]

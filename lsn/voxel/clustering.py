@@ -1,6 +1,6 @@
 """Clusters of occupied voxels and the paper's candidate gates.
 
-Clusters are the connected components of the occupied voxels of the merged grid
+Clusters are the connected components of the occupied voxels of the merged cloud
 (26-neighbourhood by default: two voxels touching at a corner belong together,
 i.e. a Euclidean clustering with a distance of about one voxel diagonal). A
 cluster is a human candidate when its box is 0.5-2.0 m high, 0.2-2.0 m wide and
@@ -142,12 +142,11 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
         Every component of at least ``min_voxels`` voxels, before gating, by first voxel.
     """
     config = config or ClusterConfig()
-    nx, ny, nz = cloud.intensity.shape
-    flat = cloud.intensity.ravel()
-    # Sorted keys of the occupied voxels (intensities are never negative, so > 0 is "non-zero").
-    keys = cloud.occupied_keys()
+    nx, ny, nz = cloud.shape
+    keys, values = cloud.keys, cloud.values  # sorted keys of the occupied voxels
     if config.min_intensity > 0.0:
-        keys = keys[flat[keys] > config.min_intensity]
+        strong = values > config.min_intensity
+        keys, values = keys[strong], values[strong]
     if len(keys) == 0:
         return []
     ix, rem = np.divmod(keys, ny * nz)
@@ -175,7 +174,7 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
     order = sel[np.argsort(comp[sel], kind="stable")]
     bounds = np.cumsum(counts[big])[:-1]
     idx_all = np.column_stack([ix[order], iy[order], iz[order]])
-    val_all = flat[keys[order]]
+    val_all = values[order]
     starts = np.r_[0, bounds]
     lo_all = np.minimum.reduceat(idx_all, starts, axis=0)
     hi_all = np.maximum.reduceat(idx_all, starts, axis=0)

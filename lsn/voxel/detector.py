@@ -130,6 +130,12 @@ class VoxelCnnDetector:
     background_ : ndarray of shape (nx, ny, nz), bool, or None
         Static voxels removed before clustering (after :meth:`fit_background`; not part of the paper's
         method, and not saved with the model: it belongs to one installation of the sensors).
+
+    Notes
+    -----
+    A detector keeps a scratch lookup table of the clustering between frames (filling a fresh one
+    would cost several ms a frame), so one instance must not analyse two frames at once from two
+    threads: give each thread its own detector.
     """
 
     def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
@@ -152,8 +158,9 @@ class VoxelCnnDetector:
 
         cfg = self.config_
         occupied = np.zeros(cfg.merge.grid_shape, dtype=bool)
+        flat = occupied.reshape(-1)
         for clouds, poses in frames:
-            occupied |= merge_clouds(clouds, poses, cfg.merge).intensity > 0
+            flat[merge_clouds(clouds, poses, cfg.merge).keys] = True
         if cfg.background_dilation > 0:
             occupied = ndimage.binary_dilation(occupied, np.ones((3, 3, 3), dtype=bool),
                                                iterations=cfg.background_dilation)
@@ -164,13 +171,10 @@ class VoxelCnnDetector:
         bg = getattr(self, "background_", None)
         if bg is None:
             return cloud
-        if bg.shape != cloud.intensity.shape:
-            raise InputError(f"background grid {bg.shape} does not match the cloud's grid {cloud.intensity.shape}")
-        keys = cloud.occupied_keys()
-        static = bg.ravel()[keys]
-        grid = cloud.intensity.copy()
-        grid.ravel()[keys[static]] = 0.0
-        return VoxelCloud(grid, cloud.origin, cloud.voxel_size, keys[~static])
+        if bg.shape != cloud.shape:
+            raise InputError(f"background grid {bg.shape} does not match the cloud's grid {cloud.shape}")
+        moving = ~bg.ravel()[cloud.keys]
+        return VoxelCloud(cloud.keys[moving], cloud.values[moving], cloud.shape, cloud.origin, cloud.voxel_size)
 
     def fit(
         self,

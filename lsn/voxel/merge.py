@@ -10,13 +10,16 @@ the weight makes a surface's intensity independent of how far its sensor is (the
 compressor of Dybedal et al. 2019 did this). Intensities of the same voxel seen by
 several sensors add up.
 
-The merged cloud is kept as a dense grid over the volume of interest: binning is
-one ``np.bincount`` over integer voxel keys, and clustering and flattening then
-work on slices of that grid.
+The merged cloud is kept sparse: the sorted integer keys of the occupied voxels of a
+grid over the volume of interest and their intensities (summed by one ``np.bincount``
+over the points' voxel ids, looked up in a scratch table of the grid). Clustering and
+flattening work on those; :attr:`VoxelCloud.intensity` builds the dense grid on demand
+(zeroing a 10 x 10 x 2.5 m grid of 4 cm voxels costs more than the rest of the binning).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -64,34 +67,65 @@ class MergeConfig:
         return int(n[0]), int(n[1]), int(n[2])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class VoxelCloud:
-    """A merged voxel cloud: dense intensities over the volume of interest.
+    """A merged voxel cloud: the occupied voxels of a grid over the volume of interest.
 
     Attributes
     ----------
-    intensity : ndarray of shape (nx, ny, nz), float64
-        Summed, distance-compensated intensity of every voxel; 0 where empty.
+    keys : ndarray of shape (n_occupied,), int64
+        Sorted flat indices ``ix * ny * nz + iy * nz + iz`` of the occupied voxels.
+    values : ndarray of shape (n_occupied,), float64
+        Their summed, distance-compensated intensities.
+    shape : tuple of int
+        ``(nx, ny, nz)``, voxels of the grid along x, y, z.
     origin : ndarray of shape (3,)
         Floor-frame position of the lower corner of voxel (0, 0, 0).
     voxel_size : float
-    keys : ndarray of shape (n_occupied,), int64, or None
-        Sorted flat indices of the non-empty voxels, when known (saves a scan of the grid).
     """
 
-    intensity: np.ndarray
+    keys: np.ndarray
+    values: np.ndarray
+    shape: tuple[int, int, int]
     origin: np.ndarray
     voxel_size: float
-    keys: np.ndarray | None = None
+    _dense: list[np.ndarray] = dataclasses.field(default_factory=list, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if len(self.shape) != 3 or self.keys.shape != self.values.shape or self.keys.ndim != 1:
+            raise InputError(f"VoxelCloud needs a 3-D shape and one value per key, got shape {self.shape}, "
+                             f"{self.keys.shape} keys, {self.values.shape} values")
+        object.__setattr__(self, "shape", tuple(int(n) for n in self.shape))
+
+    @classmethod
+    def from_grid(cls, intensity: np.ndarray, origin: np.ndarray, voxel_size: float) -> VoxelCloud:
+        """The cloud of a dense (nx, ny, nz) grid of non-negative intensities (0 = empty)."""
+        grid = np.asarray(intensity, dtype=np.float64)
+        if grid.ndim != 3:
+            raise InputError(f"intensity must be a 3-D grid, got shape {grid.shape}")
+        flat = grid.ravel()
+        keys = np.flatnonzero(flat)
+        return cls(keys, flat[keys], grid.shape, np.asarray(origin, dtype=np.float64), float(voxel_size))
+
+    @property
+    def intensity(self) -> np.ndarray:
+        """The dense grid (nx, ny, nz) of intensities, 0 where empty (built on first use, read-only)."""
+        if not self._dense:
+            grid = np.zeros(self.shape)
+            grid.ravel()[self.keys] = self.values
+            grid.flags.writeable = False
+            self._dense.append(grid)
+        return self._dense[0]
 
     def occupied_keys(self) -> np.ndarray:
-        """Sorted flat indices (into ``intensity.ravel()``) of the non-empty voxels."""
-        return self.keys if self.keys is not None else np.flatnonzero(self.intensity.ravel())
+        """Sorted flat indices (into ``intensity.ravel()``) of the occupied voxels (``keys``)."""
+        return self.keys
 
     def occupied(self) -> tuple[np.ndarray, np.ndarray]:
-        """Indices (n, 3) int and intensities (n,) of the non-empty voxels."""
-        idx = np.argwhere(self.intensity > 0)
-        return idx, self.intensity[idx[:, 0], idx[:, 1], idx[:, 2]]
+        """Indices (n, 3) int and intensities (n,) of the voxels of positive intensity, in key order."""
+        pos = self.values > 0
+        idx = np.column_stack(np.unravel_index(self.keys[pos], self.shape)).astype(np.int64)
+        return idx, self.values[pos]
 
     def centers(self, indices: np.ndarray) -> np.ndarray:
         """Floor-frame centres (n, 3) of voxels with integer ``indices`` (n, 3)."""
@@ -229,6 +263,44 @@ def voxel_keys(
     return np.concatenate(all_keys), np.concatenate(all_w)
 
 
+_MAX_TABLE = 1 << 28
+"""Grids of more voxels than this are binned by ``np.unique`` instead of a scratch table (1 GiB of int32)."""
+
+
+def sum_by_key(keys: np.ndarray, weights: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted distinct ``keys`` and the sum of the ``weights`` of each.
+
+    Parameters
+    ----------
+    keys : ndarray of shape (m,), int
+        Values in ``[0, n_keys)``.
+    weights : ndarray of shape (m,)
+    n_keys : int
+
+    Returns
+    -------
+    unique : ndarray of shape (k,), int64
+        Sorted distinct keys.
+    sums : ndarray of shape (k,), float64
+        Sum of the weights of each, added in input order (``np.bincount``: the same values as
+        ``np.bincount(keys, weights, minlength=n_keys)[unique]`` without zeroing ``n_keys`` bins).
+    """
+    keys = np.asarray(keys, dtype=np.int64)
+    if len(keys) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    if n_keys > _MAX_TABLE:
+        unique, inverse = np.unique(keys, return_inverse=True)
+    else:
+        # A scratch table, never initialised: only entries written here are read back.
+        table = np.empty(n_keys, dtype=np.int32)
+        order = np.arange(len(keys), dtype=np.int32)
+        table[keys] = order  # one writer of each key wins
+        unique = np.sort(keys[table[keys] == order])
+        table[unique] = np.arange(len(unique), dtype=np.int32)
+        inverse = table[keys]
+    return unique, np.bincount(inverse, weights=weights, minlength=len(unique))
+
+
 def merge_clouds(
     clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray], config: MergeConfig | None = None
 ) -> VoxelCloud:
@@ -245,15 +317,11 @@ def merge_clouds(
     Returns
     -------
     VoxelCloud
-        Dense grid of summed, distance-compensated intensities over the volume of interest.
+        The occupied voxels of the grid over the volume of interest and their summed,
+        distance-compensated intensities.
     """
     config = config or MergeConfig()
     keys, weights = voxel_keys(clouds, poses, config)
     shape = config.grid_shape
-    n = shape[0] * shape[1] * shape[2]
-    grid = np.bincount(keys, weights=weights, minlength=n).reshape(shape)
-    # The occupied voxels from a boolean mark: scanning 1 byte a voxel is far cheaper than the float grid.
-    mark = np.zeros(n, dtype=bool)
-    mark[keys] = True
-    occupied = np.flatnonzero(mark)
-    return VoxelCloud(grid, np.asarray(config.volume_min, dtype=np.float64), float(config.voxel_size), occupied)
+    occupied, values = sum_by_key(keys, weights, shape[0] * shape[1] * shape[2])
+    return VoxelCloud(occupied, values, shape, np.asarray(config.volume_min, dtype=np.float64), float(config.voxel_size))

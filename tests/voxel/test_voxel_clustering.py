@@ -17,7 +17,7 @@ def _cloud(boxes: list[tuple[tuple[int, int, int], tuple[int, int, int]]], shape
     grid = np.zeros(shape)
     for lo, hi in boxes:
         grid[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = 1.0
-    return VoxelCloud(grid, np.zeros(3), VS)
+    return VoxelCloud.from_grid(grid, np.zeros(3), VS)
 
 
 def test_components_boxes_and_diagonal_connectivity():
@@ -56,7 +56,7 @@ def test_small_clusters_are_dropped_and_the_box_array_holds_intensities():
     grid[1, 1, 1] = 5.0  # a single noisy voxel
     grid[5:8, 5:7, 2:10] = 2.0
     grid[6, 6, 9] = 7.0
-    clusters = cluster_voxels(VoxelCloud(grid, np.zeros(3), VS), ClusterConfig(min_voxels=2))
+    clusters = cluster_voxels(VoxelCloud.from_grid(grid, np.zeros(3), VS), ClusterConfig(min_voxels=2))
     assert len(clusters) == 1
     box = clusters[0].box()
     assert box.shape == (3, 2, 8)
@@ -80,7 +80,7 @@ def test_components_are_those_of_dense_labelling_at_every_connectivity(connectiv
     table = _CleanTable()
     # Once on another cloud first: the reused table must come back clean.
     cluster_voxels(_cloud([((1, 1, 1), (5, 5, 5))], shape=(30, 25, 20)), ClusterConfig(), table)
-    clusters = cluster_voxels(VoxelCloud(grid, np.zeros(3), VS), ClusterConfig(connectivity=connectivity,
+    clusters = cluster_voxels(VoxelCloud.from_grid(grid, np.zeros(3), VS), ClusterConfig(connectivity=connectivity,
                                                                                 min_voxels=1), table)
     assert len(clusters) == n_ref
     ours = _labels_by_voxel(clusters, grid.shape)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
-from lsn.voxel.merge import MergeConfig, merge_clouds
+from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds, sum_by_key
 from lsn.voxel.synthetic import look_at
 
 CFG = MergeConfig(voxel_size=0.04, volume_min=(0.0, 0.0, 0.0), volume_max=(2.0, 2.0, 2.0), reference_range=1.0)
@@ -94,3 +94,30 @@ def test_bad_inputs_are_refused_with_clear_errors():
         merge_clouds([np.zeros((4, 2))], [np.eye(4)], CFG)
     with pytest.raises(InputError, match="volume_max"):
         MergeConfig(volume_min=(0, 0, 1), volume_max=(1, 1, 1))
+
+
+def test_sums_by_key_equal_a_dense_bincount_bit_for_bit():
+    rng = np.random.default_rng(5)
+    keys = rng.integers(0, 5000, 20000)  # many repeats, in no order
+    weights = rng.uniform(0.1, 3.0, len(keys))
+    unique, sums = sum_by_key(keys, weights, 5000)
+    dense = np.bincount(keys, weights=weights, minlength=5000)
+    assert np.array_equal(unique, np.flatnonzero(np.bincount(keys, minlength=5000)))
+    assert np.array_equal(sums, dense[unique])  # the same additions in the same order
+    u0, s0 = sum_by_key(np.zeros(0, dtype=np.int64), np.zeros(0), 10)
+    assert u0.shape == (0,) and s0.shape == (0,)
+
+
+def test_cloud_is_sparse_and_gives_its_dense_grid_on_demand():
+    grid = np.zeros((4, 5, 6))
+    grid[1, 2, 3], grid[3, 4, 5], grid[0, 0, 1] = 2.5, 1.0, 0.5
+    cloud = VoxelCloud.from_grid(grid, np.array([1.0, 2.0, 0.0]), 0.1)
+    assert cloud.shape == (4, 5, 6)
+    assert cloud.keys.tolist() == [1, (1 * 5 + 2) * 6 + 3, (3 * 5 + 4) * 6 + 5]
+    assert cloud.values.tolist() == [0.5, 2.5, 1.0]
+    assert np.array_equal(cloud.intensity, grid) and not cloud.intensity.flags.writeable
+    idx, val = cloud.occupied()
+    assert idx.tolist() == [[0, 0, 1], [1, 2, 3], [3, 4, 5]] and val.tolist() == [0.5, 2.5, 1.0]
+    np.testing.assert_allclose(cloud.points()[0][1], [1.15, 2.25, 0.35])
+    with pytest.raises(InputError, match="one value per key"):
+        VoxelCloud(cloud.keys, cloud.values[:2], cloud.shape, cloud.origin, 0.1)

@@ -4,7 +4,14 @@ Everything here imports without PyTorch; the CNN's entry points raise
 :class:`lsn.errors.OptionalDependencyError` with the install command when it is missing.
 """
 
-from lsn.voxel.clustering import Cluster, ClusterConfig, candidate_clusters, cluster_voxels, is_candidate
+from lsn.voxel.clustering import (
+    Cluster,
+    ClusterConfig,
+    candidate_clusters,
+    candidate_mask,
+    cluster_voxels,
+    is_candidate,
+)
 from lsn.voxel.cnn import PRESETS, CnnConfig, TrainConfig, VoxelImageClassifier
 from lsn.voxel.detector import VoxelCnnDetector, VoxelDetection, VoxelDetectorConfig
 from lsn.voxel.flatten import flatten_box, flatten_cluster
@@ -13,5 +20,5 @@ from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds
 __all__ = [
     "PRESETS", "Cluster", "ClusterConfig", "CnnConfig", "MergeConfig", "TrainConfig", "VoxelCloud",
     "VoxelCnnDetector", "VoxelDetection", "VoxelDetectorConfig", "VoxelImageClassifier",
-    "candidate_clusters", "cluster_voxels", "flatten_box", "flatten_cluster", "is_candidate", "merge_clouds",
+    "candidate_clusters", "candidate_mask", "cluster_voxels", "flatten_box", "flatten_cluster", "is_candidate", "merge_clouds",
 ]

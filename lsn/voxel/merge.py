@@ -288,7 +288,7 @@ def sum_by_key(keys: np.ndarray, weights: np.ndarray, n_keys: int) -> tuple[np.n
     keys = np.asarray(keys, dtype=np.int64)
     if len(keys) == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
-    if n_keys > _MAX_TABLE:
+    if n_keys > _MAX_TABLE or len(keys) >= 2**31:
         unique, inverse = np.unique(keys, return_inverse=True)
     else:
         # A scratch table, never initialised: only entries written here are read back.

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
+from lsn.voxel import merge
 from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds, sum_by_key
 from lsn.voxel.synthetic import look_at
 
@@ -96,7 +97,7 @@ def test_bad_inputs_are_refused_with_clear_errors():
         MergeConfig(volume_min=(0, 0, 1), volume_max=(1, 1, 1))
 
 
-def test_sums_by_key_equal_a_dense_bincount_bit_for_bit():
+def test_sums_by_key_equal_a_dense_bincount_bit_for_bit(monkeypatch):
     rng = np.random.default_rng(5)
     keys = rng.integers(0, 5000, 20000)  # many repeats, in no order
     weights = rng.uniform(0.1, 3.0, len(keys))
@@ -104,6 +105,9 @@ def test_sums_by_key_equal_a_dense_bincount_bit_for_bit():
     dense = np.bincount(keys, weights=weights, minlength=5000)
     assert np.array_equal(unique, np.flatnonzero(np.bincount(keys, minlength=5000)))
     assert np.array_equal(sums, dense[unique])  # the same additions in the same order
+    monkeypatch.setattr(merge, "_MAX_TABLE", 100)  # grids too large for the table: np.unique, same answer
+    u1, s1 = sum_by_key(keys, weights, 5000)
+    assert np.array_equal(u1, unique) and np.array_equal(s1, sums)
     u0, s0 = sum_by_key(np.zeros(0, dtype=np.int64), np.zeros(0), 10)
     assert u0.shape == (0,) and s0.shape == (0,)
 

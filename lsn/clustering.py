@@ -10,6 +10,15 @@ paper: 2 x the voxel size); a cluster is a connected component with at least
   between voxels two cells apart with an empty cell between them, i.e. across a gap, so it
   can only split what ``"radius"`` joins, never join more; it is the fast choice.
 
+Far from a structured-light sensor the surface is not continuous: a Kinect measures depth
+in disparity steps that grow with the square of the range (about 2.9 mm x r^2 for a Kinect
+v1: 5 cm at 4.2 m, 7 cm at 5 m), so beyond ~4 m one body is a stack of depth planes more than
+one 3 cm voxel apart, and a fixed 6 cm link cuts a person into a dozen slivers per layer.
+``range_step`` (default 0: off) widens the link of a voxel to ``range_link`` depth steps at its
+range where that exceeds ``threshold`` (a pair links within the larger of its two links): the
+``"grid"`` method then also looks up the 5x5x5 shell around those far voxels, ``"radius"``
+queries a KD-tree over them.
+
 Components come from ``scipy.sparse.csgraph.connected_components``.
 """
 
@@ -25,7 +34,7 @@ from scipy.spatial import cKDTree
 
 from lsn.config import field
 from lsn.errors import InputError
-from lsn.voxel_grid import NeighbourPairs
+from lsn.voxel_grid import CellIndex, NeighbourPairs
 
 
 @dataclass(frozen=True)
@@ -35,12 +44,18 @@ class ClusteringConfig:
     threshold: float = field(0.06, description="link distance (m); the paper uses 2 x grid size")
     min_size: int = field(10, description="points (voxels) a cluster needs; smaller ones are dropped")
     method: Literal["radius", "grid"] = field("radius", description="exact radius graph (cKDTree) or 26-neighbour voxel links")
+    range_step: float = field(
+        0.0, description="sensor's depth step per squared metre of range (m/m^2; Kinect v1 ~0.0029); 0: a fixed link distance"
+    )
+    range_link: float = field(1.3, description="a far voxel links up to this many depth steps of its range away")
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
             raise InputError(f"ClusteringConfig.threshold must be > 0, got {self.threshold}")
         if self.min_size < 1:
             raise InputError(f"ClusteringConfig.min_size must be >= 1, got {self.min_size}")
+        if self.range_step < 0 or not self.range_link > 0:
+            raise InputError(f"ClusteringConfig: need range_step >= 0 and range_link > 0, got {self.range_step}, {self.range_link}")
 
 
 def cluster_layers(
@@ -49,6 +64,8 @@ def cluster_layers(
     config: ClusteringConfig = ClusteringConfig(),
     *,
     pairs: NeighbourPairs | None = None,
+    origin: np.ndarray | None = None,
+    cells: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int]:
     """Cluster the points of each layer separately.
 
@@ -59,6 +76,10 @@ def cluster_layers(
         Layer of each point; points of different layers are never linked.
     pairs : NeighbourPairs, optional
         26-neighbour voxel pairs (:func:`lsn.voxel_grid.neighbour_pairs`); required by ``method="grid"``.
+    origin : ndarray of shape (3,), optional
+        Sensor position in the frame of ``points``; required when ``config.range_step > 0``.
+    cells : ndarray of shape (m, 3) int64, optional
+        Integer voxel cells (:class:`lsn.voxel_grid.Voxels`); required by ``range_step > 0`` with ``method="grid"``.
 
     Returns
     -------
@@ -74,14 +95,33 @@ def cluster_layers(
         raise InputError(f"cluster_layers: layers must have shape ({m},), got {layers.shape}")
     if m == 0:
         return np.zeros(0, dtype=np.int64), 0
+    link = None
+    if config.range_step > 0:
+        if origin is None:
+            raise InputError("cluster_layers: range_step > 0 needs the sensor origin")
+        o = np.asarray(origin, dtype=np.float64)
+        r2 = (p[:, 0] - o[0]) ** 2 + (p[:, 1] - o[1]) ** 2 + (p[:, 2] - o[2]) ** 2
+        link = np.maximum(config.threshold, config.range_link * config.range_step * r2)  # per voxel
     if config.method == "radius":
-        pairs = cKDTree(p).query_pairs(config.threshold, output_type="ndarray")
-        i, j = pairs[:, 0], pairs[:, 1]
+        found = cKDTree(p).query_pairs(config.threshold, output_type="ndarray")
+        i, j = found[:, 0], found[:, 1]
+        if link is not None:
+            fi, fj = _far_pairs_tree(p, link, config.threshold)
+            i, j = np.concatenate([i, fi]), np.concatenate([j, fj])
     else:
         if pairs is None:
             raise InputError("clustering method 'grid' needs the voxel neighbour pairs")
-        close = pairs.d2 <= config.threshold * config.threshold
+        if link is None:
+            close = pairs.d2 <= config.threshold * config.threshold
+        else:
+            lim = np.maximum(link[pairs.i], link[pairs.j])
+            close = pairs.d2 <= lim * lim
         i, j = pairs.i[close], pairs.j[close]
+        if link is not None:
+            if cells is None:
+                raise InputError("cluster_layers: range_step > 0 with method 'grid' needs the voxel cells")
+            fi, fj = _far_pairs_grid(p, np.asarray(cells, dtype=np.int64), link, config.threshold)
+            i, j = np.concatenate([i, fi]), np.concatenate([j, fj])
     same = layers[i] == layers[j]
     i, j = i[same], j[same]
     graph = csr_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(m, m))
@@ -95,3 +135,50 @@ def cluster_layers(
     new = np.full(len(sizes), -1, dtype=np.int64)
     new[order] = np.arange(len(order))
     return new[comp], len(order)
+
+
+def _far_pairs_tree(p: np.ndarray, link: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs of far voxels (``link > threshold``) within the larger of their two links (KD-tree)."""
+    far = np.flatnonzero(link > threshold)
+    if len(far) < 2:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    q = p[far]
+    found = cKDTree(q).query_pairs(float(link[far].max()), output_type="ndarray")
+    a, b = found[:, 0], found[:, 1]
+    d = q[a] - q[b]
+    lim = np.maximum(link[far[a]], link[far[b]])
+    ok = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2 <= lim * lim
+    return far[a[ok]], far[b[ok]]
+
+
+# the 98 cell offsets at Chebyshev distance 2: the shell of the 5x5x5 block around a voxel
+_SHELL = tuple((i, j, k) for i in range(-2, 3) for j in range(-2, 3) for k in range(-2, 3) if max(abs(i), abs(j), abs(k)) == 2)
+
+
+def _far_pairs_grid(p: np.ndarray, cells: np.ndarray, link: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs of a far voxel (``link > threshold``) and a voxel two cells away within the link.
+
+    Looks up the 98 cells of the 5x5x5 shell around each far voxel only; with the 26-neighbour
+    pairs this covers links up to two cells (6 cm of 3 cm voxels beyond the 26 neighbours; a
+    Kinect v1's depth planes are 6 cm apart at 4.6 m, 7 cm at 5 m).
+    """
+    none = np.zeros(0, dtype=np.int64)
+    far = np.flatnonzero(link > threshold)
+    if len(far) == 0:
+        return none, none
+    index = CellIndex(cells, pad=2)
+    is_far = link > threshold
+    keys = index.keys[far]
+    ii, jj = [], []
+    for off in _SHELL:
+        found = index.find(keys + index.offset_key(off))
+        hit = found >= 0
+        src, dst = far[hit], found[hit].astype(np.int64)
+        keep = ~is_far[dst] | (src < dst)  # a far-far pair is found from both sides: once
+        ii.append(src[keep])
+        jj.append(dst[keep])
+    i, j = np.concatenate(ii), np.concatenate(jj)
+    d = p[i] - p[j]
+    lim = np.maximum(link[i], link[j])
+    ok = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2 <= lim * lim
+    return i[ok], j[ok]

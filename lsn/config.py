@@ -61,8 +61,11 @@ def _plain(value: Any) -> Any:
 def from_dict(cls: type[T], data: dict[str, Any], *, where: str = "") -> T:
     """Build the config dataclass ``cls`` from ``data``, recursively for nested configs.
 
-    Missing keys keep their defaults. Unknown keys, and values whose type does not
-    match the annotation, raise :class:`ConfigError` naming the key path.
+    Missing keys keep their defaults; a nested table given in part keeps the rest of *this*
+    class's default for it (a ``[clustering]`` table that sets only ``method`` keeps the other
+    clustering settings of ``cls``'s default, not those of ``ClusteringConfig()``). Unknown keys,
+    and values whose type does not match the annotation, raise :class:`ConfigError` naming the
+    key path.
     """
     if not isinstance(data, dict):
         raise ConfigError(f"{where or cls.__name__}: expected a table of settings, got {type(data).__name__}")
@@ -76,13 +79,30 @@ def from_dict(cls: type[T], data: dict[str, Any], *, where: str = "") -> T:
             f"known keys: {', '.join(sorted(names))}"
         )
     kwargs = {}
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     for key, value in data.items():
         path = f"{where}.{key}" if where else key
+        default = _field_default(fields[key])
+        if isinstance(value, dict) and dataclasses.is_dataclass(default) and not isinstance(default, type):
+            value = _deep_merge(to_dict(default), value)
         kwargs[key] = _coerce(hints[key], value, path)
     try:
         return cls(**kwargs)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{where or cls.__name__}: {exc}") from exc
+
+
+def _field_default(f: dataclasses.Field) -> Any:
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return None if f.default is dataclasses.MISSING else f.default
+
+
+def _deep_merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in update.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 def _coerce(annotation: Any, value: Any, path: str) -> Any:

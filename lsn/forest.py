@@ -25,7 +25,6 @@ from lsn.trees import TreeEnsemble
 
 FORMAT = "lsn-tree-ensemble"
 FORMAT_VERSION = 2
-_LEGACY_ARRAYS = ("feature", "threshold", "left", "right", "value", "roots")
 _RETRAIN = "retrain with `lsn train rgbd`"
 
 
@@ -99,25 +98,20 @@ def save_model(path: str | Path, ensemble: TreeEnsemble, metadata: dict[str, Any
 
 
 def load_model(path: str | Path) -> tuple[TreeEnsemble, dict[str, Any]]:
-    """Read a model file written by :func:`save_model` (or the older layout); never unpickles.
+    """Read a model file written by :func:`save_model`; never unpickles.
 
     Raises
     ------
     ModelFileError
         Not such a file, another format or lsn version, missing/mis-shaped arrays, checksum mismatch.
     """
-    arrays, meta = load_arrays(
-        path, FORMAT, FORMAT_VERSION, legacy=(FORMAT, 1, _LEGACY_ARRAYS), retrain_hint=_RETRAIN
-    )
+    arrays, meta = load_arrays(path, FORMAT, FORMAT_VERSION, retrain_hint=_RETRAIN)
     try:
         n_features = int(meta["n_features"])
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelFileError(f"{path}: bad metadata ({exc})") from exc
     try:
-        if meta["format_version"] == 1:
-            ens = TreeEnsemble.from_flat(*(arrays[k] for k in _LEGACY_ARRAYS), n_features=n_features)
-        else:
-            ens = TreeEnsemble.from_arrays(arrays, n_features)
+        ens = TreeEnsemble.from_arrays(arrays, n_features)
     except ModelFileError as exc:
         raise ModelFileError(f"{path}: {exc}") from exc
     return ens, meta

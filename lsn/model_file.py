@@ -45,18 +45,6 @@ def array_digests(arrays: dict[str, np.ndarray]) -> dict[str, str]:
     return out
 
 
-def legacy_digest(arrays: dict[str, np.ndarray], names: tuple[str, ...]) -> str:
-    """The single SHA-256 over ``names`` (in order) of the older RGB-D layout."""
-    h = hashlib.sha256()
-    for name in names:
-        a = np.ascontiguousarray(arrays[name])
-        h.update(name.encode())
-        h.update(str(a.dtype).encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
-
-
 def save_arrays(
     path: str | Path,
     arrays: dict[str, np.ndarray],
@@ -109,7 +97,6 @@ def load_arrays(
     format: str,
     format_version: int,
     *,
-    legacy: tuple[str, int, tuple[str, ...]] | None = None,
     retrain_hint: str = "",
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Read a model file of ``format`` / ``format_version``; never unpickles.
@@ -119,10 +106,8 @@ def load_arrays(
     path : str or Path
     format, format_version
         The format this caller reads.
-    legacy : (format, format_version, array names), optional
-        Also accept the older RGB-D layout of that format and version holding those arrays.
     retrain_hint : str
-        Appended to the message refusing another lsn version (e.g. the command to retrain).
+        Appended to the message refusing another lsn version or the older layout (e.g. the command to retrain).
 
     Returns
     -------
@@ -144,36 +129,27 @@ def load_arrays(
             contents = {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
         raise ModelFileError(f"{path}: not a readable lsn model file ({exc})") from exc
-    old = legacy is not None and _META not in contents and "metadata" in contents
-    key = "metadata" if old else _META
-    if key not in contents:
+    hint = f"; {retrain_hint}" if retrain_hint else ""
+    if _META not in contents:
+        if "metadata" in contents:  # the layout of lsn's first RGB-D models, no longer read
+            raise ModelFileError(f"{path}: a model of an older lsn layout (before per-array checksums){hint}")
         raise ModelFileError(f"{path}: no metadata ({_META}); not an lsn model file")
     try:
-        meta = json.loads(contents.pop(key).tobytes().decode("utf-8"))
+        meta = json.loads(contents.pop(_META).tobytes().decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ModelFileError(f"{path}: metadata is not valid JSON ({exc})") from exc
     if not isinstance(meta, dict):
         raise ModelFileError(f"{path}: metadata is not a JSON object")
-    want_format, want_version = (legacy[0], legacy[1]) if old and legacy is not None else (format, format_version)
-    if meta.get("format") != want_format:
+    if meta.get("format") != format:
         raise ModelFileError(f"{path}: format {meta.get('format')!r}, expected {format!r}")
-    if meta.get("format_version") != want_version:
+    if meta.get("format_version") != format_version:
         raise ModelFileError(
-            f"{path}: model format version {meta.get('format_version')!r}; this lsn reads version {want_version}"
+            f"{path}: model format version {meta.get('format_version')!r}; this lsn reads version {format_version}{hint}"
         )
     if _minor(meta.get("lsn_version")) != _minor(__version__):
         raise ModelFileError(
-            f"{path}: written by lsn {meta.get('lsn_version')}, this is lsn {__version__}" + (f"; {retrain_hint}" if retrain_hint else "")
+            f"{path}: written by lsn {meta.get('lsn_version')}, this is lsn {__version__}{hint}"
         )
-    if old and legacy is not None:
-        names = legacy[2]
-        missing = [n for n in names if n not in contents]
-        if missing:
-            raise ModelFileError(f"{path}: missing arrays {', '.join(missing)}")
-        arrays = {n: contents[n] for n in names}
-        if meta.get("sha256") != legacy_digest(arrays, names):
-            raise ModelFileError(f"{path}: arrays do not match their checksum SHA-256 (corrupt or edited file)")
-        return arrays, meta
     arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
     expected = meta.get("sha256")
     if not isinstance(expected, dict) or set(expected) != set(arrays):

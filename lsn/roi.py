@@ -43,7 +43,7 @@ def crop(points: np.ndarray, pose: np.ndarray, config: RoiConfig = RoiConfig()) 
 
     Parameters
     ----------
-    points : ndarray of shape (n, 3)
+    points : ndarray of shape (n, 3), float32 or float64
         Points in the sensor frame; NaN / inf rows allowed (dropped).
     pose : ndarray of shape (4, 4)
         Sensor-to-floor transform.
@@ -56,7 +56,9 @@ def crop(points: np.ndarray, pose: np.ndarray, config: RoiConfig = RoiConfig()) 
     index : ndarray of shape (k,) int64
         Row of each kept point in ``points``.
     """
-    p = np.asarray(points, dtype=np.float64)
+    p = np.asarray(points)
+    if p.dtype != np.float32:
+        p = np.asarray(p, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise InputError(f"crop: points must have shape (n, 3), got {p.shape}")
     t = np.asarray(pose, dtype=np.float64)
@@ -85,7 +87,14 @@ def crop(points: np.ndarray, pose: np.ndarray, config: RoiConfig = RoiConfig()) 
         lo2, hi2 = config.min_distance**2, config.max_distance**2
         mask &= np.abs(d2 - np.float32((lo2 + hi2) / 2)) <= np.float32((hi2 - lo2) / 2)
     index = np.flatnonzero(mask)
-    return rigid_transform(np.take(p, index, axis=0), r, s), index
+    # Move the kept points from the contiguous float32 rows (float32 holds 5 m to 0.5 um);
+    # the height was computed above.
+    out = np.empty((len(index), 3))
+    xk, yk, zk = np.take(x, index), np.take(y, index), np.take(z, index)
+    for j in range(2):
+        out[:, j] = xk * r[j, 0] + yk * r[j, 1] + zk * r[j, 2] + s[j]
+    out[:, 2] = np.take(hz, index) + s[2]
+    return out, index
 
 
 def rigid_transform(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:

@@ -110,47 +110,6 @@ class TreeEnsemble:
         return cls._make(out, int(n_features))
 
     @classmethod
-    def from_flat(
-        cls,
-        feature: np.ndarray,
-        threshold: np.ndarray,
-        left: np.ndarray,
-        right: np.ndarray,
-        value: np.ndarray,
-        roots: np.ndarray,
-        n_features: int,
-    ) -> TreeEnsemble:
-        """Trees from the older RGB-D layout (global child indices, leaves pointing to themselves).
-
-        Raises
-        ------
-        ModelFileError
-            Arrays of different lengths, roots not in increasing order, indices out of range.
-        """
-        arrs = [np.asarray(a) for a in (feature, threshold, left, right, value, roots)]
-        if any(a.ndim != 1 for a in arrs) or len({len(a) for a in arrs[:5]}) != 1 or len(arrs[0]) == 0:
-            raise ModelFileError("tree arrays: node arrays of different lengths or empty")
-        n = len(arrs[0])
-        roots_i = arrs[5].astype(np.int64)
-        if roots_i.size == 0 or roots_i[0] != 0 or np.any(np.diff(roots_i) < 1) or roots_i[-1] >= n:
-            raise ModelFileError("tree arrays: roots do not partition the nodes")
-        start = np.append(roots_i, n)
-        owner_root = np.repeat(roots_i, np.diff(start))
-        ids = np.arange(n)
-        lg, rg = arrs[2].astype(np.int64), arrs[3].astype(np.int64)
-        leaf = (lg == ids) & (rg == ids)
-        out = {
-            "tree_left": np.where(leaf, -1, lg - owner_root),
-            "tree_right": np.where(leaf, -1, rg - owner_root),
-            "tree_feature": np.where(leaf, -2, arrs[0].astype(np.int64)),
-            "tree_threshold": np.where(leaf, -2.0, arrs[1].astype(np.float64)),
-            "tree_value": arrs[4].astype(np.float64),
-            "tree_start": start,
-        }
-        _check(out, int(n_features))
-        return cls._make(out, int(n_features))
-
-    @classmethod
     def _make(cls, a: dict[str, np.ndarray], n_features: int) -> TreeEnsemble:
         return cls(
             left=a["tree_left"], right=a["tree_right"], feature=a["tree_feature"],

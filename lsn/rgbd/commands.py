@@ -109,9 +109,10 @@ def _train_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset to train for")
     p.add_argument("--training", type=Path, default=None, metavar="TOML", help="TrainingConfig settings (frames, poses, ...)")
     p.add_argument("--seed", type=int, default=None, help="seed of the simulated training set (default 0)")
-    p.add_argument("--negative-frames", type=int, default=None, help="people-free frames (default 120)")
-    p.add_argument("--positive-frames", type=int, default=None, help="people-only frames (default 120)")
+    p.add_argument("--negative-frames", type=int, default=None, help="people-free frames of the own furnished rooms (default 240)")
+    p.add_argument("--positive-frames", type=int, default=None, help="people-only frames (default 400)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     p.add_argument("--json", action="store_true", help="print the sample counts as JSON")
 
 
@@ -120,6 +121,8 @@ def _train_run(args: argparse.Namespace) -> int:
 
     from lsn.rgbd.training import TrainingConfig, training_set
 
+    if args.out.exists() and not args.overwrite:
+        raise InputError(f"{args.out}: exists; pass --overwrite to replace it")
     config = load_toml(SurfaceNormalConfig, args.pipeline) if args.pipeline is not None else SurfaceNormalConfig()
     tcfg = load_toml(TrainingConfig, args.training) if args.training is not None else TrainingConfig()
     over = {"seed": args.seed, "n_negative_frames": args.negative_frames, "n_positive_frames": args.positive_frames}

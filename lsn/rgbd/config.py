@@ -1,8 +1,10 @@
 """Configuration of the RGB-D local-surface-normal detector: the stage configs composed.
 
 The defaults are the paper's parameters (3 cm voxels, 25 cm layers, 2 x 3 cm clustering
-threshold, ROI 0.5-5 m and 0-2 m, at least 3 clusters per person) with the fast
-neighbourhoods (3x3x3 voxel-block normals and 26-neighbour clustering), the additional
+threshold, ROI 0.5-5 m, at least 3 clusters per person) with the fast neighbourhoods (3x3x3
+voxel-block normals and 26-neighbour clustering), the ROI starting 5 cm above the floor (the
+floor is a quarter of a frame: leaving it out takes a third off the later stages' time, and a
+foot is no longer one cluster with the whole floor), the additional
 statistical features (they raised the held-out detection rates at equal false positives),
 a person-width check (a person's widest cluster is at least 15 cm wide: removed the one false
 positive left on the real people-free clouds, a 7 cm wide pole), a person-height check (top at
@@ -11,7 +13,7 @@ side-by-side-safe "chain" assembly (horizontal links up to 0.55 m, at most one s
 whose clusters are at most 0.8 m wide (a layer cluster holding two people side by side stays
 out of both chains: merged pairs 27 % -> 3 %; a sitter merged with the chair back is ~0.7 m).
 ``pipelines/rgbd_paper.toml`` restores the paper's k-nearest-neighbour normals, radius
-clustering, base descriptor and 2-NN assembly, without the checks.
+clustering, the 0-2 m ROI, base descriptor and 2-NN assembly, without the checks.
 """
 
 from __future__ import annotations
@@ -35,6 +37,15 @@ from lsn.voxel_grid import VoxelConfig
 # The neighbourhood methods ("knn" / "open3d" / "grid" normals, "radius" / "grid" clustering)
 # are implementation choices that give (nearly) the same normals and clusters, so they may
 # differ between a model and a pipeline; every other setting of these sections must agree.
+# Depth step of a Kinect v1 per squared metre of depth: disparity steps of 1/8 px, focal length
+# 580 px, baseline 7.5 cm (Khoshelham and Elberink 2012): 0.125 / (580 * 0.075) m^-1.
+KINECT_V1_DEPTH_STEP = 0.125 / (580.0 * 0.075)
+
+# The default region of interest starts this high (m), not at 0 as in the paper: the floor's
+# points (a quarter of a frame) then never reach the later stages, and a foot is no longer
+# one cluster with the whole floor. A Kinect v1's floor lies within +-2 cm up to 5 m.
+FLOOR_BAND = 0.05
+
 FEATURE_SECTIONS: tuple[str, ...] = ("voxel", "normals", "layering", "clustering", "features")
 INTERCHANGEABLE: tuple[str, ...] = ("method",)
 
@@ -55,9 +66,16 @@ class InputConfig:
 class DecisionConfig:
     """Turning cluster probabilities into people; labelling clusters for training."""
 
-    threshold: float = field(0.5, description="a cluster is 'person' when its forest probability is at least this")
+    threshold: float = field(
+        0.6, description="a cluster is 'person' when its forest probability is at least this (0.6: held-out false positives 0.15 -> 0.10 a frame)"
+    )
     min_person_height: float = field(
         1.0, description="a person's highest point must be at least this high (m); the 1st percentile of held-out people is 1.08 m"
+    )
+    min_separation: float = field(
+        0.3,
+        description="two people closer than this on the floor (m) are one: the one of fewer clusters is dropped "
+        "(a leg or half a torso chained beside its body); 0: keep both",
     )
     max_cluster_width: float = field(
         0.8, description="clusters wider than this (m) are not person parts (two people side by side in one cluster); 0: no limit"
@@ -70,6 +88,8 @@ class DecisionConfig:
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
             raise InputError(f"DecisionConfig.threshold must be in [0, 1], got {self.threshold}")
+        if self.min_separation < 0:
+            raise InputError(f"DecisionConfig.min_separation must be >= 0, got {self.min_separation}")
         if not 0.5 < self.label_purity <= 1.0:
             raise InputError(f"DecisionConfig.label_purity must be in (0.5, 1], got {self.label_purity}")
 
@@ -80,7 +100,10 @@ class SurfaceNormalConfig:
 
     input: InputConfig = field(default_factory=InputConfig, description="input decimation and unit check")
     floor: FloorConfig = field(default_factory=FloorConfig, description="automatic floor estimation")
-    roi: RoiConfig = field(default_factory=RoiConfig, description="region of interest")
+    roi: RoiConfig = field(
+        default_factory=lambda: RoiConfig(min_height=FLOOR_BAND),
+        description="region of interest (from 5 cm up: the floor itself is left out)",
+    )
     voxel: VoxelConfig = field(default_factory=VoxelConfig, description="voxel-grid subsampling")
     normals: NormalsConfig = field(default_factory=lambda: NormalsConfig(method="grid"), description="local surface normals")
     layering: LayeringConfig = field(default_factory=LayeringConfig, description="top-down layering")

@@ -130,6 +130,8 @@ class Segmentation:
     features : ndarray of shape (n_clusters, n_features)
     centres : ndarray of shape (n_clusters, 3)
     cluster_layers : ndarray of shape (n_clusters,)
+    points : ndarray of shape (n, 3)
+        The input cloud's points (sensor frame) that ``index`` refers to.
     """
 
     pose: np.ndarray
@@ -143,6 +145,7 @@ class Segmentation:
     features: np.ndarray
     centres: np.ndarray
     cluster_layers: np.ndarray
+    points: np.ndarray
 
 
 class SurfaceNormalDetector:
@@ -185,7 +188,7 @@ class SurfaceNormalDetector:
             arr = arr.reshape(-1, 3)
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {np.shape(cloud)}")
-        return np.asarray(arr, dtype=np.float64)
+        return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)  # the ROI reads float32 as it is
 
     def _check_units(self, p: np.ndarray) -> None:
         step = max(1, len(p) // 4096)
@@ -248,7 +251,7 @@ class SurfaceNormalDetector:
         layers = assign_layers(vox.centroids[:, 2], c.roi.min_height, c.roi.max_height, c.layering)
         lap("layers")
         # 5. Euclidean clusters inside each layer
-        labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs)
+        labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs, origin=viewpoint, cells=vox.cells)
         lap("clusters")
         # 6. HLSN descriptor per cluster
         feats = cluster_features(vox.centroids, normals, labels, n_clusters, viewpoint, c.features)
@@ -262,7 +265,7 @@ class SurfaceNormalDetector:
                 centres[:, j] = np.bincount(lab, weights=vox.centroids[keep, j], minlength=n_clusters) / cnt
             clayers[lab] = layers[keep]
         lap("features")
-        return Segmentation(pose, kept, index, vox, normals, layers, labels, n_clusters, feats, centres, clayers)
+        return Segmentation(pose, kept, index, vox, normals, layers, labels, n_clusters, feats, centres, clayers, p)
 
     # ------------------------------------------------------------------ training
     def cluster_labels(self, seg: Segmentation, point_labels: np.ndarray) -> np.ndarray:
@@ -407,6 +410,7 @@ class SurfaceNormalDetector:
             return []
         back = invert_pose(seg.pose)
         r, tr = back[:3, :3], back[:3, 3]
+        sensor_points = seg.points
         # person of each kept point through its cluster (one gather, no per-person isin)
         person_of_cluster = np.full(seg.n_clusters + 1, -1, dtype=np.int64)
         for k, g in enumerate(groups):
@@ -418,16 +422,18 @@ class SurfaceNormalDetector:
         out = []
         for k, g in enumerate(groups):
             ids = person[g]
-            pts_f = seg.kept[order[bounds[k] : bounds[k + 1]]]
-            if pts_f[:, 2].max() < c.decision.min_person_height:
+            rows = order[bounds[k] : bounds[k + 1]]
+            pts_f = seg.kept[rows]
+            top = float(pts_f[:, 2].max())
+            if top < c.decision.min_person_height:
                 continue
-            pts_s = rigid_transform(pts_f, r, tr)
+            pts_s = np.asarray(sensor_points[seg.index[rows]], dtype=np.float64)  # the input's own points: no transform back
             pos_f = pts_f.mean(axis=0)
             det = Detection(
                 position=rigid_transform(pos_f[None], r, tr)[0],
                 box_min=pts_s.min(axis=0),
                 box_max=pts_s.max(axis=0),
-                height=float(pts_f[:, 2].max()),
+                height=top,
                 score=float(prob[ids].mean()),
                 n_clusters=len(ids),
                 floor_position=pos_f,
@@ -436,7 +442,7 @@ class SurfaceNormalDetector:
                 cluster_ids=ids if return_clusters else None,
             )
             out.append(det)
-        return out
+        return _suppress_close(out, c.decision.min_separation)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | Path) -> None:
@@ -491,6 +497,19 @@ class SurfaceNormalDetector:
         if not DEFAULT_MODEL.is_file():
             raise ModelFileError(f"{DEFAULT_MODEL}: the default model is missing; make it with `lsn train rgbd`")
         return cls.load(DEFAULT_MODEL, config)
+
+
+def _suppress_close(detections: list[Detection], distance: float) -> list[Detection]:
+    """Drop each detection within ``distance`` on the floor of one with more clusters (ties: higher score)."""
+    if distance <= 0 or len(detections) < 2:
+        return detections
+    order = sorted(range(len(detections)), key=lambda k: (-detections[k].n_clusters, -detections[k].score))
+    kept: list[int] = []
+    for k in order:
+        xy = detections[k].floor_position[:2]
+        if all(np.linalg.norm(xy - detections[q].floor_position[:2]) >= distance for q in kept):
+            kept.append(k)
+    return [detections[k] for k in sorted(kept)]
 
 
 def _comparable(section: Any) -> dict[str, Any]:

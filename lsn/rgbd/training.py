@@ -39,9 +39,9 @@ log = logging.getLogger(__name__)
 class TrainingConfig:
     """How many simulated frames of each kind, and how they vary."""
 
-    n_negative_frames: int = field(120, description="frames of people-free furnished rooms (own layouts)")
-    n_room_negative_frames: int = field(80, description="frames of people-free lsn.sim.rooms rooms (office, lab, ...)")
-    n_positive_frames: int = field(120, description="frames of empty rooms holding only people")
+    n_negative_frames: int = field(240, description="frames of people-free furnished rooms (own layouts)")
+    n_room_negative_frames: int = field(200, description="frames of people-free lsn.sim.rooms rooms (office, lab, ...)")
+    n_positive_frames: int = field(400, description="frames of empty rooms holding only people")
     n_mixed_frames: int = field(0, description="frames of lsn.sim.rooms rooms with people (clusters labelled by purity)")
     max_people: int = field(3, description="most people in a positive frame")
     poses: tuple[str, ...] = field(

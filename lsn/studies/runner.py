@@ -8,7 +8,11 @@ Every study script parses :func:`add_arguments` and builds a :class:`StudyRunner
 
 ``compute_one`` must be a module-level function of an importable module (worker processes
 look it up by name), and is wrapped in ``joblib.Memory`` unless caching is off, so an
-interrupted or repeated run reuses what it already computed. ``--backend dask`` runs the
+interrupted or repeated run reuses what it already computed. joblib.Memory keys a call on the
+function's own code and arguments only, not on the detector code or the shipped model it
+uses, so the cache lives in a subfolder named by :func:`code_fingerprint` (every ``lsn``
+source file and model file): after any change of code or model nothing stale is reused.
+``--backend dask`` runs the
 same jobs on a ``dask.distributed.LocalCluster`` of ``--jobs`` worker processes through
 joblib's dask backend (install the ``dask`` extra).
 """
@@ -41,6 +45,19 @@ def add_arguments(parser: argparse.ArgumentParser, *, default_seed: int = 0) -> 
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--seed", type=int, default=default_seed, help="seed of everything drawn")
     return parser
+
+
+def code_fingerprint() -> str:
+    """SHA-256 (16 hex digits) of every ``.py``, ``.npz`` and ``.json`` file of the installed ``lsn`` package."""
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*")):
+        if f.suffix in (".py", ".npz", ".json") and f.is_file() and "__pycache__" not in f.parts:
+            h.update(str(f.relative_to(root)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def default_cache_dir() -> Path:
@@ -112,8 +129,9 @@ class StudyRunner:
         if self._memory is None:
             from joblib import Memory
 
-            Path(self.cache).mkdir(parents=True, exist_ok=True)
-            self._memory = Memory(str(self.cache), verbose=0)
+            location = Path(self.cache) / f"lsn-{code_fingerprint()}"
+            location.mkdir(parents=True, exist_ok=True)
+            self._memory = Memory(str(location), verbose=0)
         return self._memory.cache(func)
 
     def map(self, func: Callable[..., Any], items: Iterable[Sequence[Any]], *, desc: str = "",

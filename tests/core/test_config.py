@@ -59,3 +59,18 @@ def test_load_toml(tmp_path):
         load_toml(Outer, tmp_path / "missing.toml")
     with pytest.raises(ConfigError, match=r"no \[rgbd\] table"):
         load_toml(Inner, p, section="rgbd")
+
+
+def test_a_partial_section_keeps_the_composite_default(tmp_path):
+    """[normals] setting only k keeps the detector's own normals defaults (the grid method),
+    not those of a bare NormalsConfig() (knn)."""
+    from lsn.normals import NormalsConfig
+    from lsn.rgbd.config import SurfaceNormalConfig
+
+    f = tmp_path / "p.toml"
+    f.write_text("[normals]\nk = 12\n")
+    cfg = load_toml(SurfaceNormalConfig, f)
+    default = SurfaceNormalConfig().normals
+    assert default.method != NormalsConfig().method  # the case being tested
+    assert cfg.normals.k == 12 and cfg.normals.method == default.method
+    assert cfg.roi == SurfaceNormalConfig().roi

@@ -79,3 +79,11 @@ def test_every_preset_loads_and_runs(preset, analytic_detector, analytic_frames,
 
     people = det.detect(read_cloud(path, organized=True).points, pose=pose)
     assert len(people) == 2, preset.name
+
+
+def test_train_refuses_to_replace_a_model_without_overwrite(rgbd_cli, tmp_path, capsys):
+    out = tmp_path / "model.npz"
+    out.write_bytes(b"the user's model")
+    assert rgbd_cli(["train", "rgbd", "--out", str(out), "--no-progress"]) == 1
+    assert "overwrite" in capsys.readouterr().err
+    assert out.read_bytes() == b"the user's model"

@@ -81,3 +81,18 @@ def test_two_people_side_by_side_stay_two(analytic_detector):
     assert len(people) == 2
     ys = sorted(p.floor_position[1] for p in people)
     assert ys[0] < -0.1 and ys[1] > 0.1
+
+
+def test_detections_closer_than_min_separation_are_one_person():
+    """A 3-cluster chain 0.2 m beside a 6-cluster one (a leg chained apart) is dropped; one
+    0.45 m away (a second person) is kept; 0 keeps all."""
+    from lsn.rgbd.detector import Detection, _suppress_close
+
+    def det(x: float, n: int, score: float = 0.8) -> Detection:
+        p = np.array([x, 0.0, 0.9])
+        return Detection(p, p - 0.2, p + 0.2, 1.7, score, n, p)
+
+    dets = [det(2.0, 3), det(2.2, 6), det(2.65, 4)]
+    kept = _suppress_close(dets, 0.3)
+    assert [d.n_clusters for d in kept] == [6, 4]
+    assert len(_suppress_close(dets, 0.0)) == 3

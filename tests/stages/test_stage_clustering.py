@@ -34,3 +34,46 @@ def test_layers_are_never_joined():
     labels, n = cluster_layers(pts, np.array([0, 1, 0, 1]), ClusteringConfig(0.06, min_size=1))
     assert n == 2
     assert labels[0] == labels[2] != labels[1] == labels[3]
+
+
+def _quantised_torso(distance: float, y0: float = 0.0, radius: float = 0.16) -> np.ndarray:
+    """The sensor-facing half of a 20 cm tall cylinder ``distance`` m away along x, its depth
+    rounded to a Kinect v1's disparity steps there (6 cm at 4.6 m: planes 2 voxels apart)."""
+    from lsn.rgbd.config import KINECT_V1_DEPTH_STEP
+
+    a, z = np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 60), np.arange(0.03, 0.23, 0.01))
+    x = distance - radius * np.cos(a)
+    step = KINECT_V1_DEPTH_STEP * distance**2
+    x = np.round(x / step) * step
+    return np.stack([x, y0 + radius * np.sin(a), z], -1).reshape(-1, 3)
+
+
+@pytest.mark.parametrize(("method", "distance"), [("radius", 4.6), ("grid", 4.4)])
+def test_far_depth_planes_join_with_range_step(method, distance):
+    """Far away a fixed 6 cm link cuts one quantised torso into slivers (the grid links of 26
+    neighbours already at 4.4 m, exact radius links at 4.6 m); the range step joins it, and keeps
+    two torsos 30 cm apart two; at 2 m both settings give one cluster."""
+    from lsn.rgbd.config import KINECT_V1_DEPTH_STEP
+
+    grid = VoxelGrid()
+    origin = np.zeros(3)
+    fixed = ClusteringConfig(0.06, min_size=3, method=method)
+    adaptive = ClusteringConfig(0.06, min_size=3, method=method, range_step=KINECT_V1_DEPTH_STEP)
+    far = grid(_quantised_torso(distance))
+    layers = np.zeros(len(far.centroids), dtype=int)
+    _, n_fixed = cluster_layers(far.centroids, layers, fixed, pairs=grid.pairs(far))
+    _, n_adaptive = cluster_layers(far.centroids, layers, adaptive, pairs=grid.pairs(far), origin=origin, cells=far.cells)
+    assert n_fixed >= 3 and n_adaptive == 1
+    two = grid(np.concatenate([_quantised_torso(distance), _quantised_torso(distance, y0=0.62)]))  # 30 cm between the surfaces
+    labels, n_two = cluster_layers(two.centroids, np.zeros(len(two.centroids), dtype=int), adaptive,
+                                   pairs=grid.pairs(two), origin=origin, cells=two.cells)
+    assert n_two == 2
+    near = grid(_quantised_torso(2.0))
+    nl = np.zeros(len(near.centroids), dtype=int)
+    assert cluster_layers(near.centroids, nl, fixed, pairs=grid.pairs(near))[1] == 1
+    assert cluster_layers(near.centroids, nl, adaptive, pairs=grid.pairs(near), origin=origin, cells=near.cells)[1] == 1
+
+
+def test_range_step_needs_the_sensor_origin():
+    with pytest.raises(ValueError, match="origin"):
+        cluster_layers(np.zeros((2, 3)), np.zeros(2, dtype=int), ClusteringConfig(range_step=0.003))

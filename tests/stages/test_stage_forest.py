@@ -2,7 +2,6 @@
 
 import json
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,8 +9,6 @@ import pytest
 from lsn.errors import ModelFileError, NotFittedError
 from lsn.forest import ForestClassifier, ForestConfig, load_model, save_model
 from lsn.trees import TreeEnsemble
-
-DEFAULT_RGBD = Path(__file__).resolve().parents[2] / "lsn" / "models" / "rgbd_default.npz"
 
 
 def _data(n=400, seed=0):
@@ -50,22 +47,13 @@ def test_single_tree_export_equals_sklearn():
     np.testing.assert_allclose(ens.predict_proba(xt), dt.predict_proba(xt)[:, 1], atol=1e-12)
 
 
-def test_older_layout_still_loads_and_is_checked(tmp_path):
-    ens, meta = load_model(DEFAULT_RGBD)
-    assert meta["format_version"] == 1 and ens.n_features == meta["n_features"] == 40
-    x = np.random.default_rng(0).normal(size=(50, 40))
-    p = ens.predict_proba(x)
-    np.testing.assert_allclose(p, ens.apply_numpy(x).mean(axis=1), atol=1e-12)
-    assert np.all((p >= 0) & (p <= 1))
-
-    def bump_threshold(a):
-        a["threshold"] = a["threshold"] + 0.1
-
-    bad = tmp_path / "old_tampered.npz"
-    _rewrite(DEFAULT_RGBD, bad, bump_threshold)
-    with pytest.raises(ModelFileError, match="checksum"):
-        load_model(bad)
-
+def test_the_older_layout_is_refused_with_a_retrain_hint(tmp_path):
+    """lsn's first RGB-D models (one 'metadata' entry, one checksum) are no longer read."""
+    old = tmp_path / "old.npz"
+    meta = json.dumps({"format": "lsn-tree-ensemble", "format_version": 1, "n_features": 40}).encode()
+    np.savez(old, metadata=np.frombuffer(meta, dtype=np.uint8), feature=np.zeros(3, dtype=np.int64))
+    with pytest.raises(ModelFileError, match="older lsn layout.*lsn train rgbd"):
+        load_model(old)
 
 def test_not_fitted():
     with pytest.raises(NotFittedError):

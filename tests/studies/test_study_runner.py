@@ -30,6 +30,19 @@ def test_map_keeps_order_and_cache_skips_recomputation(tmp_path):
     assert CALLS == [3, 1, 2, 4]  # 1 came from the cache
 
 
+def test_a_change_of_lsn_code_or_model_leaves_the_old_cache_behind(tmp_path, monkeypatch):
+    """joblib.Memory keys on the function's own code: a new detector or model must not reuse it."""
+    import lsn.studies.runner as runner_mod
+
+    CALLS.clear()
+    with StudyRunner(jobs=1, cache=tmp_path / "cache", progress=False) as runner:
+        runner.map(_square, [(5,)])
+    monkeypatch.setattr(runner_mod, "code_fingerprint", lambda: "another-version")
+    with StudyRunner(jobs=1, cache=tmp_path / "cache", progress=False) as runner:
+        assert runner.map(_square, [(5,)]) == [25]
+    assert CALLS == [5, 5]
+
+
 def test_no_cache_recomputes():
     CALLS.clear()
     with StudyRunner(jobs=1, cache=None, progress=True) as runner:

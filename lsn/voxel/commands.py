@@ -170,6 +170,8 @@ def _run_bench(args: argparse.Namespace) -> int:
     det = VoxelCnnDetector.load(args.model or DEFAULT_MODEL)
     res = run_bench(det, BenchConfig(frames=args.frames, repeats=args.repeats, sensors=args.sensors,
                                      threads=args.threads))
+    res["command"] = (f"lsn bench voxel --frames {args.frames} --repeats {args.repeats} --sensors {args.sensors} "
+                      f"--threads {args.threads}" + (f" --model {args.model}" if args.model else ""))
     if args.json:
         print(json.dumps(res, indent=1))
     else:

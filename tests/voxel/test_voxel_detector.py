@@ -101,6 +101,7 @@ def test_bench_command_reports_every_stage(capsys):
     assert res["cpu_ms_per_stage"]["merge"] > 0 and res["cpu_ms_per_stage"]["total"] == res["cpu_ms_per_frame"]
     assert res["frames_per_second"] > 0 and res["sensors"] == 2 and res["points_per_frame"] > 100_000
     assert res["max_rss_mb"] > 0
+    assert res["command"] == "lsn bench voxel --frames 1 --repeats 1 --sensors 2 --threads 0"
 
 
 def test_background_removal_separates_a_person_touching_a_machine(detector):

@@ -149,6 +149,11 @@ def run(out: Path, quick: bool, seed: int, n_seq: int, n_frames: int) -> dict:
     return {"agreement": agree_rows, "training": train_rows}
 
 
+def _num(text: str) -> float:
+    """A CSV cell as a number; an empty cell (undefined, e.g. precision without positives) is NaN."""
+    return float(text) if text != "" else float("nan")
+
+
 def plot(results_dir: Path) -> list[Path]:
     import matplotlib
 
@@ -161,9 +166,9 @@ def plot(results_dir: Path) -> list[Path]:
         sel = [r for r in rows if (r["camera_delay_s"], r["lateral_tolerance_m"]) == key]
         x = np.arange(len(sel))
         tag = f"camera +{key[0]} s, sideways {key[1]} m"
-        axes[0].plot(x, [float(r["precision"]) for r in sel], "o-", label=f"precision, {tag}")
-        axes[0].plot(x, [float(r["recall"]) for r in sel], "s--", label=f"recall, {tag}")
-        axes[1].plot(x, [float(r["kappa"]) for r in sel], "o-", label=tag)
+        axes[0].plot(x, [_num(r["precision"]) for r in sel], "o-", label=f"precision, {tag}")
+        axes[0].plot(x, [_num(r["recall"]) for r in sel], "s--", label=f"recall, {tag}")
+        axes[1].plot(x, [_num(r["kappa"]) for r in sel], "o-", label=tag)
         for ax in axes:
             ax.set_xticks(x, [r["depth_tolerance_m"] for r in sel])
     axes[0].set_ylabel("auto label vs truth")

@@ -178,7 +178,7 @@ def cluster_set_from_scans(
         n_pos = int(sum(np.asarray(p).reshape(-1, 2).shape[0] for p in positions))
     stats = {
         source: {
-            "scans": len(scans), "clusters": int(seg.n_clusters), "legs": int(y.sum()),
+            "scans": len(scans), "clusters": int((y >= 0).sum()), "legs": int((y == 1).sum()),
             "positions": n_pos, "unmatched_positions": int(unmatched), "ambiguous_dropped": int((y < 0).sum()),
         }
     }
@@ -248,7 +248,7 @@ def load_positive_bag(
 
     if not path.is_file():
         return build()  # the reader raises the clear DataFileError
-    what = {"kind": "positive", "seg": to_dict(seg_config), "feat": to_dict(feat_config),
+    what = {"kind": "positive", "stats_version": 2, "seg": to_dict(seg_config), "feat": to_dict(feat_config),
             "match_radius": match_radius, "ignore_radius": ignore_radius}
     return _cached(path, what, build)
 

@@ -42,12 +42,25 @@ class SimRecordingConfig:
     camera_tilt_deg: float = field(15.0, description="downward pitch of the camera (deg)")
     camera_delay: float = field(0.0, description="the camera frame is taken this long (s) after the scan (walking offset)")
     seed: int = field(0, description="seed of rooms, paths, robot placement and noise")
+    mount_height_range: tuple[float, float] = field(
+        (0.2, 0.45), description="scanner height above the floor (m) drawn per sequence, uniform in [lo, hi] (robots "
+        "carry their scanners at different heights); (0, 0): the scanner preset's mount_height"
+    )
+    clutter_per_m2: float = field(
+        0.1, description="laser-only clutter at leg height (chair and table legs, poles, posts, boxes, corners; "
+        ":func:`add_leg_height_clutter`), items per m^2 of the room's floor; 0: the rooms as lsn.sim furnishes them"
+    )
 
     def __post_init__(self) -> None:
         if self.n_sequences < 1 or self.n_frames < 1:
             raise InputError("SimRecordingConfig: n_sequences and n_frames must be >= 1")
         if self.scanner not in ("leg_tracker", "lms200", "benchmark"):
             raise InputError(f"SimRecordingConfig.scanner must be 'leg_tracker', 'lms200' or 'benchmark', got {self.scanner!r}")
+        lo, hi = self.mount_height_range
+        if (lo, hi) != (0.0, 0.0) and not 0.0 < lo <= hi < 2.0:
+            raise InputError(f"SimRecordingConfig.mount_height_range must be (0, 0) or 0 < lo <= hi < 2 m, got {(lo, hi)}")
+        if not self.clutter_per_m2 >= 0:
+            raise InputError(f"SimRecordingConfig.clutter_per_m2 must be >= 0, got {self.clutter_per_m2}")
         if not 0 < self.camera_scale <= 1:
             raise InputError(f"SimRecordingConfig.camera_scale must lie in (0, 1], got {self.camera_scale}")
 
@@ -86,6 +99,135 @@ def _scanner(name: str):  # noqa: ANN202 - a lsn.sim.laser.LaserConfig
     return {"leg_tracker": LEG_TRACKER_SCANNER, "lms200": SICK_LMS200, "benchmark": BENCHMARK_SCANNER}[name]
 
 
+CLUTTER_KINDS = ("chair", "table", "pole", "post", "box", "corner")
+"""Kinds of :func:`add_leg_height_clutter` items, drawn with equal probability."""
+
+
+def _clutter_item(kind: str, x: float, y: float, rng: np.random.Generator) -> list:  # list of Mesh
+    from lsn.sim.geometry import cylinder, oriented_box
+
+    def leg(px: float, py: float, r: float, h: float):  # noqa: ANN202 - a Mesh
+        return cylinder(np.array([px, py, 0.0]), np.array([px, py, h]), r, segments=16 if r > 0.03 else 8)
+
+    yaw = float(rng.uniform(0, 2 * np.pi))
+    c, s_ = math.cos(yaw), math.sin(yaw)
+
+    def at(u: float, v: float) -> tuple[float, float]:
+        return x + c * u - s_ * v, y + s_ * u + c * v
+
+    if kind == "chair":  # four legs (square or round section) in a 0.35-0.5 m square, or an office chair's column
+        if rng.random() < 0.3:
+            return [leg(x, y, float(rng.uniform(0.025, 0.045)), 0.5)]
+        a, b, r = float(rng.uniform(0.35, 0.5)) / 2, float(rng.uniform(0.35, 0.5)) / 2, float(rng.uniform(0.01, 0.025))
+        if rng.random() < 0.5:
+            return [leg(*at(u, v), r, 0.45) for u, v in ((-a, -b), (a, -b), (a, b), (-a, b))]
+        return [oriented_box((*at(u, v), 0.225), (2 * r, 2 * r, 0.45), yaw) for u, v in ((-a, -b), (a, -b), (a, b), (-a, b))]
+    if kind == "table":  # four legs of a 0.6-1.6 x 0.5-0.9 m table
+        a, b, r = float(rng.uniform(0.6, 1.6)) / 2, float(rng.uniform(0.5, 0.9)) / 2, float(rng.uniform(0.015, 0.04))
+        return [leg(*at(u, v), r, 0.72) for u, v in ((-a, -b), (a, -b), (a, b), (-a, b))]
+    if kind == "pole":  # a thin pole: stand, coat stand, pipe (1.5-5 cm radius)
+        return [leg(x, y, float(rng.uniform(0.015, 0.05)), float(rng.uniform(0.5, 1.8)))]
+    if kind == "post":  # a round post: bin, pedestal, column, bollard (5-25 cm radius)
+        return [leg(x, y, float(rng.uniform(0.05, 0.25)), float(rng.uniform(0.4, 1.2)))]
+    if kind == "box":  # a box or cabinet side, 5-60 cm
+        return [oriented_box((x, y, 0.3), (float(rng.uniform(0.05, 0.6)), float(rng.uniform(0.05, 0.6)), 0.6), yaw)]
+    if kind == "corner":  # an L of two panels: a cupboard or wall corner, a door frame
+        la, lb, t = float(rng.uniform(0.1, 0.6)), float(rng.uniform(0.1, 0.6)), float(rng.uniform(0.02, 0.1))
+        return [oriented_box((*at(la / 2, 0.0), 0.5), (la, t, 1.0), yaw),
+                oriented_box((*at(0.0, lb / 2), 0.5), (t, lb, 1.0), yaw)]
+    raise InputError(f"unknown clutter kind {kind!r}; known: {', '.join(CLUTTER_KINDS)}")
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of point ``p`` (2,) to each segment ``a[i] b[i]`` (each (m, 2)); shape (m,)."""
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
+    return np.hypot(*(a + t[:, None] * ab - p).T)
+
+
+def add_leg_height_clutter(
+    scene,  # noqa: ANN001 - a lsn.sim.scene.Scene
+    rng: np.random.Generator,
+    per_m2: float,
+    keep_clear: Sequence[np.ndarray] = (),
+    clearance: float = 0.45,
+) -> int:
+    """Add laser-only clutter to ``scene`` (in place) on its free floor: the generic things a real indoor scan
+    shows at leg height and the furnished rooms of :mod:`lsn.sim.rooms` lack.
+
+    Items (:data:`CLUTTER_KINDS`, equally likely): four chair legs (round or square, 1-2.5 cm) or an office
+    chair's column, four table legs (1.5-4 cm), a thin pole (1.5-5 cm), a round post (5-25 cm: bins, pedestals),
+    a box (5-60 cm), an L of two panels (a cupboard or wall corner). Their number is ``per_m2`` times the
+    scene's floor area (rounded at random); each goes to a free floor point (0.3 m from everything) at least
+    ``clearance`` m from every polyline of ``keep_clear`` (walking paths, the sensor's spot).
+
+    Parameters
+    ----------
+    scene : lsn.sim.scene.Scene
+    rng : numpy.random.Generator
+    per_m2 : float
+    keep_clear : sequence of ndarray of shape (k, 2)
+        Polylines (a single point: k = 1) the clutter keeps away from.
+    clearance : float
+
+    Returns
+    -------
+    int
+        Items placed.
+    """
+    from lsn.sim.motion import random_path
+    from lsn.sim.scene import ObjectClass, SceneObject
+
+    area = float(np.prod(np.asarray(scene.bounds_max[:2]) - scene.bounds_min[:2]))
+    n = int(np.floor(per_m2 * area + rng.random()))
+    lines = [np.asarray(q, dtype=np.float64).reshape(-1, 2) for q in keep_clear]
+    seg_a = np.concatenate([q[:-1] if len(q) > 1 else q for q in lines]) if lines else np.zeros((0, 2))
+    seg_b = np.concatenate([q[1:] if len(q) > 1 else q for q in lines]) if lines else np.zeros((0, 2))
+    cls = {"chair": ObjectClass.CHAIR, "table": ObjectClass.TABLE, "pole": ObjectClass.COAT_STAND,
+           "post": ObjectClass.BIN, "box": ObjectClass.BOX, "corner": ObjectClass.CUPBOARD}
+    placed = 0
+    for _ in range(3 * n):
+        if placed == n:
+            break
+        try:
+            xy = random_path(rng, scene, 2, clearance=0.3, min_leg=0.0)[0]
+        except InputError:
+            break
+        kind = CLUTTER_KINDS[int(rng.integers(len(CLUTTER_KINDS)))]
+        reach = 0.85 if kind == "table" else 0.35  # how far the item's parts reach from its centre
+        if len(seg_a) and _segment_distance(xy, seg_a, seg_b).min() < clearance + reach:
+            continue
+        for j, mesh in enumerate(_clutter_item(kind, float(xy[0]), float(xy[1]), rng)):
+            scene.add(SceneObject(f"laser_clutter_{placed}_{kind}_{j}", cls[kind], mesh))
+        placed += 1
+    return placed
+
+
+def _world(room: str, n_people: int, clutter_per_m2: float, rng: np.random.Generator, s_rng: np.random.Generator):  # noqa: ANN202
+    """:func:`lsn.sim.sequence.default_world` (people walking free paths in an empty furnished room) with
+    leg-height clutter off their paths and 1 m from the sensor; returns (world, sensor xy, sensor yaw)."""
+    from lsn.sim.motion import PeopleTrack, random_walkers
+    from lsn.sim.rooms import make_scene
+    from lsn.sim.sequence import sensor_start
+
+    base = make_scene(f"{room}_empty", rng)
+    walkers = []
+    if n_people:
+        for n_waypoints in (4, 3, 2):
+            try:
+                walkers = random_walkers(rng, base, n_people, n_waypoints=n_waypoints, end="stay")
+                break
+            except InputError:
+                continue
+        else:
+            raise InputError(f"no free floor for {n_people} walkers in the {room}")
+    track = PeopleTrack(walkers)
+    start, yaw = sensor_start(track.scene_at(base, 0.0), s_rng)
+    add_leg_height_clutter(base, rng, clutter_per_m2, [w.waypoints for w in walkers] + [np.asarray(start)[None, :2]],
+                           clearance=0.45)
+    return (lambda t: track.scene_at(base, t)), start, yaw
+
+
 def simulate(config: SimRecordingConfig) -> list[SimRecording]:
     """Render the configured sequences (laser, and the camera when ``config.camera``)."""
     from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
@@ -113,14 +255,18 @@ def simulate(config: SimRecordingConfig) -> list[SimRecording]:
         for attempt in range(5):  # a crowded room may hold no free paths: draw another room
             w_rng, s_rng, n_rng = root.spawn(3)
             try:
-                world = default_world(seq, w_rng)
+                if config.clutter_per_m2 == 0:
+                    world = default_world(seq, w_rng)
+                    start, yaw = _sensor_start(world(0.0), s_rng)
+                else:
+                    world, start, yaw = _world(room, config.n_people, config.clutter_per_m2, w_rng, s_rng)
                 break
             except InputError:
                 if attempt == 4:
                     raise
-        first = world(0.0)
-        start, yaw = _sensor_start(first, s_rng)
         lpose = laser.pose_at(float(start[0]), float(start[1]), yaw)
+        if config.mount_height_range != (0.0, 0.0):
+            lpose[2, 3] = np.random.default_rng([config.seed, k, 1]).uniform(*config.mount_height_range)
         cpose = robot_camera_pose(float(start[0]), float(start[1]), yaw, config.camera_height,
                                   math.radians(config.camera_tilt_deg))
         scans, pids, masks, depths = [], [], [], []

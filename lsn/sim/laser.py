@@ -9,8 +9,16 @@ of real scanners). With ``range_model="footprint"`` the range is the mean of
 the sub-rays that hit, and the beam returns when at least ``min_hit_fraction``
 of them hit: a beam half on a leg still returns, at a range pulled towards what
 else it covers (this widens and flattens leg clusters as in the real bags).
-Either way a beam whose sub-rays meet different surfaces is *mixed* and carries
-no label. Then Gaussian noise and the sensor's resolution; beams drop out at
+With ``range_model="nearest"`` a beam reports the nearest surface that covers at least
+``min_hit_fraction`` of its sub-rays (else the next one), at the mean range of the
+sub-rays on it: a beam a third on a leg reports the leg (legs widen, as in the real
+bags) and a leg's edge beams make no phantom points half-way to the wall behind; with
+probability ``mixed_prob`` (only when its surfaces lie within ``mixed_max_gap`` of
+each other) a beam that also covers another surface returns their mean range weighted
+by return energy (1 / t^2), a point a little behind the nearer surface or, for a far
+background, between the two (the mixed pixels of real scanners). With the centre and
+footprint models a beam whose sub-rays meet different surfaces is *mixed* and carries
+no label; with the nearest model only a beam that returned a mixed range is. Then Gaussian noise and the sensor's resolution; beams drop out at
 grazing incidence and at random (dark surfaces).
 
 No return: the beam's range is ``no_return_value`` of the config (``inf`` by
@@ -52,15 +60,22 @@ class LaserConfig:
     range_resolution: float = field(0.001, description="ranges are rounded to this step (m); 0 disables")
     beam_divergence_deg: float = field(0.25, description="full angular width of a beam (deg), spanned by the sub-rays")
     n_sub_rays: int = field(3, description="rays cast per beam across its width, odd (1: no mixed measurements)")
-    range_model: Literal["centre", "footprint"] = field(
-        "centre", description="a beam's range: the centre ray's (mixed between surfaces with mixed_prob), or the mean "
-        "of the sub-rays that hit (the beam footprint)"
+    range_model: Literal["centre", "footprint", "nearest"] = field(
+        "centre", description="a beam's range: the centre ray's (mixed between surfaces with mixed_prob), the mean "
+        "of the sub-rays that hit (the beam footprint), or the mean over the nearest surface that covers "
+        "min_hit_fraction of the footprint (mixed with the rest with mixed_prob)"
     )
-    min_hit_fraction: float = field(0.3, description="footprint model: share of the sub-rays that must hit for a return")
+    min_hit_fraction: float = field(
+        0.3, description="footprint / nearest models: share of the sub-rays that must hit (one surface, for nearest) "
+        "for a return")
     mixed_gap: float = field(
         0.05, description="a sub-ray farther than this (m) from the plane the centre ray hit makes the beam an edge beam"
     )
     mixed_prob: float = field(0.5, description="probability that an edge beam returns a range between its surfaces")
+    mixed_max_gap: float = field(
+        float("inf"), description="nearest model: an edge beam mixes only when its surfaces lie within this depth (m) "
+        "of each other (their echoes merge); farther apart, it reports the nearest surface (the first echo)"
+    )
     grazing_start_deg: float = field(80.0, description="incidence angle (deg) beyond which beams start to drop out")
     grazing_end_deg: float = field(89.0, description="incidence angle (deg) beyond which nothing returns")
     dropout_prob: float = field(0.002, description="probability that any beam returns nothing (dark surfaces)")
@@ -77,8 +92,11 @@ class LaserConfig:
             raise InputError(f"LaserConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
         if not math.isfinite(self.angle_increment) or self.angle_increment == 0.0:
             raise InputError("LaserConfig.angle_increment must be finite and non-zero")
-        if self.range_model not in ("centre", "footprint"):
-            raise InputError(f"LaserConfig.range_model must be 'centre' or 'footprint', got {self.range_model!r}")
+        if self.range_model not in ("centre", "footprint", "nearest"):
+            raise InputError(
+                f"LaserConfig.range_model must be 'centre', 'footprint' or 'nearest', got {self.range_model!r}")
+        if not self.mixed_max_gap > 0:
+            raise InputError(f"LaserConfig.mixed_max_gap must be > 0, got {self.mixed_max_gap}")
         for name in ("mixed_prob", "dropout_prob", "min_hit_fraction"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"LaserConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
@@ -98,18 +116,26 @@ LEG_TRACKER_SCANNER = LaserConfig(
     angle_increment=0.006135923322290182,
     range_min=0.03,
     range_max=11.0,
-    noise_sigma=0.004,
-    noise_sigma_per_m=0.0005,
-    range_model="footprint",
+    noise_sigma=0.001,
+    noise_sigma_per_m=0.0007,
+    range_model="nearest",
     beam_divergence_deg=1.0,
     n_sub_rays=9,
+    mixed_prob=0.3,
     no_return_value=0.0,
     mount_height=0.25,
 )
 """The scanner of the shared leg_tracker bags: 768 beams over 270 deg (0.352 deg), 11 m, no return = 0.
 
-Fitted to those bags (``results/sim_realism``): 4 mm noise (the temporal spread of static beams,
-7-8 mm at 6-8 m), a 1 deg beam footprint, 0.25 m above the floor (leg cluster points, width and depth).
+Fitted to those bags: 1 mm + 0.7 mm/m range noise (the beam-to-beam noise of smooth runs,
+from second differences of neighbouring ranges in negative_2 and positive_6: 1.2 mm at
+0.3-1 m, 1.8 mm at 1-2 m, 3 mm at 2-5 m, 4-5 mm beyond; the old 4 mm made simulated legs
+twice as jagged as real ones, mean angular difference 0.67 against 0.36 rad at 1-2 m), a
+1 deg footprint that reports the nearest surface covering 30 % of it (legs as wide as real
+ones), mixed ranges on 30 % of the edge beams (the old footprint mean put a phantom point
+half-way to the background on every edge beam: 9.9 % of the simulated points were isolated
+against 1-1.5 % in the real bags), 0.25 m above the floor (``results/sim_realism``).
+See ``results/laser_sources/README.md``.
 """
 
 BENCHMARK_SCANNER = LaserConfig(
@@ -207,9 +233,31 @@ class Laser2D(RangeSensor):
         vis = visible_fractions(caster, self, pose, hits.person_id[centre], hits.cls[centre], t_sub[:, c]) \
             if visibility else {}
         hit_sub = self.in_range(t_sub)
-        if cfg.range_model == "footprint":
+        order = np.argsort(np.abs(np.arange(k) - c), kind="stable")
+        if cfg.range_model == "nearest":
+            # the surface a beam reports: the nearest one that covers min_hit_fraction of its sub-rays, else the next
+            need = max(1, math.ceil(cfg.min_hit_fraction * k - 1e-9))
+            dirs_k = sub_dirs.reshape(n, k, 3)
+            nrm_k = hits.normals.reshape(n, k, 3).astype(np.float64)
+
+            def surface(cand: np.ndarray) -> np.ndarray:
+                """The sub-rays of ``cand`` (n, k) on the plane of the nearest one's hit (within mixed_gap)."""
+                j0 = np.argmin(np.where(cand, t_sub, np.inf), axis=1)
+                rows = np.arange(n)
+                n0 = nrm_k[rows, j0]
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    plane = np.einsum("ij,ij->i", n0, dirs_k[rows, j0]) * t_sub[rows, j0]
+                    expect = plane[:, None] / np.einsum("ij,ikj->ik", n0, dirs_k)
+                    return cand & ((np.abs(t_sub - expect) <= cfg.mixed_gap)
+                                   | (t_sub <= t_sub[rows, j0][:, None] + cfg.mixed_gap))
+
+            group = surface(hit_sub)
+            group2 = surface(hit_sub & ~group)
+            first = group.sum(axis=1) >= need
+            group = np.where(first[:, None], group, group2)
+            ref = order[np.argmax(group[:, order], axis=1)]  # the reported surface's sub-ray nearest the centre
+        elif cfg.range_model == "footprint":
             # the reference sub-ray: the hitting one nearest the centre
-            order = np.argsort(np.abs(np.arange(k) - c), kind="stable")
             ref = order[np.argmax(hit_sub[:, order], axis=1)]
         else:
             ref = np.full(n, c)
@@ -233,7 +281,23 @@ class Laser2D(RangeSensor):
             depth_n = np.einsum("ij,ij->i", nrm, sub_dirs[ref_flat]) * t  # n . (p_ref - origin)
             expect = depth_n[:, None] / np.einsum("ij,ij->i", np.repeat(nrm, k, axis=0), sub_dirs).reshape(n, k)
             off_plane = np.abs(t_sub - expect) > cfg.mixed_gap
-        if cfg.range_model == "footprint":
+        if cfg.range_model == "nearest":
+            n_grp = group.sum(axis=1)
+            keep = (n_grp >= need) & (u_keep < keep_p)
+            r = np.where(group, t_sub, 0.0).sum(axis=1) / np.maximum(n_grp, 1)
+            # a beam whose footprint also covers another surface returns, with mixed_prob, the mean range of all
+            # its sub-rays weighted by their return energy (1 / t^2): a point a little behind the nearer surface
+            # when the farther one is far or barely covered (the tails at the edges of real leg clusters)
+            other = hit_sub & ~group
+            t_lo = np.where(hit_sub, t_sub, np.inf).min(axis=1)
+            t_hi = np.where(hit_sub, t_sub, -np.inf).max(axis=1)
+            mixed = keep & other.any(axis=1) & (t_hi - t_lo <= cfg.mixed_max_gap) & (u_mixed < cfg.mixed_prob)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                w = np.where(hit_sub, 1.0 / np.maximum(t_sub, cfg.range_min, where=hit_sub, out=np.ones_like(t_sub)) ** 2,
+                             0.0)
+                r_mix = (w * np.where(hit_sub, t_sub, 0.0)).sum(axis=1) / w.sum(axis=1)
+            r[mixed] = r_mix[mixed]
+        elif cfg.range_model == "footprint":
             n_hit = hit_sub.sum(axis=1)
             keep = (n_hit >= math.ceil(cfg.min_hit_fraction * k - 1e-9)) & (u_keep < keep_p)
             r = np.where(hit_sub, t_sub, 0.0).sum(axis=1) / np.maximum(n_hit, 1)

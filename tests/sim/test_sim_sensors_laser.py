@@ -106,8 +106,8 @@ def test_footprint_beams_widen_a_thin_pole_and_mix_at_its_edges():
     s.add(SceneObject("pole", ObjectClass.PILLAR, cylinder(2.0, 0.0, 0.03, 0.0, 1.0)))
     quiet = dict(noise_sigma=0.0, noise_sigma_per_m=0.0, dropout_prob=0.0)
     centre = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, range_model="centre", n_sub_rays=1, **quiet))
-    foot = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, **quiet))
-    assert LEG_TRACKER_SCANNER.range_model == "footprint" and LEG_TRACKER_SCANNER.beam_divergence_deg == 1.0
+    foot = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, range_model="footprint", **quiet))
+    assert foot.config.beam_divergence_deg == 1.0 and foot.config.n_sub_rays == 9
     pose = laser_pose(0.0, 0.0, 0.0, 0.25)
     fc = centre.render(s, pose, np.random.default_rng(0))
     ff = foot.render(s, pose, np.random.default_rng(0))
@@ -126,6 +126,37 @@ def test_footprint_beams_widen_a_thin_pole_and_mix_at_its_edges():
     assert ((fw.scan.ranges[m] > 1.97) & (fw.scan.ranges[m] < 3.0)).all()
     assert (fw.person_id[m] == -1).all() and (fw.object_class[m] == -1).all()
     assert not (fw.mixed & (np.abs(a) > np.radians(5))).any()  # the flat wall alone never mixes
+
+
+def test_nearest_surface_beams_widen_a_pole_without_phantom_points_and_mix_a_little_behind_it():
+    # the leg_tracker scanner's model: a beam reports the nearest surface covering 30 % of its footprint
+    assert LEG_TRACKER_SCANNER.range_model == "nearest"
+    s = Scene("pole")
+    s.add(SceneObject("pole", ObjectClass.PILLAR, cylinder(2.0, 0.0, 0.03, 0.0, 1.0)))
+    s.add(SceneObject("wall", ObjectClass.WALL, box((3.0, -20.0, 0.0), (3.2, 20.0, 2.5))))
+    quiet = dict(noise_sigma=0.0, noise_sigma_per_m=0.0, dropout_prob=0.0)
+    pose = laser_pose(0.0, 0.0, 0.0, 0.25)
+    centre = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, range_model="centre", n_sub_rays=1, **quiet))
+    n_c = (centre.render(s, pose, np.random.default_rng(0)).object_class == int(ObjectClass.PILLAR)).sum()
+    clean = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, mixed_prob=0.0, **quiet)).render(s, pose, np.random.default_rng(0))
+    r, cls = clean.scan.ranges, clean.object_class
+    on_pole = cls == int(ObjectClass.PILLAR)
+    assert on_pole.sum() >= n_c + 1  # a beam a third on the pole still reports the pole
+    assert ((r[on_pole] > 1.969) & (r[on_pole] < 2.03)).all()
+    assert not clean.mixed.any()
+    # every other beam reports the wall (x = 3): no point between the two surfaces
+    a = clean.scan.angles()
+    wall = clean.scan.valid() & ~on_pole & (np.abs(clean.scan.angles()) < np.radians(60))
+    assert wall.sum() > 300 and (cls[wall] == int(ObjectClass.WALL)).all()
+    assert np.allclose((r * np.cos(a))[wall], 3.0, atol=2e-3)
+    # mixed_prob 1: every beam straddling the pole's edge returns a mixed range, nearer the pole than the mean
+    mix = Laser2D(dataclasses.replace(LEG_TRACKER_SCANNER, mixed_prob=1.0, **quiet)).render(s, pose, np.random.default_rng(0))
+    m = mix.mixed
+    assert 2 <= m.sum() <= 8 and (np.abs(a[m]) < np.radians(2)).all()
+    assert ((mix.scan.ranges[m] > 2.0) & (mix.scan.ranges[m] < 3.0)).all()
+    assert (mix.person_id[m] == -1).all() and (mix.object_class[m] == -1).all()
+    # energy weighting (1 / t^2) pulls a half-and-half beam nearer than the midpoint 2.5 m
+    assert np.median(mix.scan.ranges[m]) < 2.5
 
 
 def test_grazing_beams_drop_out():

@@ -126,7 +126,7 @@ def plot(results_dir: Path) -> list[Path]:
     rows = [{k: float(v) for k, v in r.items()} for r in read_csv(results_dir / "errors.csv")]
     summary = summarise(rows)
     heights = sorted({r["slice_height"] for r in rows})
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7, 5.2))
     for lv in sorted({r["occlusion"] for r in rows}):
         rr = sorted((r for r in rows if r["occlusion"] == lv), key=lambda r: r["slice_height"])
         x = np.array([r["slice_height"] for r in rr]) * 100
@@ -145,7 +145,7 @@ def plot(results_dir: Path) -> list[Path]:
     ax.set_ylabel("10-fold CV balanced error (%)")
     ax.set_title("Classification error vs slice height (band: 1 std over folds)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3)  # below: the paper marker is at 15 %
     path = save_figure(fig, results_dir / "slice_height.png")
     return [path]
 

@@ -7,13 +7,16 @@ the paper's test set. Here both are trained on one source and tested on each:
 * real: the leg_tracker bags, split by recording (train: positive 1-4 + negative_2 left and
   right; test: positive 6, 7 + negative_2 rear);
 * sim: simulated rooms with people walking in front of a static 768-beam scanner
-  (:mod:`lsn.laser.simdata`), split by sequence (2/3 train, 1/3 test); true per-beam labels.
+  (:mod:`lsn.laser.simdata` with its defaults: leg-height clutter, scanner height drawn per
+  sequence), split by sequence (2/3 train, 1/3 test); true per-beam labels.
 
 Pairs: real->real, sim->real, real->sim, sim->sim. Classifiers: the random forest on the
 paper's features and on the leg_tracker features, and AdaBoost (50 stumps) on the Arras
 features (Spinello's detector uses that family).
 
-Writes results/laser_sources/ (or --out): maxf1.csv, pr_curves.csv, config.json, pr_curves.png.
+Writes results/laser_sources/ (or --out): maxf1.csv, pr_curves.csv, config.json, pr_curves.png, and
+the realism of the simulated clusters: features.csv (median and quartiles of each feature per
+source, class and range bin) and realism_ks.csv (Kolmogorov-Smirnov distance real vs sim).
 
     python experiments/laser_sources.py            # the full study
     python experiments/laser_sources.py --quick    # small data, few trees (the test)
@@ -81,6 +84,39 @@ def load_sim(seg: SegmentationConfig, cfg: SimRecordingConfig) -> tuple[ClusterS
     return cluster_sets(recs[:n_train], seg, feat), cluster_sets(recs[n_train:], seg, feat)
 
 
+REALISM_FEATURES = ("n_points", "width", "depth", "radius", "circularity", "linearity", "mean_angular_diff",
+                    "boundary_regularity", "jump_prev", "jump_next", "occluded_left", "std")
+RANGE_BINS = (0.5, 1.5, 3.0, 5.0, 11.0)
+
+
+def realism_rows(data: dict[str, tuple[ClusterSet, ClusterSet]]) -> tuple[list[dict], list[dict]]:
+    """Feature distributions of real and simulated legs and background (training clusters of each source).
+
+    Returns per (source, class, range bin, feature) the median and quartiles, and per (class,
+    feature) the Kolmogorov-Smirnov distance between real and simulated clusters at 0.5-5 m
+    (0: the same distribution, 1: disjoint).
+    """
+    from scipy.stats import ks_2samp
+
+    dist = {k: tr.X[:, tr.feature_names.index("distance")] for k, (tr, _) in data.items()}
+    rows, ks = [], []
+    for cls, lab in (("leg", 1), ("background", 0)):
+        for f in REALISM_FEATURES:
+            for src, (tr, _) in data.items():
+                j = tr.feature_names.index(f)
+                for lo, hi in zip(RANGE_BINS[:-1], RANGE_BINS[1:]):
+                    m = (tr.y == lab) & (dist[src] >= lo) & (dist[src] < hi)
+                    if m.sum() >= 5:
+                        q = np.percentile(tr.X[m, j], [25, 50, 75])
+                        rows.append({"source": src, "class": cls, "range_lo": lo, "range_hi": hi, "feature": f,
+                                     "n": int(m.sum()), "q25": q[0], "median": q[1], "q75": q[2]})
+            sel = {src: tr.X[(tr.y == lab) & (dist[src] >= 0.5) & (dist[src] < 5.0), tr.feature_names.index(f)]
+                   for src, (tr, _) in data.items()}
+            ks.append({"class": cls, "feature": f, "ks_real_vs_sim": float(ks_2samp(sel["real"], sel["sim"]).statistic),
+                       "median_real": float(np.median(sel["real"])), "median_sim": float(np.median(sel["sim"]))})
+    return rows, ks
+
+
 def main_run(out: Path, quick: bool, seed: int, sim_cfg: SimRecordingConfig) -> dict:
     seg = SegmentationConfig()
     t0 = time.perf_counter()
@@ -110,6 +146,9 @@ def main_run(out: Path, quick: bool, seed: int, sim_cfg: SimRecordingConfig) -> 
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "maxf1.csv", rows)
     write_csv(out / "pr_curves.csv", curves)
+    feat_rows, ks_rows = realism_rows(data)
+    write_csv(out / "features.csv", feat_rows)
+    write_csv(out / "realism_ks.csv", ks_rows)
     write_json(out / "paper.json", PAPER)
     write_run_config(out, {"quick": quick, "seed": seed, "segmentation": to_dict(seg), "simulation": to_dict(sim_cfg),
                            "models": {k: {"features": v[0], "classifier": to_dict(v[1])} for k, v in models(quick).items()},
@@ -151,11 +190,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--sequences", type=int, default=None, help="simulated sequences (default 18; quick 3)")
     p.add_argument("--frames", type=int, default=None, help="scans per simulated sequence (default 40; quick 5)")
+    p.add_argument("--previous-sim", action="store_true",
+                   help="the simulation before the realism fixes (footprint-mean scanner with 4 mm noise, no "
+                        "leg-height clutter, scanner at 0.25 m); default folder results/laser_sources/previous_sim")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    out = args.out or results_root() / "laser_sources"
+    out = args.out or results_root() / "laser_sources" / ("previous_sim" if args.previous_sim else "")
+    extra = {"scanner": "leg_tracker_footprint", "clutter_per_m2": 0.0, "mount_height_range": (0.0, 0.0)} \
+        if args.previous_sim else {}
     sim_cfg = SimRecordingConfig(n_sequences=args.sequences or (3 if args.quick else 18),
-                                 n_frames=args.frames or (5 if args.quick else 40), seed=args.seed)
+                                 n_frames=args.frames or (5 if args.quick else 40), seed=args.seed, **extra)
     main_run(out, args.quick, args.seed, sim_cfg)
     return 0
 

@@ -22,6 +22,9 @@ from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
 from lsn.scan import LaserScan
 
+SCANNERS = ("leg_tracker", "leg_tracker_footprint", "lms200", "benchmark")
+"""Names of the scanner presets a :class:`SimRecordingConfig` can simulate."""
+
 
 @dataclass(frozen=True)
 class SimRecordingConfig:
@@ -35,7 +38,9 @@ class SimRecordingConfig:
     n_frames: int = field(40, description="scans per sequence")
     frame_rate: float = field(2.0, description="scans per second (low, so that consecutive scans differ)")
     n_people: int = field(3, description="walking people per sequence (0: empty rooms, all negatives)")
-    scanner: str = field("leg_tracker", description="'leg_tracker' (768 beams, 270 deg) or 'lms200' or 'benchmark'")
+    scanner: str = field(
+        "leg_tracker", description="'leg_tracker' (768 beams, 270 deg), 'leg_tracker_footprint' (its previous "
+        "preset), 'lms200' or 'benchmark'")
     camera: bool = field(False, description="also render the robot's depth camera (for auto-labelling)")
     camera_scale: float = field(0.5, description="camera image size relative to 640x480 (intrinsics scaled)")
     camera_height: float = field(0.6, description="height of the camera above the floor (m)")
@@ -54,9 +59,10 @@ class SimRecordingConfig:
     def __post_init__(self) -> None:
         if self.n_sequences < 1 or self.n_frames < 1:
             raise InputError("SimRecordingConfig: n_sequences and n_frames must be >= 1")
-        if self.scanner not in ("leg_tracker", "lms200", "benchmark"):
-            raise InputError(f"SimRecordingConfig.scanner must be 'leg_tracker', 'lms200' or 'benchmark', got {self.scanner!r}")
-        lo, hi = self.mount_height_range
+        if self.scanner not in SCANNERS:
+            raise InputError(f"SimRecordingConfig.scanner must be one of {', '.join(SCANNERS)}, got {self.scanner!r}")
+        lo, hi = (float(v) for v in self.mount_height_range)
+        object.__setattr__(self, "mount_height_range", (lo, hi))  # a list (JSON, TOML) compares as the tuple
         if (lo, hi) != (0.0, 0.0) and not 0.0 < lo <= hi < 2.0:
             raise InputError(f"SimRecordingConfig.mount_height_range must be (0, 0) or 0 < lo <= hi < 2 m, got {(lo, hi)}")
         if not self.clutter_per_m2 >= 0:
@@ -82,6 +88,8 @@ class SimRecording:
     depths : list of ndarray of shape (h, w), or None
         Per frame, the camera depth image (m, NaN where nothing was seen).
     intrinsics : tuple (fx, fy, cx, cy, width, height) or None
+    laser_pose : ndarray of shape (4, 4) or None
+        Laser -> world pose of the (static) scanner.
     """
 
     name: str
@@ -91,12 +99,14 @@ class SimRecording:
     masks: list[np.ndarray] | None = None
     depths: list[np.ndarray] | None = None
     intrinsics: tuple[float, float, float, float, int, int] | None = None
+    laser_pose: np.ndarray | None = None
 
 
 def _scanner(name: str):  # noqa: ANN202 - a lsn.sim.laser.LaserConfig
-    from lsn.sim.laser import BENCHMARK_SCANNER, LEG_TRACKER_SCANNER, SICK_LMS200
+    from lsn.sim.laser import BENCHMARK_SCANNER, LEG_TRACKER_SCANNER, LEG_TRACKER_SCANNER_FOOTPRINT, SICK_LMS200
 
-    return {"leg_tracker": LEG_TRACKER_SCANNER, "lms200": SICK_LMS200, "benchmark": BENCHMARK_SCANNER}[name]
+    return {"leg_tracker": LEG_TRACKER_SCANNER, "leg_tracker_footprint": LEG_TRACKER_SCANNER_FOOTPRINT,
+            "lms200": SICK_LMS200, "benchmark": BENCHMARK_SCANNER}[name]
 
 
 CLUTTER_KINDS = ("chair", "table", "pole", "post", "box", "corner")
@@ -281,7 +291,7 @@ def simulate(config: SimRecordingConfig) -> list[SimRecording]:
                 cf = camera.render(cc, cpose, n_rng, stamp=t + config.camera_delay, visibility=False)
                 masks.append(cf.person_id.copy())
                 depths.append(cf.points[..., 2].copy())
-        rec = SimRecording(f"sim_{room}_{k}", scans, np.asarray(pids))
+        rec = SimRecording(f"sim_{room}_{k}", scans, np.asarray(pids), laser_pose=lpose.copy())
         if camera is not None:
             rec.laser_to_camera = np.linalg.inv(cpose) @ lpose
             rec.masks, rec.depths, rec.intrinsics = masks, depths, intr

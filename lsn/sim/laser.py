@@ -29,6 +29,7 @@ leg_tracker bags write 0, see :data:`LEG_TRACKER_SCANNER`). Either way
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from dataclasses import dataclass
@@ -137,6 +138,12 @@ half-way to the background on every edge beam: 9.9 % of the simulated points wer
 against 1-1.5 % in the real bags), 0.25 m above the floor (``results/sim_realism``).
 See ``results/laser_sources/README.md``.
 """
+
+LEG_TRACKER_SCANNER_FOOTPRINT = dataclasses.replace(
+    LEG_TRACKER_SCANNER, noise_sigma=0.004, noise_sigma_per_m=0.0005, range_model="footprint", mixed_prob=0.5
+)
+"""The previous leg_tracker preset (kept for comparisons): 4 mm noise (the temporal spread of static beams) and
+the footprint-mean range model, which puts a phantom point between a leg and the wall behind on every edge beam."""
 
 BENCHMARK_SCANNER = LaserConfig(
     n_beams=245,

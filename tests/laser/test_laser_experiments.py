@@ -46,6 +46,13 @@ def test_sources_quick(real_data, tmp_path):
     sim_sim = [float(r["max_f1"]) for r in rows if r["train"] == "sim" and r["test"] == "sim"]
     assert min(sim_sim) > 0.5  # true simulated labels are learnable
     assert (tmp_path / "pr_curves.png").is_file()
+    # realism: real and simulated legs are 5-25 cm wide; KS distances are distances
+    ks = read_csv(tmp_path / "realism_ks.csv")
+    assert len(ks) == 2 * 12 and all(0.0 <= float(r["ks_real_vs_sim"]) <= 1.0 for r in ks)
+    width = {r["class"]: (float(r["median_real"]), float(r["median_sim"])) for r in ks if r["feature"] == "width"}
+    assert all(0.05 < w < 0.25 for w in width["leg"])
+    feats = read_csv(tmp_path / "features.csv")
+    assert {r["source"] for r in feats} == {"real", "sim"} and {r["class"] for r in feats} == {"leg", "background"}
 
 
 def test_people_quick(real_data, tmp_path):

@@ -45,9 +45,22 @@ def test_clutter_goes_on_free_floor_and_shows_up_as_small_clusters():
 def test_clutter_is_configured_and_checked():
     with pytest.raises(InputError, match="clutter_per_m2"):
         SimRecordingConfig(clutter_per_m2=-0.1)
+    with pytest.raises(InputError, match="mount_height_range"):
+        SimRecordingConfig(mount_height_range=(0.5, 0.2))
+    assert SimRecordingConfig(mount_height_range=[0.0, 0.0]).mount_height_range == (0.0, 0.0)  # from JSON / TOML
+    with pytest.raises(InputError, match="scanner"):
+        SimRecordingConfig(scanner="hokuyo")
     cfg = SimRecordingConfig(n_sequences=1, n_frames=1, scenes=("entrance",), clutter_per_m2=0.15, seed=3)
     plain = SimRecordingConfig(n_sequences=1, n_frames=1, scenes=("entrance",), clutter_per_m2=0.0, seed=3)
     seg = SegmentationConfig()
     n_clutter = segment_scans(simulate(cfg)[0].scans, seg).n_clusters
     n_plain = segment_scans(simulate(plain)[0].scans, seg).n_clusters
     assert n_clutter > 0 and n_plain > 0 and n_clutter != n_plain
+
+
+def test_scanner_height_is_drawn_per_sequence_unless_fixed():
+    base = dict(n_sequences=3, n_frames=1, n_people=0, scenes=("corridor",), clutter_per_m2=0.0, seed=1)
+    drawn = [r.laser_pose[2, 3] for r in simulate(SimRecordingConfig(**base, mount_height_range=(0.2, 0.45)))]
+    assert all(0.2 <= h <= 0.45 for h in drawn) and len(set(drawn)) == 3
+    fixed = simulate(SimRecordingConfig(**base, mount_height_range=(0.0, 0.0), scanner="leg_tracker_footprint"))
+    assert [r.laser_pose[2, 3] for r in fixed] == [LEG_TRACKER_SCANNER.mount_height] * 3

@@ -117,7 +117,7 @@ def _pair_normals(m: int, pairs: NeighbourPairs) -> tuple[np.ndarray, np.ndarray
     i, j = pairs.i, pairs.j
     count = 1.0 + np.bincount(i, minlength=m) + np.bincount(j, minlength=m)
     inv = 1.0 / count
-    dx, dy, dz = pairs.d[:, 0].copy(), pairs.d[:, 1].copy(), pairs.d[:, 2].copy()
+    dx, dy, dz = pairs.d[:, 0], pairs.d[:, 1], pairs.d[:, 2]
 
     def first(w: np.ndarray) -> np.ndarray:
         return (np.bincount(i, weights=w, minlength=m) - np.bincount(j, weights=w, minlength=m)) * inv

@@ -52,7 +52,8 @@ def crop(points: np.ndarray, pose: np.ndarray, config: RoiConfig = RoiConfig()) 
     Returns
     -------
     kept : ndarray of shape (k, 3)
-        The kept points in the floor frame (C-contiguous float64).
+        The kept points in the floor frame (float64, Fortran order: each coordinate contiguous,
+        as the voxel grid reads them).
     index : ndarray of shape (k,) int64
         Row of each kept point in ``points``.
     """
@@ -89,7 +90,7 @@ def crop(points: np.ndarray, pose: np.ndarray, config: RoiConfig = RoiConfig()) 
     index = np.flatnonzero(mask)
     # Move the kept points from the contiguous float32 rows (float32 holds 5 m to 0.5 um);
     # the height was computed above.
-    out = np.empty((len(index), 3))
+    out = np.empty((len(index), 3), order="F")
     xk, yk, zk = np.take(x, index), np.take(y, index), np.take(z, index)
     for j in range(2):
         out[:, j] = xk * r[j, 0] + yk * r[j, 1] + zk * r[j, 2] + s[j]

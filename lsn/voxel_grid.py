@@ -183,7 +183,7 @@ def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: _CleanTable
         index.release()
     i = np.concatenate(ii) if ii else np.zeros(0, dtype=np.int64)
     j = np.concatenate(jj) if jj else np.zeros(0, dtype=np.int64)
-    d = np.empty((len(i), 3))
+    d = np.empty((len(i), 3), order="F")  # columns contiguous: the normals read them one by one
     for k in range(3):
         c = np.ascontiguousarray(centroids[:, k])
         d[:, k] = np.take(c, j) - np.take(c, i)

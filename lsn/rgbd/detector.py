@@ -419,26 +419,38 @@ class SurfaceNormalDetector:
         sel = np.flatnonzero(point_person >= 0)
         order = sel[np.argsort(point_person[sel], kind="stable")]
         bounds = np.searchsorted(point_person[order], np.arange(len(groups) + 1))
+        # per person at once, a column at a time (axis-0 reductions of (n, 3) arrays are slow):
+        # floor-frame mean and top, and the box of the input's own points (no transform back)
+        starts = bounds[:-1]
+        n_pts = np.diff(bounds).astype(np.float64)
+        src = seg.index[order]
+        sp = np.asarray(sensor_points[src], dtype=np.float64)  # rows first: np.take of a strided column copies all of it
+        mean_f = np.empty((len(groups), 3))
+        box = np.empty((2, len(groups), 3))
+        for j in range(3):
+            fc = np.take(seg.kept[:, j], order)
+            mean_f[:, j] = np.add.reduceat(fc, starts) / n_pts
+            sc = sp[:, j]
+            box[0, :, j] = np.minimum.reduceat(sc, starts)
+            box[1, :, j] = np.maximum.reduceat(sc, starts)
+            if j == 2:
+                top = np.maximum.reduceat(fc, starts)
         out = []
         for k, g in enumerate(groups):
-            ids = person[g]
-            rows = order[bounds[k] : bounds[k + 1]]
-            pts_f = seg.kept[rows]
-            top = float(pts_f[:, 2].max())
-            if top < c.decision.min_person_height:
+            if top[k] < c.decision.min_person_height:
                 continue
-            pts_s = np.asarray(sensor_points[seg.index[rows]], dtype=np.float64)  # the input's own points: no transform back
-            pos_f = pts_f.mean(axis=0)
+            ids = person[g]
+            pts_s = sp[bounds[k] : bounds[k + 1]] if return_clusters else None
             det = Detection(
-                position=rigid_transform(pos_f[None], r, tr)[0],
-                box_min=pts_s.min(axis=0),
-                box_max=pts_s.max(axis=0),
-                height=top,
+                position=rigid_transform(mean_f[k][None], r, tr)[0],
+                box_min=box[0, k].copy(),
+                box_max=box[1, k].copy(),
+                height=float(top[k]),
                 score=float(prob[ids].mean()),
                 n_clusters=len(ids),
-                floor_position=pos_f,
+                floor_position=mean_f[k].copy(),
                 clusters=[rigid_transform(seg.voxels.centroids[seg.labels == cid], r, tr) for cid in ids] if return_clusters else None,
-                points=pts_s if return_clusters else None,
+                points=pts_s,
                 cluster_ids=ids if return_clusters else None,
             )
             out.append(det)

@@ -1,7 +1,7 @@
 """The paper's automatic labelling (section 4.1) measured against the simulator's ground truth.
 
 Simulated rooms with people walking in front of a static robot carrying a 768-beam laser
-(0.30 m) and a depth camera (Kinect v1 geometry at half resolution, 0.6 m high, 15 deg down).
+(0.20-0.45 m high, the :mod:`lsn.laser.simdata` defaults) and a depth camera (Kinect v1 geometry at half resolution, 0.6 m high, 15 deg down).
 Each cluster the labeller can see (at least half its points project into the image) is
 labelled from the simulator's person masks (the best case of Mask R-CNN) and the camera
 depth; its true label is whether most of its beams hit a person.

@@ -67,7 +67,7 @@ class _Table:
         return self.buf
 
 
-class _CleanTable:
+class CleanTable:
     """A reusable dense int32 table that holds -1 except while a :class:`CellIndex` uses it."""
 
     def __init__(self) -> None:
@@ -90,7 +90,7 @@ class CellIndex:
         Cells of margin around the box so that offsets up to ``pad`` never wrap.
     """
 
-    def __init__(self, cells: np.ndarray, pad: int = 2, table: _Table | _CleanTable | None = None) -> None:
+    def __init__(self, cells: np.ndarray, pad: int = 2, table: _Table | CleanTable | None = None) -> None:
         cells = np.asarray(cells, dtype=np.int64)
         self.m = len(cells)
         cols = [np.ascontiguousarray(cells[:, j]) for j in range(3)]
@@ -102,7 +102,7 @@ class CellIndex:
         self.keys = (cols[0] - lo[0]) * self.stride[0] + (cols[1] - lo[1]) * self.stride[1] + (cols[2] - lo[2])
         total = int(np.prod(self.dims))
         self.dense = total <= _MAX_TABLE
-        self.clean = isinstance(table, _CleanTable)
+        self.clean = isinstance(table, CleanTable)
         if self.dense:
             self.table = (table or _Table()).get(total)
             self.table[self.keys] = np.arange(self.m, dtype=np.int32)
@@ -162,7 +162,7 @@ class NeighbourPairs:
     d2: np.ndarray
 
 
-def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: _CleanTable | None = None) -> NeighbourPairs:
+def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: CleanTable | None = None) -> NeighbourPairs:
     """Pairs of voxels in 26-neighbouring cells (13 table lookups, no tree).
 
     Parameters
@@ -171,7 +171,7 @@ def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: _CleanTable
     cells : ndarray of shape (m, 3) int64
         Distinct integer cells of the voxels.
     """
-    index = CellIndex(cells, pad=1, table=table if table is not None else _CleanTable())
+    index = CellIndex(cells, pad=1, table=table if table is not None else CleanTable())
     ii, jj = [], []
     try:
         for off in HALF_OFFSETS:
@@ -202,7 +202,7 @@ class VoxelGrid:
     def __init__(self, config: VoxelConfig = VoxelConfig()) -> None:
         self.config = config
         self._table = _Table()
-        self._clean = _CleanTable()
+        self._clean = CleanTable()
 
     def pairs(self, voxels: Voxels) -> NeighbourPairs:
         """:func:`neighbour_pairs` of ``voxels``, reusing this grid's lookup table."""

@@ -19,7 +19,7 @@ from scipy.sparse.csgraph import connected_components
 from lsn.config import field
 from lsn.errors import InputError
 from lsn.voxel.merge import VoxelCloud
-from lsn.voxel_grid import CellIndex, _CleanTable
+from lsn.voxel_grid import CellIndex, CleanTable
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,7 @@ def _offsets(connectivity: int) -> np.ndarray:
 
 
 def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
-                   table: _CleanTable | None = None) -> list[Cluster]:
+                   table: CleanTable | None = None) -> list[Cluster]:
     """Connected components of the occupied voxels of ``cloud`` (sparse: cost grows with occupied voxels).
 
     Neighbours are found by :class:`lsn.voxel_grid.CellIndex` lookups (one per half-offset of the
@@ -132,7 +132,7 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
     ----------
     cloud : VoxelCloud
     config : ClusterConfig, optional
-    table : lsn.voxel_grid._CleanTable, optional
+    table : lsn.voxel_grid.CleanTable, optional
         A lookup table kept between calls (as :class:`VoxelCnnDetector` does): without one, each
         call fills a fresh table of the occupied voxels' bounding box (several ms on a 10 m room).
 
@@ -152,7 +152,7 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
     ix, rem = np.divmod(keys, ny * nz)
     iy, iz = np.divmod(rem, nz)
     # Voxel i and its neighbour j at each half-offset, looked up in a dense table (pad 1: no wrap-around).
-    index = CellIndex(np.column_stack([ix, iy, iz]), pad=1, table=table if table is not None else _CleanTable())
+    index = CellIndex(np.column_stack([ix, iy, iz]), pad=1, table=table if table is not None else CleanTable())
     rows, cols = [], []
     try:
         for off in _offsets(config.connectivity):

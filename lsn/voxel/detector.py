@@ -20,7 +20,7 @@ from lsn.voxel.clustering import Cluster, ClusterConfig, candidate_mask, cluster
 from lsn.voxel.cnn import VoxelImageClassifier, model_paths
 from lsn.voxel.flatten import flatten_cluster
 from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds
-from lsn.voxel_grid import _CleanTable
+from lsn.voxel_grid import CleanTable
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "voxel_default.npz"
 
@@ -141,7 +141,7 @@ class VoxelCnnDetector:
     def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
         self.config = config
         self.classifier = classifier
-        self._cell_table = _CleanTable()  # scratch lookup table of the clustering, reused between frames
+        self._cell_table = CleanTable()  # scratch lookup table of the clustering, reused between frames
 
     @property
     def config_(self) -> VoxelDetectorConfig:

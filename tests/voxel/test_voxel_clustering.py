@@ -8,7 +8,7 @@ from scipy import ndimage
 
 from lsn.voxel.clustering import ClusterConfig, candidate_clusters, candidate_mask, cluster_voxels, is_candidate
 from lsn.voxel.merge import VoxelCloud
-from lsn.voxel_grid import _CleanTable
+from lsn.voxel_grid import CleanTable
 
 VS = 0.04
 
@@ -77,7 +77,7 @@ def test_components_are_those_of_dense_labelling_at_every_connectivity(connectiv
     rng = np.random.default_rng(connectivity)
     grid = np.where(rng.random((30, 25, 20)) < 0.18, rng.uniform(0.5, 2.0, (30, 25, 20)), 0.0)
     ref, n_ref = ndimage.label(grid > 0, ndimage.generate_binary_structure(3, connectivity))
-    table = _CleanTable()
+    table = CleanTable()
     # Once on another cloud first: the reused table must come back clean.
     cluster_voxels(_cloud([((1, 1, 1), (5, 5, 5))], shape=(30, 25, 20)), ClusterConfig(), table)
     clusters = cluster_voxels(VoxelCloud.from_grid(grid, np.zeros(3), VS), ClusterConfig(connectivity=connectivity,

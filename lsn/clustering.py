@@ -17,7 +17,11 @@ one 3 cm voxel apart, and a fixed 6 cm link cuts a person into a dozen slivers p
 ``range_step`` (default 0: off) widens the link of a voxel to ``range_link`` depth steps at its
 range where that exceeds ``threshold`` (a pair links within the larger of its two links): the
 ``"grid"`` method then also looks up the 5x5x5 shell around those far voxels, ``"radius"``
-queries a KD-tree over them.
+queries a KD-tree over them. Measured on held-out simulated rooms (a Kinect v1,
+``range_step = lsn.rgbd.config.KINECT_V1_DEPTH_STEP``): a person at 4.6 m becomes 7 clusters
+over 7 layers instead of 22, and false positives fell from 0.15 to 0.10 a frame, but the
+detection rates did not rise and the office frame's clustering took 30 ms more (two thirds
+of its voxels are walls beyond 4 m), so the shipped detector leaves it off.
 
 Components come from ``scipy.sparse.csgraph.connected_components``.
 """

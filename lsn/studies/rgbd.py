@@ -14,6 +14,7 @@ importable, arguments that hash well for joblib.Memory: ints, floats, strings, t
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 from typing import Any
@@ -48,6 +49,18 @@ def _detector(slice_height: float | None = None, extra: bool | None = None):
     if extra is not None:
         cfg = dataclasses.replace(cfg, features=dataclasses.replace(cfg.features, extra=bool(extra)))
     return SurfaceNormalDetector(cfg)
+
+
+@functools.lru_cache(maxsize=2)
+def _fitted_detector(model: str = ""):
+    """The shipped (or ``model``'s) detector, loaded once per worker process.
+
+    Loading rebuilds the forest's compiled trees (about a second); a study's jobs run many per
+    worker, and ``detect`` keeps no state between frames but its timings.
+    """
+    from lsn.rgbd.detector import SurfaceNormalDetector
+
+    return SurfaceNormalDetector.load(model) if model else SurfaceNormalDetector.default()
 
 
 def _obstacles(scene) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -352,7 +365,6 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
     A person counts when >= 30 % of the body is in sight, 0.7-4.8 m away; detections within
     ``radius`` m of a person that does not count are neither hits nor false positives.
     """
-    from lsn.rgbd.detector import SurfaceNormalDetector
     from lsn.sim import furniture as fu
     from lsn.sim.camera import DepthCamera
     from lsn.sim.motion import PeopleTrack, Stander, Walker
@@ -361,7 +373,7 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
 
     if case not in CASES:
         raise InputError(f"case must be one of {CASES}, got {case!r}")
-    detector = SurfaceNormalDetector.load(model) if model else SurfaceNormalDetector.default()
+    detector = _fitted_detector(model)
     body = subjects(n_subjects, seed)[subject]
     rng = np.random.default_rng([seed, CASES.index(case), subject])
     env = "entrance" if case == "walking" else ("laboratory", "living_room")[subject % 2]
@@ -493,12 +505,11 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
     detections near a person are neither TP nor FP).
     """
     from lsn.eval.matching import match_positions
-    from lsn.rgbd.detector import SurfaceNormalDetector
     from lsn.sim.camera import DepthCamera, robot_camera_pose
     from lsn.sim.motion import SensorPath
     from lsn.sim.rooms import apartment_route, make_apartment
 
-    detector = SurfaceNormalDetector.load(model) if model else SurfaceNormalDetector.default()
+    detector = _fitted_detector(model)
     rng = np.random.default_rng([seed, run])
     scene, views = make_apartment(rng, n_people=5, n_sitting=2, ceiling=False)
     order = [str(r) for r in rng.permutation(sorted(views))]

@@ -56,8 +56,13 @@ class InputConfig:
 
     pixel_stride: int = field(1, description="keep every n-th row and column of an organised (h, w, 3) cloud (1: all)")
     max_coordinate: float = field(20.0, description="median |coordinate| above this (m) means the cloud is not in metres")
+    threads: int = field(
+        2, description="threads of one frame: the ROI splits a large cloud in two, the normals run beside the clustering (1: none)"
+    )
 
     def __post_init__(self) -> None:
+        if self.threads < 1:
+            raise InputError(f"InputConfig.threads must be >= 1, got {self.threads}")
         if self.pixel_stride < 1:
             raise InputError(f"InputConfig.pixel_stride must be >= 1, got {self.pixel_stride}")
 

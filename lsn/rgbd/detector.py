@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -38,7 +39,7 @@ from lsn.voxel_grid import VoxelGrid, Voxels
 log = logging.getLogger(__name__)
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "rgbd_default.npz"
-STAGES: tuple[str, ...] = ("pose", "roi", "voxel", "normals", "layers", "clusters", "features", "forest", "assembly")
+STAGES: tuple[str, ...] = ("pose", "roi", "voxel", "pairs", "layers", "clusters", "normals", "features", "forest", "assembly")
 
 
 @dataclass(frozen=True)
@@ -168,6 +169,12 @@ class SurfaceNormalDetector:
         Milliseconds of process CPU time per stage of the last :meth:`detect` call.
     last_pose_ : ndarray of shape (4, 4)
         Sensor-to-floor pose used by the last :meth:`detect` call.
+
+    Notes
+    -----
+    One instance serves one thread at a time (it reuses lookup tables and, with
+    ``config.input.threads > 1``, its own worker thread between frames); give each thread its
+    own detector.
     """
 
     def __init__(self, config: SurfaceNormalConfig | None = None) -> None:
@@ -189,6 +196,14 @@ class SurfaceNormalDetector:
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {np.shape(cloud)}")
         return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)  # the ROI reads float32 as it is
+
+    def _pool(self) -> ThreadPoolExecutor | None:
+        """The detector's worker thread (``config.input.threads`` - 1 of them), made on first use."""
+        if self.config.input.threads < 2:
+            return None
+        if vars(self).get("_executor") is None:
+            self._executor = ThreadPoolExecutor(self.config.input.threads - 1, thread_name_prefix="lsn-rgbd")
+        return self._executor
 
     def _check_units(self, p: np.ndarray) -> None:
         step = max(1, len(p) // 4096)
@@ -235,8 +250,9 @@ class SurfaceNormalDetector:
             cpu[name] = (now_c - tc) * 1e3
             t, tc = now, now_c
 
+        pool = self._pool()
         # 1. region of interest, into the floor frame
-        kept, index = crop(p, pose, c.roi)
+        kept, index = crop(p, pose, c.roi, pool=pool)
         lap("roi")
         # 2. one point per 3 cm cell
         vox = self._grid(kept)
@@ -245,14 +261,18 @@ class SurfaceNormalDetector:
         viewpoint = pose[:3, 3]
         grid = "grid" in (c.normals.method, c.clustering.method)
         pairs = self._grid.pairs(vox) if grid else None  # 26-neighbour voxel pairs, shared
-        normals = estimate_normals(vox.centroids, viewpoint, c.normals, pairs=pairs)
-        lap("normals")
+        lap("pairs")
+        # (with threads, the normals are computed beside steps 4-5, which do not need them;
+        # "normals" is then the time still waited for them afterwards)
+        job = pool.submit(estimate_normals, vox.centroids, viewpoint, c.normals, pairs=pairs) if pool else None
         # 4. horizontal layers
         layers = assign_layers(vox.centroids[:, 2], c.roi.min_height, c.roi.max_height, c.layering)
         lap("layers")
         # 5. Euclidean clusters inside each layer
         labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs, origin=viewpoint, cells=vox.cells)
         lap("clusters")
+        normals = job.result() if job else estimate_normals(vox.centroids, viewpoint, c.normals, pairs=pairs)
+        lap("normals")
         # 6. HLSN descriptor per cluster
         feats = cluster_features(vox.centroids, normals, labels, n_clusters, viewpoint, c.features)
         centres = np.zeros((n_clusters, 3))

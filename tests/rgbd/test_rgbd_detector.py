@@ -1,5 +1,7 @@
 """The detector on analytic scenes: right count, positions in the caller's frame, every pose input."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -37,6 +39,14 @@ def test_three_cylinders_found_at_their_positions_in_the_camera_frame(analytic_d
         np.testing.assert_allclose(sorted(p.position[0] for p in again), sorted(p.position[0] for p in people), atol=0.03)
     assert set(analytic_detector.timings_) >= {"roi", "voxel", "normals", "clusters", "features", "forest", "assembly"}
     assert set(analytic_detector.cpu_timings_) == set(analytic_detector.timings_)
+    # one thread (no worker) finds exactly the same people as the default two
+    assert analytic_detector.config.input.threads == 2
+    single = dataclasses.replace(analytic_detector.config, input=dataclasses.replace(analytic_detector.config.input, threads=1))
+    one = SurfaceNormalDetector(single)
+    one.classifier_, one.feature_names_ = analytic_detector.classifier_, analytic_detector.feature_names_
+    alone = one.detect(cloud, pose=pose)
+    assert [p.n_clusters for p in alone] == [p.n_clusters for p in people]
+    np.testing.assert_allclose([p.position for p in alone], [p.position for p in people], atol=1e-9)
 
 
 def test_return_clusters_gives_points_of_each_person(analytic_detector):

@@ -35,3 +35,20 @@ def test_roi_range_mode_counts_height_too():
     p = np.array([[4.9, 0.0, -1.0]])
     assert len(crop(p, pose, RoiConfig())[1]) == 1
     assert len(crop(p, pose, RoiConfig(distance="range"))[1]) == 0
+
+
+def test_roi_split_over_a_thread_pool_gives_the_same_points():
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([-4, -1.5, 0], [4, 1.5, 7], size=(120_000, 3))
+    pts[::97] = np.nan
+    pose = np.eye(4)
+    pose[:3, :3] = [[1, 0, 0], [0, 0, 1], [0, -1, 0]]  # camera y down -> floor z up
+    pose[2, 3] = 1.2
+    with ThreadPoolExecutor(1) as pool:
+        a, ia = crop(pts, pose, RoiConfig(), pool=pool)
+    b, ib = crop(pts, pose, RoiConfig())
+    assert len(ia) > 10_000
+    np.testing.assert_array_equal(ia, ib)
+    np.testing.assert_array_equal(a, b)

@@ -112,7 +112,7 @@ def run(repeat: int = 20, seed: int = 0) -> list[tuple[str, float, float, float]
         ("Kinect v1 frame, moving camera, with colour image",
          *_time(lambda: cam_rgb.render(caster, moving[next(step) % 64], rng), repeat)),
         ("LMS200 scan (361 beams x 3 sub-rays)", *_time(lambda: laser.render(caster, lpose, rng), repeat)),
-        ("leg_tracker scan (768 beams x 9 sub-rays, footprint)", *_time(lambda: leg.render(caster, lpose, rng), repeat)),
+        ("leg_tracker scan (768 beams x 9 sub-rays, nearest surface)", *_time(lambda: leg.render(caster, lpose, rng), repeat)),
         ("3 Kinect v2 wall sensors 512x424 (one rig, still)", *_time(lambda: rig.render(caster, rng), repeat)),
     ]
     for nt in (1, 2):

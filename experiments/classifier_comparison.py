@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -99,10 +99,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def plot(results_dir: Path) -> list[Path]:
     """Redraw comparison.png from comparison.csv."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     results_dir = Path(results_dir)
     rows = read_csv(results_dir / "comparison.csv")

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.errors import ConfigError
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -96,10 +96,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def plot(results_dir: Path) -> list[Path]:
     """Redraw table1.png (ours beside the paper's) from table1.csv."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     results_dir = Path(results_dir)
     rows = read_csv(results_dir / "table1.csv")

@@ -36,7 +36,7 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.labelling import CameraModel, LabellingConfig, SimulatorMasks, agreement, label_clusters, project
@@ -155,10 +155,7 @@ def _num(text: str) -> float:
 
 
 def plot(results_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = read_csv(Path(results_dir) / "agreement.csv")
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))

@@ -29,7 +29,7 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_negative_bag, load_positive_bag
 from lsn.laser.evaluation import balanced_subset, binary_scores, block_folds, weighted_scores
@@ -131,10 +131,7 @@ def run(out: Path, quick: bool, seed: int, eps: float, feature_sets: list[str]) 
 
 
 def plot(results_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = read_csv(Path(results_dir) / "pr_test.csv")
     fig, ax = plt.subplots(figsize=(5.5, 4.5))

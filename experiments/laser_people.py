@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.config import to_dict
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.laser.commands import DEFAULT_MODEL
 from lsn.laser.detector import LaserLegDetector
 from lsn.laser.evaluation import people_counts
@@ -93,10 +93,7 @@ def run(out: Path, quick: bool, model: Path) -> dict:
 
 
 def plot(results_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = read_csv(Path(results_dir) / "pr_people.csv")
     fig, ax = plt.subplots(figsize=(5.5, 4.5))

@@ -33,7 +33,7 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import ClusterSet
 from lsn.laser.evaluation import binary_scores
@@ -159,10 +159,7 @@ def main_run(out: Path, quick: bool, seed: int, sim_cfg: SimRecordingConfig) -> 
 
 
 def plot(results_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = read_csv(Path(results_dir) / "pr_curves.csv")
     best = {(r["model"], r["train"], r["test"]): float(r["max_f1"]) for r in read_csv(Path(results_dir) / "maxf1.csv")}

@@ -30,7 +30,7 @@ from joblib import Parallel, delayed
 from sklearn.exceptions import ConvergenceWarning
 
 from lsn.config import to_dict
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_leg_tracker, load_negative_bag, load_positive_bag
 from lsn.laser.evaluation import binary_scores, block_folds
@@ -130,10 +130,7 @@ def run(out: Path, quick: bool, seed: int, repeats: int, folds: int, block: int,
 
 
 def plot(results_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = read_csv(Path(results_dir) / "table3.csv")
     sets = sorted({r["features"] for r in rows})

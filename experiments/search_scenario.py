@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -82,10 +82,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def plot(results_dir: Path) -> list[Path]:
     """Redraw table2.png (per-run TP/FN/FP, ours beside the paper's) from the CSVs."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     results_dir = Path(results_dir)
     ours = [r for r in read_csv(results_dir / "table2.csv") if r["run"] != "total"]

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.data import data_path
-from lsn.experiment import results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.experiment import pyplot, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.io import read_cloud, read_labelled_scans, read_scans
 from lsn.scan import LaserScan
 from lsn.sim import geometry as g
@@ -358,10 +358,7 @@ def _band(ax, x, rows_or_b, label, color, style="-", alpha=0.2):
 
 
 def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, float], heights) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     x = 0.5 * (RANGE_EDGES[1:] + RANGE_EDGES[:-1])
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -399,10 +396,7 @@ def plot_legs(out: Path, real: R.ClusterShapes, sims: dict, best: dict[str, floa
 
 
 def plot_background(out: Path, real: R.ClusterShapes, sim: R.ClusterShapes) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     wb = np.linspace(0, 2.0, 41)
@@ -425,10 +419,7 @@ def plot_background(out: Path, real: R.ClusterShapes, sim: R.ClusterShapes) -> P
 
 
 def plot_kinect(out: Path, real: KinectStats, sims: dict[str, KinectStats], cfg: DepthCameraConfig) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     x = 0.5 * (DEPTH_EDGES[1:] + DEPTH_EDGES[:-1])
     colors = {"sim": "tab:blue", "sim_literature_noise": "tab:red"}

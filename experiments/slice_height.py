@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies import rgbd
 from lsn.studies.runner import StudyRunner, add_arguments
 
@@ -117,10 +117,7 @@ def summarise(rows: list[dict]) -> dict:
 
 def plot(results_dir: Path) -> list[Path]:
     """Redraw slice_height.png from errors.csv."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     results_dir = Path(results_dir)
     rows = [{k: float(v) for k, v in r.items()} for r in read_csv(results_dir / "errors.csv")]

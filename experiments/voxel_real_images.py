@@ -28,7 +28,7 @@ from pathlib import Path
 from lsn import __version__
 from lsn.config import to_dict
 from lsn.data import data_path
-from lsn.experiment import save_figure
+from lsn.experiment import pyplot, save_figure
 from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 
@@ -110,14 +110,14 @@ def write(out: Path, results: dict, config: dict) -> None:
                      f"| {r['train_seconds']:.0f} | {r['infer_ms_per_image']:.2f} | {100 * r['validation']['accuracy']:.2f} % "
                      f"| {100 * r['test']['accuracy']:.2f} % | {r['validation']['confusion_matrix']} |")
     (out / "summary.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    plot(out, results)
+    plot(out)
 
 
-def plot(out: Path, results: dict) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def plot(results_dir: Path) -> list[Path]:
+    """Redraw val_accuracy.png from results.json (``lsn plot results/voxel_real_images``)."""
+    out = Path(results_dir)
+    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for r in results["runs"]:
@@ -128,7 +128,7 @@ def plot(out: Path, results: dict) -> None:
     ax.set_ylabel("validation accuracy (%)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    save_figure(fig, out / "val_accuracy.png")
+    return [save_figure(fig, out / "val_accuracy.png")]
 
 
 def main(argv: list[str] | None = None) -> int:

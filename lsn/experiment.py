@@ -92,6 +92,16 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (studies write figures, never show them)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def save_figure(fig: Any, path: str | Path, *, dpi: int = 120) -> Path:
     """Lay out, write as PNG and close a matplotlib figure; returns ``path``."""
     import matplotlib.pyplot as plt

@@ -22,14 +22,12 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
 
     Returns the summary that is written to ``detections.json``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from lsn.experiment import pyplot
     from lsn.rgbd.bench import simulated_frame
     from lsn.rgbd.detector import DEFAULT_MODEL, SurfaceNormalDetector
     from lsn.rgbd.display import DetectionDisplay
+
+    plt = pyplot()
 
     out_dir = Path(out_dir)
     targets = [out_dir / "demo.png", out_dir / "detections.json"]

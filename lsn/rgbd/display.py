@@ -48,10 +48,7 @@ class DetectionDisplay:
         return cls(seg.voxels.centroids, seg.labels, seg.layers, boxes)
 
     def plot(self, axes: Any = None) -> Any:
-        """Draw on two matplotlib axes (top view, side view); returns them."""
-        import matplotlib
-
-        matplotlib.use("Agg")
+        """Draw on two matplotlib axes (top view, side view); returns them (the caller's backend is kept)."""
         import matplotlib.pyplot as plt
         from matplotlib.patches import Rectangle
 

@@ -146,13 +146,16 @@ def _far_pairs_tree(p: np.ndarray, link: np.ndarray, threshold: float) -> tuple[
     far = np.flatnonzero(link > threshold)
     if len(far) < 2:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    q = p[far]
-    found = cKDTree(q).query_pairs(float(link[far].max()), output_type="ndarray")
-    a, b = found[:, 0], found[:, 1]
-    d = q[a] - q[b]
-    lim = np.maximum(link[far[a]], link[far[b]])
+    found = cKDTree(p[far]).query_pairs(float(link[far].max()), output_type="ndarray")
+    return _within_link(p, far[found[:, 0]], far[found[:, 1]], link)
+
+
+def _within_link(p: np.ndarray, i: np.ndarray, j: np.ndarray, link: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i, j) at most the larger of their two links apart."""
+    d = p[i] - p[j]
+    lim = np.maximum(link[i], link[j])
     ok = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2 <= lim * lim
-    return far[a[ok]], far[b[ok]]
+    return i[ok], j[ok]
 
 
 # the 98 cell offsets at Chebyshev distance 2: the shell of the 5x5x5 block around a voxel
@@ -181,8 +184,4 @@ def _far_pairs_grid(p: np.ndarray, cells: np.ndarray, link: np.ndarray, threshol
         keep = ~is_far[dst] | (src < dst)  # a far-far pair is found from both sides: once
         ii.append(src[keep])
         jj.append(dst[keep])
-    i, j = np.concatenate(ii), np.concatenate(jj)
-    d = p[i] - p[j]
-    lim = np.maximum(link[i], link[j])
-    ok = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2 <= lim * lim
-    return i[ok], j[ok]
+    return _within_link(p, np.concatenate(ii), np.concatenate(jj), link)

@@ -430,7 +430,6 @@ class SurfaceNormalDetector:
             return []
         back = invert_pose(seg.pose)
         r, tr = back[:3, :3], back[:3, 3]
-        sensor_points = seg.points
         # person of each kept point through its cluster (one gather, no per-person isin)
         person_of_cluster = np.full(seg.n_clusters + 1, -1, dtype=np.int64)
         for k, g in enumerate(groups):
@@ -444,7 +443,7 @@ class SurfaceNormalDetector:
         starts = bounds[:-1]
         n_pts = np.diff(bounds).astype(np.float64)
         src = seg.index[order]
-        sp = np.asarray(sensor_points[src], dtype=np.float64)  # rows first: np.take of a strided column copies all of it
+        sp = np.asarray(seg.points[src], dtype=np.float64)  # rows first: np.take of a strided column copies all of it
         mean_f = np.empty((len(groups), 3))
         box = np.empty((2, len(groups), 3))
         for j in range(3):

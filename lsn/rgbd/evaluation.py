@@ -4,8 +4,8 @@ Held-out frames come from :func:`lsn.sim.rooms.make_scene` (office, laboratory, 
 living room, entrance: a generator of rooms and furniture layouts the training set never
 used) seen by a Kinect v1 model from a room corner 1.0-1.5 m high. Detections are matched
 to people on the floor by Hungarian assignment within 0.5 m (:func:`lsn.eval.match_positions`).
-A person counts when at least ``min_visible`` of their body is in sight and they stand in
-the region of interest; a detection matched to a person that does not count is neither a
+A person counts when at least ``min_visible`` of their body is in sight (inside the field of
+view and the depth range, and not hidden) and they stand in the region of interest; a detection matched to a person that does not count is neither a
 hit nor a false positive.
 
 Categories: ``standing`` (standing and walking people), ``sitting`` (on the room's chairs,
@@ -90,7 +90,7 @@ def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visib
         truths, dont = [], []
         for p in scene.people:
             dist = float(np.linalg.norm(p.position[:2] - pose[:2, 3]))
-            ok = frame.visible_fraction.get(p.person_id, 0.0) >= min_visible and 0.7 <= dist <= 4.8
+            ok = camera.in_sight_fraction(frame, p) >= min_visible and 0.7 <= dist <= 4.8
             (truths if ok else dont).append(p.position[:2])
         if not truths:
             continue

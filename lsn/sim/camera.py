@@ -44,7 +44,7 @@ from lsn.config import field
 from lsn.errors import InputError
 from lsn.sim.frames import CameraIntrinsics, MultiDepthFrame, RGBDFrame
 from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, check_pose, visible_fractions
-from lsn.sim.scene import ObjectClass, Scene, SceneObject
+from lsn.sim.scene import ObjectClass, PersonTruth, Scene, SceneObject
 
 log = logging.getLogger(__name__)
 
@@ -316,6 +316,31 @@ class DepthCamera(RangeSensor):
         pose = check_pose(pose)
         corners = np.array(np.meshgrid(*zip(box_min, box_max), indexing="ij")).reshape(3, -1).T
         return float(np.max((corners - pose[:3, 3]) @ pose[:3, 2]))
+
+    def in_view_fraction(self, pose: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, *, n: int = 8) -> float:
+        """Fraction of the box ``box_min``..``box_max`` (world) inside the field of view and depth range.
+
+        Measured on an ``n`` x ``n`` x ``3n`` grid of points filling the box (z the long axis, as
+        for a person): those in front of the camera whose pixel lies in the image and whose depth
+        is within ``range_min``..``range_max``. 0.0 for a box behind the camera.
+        """
+        intr = self.config.intrinsics
+        pose = check_pose(pose)
+        axes = [np.linspace(lo, hi, k) for lo, hi, k in zip(np.asarray(box_min, float), np.asarray(box_max, float), (n, n, 3 * n))]
+        pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        cam = (pts - pose[:3, 3]) @ pose[:3, :3]
+        z = cam[:, 2]
+        front = z > 1e-6
+        u = np.where(front, intr.fx * cam[:, 0] / np.where(front, z, 1.0) + intr.cx, -1.0)
+        v = np.where(front, intr.fy * cam[:, 1] / np.where(front, z, 1.0) + intr.cy, -1.0)
+        inside = front & (u >= -0.5) & (u <= intr.width - 0.5) & (v >= -0.5) & (v <= intr.height - 0.5) & self.in_range(z)
+        return float(np.mean(inside))
+
+    def in_sight_fraction(self, frame: RGBDFrame, person: PersonTruth) -> float:
+        """Fraction of ``person``'s body this camera sees in ``frame``: inside the field of view and
+        depth range (:meth:`in_view_fraction` of the body's box) times the unhidden share of that
+        part (``frame.visible_fraction``, which counts only the lines of sight inside the image)."""
+        return frame.visible_fraction.get(person.person_id, 0.0) * self.in_view_fraction(frame.pose, person.box_min, person.box_max)
 
     # -- rendering -------------------------------------------------------------------
     def render(

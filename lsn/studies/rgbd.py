@@ -338,12 +338,12 @@ def _count(detector, frame, truths: np.ndarray, dont: np.ndarray, radius: float)
     return m.n_true_positives, m.n_false_negatives, fp
 
 
-def _split_truth(frame, pose: np.ndarray, min_visible: float, max_visible: float = 1.01) -> tuple[np.ndarray, np.ndarray]:
+def _split_truth(camera, frame, pose: np.ndarray, min_visible: float) -> tuple[np.ndarray, np.ndarray]:
+    """People that count (>= ``min_visible`` of the body in sight, 0.7-4.8 m away) and the others, floor (x, y)."""
     truths, dont = [], []
     for p in frame.people:
         dist = float(np.linalg.norm(p.position[:2] - pose[:2, 3]))
-        v = frame.visible_fraction.get(p.person_id, 0.0)
-        ok = min_visible <= v <= max_visible and 0.7 <= dist <= 4.8
+        ok = camera.in_sight_fraction(frame, p) >= min_visible and 0.7 <= dist <= 4.8
         (truths if ok else dont).append(p.position[:2])
     return np.array(truths).reshape(-1, 2), np.array(dont).reshape(-1, 2)
 
@@ -450,7 +450,7 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
                 spot = None
                 continue
             hidden.append(1.0 - v)
-        truths, dont = _split_truth(frame, pose, 0.3)
+        truths, dont = _split_truth(camera, frame, pose, 0.3)
         if case != "walking" and not np.any(np.all(np.isclose(truths, frame.people[0].position[:2]), axis=1)):
             spot = None  # the subject is out of sight (the paper's change detection skips such frames): move on
             continue

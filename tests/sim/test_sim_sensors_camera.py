@@ -88,6 +88,20 @@ def test_box_projects_where_it_should():
     assert len(z_other) > 100 and z_other.max() <= 3.1 + 1e-5
 
 
+def test_in_view_fraction_of_a_box():
+    cam = DepthCamera(IDEAL)
+    # the horizontal field of view ends at |y| = x * 320 / 525 (1.83 m at x = 3 m)
+    edge = 3.0 * 320 / 525
+    assert cam.in_view_fraction(POSE, (2.8, -0.25, 0.5), (3.2, 0.25, 1.5)) == 1.0
+    half = cam.in_view_fraction(POSE, (2.8, -edge - 0.25, 0.5), (3.2, -edge + 0.25, 1.5))
+    assert 0.4 <= half <= 0.6
+    assert cam.in_view_fraction(POSE, (-3.2, -0.25, 0.5), (-2.8, 0.25, 1.5)) == 0.0  # behind the camera
+    assert cam.in_view_fraction(POSE, (9.0, -0.25, 0.5), (9.4, 0.25, 1.5)) == 0.0  # beyond range_max (8 m)
+    # a standing person 0.8 m in front, 0-1.8 m high: the camera at 1.5 m sees above 1.5 - 0.8 * 240 / 525 m only
+    low = cam.in_view_fraction(POSE, (0.7, -0.2, 0.0), (0.9, 0.2, 1.8))
+    assert 0.3 <= low <= 0.5
+
+
 def slanted_wall(d: float, yaw_deg: float = 25.0) -> Scene:
     """A wall through (d, 0, 1.5) turned by ``yaw_deg`` about the vertical: its depth varies across the image."""
     a = np.radians(yaw_deg)

@@ -200,3 +200,16 @@ def test_a_still_camera_reusing_its_static_hits_renders_the_same_frames():
         np.testing.assert_array_equal(a.object_class, b.object_class)
         assert a.visible_fraction == b.visible_fraction and (a.person_id == 0).sum() > 1000
     assert len(cam._static_hits) == 1  # the static room was cast once
+
+
+def test_in_sight_fraction_counts_the_body_outside_the_image_as_unseen():
+    # at x = 2 m the image ends about 1.2 m to the side; a person standing on that edge shows
+    # its in-view half unhidden (visible_fraction 1.0) but only half of the body is in sight
+    cam = DepthCamera()
+    edge = 2.0 * 320 / 525
+    scene = room([(2.0, 0.0, "standing"), (2.0, -edge, "standing")], table=False)
+    frame = cam.render(scene, CAM, np.random.default_rng(3))
+    centre, side = frame.people
+    assert frame.visible_fraction[0] == 1.0 and frame.visible_fraction[1] > 0.9
+    assert cam.in_sight_fraction(frame, side) < 0.7 * cam.in_sight_fraction(frame, centre)
+    assert 0.3 <= cam.in_sight_fraction(frame, side) <= 0.65

@@ -16,6 +16,11 @@ Two rules (``AssemblyConfig.rule``):
   cluster left out of every chain joins the chain that has a member in its own layer close by
   (the other half of a torso split by a chair's backrest). Chains with at least
   ``min_clusters`` clusters are people.
+
+  Two people whose torsos or arms touch form one cluster in a layer or two, too wide to be a
+  person part; that cuts both their chains. With ``bridge_layers`` (default 1) and a ``cover``
+  map (which layers lie under such a cluster at each cluster's floor position, from the
+  detector), a link may cross those layers and they do not count as missing.
 """
 
 from __future__ import annotations
@@ -49,10 +54,17 @@ class AssemblyConfig:
     attach_distance: float = field(
         0.0, description="chain: an unlinked cluster joins the chain with a member in its layer this close (m); 0: never"
     )
+    bridge_layers: int = field(
+        1,
+        description="chain: a link may also cross up to this many more layers where both its ends lie under a cluster "
+        "that is not a person part (two people's torsos merged in one wide cluster); 0: never",
+    )
 
     def __post_init__(self) -> None:
         if self.min_clusters < 1 or self.max_layer_gap < 1 or self.neighbours < 1:
             raise InputError("AssemblyConfig: min_clusters, max_layer_gap and neighbours must be >= 1")
+        if self.bridge_layers < 0:
+            raise InputError(f"AssemblyConfig.bridge_layers must be >= 0, got {self.bridge_layers}")
 
 
 def assemble(
@@ -60,6 +72,7 @@ def assemble(
     layers: np.ndarray,
     slice_height: float,
     config: AssemblyConfig = AssemblyConfig(),
+    cover: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """Group person clusters into people.
 
@@ -71,6 +84,10 @@ def assemble(
         Layer of each cluster.
     slice_height : float
         Layer height (m); the paper's link threshold is twice it.
+    cover : ndarray of shape (c, n_layers) bool, optional
+        ``cover[a, k]``: in layer ``k``, cluster ``a``'s floor position lies under a cluster
+        that is not a person part. With ``config.bridge_layers`` a chain link may cross such
+        layers, and they do not count as missing (chain rule only).
 
     Returns
     -------
@@ -85,10 +102,15 @@ def assemble(
     n = len(c)
     if n == 0:
         return []
+    bridge = cover is not None and config.bridge_layers > 0 and config.rule == "chain"
+    if bridge:
+        cover = np.asarray(cover, dtype=bool)
+        if cover.ndim != 2 or len(cover) != n or cover.shape[1] <= layers.max():
+            raise InputError(f"assemble: cover must have shape ({n}, > {layers.max()}), got {cover.shape}")
     if config.rule == "paper":
         i, j = _paper_links(c, 2.0 * slice_height, config.neighbours)
     else:
-        i, j = _chain_links(c, layers, config)
+        i, j = _chain_links(c, layers, config, cover if bridge else None)
     graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
     n_comp, comp = connected_components(graph, directed=False)
     if config.rule == "chain" and config.attach_distance > 0:
@@ -99,8 +121,11 @@ def assemble(
         if len(members) < config.min_clusters:
             continue
         if config.rule == "chain":
-            span = int(layers[members].max() - layers[members].min()) + 1
-            if span - len(np.unique(layers[members])) > config.max_missing_layers:
+            lo, hi = int(layers[members].min()), int(layers[members].max())
+            missing = np.setdiff1d(np.arange(lo, hi + 1), layers[members])
+            if bridge and len(missing):
+                missing = missing[~cover[np.ix_(members, missing)].any(axis=0)]
+            if len(missing) > config.max_missing_layers:
                 continue
         people.append(members[np.argsort(layers[members], kind="stable")])
     people.sort(key=lambda m: int(m.min()))
@@ -141,10 +166,21 @@ def _paper_links(c: np.ndarray, threshold: float, k: int) -> tuple[np.ndarray, n
     return i[ok], j[ok]
 
 
-def _chain_links(c: np.ndarray, layers: np.ndarray, config: AssemblyConfig) -> tuple[np.ndarray, np.ndarray]:
+def _chain_links(
+    c: np.ndarray, layers: np.ndarray, config: AssemblyConfig, cover: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     horiz = np.linalg.norm(c[:, None, :2] - c[None, :, :2], axis=2)
     gap = layers[None, :] - layers[:, None]  # gap[a, b] = layer(b) - layer(a)
     ok = (gap >= 1) & (gap <= config.max_layer_gap) & (horiz <= config.max_offset)
+    if cover is not None:
+        # a longer link whose in-between layers, but for max_layer_gap - 1, are covered at both ends
+        both = cover[:, None, :] & cover[None, :, :]
+        uncovered = np.cumsum(~both, axis=2)
+        a, b = np.nonzero((gap > config.max_layer_gap) & (gap <= config.max_layer_gap + config.bridge_layers)
+                          & (horiz <= config.max_offset))
+        n_open = uncovered[a, b, layers[b] - 1] - uncovered[a, b, layers[a]]
+        keep = n_open <= config.max_layer_gap - 1
+        ok[a[keep], b[keep]] = True
     cost = np.where(ok, horiz + config.gap_penalty * (gap - 1), np.inf)
     up = np.argmin(cost, axis=1)  # best cluster above each a
     down = np.argmin(cost, axis=0)  # best cluster below each b

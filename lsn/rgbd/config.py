@@ -11,7 +11,9 @@ positive left on the real people-free clouds, a 7 cm wide pole), a person-height
 least 1.0 m: half of the held-out false positives were lower, 1 % of the people) and the
 side-by-side-safe "chain" assembly (horizontal links up to 0.55 m, at most one skipped layer)
 whose clusters are at most 0.8 m wide (a layer cluster holding two people side by side stays
-out of both chains: merged pairs 27 % -> 3 %; a sitter merged with the chair back is ~0.7 m).
+out of both chains: merged pairs 27 % -> 3 %; a sitter merged with the chair back is ~0.7 m),
+and whose links may cross one extra layer lying under such a too-wide cluster (two people whose
+torsos touch: each chain bridges the layers they share; held-out standing +1.6 points).
 ``pipelines/rgbd_paper.toml`` restores the paper's k-nearest-neighbour normals, radius
 clustering, the 0-2 m ROI, base descriptor and 2-NN assembly, without the checks.
 """

@@ -422,7 +422,8 @@ class SurfaceNormalDetector:
         if c.decision.max_cluster_width > 0:
             is_person &= seg.features[:, self.feature_names_.index("width")] <= c.decision.max_cluster_width
         person = np.flatnonzero(is_person)
-        groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly)
+        cover = self._cover(seg, person) if c.assembly.bridge_layers > 0 and len(person) else None
+        groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly, cover)
         if c.decision.min_person_width > 0 and groups:
             width = seg.features[:, self.feature_names_.index("width")]
             groups = [g for g in groups if width[person[g]].max() >= c.decision.min_person_width]
@@ -474,6 +475,34 @@ class SurfaceNormalDetector:
             )
             out.append(det)
         return _suppress_close(out, c.decision.min_separation)
+
+    def _cover(self, seg: Segmentation, person: np.ndarray) -> np.ndarray:
+        """``cover[a, k]``: person cluster ``a``'s floor position lies, in layer ``k``, under a cluster too wide to be a person part.
+
+        The covering clusters are those the ``max_cluster_width`` check left out, up to twice
+        that wide: two people side by side whose torsos (or arms) touch form one such cluster
+        in a layer or two, which cuts both chains. "Under" means inside the cluster's width
+        (across the line of sight) and depth (along it) about its centre, plus 5 cm.
+        """
+        cover = np.zeros((len(person), int(seg.cluster_layers.max()) + 1), dtype=bool)
+        limit = self.config.decision.max_cluster_width
+        if limit <= 0:
+            return cover
+        width = seg.features[:, self.feature_names_.index("width")]
+        depth = seg.features[:, self.feature_names_.index("depth")]
+        other = np.flatnonzero((width > limit) & (width <= 2.0 * limit))
+        if len(other) == 0:
+            return cover
+        centre = seg.centres[other, :2]
+        u = seg.pose[:2, 3] - centre  # horizontal, towards the sensor
+        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)
+        d = seg.centres[person, None, :2] - centre[None]  # (person, other, 2)
+        along = np.abs(np.einsum("pok,ok->po", d, u))
+        across = np.abs(d[..., 0] * u[:, 1] - d[..., 1] * u[:, 0])
+        inside = (across <= width[other] / 2 + 0.05) & (along <= depth[other] / 2 + 0.05)
+        p_idx, o_idx = np.nonzero(inside)
+        cover[p_idx, seg.cluster_layers[other][o_idx]] = True
+        return cover
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | Path) -> None:

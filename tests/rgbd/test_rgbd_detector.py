@@ -106,3 +106,37 @@ def test_detections_closer_than_min_separation_are_one_person():
     kept = _suppress_close(dets, 0.3)
     assert [d.n_clusters for d in kept] == [6, 4]
     assert len(_suppress_close(dets, 0.0)) == 3
+
+
+def test_two_people_whose_torsos_touch_are_both_found_by_bridging():
+    # two simulated people 0.55 m apart, 2.6 m in front of the camera: at arm and hip height
+    # their surfaces touch and a layer or two hold one cluster over 0.8 m wide, which cuts both
+    # chains; bridging those layers finds both people where they stand
+    import math
+
+    from lsn.sim import geometry as g
+    from lsn.sim.camera import DepthCamera, robot_camera_pose
+    from lsn.sim.people import BodyShape, make_person
+    from lsn.sim.scene import ObjectClass, Scene, SceneObject
+
+    scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([8.0, 6.0, 2.6]))
+    scene.add(SceneObject("floor", ObjectClass.FLOOR, g.box((-0.5, -0.5, -0.05), (8.5, 6.5, 0.0))))
+    scene.add(SceneObject("wall", ObjectClass.WALL, g.box((8.0, 0.0, 0.0), (8.1, 6.0, 2.6))))
+    truths = []
+    for pid, y in enumerate((2.725, 3.275)):
+        objs, truth = make_person(pid, BodyShape(height=1.75, build=0.5), "standing", (3.0, y), math.pi)
+        for o in objs:
+            scene.add(o)
+        scene.people.append(truth)
+        truths.append(truth.position[:2])
+    pose = robot_camera_pose(0.4, 3.0, 0.0, height=1.2, tilt=math.radians(10))
+    frame = DepthCamera().render(scene, pose, np.random.default_rng(0), visibility=False)
+    found = {}
+    for bridge in (0, 1):
+        det = SurfaceNormalDetector.default()
+        det.config = dataclasses.replace(det.config, assembly=dataclasses.replace(det.config.assembly, bridge_layers=bridge))
+        found[bridge] = sorted(d.floor_position[:2].tolist() for d in det.detect(frame.points, pose=frame.pose))
+    assert found[0] == []
+    assert len(found[1]) == 2
+    for got, want in zip(found[1], sorted(t.tolist() for t in truths)):
+        assert np.linalg.norm(np.array(got) - want) < 0.15

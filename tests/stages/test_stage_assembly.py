@@ -1,8 +1,10 @@
 """Assembly: a vertical chain is one person; two chains 0.4 m apart are two (chain rule)."""
 
 import numpy as np
+import pytest
 
 from lsn.assembly import AssemblyConfig, assemble
+from lsn.errors import InputError
 
 
 def _chain(x: float, y: float, n: int = 6, sh: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
@@ -57,3 +59,25 @@ def test_a_chain_skipping_two_layers_is_not_a_person():
     layers = np.array([0, 2, 4, 5])
     assert assemble(c, layers, 0.25, AssemblyConfig(max_missing_layers=1)) == []
     assert len(assemble(c, layers, 0.25, AssemblyConfig(max_missing_layers=2))) == 1
+
+
+def test_bridging_crosses_layers_where_the_body_merged_with_a_neighbour():
+    # a person's layers 1-2 and 5-6 are person clusters; layers 3-4 merged with the person beside
+    # them into one wide cluster (not a person part) that lies over this person's floor position
+    z = (np.array([1, 2, 5, 6]) + 0.5) * 0.25
+    c = np.c_[np.full(4, 2.0), np.zeros(4), z]
+    layers = np.array([1, 2, 5, 6])
+    cover = np.zeros((4, 7), dtype=bool)
+    cover[:, [3, 4]] = True
+    assert assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=0), cover) == []
+    assert assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=2)) == []  # nothing covers: no bridge
+    people = assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=2), cover)
+    assert len(people) == 1 and people[0].tolist() == [0, 1, 2, 3]
+    # the link 2 -> 5 spans 3 layers: max_layer_gap (2) plus one bridged layer
+    assert len(assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=1), cover)) == 1
+    assert assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=1, max_layer_gap=1), cover) == []
+    # with neither layer covered the gap is two missing layers: no person
+    open_ = np.zeros((4, 7), dtype=bool)
+    assert assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=2), open_) == []
+    with pytest.raises(InputError, match="cover"):
+        assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=2), cover[:, :5])

@@ -5,8 +5,9 @@ living room, entrance: a generator of rooms and furniture layouts the training s
 used) seen by a Kinect v1 model from a room corner 1.0-1.5 m high. Detections are matched
 to people on the floor by Hungarian assignment within 0.5 m (:func:`lsn.eval.match_positions`).
 A person counts when at least ``min_visible`` of their body is in sight (inside the field of
-view and the depth range, and not hidden) and they stand in the region of interest; a detection matched to a person that does not count is neither a
-hit nor a false positive.
+view and the depth range, and not hidden: :meth:`lsn.sim.camera.DepthCamera.in_sight_fraction`)
+and they stand in the region of interest; a detection matched to a person that does not count
+is neither a hit nor a false positive.
 
 Categories: ``standing`` (standing and walking people), ``sitting`` (on the room's chairs,
 sofas and benches), ``occluded`` (a standing person behind an 80 cm cupboard between them and

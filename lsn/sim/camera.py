@@ -337,9 +337,12 @@ class DepthCamera(RangeSensor):
         return float(np.mean(inside))
 
     def in_sight_fraction(self, frame: RGBDFrame, person: PersonTruth) -> float:
-        """Fraction of ``person``'s body this camera sees in ``frame``: inside the field of view and
-        depth range (:meth:`in_view_fraction` of the body's box) times the unhidden share of that
-        part (``frame.visible_fraction``, which counts only the lines of sight inside the image)."""
+        """Fraction of ``person``'s body this camera sees in ``frame``.
+
+        The share inside the field of view and depth range (:meth:`in_view_fraction` of the
+        body's box) times the unhidden share of that part (``frame.visible_fraction``, which
+        counts only the lines of sight inside the image).
+        """
         return frame.visible_fraction.get(person.person_id, 0.0) * self.in_view_fraction(frame.pose, person.box_min, person.box_max)
 
     # -- rendering -------------------------------------------------------------------

@@ -122,10 +122,11 @@ def assemble(
             continue
         if config.rule == "chain":
             lo, hi = int(layers[members].min()), int(layers[members].max())
-            missing = np.setdiff1d(np.arange(lo, hi + 1), layers[members])
-            if bridge and len(missing):
-                missing = missing[~cover[np.ix_(members, missing)].any(axis=0)]
-            if len(missing) > config.max_missing_layers:
+            n_missing = hi - lo + 1 - len(np.unique(layers[members]))
+            if bridge and n_missing:  # covered layers are not missing
+                missing = np.setdiff1d(np.arange(lo, hi + 1), layers[members])
+                n_missing = int(np.count_nonzero(~cover[np.ix_(members, missing)].any(axis=0)))
+            if n_missing > config.max_missing_layers:
                 continue
         people.append(members[np.argsort(layers[members], kind="stable")])
     people.sort(key=lambda m: int(m.min()))

@@ -422,7 +422,8 @@ class SurfaceNormalDetector:
         if c.decision.max_cluster_width > 0:
             is_person &= seg.features[:, self.feature_names_.index("width")] <= c.decision.max_cluster_width
         person = np.flatnonzero(is_person)
-        cover = self._cover(seg, person) if c.assembly.bridge_layers > 0 and len(person) else None
+        bridge = c.assembly.rule == "chain" and c.assembly.bridge_layers > 0 and len(person)
+        cover = self._cover(seg, person) if bridge else None
         groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly, cover)
         if c.decision.min_person_width > 0 and groups:
             width = seg.features[:, self.feature_names_.index("width")]

@@ -418,15 +418,15 @@ class SurfaceNormalDetector:
 
     def _assemble(self, seg: Segmentation, prob: np.ndarray, return_clusters: bool) -> list[Detection]:
         c = self.config
+        width = seg.features[:, self.feature_names_.index("width")]
         is_person = prob >= c.decision.threshold
         if c.decision.max_cluster_width > 0:
-            is_person &= seg.features[:, self.feature_names_.index("width")] <= c.decision.max_cluster_width
+            is_person &= width <= c.decision.max_cluster_width
         person = np.flatnonzero(is_person)
         bridge = c.assembly.rule == "chain" and c.assembly.bridge_layers > 0 and len(person)
-        cover = self._cover(seg, person) if bridge else None
+        cover = self._cover(seg, person, width) if bridge else None
         groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly, cover)
         if c.decision.min_person_width > 0 and groups:
-            width = seg.features[:, self.feature_names_.index("width")]
             groups = [g for g in groups if width[person[g]].max() >= c.decision.min_person_width]
         if not groups:
             return []
@@ -477,19 +477,19 @@ class SurfaceNormalDetector:
             out.append(det)
         return _suppress_close(out, c.decision.min_separation)
 
-    def _cover(self, seg: Segmentation, person: np.ndarray) -> np.ndarray:
+    def _cover(self, seg: Segmentation, person: np.ndarray, width: np.ndarray) -> np.ndarray:
         """``cover[a, k]``: person cluster ``a``'s floor position lies, in layer ``k``, under a cluster too wide to be a person part.
 
         The covering clusters are those the ``max_cluster_width`` check left out, up to twice
         that wide: two people side by side whose torsos (or arms) touch form one such cluster
         in a layer or two, which cuts both chains. "Under" means inside the cluster's width
-        (across the line of sight) and depth (along it) about its centre, plus 5 cm.
+        (across the line of sight) and depth (along it) about its centre, plus 5 cm. ``width`` is
+        the width feature of every cluster.
         """
         cover = np.zeros((len(person), int(seg.cluster_layers.max()) + 1), dtype=bool)
         limit = self.config.decision.max_cluster_width
         if limit <= 0:
             return cover
-        width = seg.features[:, self.feature_names_.index("width")]
         depth = seg.features[:, self.feature_names_.index("depth")]
         other = np.flatnonzero((width > limit) & (width <= 2.0 * limit))
         if len(other) == 0:

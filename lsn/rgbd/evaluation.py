@@ -88,15 +88,29 @@ def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visib
             for obj in cupboard_between(person, cam_xy, height=0.8):
                 scene.add(obj)
         frame = camera.render(scene, pose, rng, visibility=True)
-        truths, dont = [], []
-        for p in scene.people:
-            dist = float(np.linalg.norm(p.position[:2] - pose[:2, 3]))
-            ok = camera.in_sight_fraction(frame, p) >= min_visible and 0.7 <= dist <= 4.8
-            (truths if ok else dont).append(p.position[:2])
-        if not truths:
+        truths, dont = split_truth(camera, frame, min_visible)
+        if not len(truths):
             continue
         made += 1
-        yield EvalFrame(frame.points, frame.pose, np.array(truths), np.array(dont).reshape(-1, 2))
+        yield EvalFrame(frame.points, frame.pose, truths, dont)
+
+
+def split_truth(camera, frame, min_visible: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+    """Floor (x, y) of the people of ``frame`` that count, and of the others.
+
+    A person counts when at least ``min_visible`` of the body is in sight of ``camera``
+    (:meth:`lsn.sim.camera.DepthCamera.in_sight_fraction`) and 0.7-4.8 m away on the floor.
+
+    Returns
+    -------
+    truths, dont_care : ndarray of shape (k, 2)
+    """
+    truths, dont = [], []
+    for p in frame.people:
+        dist = float(np.linalg.norm(p.position[:2] - frame.pose[:2, 3]))
+        ok = camera.in_sight_fraction(frame, p) >= min_visible and 0.7 <= dist <= 4.8
+        (truths if ok else dont).append(p.position[:2])
+    return np.array(truths).reshape(-1, 2), np.array(dont).reshape(-1, 2)
 
 
 def evaluate(detector: SurfaceNormalDetector, frames: list[EvalFrame], radius: float = 0.5) -> dict[str, float]:
@@ -192,4 +206,4 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalFrame]) -> dic
     return out
 
 
-__all__ = ["CATEGORIES", "EvalFrame", "evaluate", "held_out_frames", "merge_rates", "side_by_side_frames"]
+__all__ = ["CATEGORIES", "EvalFrame", "evaluate", "held_out_frames", "merge_rates", "side_by_side_frames", "split_truth"]

@@ -338,16 +338,6 @@ def _count(detector, frame, truths: np.ndarray, dont: np.ndarray, radius: float)
     return m.n_true_positives, m.n_false_negatives, fp
 
 
-def _split_truth(camera, frame, pose: np.ndarray, min_visible: float) -> tuple[np.ndarray, np.ndarray]:
-    """People that count (>= ``min_visible`` of the body in sight, 0.7-4.8 m away) and the others, floor (x, y)."""
-    truths, dont = [], []
-    for p in frame.people:
-        dist = float(np.linalg.norm(p.position[:2] - pose[:2, 3]))
-        ok = camera.in_sight_fraction(frame, p) >= min_visible and 0.7 <= dist <= 4.8
-        (truths if ok else dont).append(p.position[:2])
-    return np.array(truths).reshape(-1, 2), np.array(dont).reshape(-1, 2)
-
-
 def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects: int = 10,
                    model: str = "", radius: float = 0.5) -> dict[str, Any]:
     """One subject's ``n_frames`` frames of one Table 1 test case, detected by the shipped model.
@@ -365,6 +355,7 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
     A person counts when >= 30 % of the body is in sight, 0.7-4.8 m away; detections within
     ``radius`` m of a person that does not count are neither hits nor false positives.
     """
+    from lsn.rgbd.evaluation import split_truth
     from lsn.sim import furniture as fu
     from lsn.sim.camera import DepthCamera
     from lsn.sim.motion import PeopleTrack, Stander, Walker
@@ -450,7 +441,7 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
                 spot = None
                 continue
             hidden.append(1.0 - v)
-        truths, dont = _split_truth(camera, frame, pose, 0.3)
+        truths, dont = split_truth(camera, frame, 0.3)
         if case != "walking" and not np.any(np.all(np.isclose(truths, frame.people[0].position[:2]), axis=1)):
             spot = None  # the subject is out of sight (the paper's change detection skips such frames): move on
             continue

@@ -5,13 +5,13 @@ different environments and found the forest best on every one. Here, on the same
 features and the same folds (10-fold, grouped by frame, negatives drawn down to 2 per
 positive), four simulated data sets:
 
-* ``training``: frames of the detector's own training generator (lsn.rgbd.training) with a
+* ``training``: frames of the detector's own training generator (lsn.studies.rgbd_training) with a
   seed the shipped model was not trained on;
 * ``rooms_no_occlusion``, ``rooms_occlusion_50``, ``rooms_occlusion_70``: the 25 cm clusters of
   the slice-height study (furnished lsn.sim.rooms rooms, one person, a cupboard hiding 0/50/70 %;
   reused from its cache when it ran first).
 
-Classifiers: the detector's forest (lsn.forest settings: 60 trees, depth 14, balanced), AdaBoost
+Classifiers: the detector's forest (lsn.rgbd.forest settings: 60 trees, depth 14, balanced), AdaBoost
 (100 stumps), an RBF SVM (standardised features, C=10, balanced); each on the base descriptor
 (normal histograms + width + depth) and with the additional statistical features.
 
@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies import rgbd
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies.runner import StudyRunner, add_arguments
 
 CLASSIFIERS = ("random_forest", "adaboost", "svm")

@@ -1,7 +1,7 @@
 """The paper's automatic labelling (section 4.1) measured against the simulator's ground truth.
 
 Simulated rooms with people walking in front of a static robot carrying a 768-beam laser
-(0.20-0.45 m high, the :mod:`lsn.laser.simdata` defaults) and a depth camera (Kinect v1 geometry at half resolution, 0.6 m high, 15 deg down).
+(0.20-0.45 m high, the :mod:`lsn.studies.laser_sim` defaults) and a depth camera (Kinect v1 geometry at half resolution, 0.6 m high, 15 deg down).
 Each cluster the labeller can see (at least half its points project into the image) is
 labelled from the simulator's person masks (the best case of Mask R-CNN) and the camera
 depth; its true label is whether most of its beams hit a person.
@@ -36,12 +36,12 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.labelling import CameraModel, LabellingConfig, SimulatorMasks, agreement, label_clusters, project
 from lsn.laser.segmentation import SegmentationConfig, segment_scans
-from lsn.laser.simdata import SimRecordingConfig, simulate, truth_labels
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
+from lsn.studies.laser_sim import SimRecordingConfig, simulate, truth_labels
 
 logger = logging.getLogger("laser_autolabel")
 

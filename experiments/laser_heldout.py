@@ -29,12 +29,12 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_negative_bag, load_positive_bag
-from lsn.laser.evaluation import balanced_subset, binary_scores, block_folds, weighted_scores
 from lsn.laser.features import FeatureConfig
 from lsn.laser.segmentation import SegmentationConfig
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.studies.laser_evaluation import balanced_subset, binary_scores, block_folds, weighted_scores
 
 logger = logging.getLogger("laser_heldout")
 

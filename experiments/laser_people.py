@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
+from lsn.cli.laser import DEFAULT_MODEL
 from lsn.config import to_dict
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
-from lsn.laser.commands import DEFAULT_MODEL
 from lsn.laser.detector import LaserLegDetector
-from lsn.laser.evaluation import people_counts
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
+from lsn.studies.laser_evaluation import people_counts
 
 logger = logging.getLogger("laser_people")
 

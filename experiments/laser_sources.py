@@ -7,7 +7,7 @@ the paper's test set. Here both are trained on one source and tested on each:
 * real: the leg_tracker bags, split by recording (train: positive 1-4 + negative_2 left and
   right; test: positive 6, 7 + negative_2 rear);
 * sim: simulated rooms with people walking in front of a static 768-beam scanner
-  (:mod:`lsn.laser.simdata` with its defaults: leg-height clutter, scanner height drawn per
+  (:mod:`lsn.studies.laser_sim` with its defaults: leg-height clutter, scanner height drawn per
   sequence), split by sequence (2/3 train, 1/3 test); true per-beam labels.
 
 Pairs: real->real, sim->real, real->sim, sim->sim. Classifiers: the random forest on the
@@ -33,13 +33,13 @@ import numpy as np
 
 from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import ClusterSet
-from lsn.laser.evaluation import binary_scores
 from lsn.laser.features import FeatureConfig, feature_names
 from lsn.laser.segmentation import SegmentationConfig
-from lsn.laser.simdata import SimRecordingConfig, cluster_sets, simulate
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.studies.laser_evaluation import binary_scores
+from lsn.studies.laser_sim import SimRecordingConfig, cluster_sets, simulate
 
 logger = logging.getLogger("laser_sources")
 

@@ -30,12 +30,12 @@ from joblib import Parallel, delayed
 from sklearn.exceptions import ConvergenceWarning
 
 from lsn.config import to_dict
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_leg_tracker, load_negative_bag, load_positive_bag
-from lsn.laser.evaluation import binary_scores, block_folds
 from lsn.laser.features import FeatureConfig
 from lsn.laser.segmentation import SegmentationConfig
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.studies.laser_evaluation import binary_scores, block_folds
 
 logger = logging.getLogger("laser_table3")
 

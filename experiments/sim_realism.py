@@ -34,7 +34,6 @@ from pathlib import Path
 import numpy as np
 
 from lsn.data import data_path
-from lsn.experiment import pyplot, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.io import read_cloud, read_labelled_scans, read_scans
 from lsn.scan import LaserScan
 from lsn.sim import geometry as g
@@ -45,6 +44,7 @@ from lsn.sim.people import make_person, sample_body
 from lsn.sim.raycast import RayCaster
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import ObjectClass, Scene, SceneObject
+from lsn.studies.experiment import pyplot, results_root, save_figure, write_csv, write_json, write_run_config
 
 log = logging.getLogger("sim_realism")
 

@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies import rgbd
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.runner import StudyRunner, add_arguments
 
 log = logging.getLogger("slice_height")

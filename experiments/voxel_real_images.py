@@ -28,7 +28,7 @@ from pathlib import Path
 from lsn import __version__
 from lsn.config import to_dict
 from lsn.data import data_path
-from lsn.experiment import pyplot, save_figure
+from lsn.studies.experiment import pyplot, save_figure
 from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 

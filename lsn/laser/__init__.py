@@ -9,10 +9,10 @@ Stages, one module each:
 * :mod:`lsn.laser.detector` -- :class:`~lsn.laser.detector.LaserLegDetector`, the four stages in order.
 
 Data and studies: :mod:`lsn.laser.data` (labelled clusters of the leg_tracker bags),
-:mod:`lsn.laser.simdata` (simulated recordings with true labels and a camera),
+:mod:`lsn.studies.laser_sim` (simulated recordings with true labels and a camera),
 :mod:`lsn.laser.labelling` (automatic labels from camera person masks),
-:mod:`lsn.laser.evaluation`, :mod:`lsn.laser.bench`, :mod:`lsn.laser.synthetic` (exact 2D ray
-casting of circles and segments, for tests). CLI: :mod:`lsn.laser.commands`.
+:mod:`lsn.studies.laser_evaluation`, :mod:`lsn.cli.bench_laser`, :mod:`lsn.sim.analytic_laser` (exact 2D ray
+casting of circles and segments, for tests). CLI: :mod:`lsn.cli.laser`.
 
 >>> det = LaserLegDetector.default()          # the shipped model (lsn/models/laser_default.npz)
 >>> detection = det.detect(scan)            # legs (n, 2), leg_scores, people.positions / .scores

@@ -22,16 +22,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lsn.assembly import AssemblyConfig
-from lsn.clustering import ClusteringConfig
 from lsn.config import field
 from lsn.errors import InputError
-from lsn.features import FeatureConfig
-from lsn.floor import FloorConfig
-from lsn.forest import ForestConfig
-from lsn.layering import LayeringConfig
-from lsn.normals import NormalsConfig
-from lsn.roi import RoiConfig
+from lsn.rgbd.assembly import AssemblyConfig
+from lsn.rgbd.clustering import ClusteringConfig
+from lsn.rgbd.features import FeatureConfig
+from lsn.rgbd.floor import FloorConfig
+from lsn.rgbd.forest import ForestConfig
+from lsn.rgbd.layering import LayeringConfig
+from lsn.rgbd.normals import NormalsConfig
+from lsn.rgbd.roi import RoiConfig
 from lsn.voxel_grid import VoxelConfig
 
 # Sections whose settings change the features a model was trained on: a model file and a

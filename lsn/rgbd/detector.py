@@ -23,17 +23,17 @@ from typing import Any
 
 import numpy as np
 
-from lsn.assembly import assemble
-from lsn.clustering import cluster_layers
 from lsn.config import from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
-from lsn.features import cluster_features, feature_names
-from lsn.floor import estimate_floor, invert_pose, pose_from_plane, pose_from_transform
-from lsn.forest import ForestClassifier, TreeEnsemble, load_model, save_model
-from lsn.layering import assign_layers
-from lsn.normals import estimate_normals
+from lsn.rgbd.assembly import assemble
+from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
-from lsn.roi import crop, rigid_transform
+from lsn.rgbd.features import cluster_features, feature_names
+from lsn.rgbd.floor import estimate_floor, invert_pose, pose_from_plane, pose_from_transform
+from lsn.rgbd.forest import ForestClassifier, TreeEnsemble, load_model, save_model
+from lsn.rgbd.layering import assign_layers
+from lsn.rgbd.normals import estimate_normals
+from lsn.rgbd.roi import crop, rigid_transform
 from lsn.voxel_grid import VoxelGrid, Voxels
 
 log = logging.getLogger(__name__)
@@ -390,7 +390,7 @@ class SurfaceNormalDetector:
         floor_plane : (4,) array, optional
             Floor plane ``a, b, c, d`` in the sensor frame, either sign.
         auto_floor : bool
-            Estimate the floor from the cloud (:func:`lsn.floor.estimate_floor`).
+            Estimate the floor from the cloud (:func:`lsn.rgbd.floor.estimate_floor`).
         return_clusters : bool
             Fill :attr:`Detection.clusters` and :attr:`Detection.points`.
 

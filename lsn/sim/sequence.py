@@ -30,7 +30,7 @@ import numpy as np
 from lsn import __version__
 from lsn.config import field, to_dict
 from lsn.errors import InputError
-from lsn.experiment import write_json
+from lsn.io.tables import write_json
 from lsn.sim.camera import (
     KINECT_V1,
     KINECT_V2,
@@ -162,7 +162,7 @@ def sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 1
     return best, math.atan2(d[1], d[0])
 
 
-_sensor_start = sensor_start  # the name lsn.laser.simdata imported first
+_sensor_start = sensor_start  # the name lsn.studies.laser_sim imported first
 
 
 # ----------------------------------------------------------------------------- rendering

@@ -263,7 +263,7 @@ def _model(name: str, seed: int, n_estimators: int):
     from sklearn.preprocessing import StandardScaler
     from sklearn.svm import SVC
 
-    from lsn.forest import ForestConfig
+    from lsn.rgbd.forest import ForestConfig
 
     if name == "random_forest":
         c = ForestConfig(n_estimators=n_estimators, seed=seed)
@@ -355,12 +355,12 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
     A person counts when >= 30 % of the body is in sight, 0.7-4.8 m away; detections within
     ``radius`` m of a person that does not count are neither hits nor false positives.
     """
-    from lsn.rgbd.evaluation import split_truth
     from lsn.sim import furniture as fu
     from lsn.sim.camera import DepthCamera
     from lsn.sim.motion import PeopleTrack, Stander, Walker
     from lsn.sim.people import make_person, sample_body
     from lsn.sim.rooms import add_person_behind_cupboard, make_scene
+    from lsn.studies.rgbd_evaluation import split_truth
 
     if case not in CASES:
         raise InputError(f"case must be one of {CASES}, got {case!r}")
@@ -550,7 +550,7 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
 
 
 def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Clusters of the detector's own kind of simulated training frames (:mod:`lsn.rgbd.training`).
+    """Clusters of the detector's own kind of simulated training frames (:mod:`lsn.studies.rgbd_training`).
 
     About ``n_frames`` frames, a third each of furnished people-free rooms, people-free
     lsn.sim.rooms rooms and people-only rooms, drawn from ``seed`` (use one the shipped model
@@ -563,7 +563,7 @@ def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray,
     y : ndarray (n,) in {0, 1}
     groups : ndarray (n,) int, the frame of each cluster
     """
-    from lsn.rgbd.training import TrainingConfig, simulate_frames
+    from lsn.studies.rgbd_training import TrainingConfig, simulate_frames
 
     n3 = max(1, n_frames // 3)
     cfg = TrainingConfig(n_negative_frames=n3, n_room_negative_frames=n3, n_positive_frames=n3, seed=seed)
@@ -583,7 +583,7 @@ def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray,
 
 def base_columns() -> tuple[int, ...]:
     """Columns of the paper's base descriptor (normal histograms, width, depth) in the extra layout."""
-    from lsn.features import FeatureConfig, feature_names
+    from lsn.rgbd.features import FeatureConfig, feature_names
 
     base = feature_names(FeatureConfig(extra=False))
     full = feature_names(FeatureConfig(extra=True))

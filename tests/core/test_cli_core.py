@@ -2,8 +2,9 @@ import json
 
 import pytest
 
-from lsn import __version__, experiment
+from lsn import __version__
 from lsn.cli import main
+from lsn.studies import experiment
 
 
 def test_version(capsys):
@@ -26,7 +27,7 @@ def test_experiment_and_plot_run_a_script(tmp_path, monkeypatch, capsys):
         "from __future__ import annotations\n"
         "import dataclasses\n"
         "from pathlib import Path\n"
-        "from lsn.experiment import write_csv, read_csv\n"
+        "from lsn.studies.experiment import write_csv, read_csv\n"
         "@dataclasses.dataclass(frozen=True)\n"
         "class Cfg:\n"
         "    quick: bool = False\n"

@@ -64,8 +64,8 @@ def test_load_toml(tmp_path):
 def test_a_partial_section_keeps_the_composite_default(tmp_path):
     """[normals] setting only k keeps the detector's own normals defaults (the grid method),
     not those of a bare NormalsConfig() (knn)."""
-    from lsn.normals import NormalsConfig
     from lsn.rgbd.config import SurfaceNormalConfig
+    from lsn.rgbd.normals import NormalsConfig
 
     f = tmp_path / "p.toml"
     f.write_text("[normals]\nk = 12\n")

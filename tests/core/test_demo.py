@@ -18,7 +18,7 @@ def test_demo_finds_the_three_simulated_people(tmp_path, capsys):
     assert "3 of 3 true people matched" in capsys.readouterr().out
     # A second run does not overwrite the first one's output without being asked.
     with pytest.raises(DataFileError, match="overwrite"):
-        from lsn.demo import run_demo
+        from lsn.cli.demo import run_demo
 
         run_demo(out)
     assert main(["demo", "--out", str(out), "--overwrite"]) == 0

@@ -1,4 +1,4 @@
-"""``lsn info`` (lsn.io.commands) through the CLI entry point."""
+"""``lsn info`` (lsn.cli.io) through the CLI entry point."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from lsn.io.cloud import write_cloud
 
 @pytest.fixture
 def io_cli(monkeypatch):
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.io.commands",))
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.cli.io",))
     return cli.main
 
 

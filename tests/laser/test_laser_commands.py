@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 import lsn.cli as cli
+from lsn.cli.laser import DEFAULT_MODEL
 from lsn.errors import ModelFileError
-from lsn.laser.commands import DEFAULT_MODEL
 from lsn.laser.detector import LaserLegDetector
 
 
 def _main(monkeypatch, argv: list[str]) -> int:
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.laser.commands",))
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.cli.laser",))
     return cli.main(argv)
 
 
@@ -55,7 +55,7 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
     # refuses to overwrite, and a pipeline with other features than the model's
     assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg), "--out", str(out)]) == 1
     with pytest.raises(ModelFileError, match="features"):
-        from lsn.laser.commands import _load_detector
+        from lsn.cli.laser import _load_detector
 
         _load_detector(str(out), "pipelines/laser_paper.toml")
     assert _main(monkeypatch, ["bench", "laser", str(pos), "--topic", "/training_scan", "--model", str(out),

@@ -13,8 +13,8 @@ from lsn.laser.classifiers import ClassifierConfig
 from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector, scan_features
 from lsn.laser.features import FeatureConfig
 from lsn.laser.segmentation import SegmentationConfig
-from lsn.laser.synthetic import Scene2D, cast
 from lsn.scan import LaserScan
+from lsn.sim.analytic_laser import Scene2D, cast
 
 
 def _scene(rng: np.random.Generator, n_people: int) -> tuple[Scene2D, np.ndarray]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lsn.laser.data import ClusterSet
-from lsn.laser.evaluation import (
+from lsn.studies.laser_evaluation import (
     balanced_subset,
     binary_scores,
     block_folds,
@@ -76,8 +76,8 @@ def test_people_counts_where_false_positives_count():
 
 def test_simulated_truth_labels():
     from lsn.laser.segmentation import SegmentationConfig, segment_scan
-    from lsn.laser.simdata import truth_labels
-    from lsn.laser.synthetic import Scene2D, cast
+    from lsn.sim.analytic_laser import Scene2D, cast
+    from lsn.studies.laser_sim import truth_labels
 
     scan, hit = cast(Scene2D(circles=[[2.0, 0.0, 0.06]], segments=[[4.0, -1.0, 4.0, 1.0]]))
     seg = segment_scan(scan, SegmentationConfig(max_width=5.0))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lsn import experiment
-from lsn.experiment import read_csv
+from lsn.studies import experiment
+from lsn.studies.experiment import read_csv
 
 pytestmark = pytest.mark.real_data
 

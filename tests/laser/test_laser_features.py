@@ -8,8 +8,8 @@ import pytest
 from lsn.errors import InputError
 from lsn.laser.features import FEATURE_SETS, FeatureConfig, compute_features, feature_names
 from lsn.laser.segmentation import SegmentationConfig, segment_arrays, segment_scan
-from lsn.laser.synthetic import Scene2D, cast
 from lsn.scan import LaserScan
+from lsn.sim.analytic_laser import Scene2D, cast
 
 
 def _features_of_points(pts: np.ndarray, set_name: str = "all") -> dict[str, float]:

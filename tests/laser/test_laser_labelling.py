@@ -17,7 +17,7 @@ from lsn.laser.labelling import (
     project,
 )
 from lsn.laser.segmentation import SegmentationConfig, segment_scan
-from lsn.laser.synthetic import Scene2D, cast
+from lsn.sim.analytic_laser import Scene2D, cast
 
 # Camera 0.3 m above the laser, looking along the laser's x axis: optical z = laser x,
 # optical x = -laser y, optical y = -(laser z) + 0.3 (image rows grow downwards).
@@ -72,7 +72,7 @@ def test_mask_and_depth_decide_the_label():
 
 def test_simulator_masks_label_simulated_legs():
     from lsn.laser.segmentation import segment_scans
-    from lsn.laser.simdata import SimRecordingConfig, simulate, truth_labels
+    from lsn.studies.laser_sim import SimRecordingConfig, simulate, truth_labels
 
     rec = simulate(SimRecordingConfig(n_sequences=1, n_frames=4, camera=True, camera_scale=0.4, seed=3))[0]
     seg = segment_scans(rec.scans, SegmentationConfig())

@@ -9,8 +9,8 @@ import pytest
 
 from lsn.errors import InputError
 from lsn.laser.segmentation import SegmentationConfig, segment_scan, segment_scans
-from lsn.laser.synthetic import Scene2D, cast
 from lsn.scan import LaserScan
+from lsn.sim.analytic_laser import Scene2D, cast
 
 LEGS = Scene2D(circles=[[2.0, 0.1, 0.06], [2.0, -0.1, 0.06]], segments=[[4.0, -1.0, 4.0, 1.0]])
 

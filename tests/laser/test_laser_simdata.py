@@ -7,10 +7,10 @@ import pytest
 
 from lsn.errors import InputError
 from lsn.laser.segmentation import SegmentationConfig, segment_scans
-from lsn.laser.simdata import CLUTTER_KINDS, SimRecordingConfig, add_leg_height_clutter, simulate
 from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
 from lsn.sim.motion import free_floor_obstacles
 from lsn.sim.scene import Scene
+from lsn.studies.laser_sim import CLUTTER_KINDS, SimRecordingConfig, add_leg_height_clutter, simulate
 
 
 def test_clutter_goes_on_free_floor_and_shows_up_as_small_clusters():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lsn.rgbd.detector import RGBDFrame, SurfaceNormalDetector
-from lsn.rgbd.synthetic import Camera, random_scene, render
+from lsn.sim.analytic_rgbd import Camera, random_scene, render
 
 
 def small_camera(rng: np.random.Generator) -> Camera:

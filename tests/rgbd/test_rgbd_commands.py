@@ -8,18 +8,18 @@ import pytest
 
 import lsn.cli as cli
 from lsn.config import load_toml
-from lsn.floor import plane_of_pose
 from lsn.io.cloud import write_cloud
 from lsn.rgbd.config import SurfaceNormalConfig
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.rgbd.synthetic import AnalyticScene, Box, Camera, Cylinder, render
+from lsn.rgbd.floor import plane_of_pose
+from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, Cylinder, render
 
 PIPELINES = sorted((Path(__file__).resolve().parents[2] / "pipelines").glob("rgbd_*.toml"))
 
 
 @pytest.fixture()
 def rgbd_cli(monkeypatch):
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.rgbd.commands",))
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("lsn.cli.rgbd",))
     return cli.main
 
 

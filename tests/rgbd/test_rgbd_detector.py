@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lsn.floor import invert_pose, plane_of_pose, transform_points
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.rgbd.synthetic import AnalyticScene, Box, Camera, Cylinder, render
+from lsn.rgbd.floor import invert_pose, plane_of_pose, transform_points
+from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, Cylinder, render
 
 
 def _three_people_scene():

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from lsn.errors import ModelFileError
-from lsn.features import FeatureConfig
 from lsn.rgbd.config import SurfaceNormalConfig
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.rgbd.synthetic import Camera, random_scene, render
+from lsn.rgbd.features import FeatureConfig
+from lsn.sim.analytic_rgbd import Camera, random_scene, render
 
 
 def test_round_trip_and_refusals(analytic_detector, tmp_path):

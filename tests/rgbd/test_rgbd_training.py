@@ -3,7 +3,7 @@
 import numpy as np
 
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.rgbd.training import TrainingConfig, simulate_frames, training_set
+from lsn.studies.rgbd_training import TrainingConfig, simulate_frames, training_set
 
 
 def test_frames_of_each_kind_and_their_samples():

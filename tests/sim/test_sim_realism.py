@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from lsn import experiment
 from lsn.errors import InputError
 from lsn.scan import LaserScan
 from lsn.sim import realism as R
 from lsn.sim.laser import LEG_TRACKER_SCANNER
+from lsn.studies import experiment
 
 
 def test_euclidean_clusters_link_below_radius_and_drop_small_ones():

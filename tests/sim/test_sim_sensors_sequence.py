@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
+from lsn.cli.sim import COMMANDS
 from lsn.errors import ConfigError, InputError
 from lsn.io.bag import read_scans
 from lsn.io.cloud import read_cloud
-from lsn.sim.commands import COMMANDS
 from lsn.sim.sequence import SequenceConfig, render_sequence
 
 
@@ -123,7 +123,7 @@ def test_the_package_exports_resolve_lazily():
 def test_the_commands_plug_into_the_lsn_cli(monkeypatch):
     import lsn.cli
 
-    monkeypatch.setattr(lsn.cli, "COMMAND_MODULES", ("lsn.sim.commands",))
+    monkeypatch.setattr(lsn.cli, "COMMAND_MODULES", ("lsn.cli.sim",))
     parser = lsn.cli.build_parser()
     args = parser.parse_args(["simulate", "--out", "x", "--sensor", "laser", "--frames", "4"])
     assert args.sensor == "laser" and args.frames == 4

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from lsn import experiment
-from lsn.experiment import read_csv
+from lsn.studies import experiment
+from lsn.studies.experiment import read_csv
 
 
 def test_quick_classifier_comparison(tmp_path):

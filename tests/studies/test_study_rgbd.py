@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lsn.features import FeatureConfig, feature_names
+from lsn.rgbd.features import FeatureConfig, feature_names
 from lsn.studies import rgbd
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from lsn import experiment
-from lsn.experiment import read_csv
+from lsn.studies import experiment
+from lsn.studies.experiment import read_csv
 
 
 def test_quick_slice_height(tmp_path):

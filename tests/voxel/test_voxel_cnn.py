@@ -159,7 +159,7 @@ def test_without_torch_lsn_works_and_the_cnn_says_how_to_install_it(monkeypatch)
     # In a fresh interpreter without torch: lsn and every voxel module import, and the torch-free stages run.
     code = (
         "import sys; sys.modules['torch'] = None\n"
-        "import numpy as np, lsn, lsn.voxel, lsn.voxel.commands, lsn.voxel.bench, lsn.voxel.training\n"
+        "import numpy as np, lsn, lsn.voxel, lsn.cli.voxel, lsn.cli.bench_voxel, lsn.voxel.training\n"
         "from lsn.voxel import merge_clouds, cluster_voxels, flatten_cluster, VoxelCnnDetector\n"
         "from lsn.errors import OptionalDependencyError\n"
         "pts = np.array([[0.5, 0.5, 1.0]] * 3)\n"

@@ -8,11 +8,11 @@ import json
 import numpy as np
 import pytest
 
+from lsn.cli.voxel import COMMANDS
 from lsn.errors import DataFileError, ModelFileError, NotFittedError
-from lsn.voxel.commands import COMMANDS
+from lsn.io.sequence import DepthSequence, load_sequence, save_sequence
+from lsn.sim.analytic_voxel import Box, SyntheticPerson, ceiling_sensors, render_frame
 from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
-from lsn.voxel.sequence import DepthSequence, load_sequence, save_sequence
-from lsn.voxel.synthetic import Box, SyntheticPerson, ceiling_sensors, render_frame
 
 pytest.importorskip("torch")  # CI installs the cnn extra (.ci/setup), so this always runs there
 HALF_RES = (256, 212, 70.6, 60.0)  # a Kinect v2 at half resolution: 4x faster to ray cast, still ~3 cm pixels at 5 m

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from lsn.sim.analytic_voxel import SyntheticPerson, ceiling_sensors, render_frame
 from lsn.voxel.clustering import ClusterConfig, candidate_clusters
 from lsn.voxel.flatten import flatten_box, flatten_cluster
 from lsn.voxel.merge import MergeConfig, merge_clouds
-from lsn.voxel.synthetic import SyntheticPerson, ceiling_sensors, render_frame
 from lsn.voxel.training import read_labelled_images
 
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
+from lsn.sim.analytic_voxel import look_at
 from lsn.voxel import merge
 from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds, sum_by_key
-from lsn.voxel.synthetic import look_at
 
 CFG = MergeConfig(voxel_size=0.04, volume_min=(0.0, 0.0, 0.0), volume_max=(2.0, 2.0, 2.0), reference_range=1.0)
 

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lsn.cli.voxel import COMMANDS
 from lsn.voxel.cnn import VoxelImageClassifier
-from lsn.voxel.commands import COMMANDS
 from lsn.voxel.detector import DEFAULT_MODEL
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from lsn.roi import RoiConfig, crop
+from lsn.rgbd.roi import RoiConfig, crop
 
 
 def test_roi_bounds_and_indices():

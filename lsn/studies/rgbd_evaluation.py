@@ -135,10 +135,10 @@ def evaluate(detector: SurfaceNormalDetector, frames: list[EvalFrame], radius: f
 
 def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float] = (0.4, 0.6)) -> Iterator[EvalFrame]:
     """Two standing or walking people side by side, ``gap`` m apart (centre to centre), 1.5-4 m from the camera."""
-    from lsn.rgbd.training import _wall_objects
     from lsn.sim.camera import DepthCamera, robot_camera_pose
     from lsn.sim.people import make_person, sample_body
     from lsn.sim.scene import Scene
+    from lsn.studies.rgbd_training import _wall_objects
 
     rng = np.random.default_rng(seed)
     camera = DepthCamera()

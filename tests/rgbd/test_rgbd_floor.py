@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
-from lsn.floor import FloorConfig, estimate_floor, invert_pose, pose_from_plane, pose_from_transform, transform_points
-from lsn.rgbd.synthetic import AnalyticScene, Box, Camera, render
+from lsn.rgbd.floor import (
+    FloorConfig,
+    estimate_floor,
+    invert_pose,
+    pose_from_plane,
+    pose_from_transform,
+    transform_points,
+)
+from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, render
 
 
 def _camera_plane(height: float, pitch_deg: float) -> np.ndarray:

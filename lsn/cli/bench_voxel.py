@@ -1,6 +1,6 @@
 """Speed of the voxel detector end to end: merge, cluster, flatten, classify (frames/s, ms per stage, memory).
 
-Frames come from :func:`lsn.voxel.sequence.simulate_sequence` (lsn.sim lab, six ceiling Kinect v2,
+Frames come from :func:`lsn.sim.multi.simulate_sequence` (lsn.sim lab, six ceiling Kinect v2,
 512 x 424 each, so about 0.67 M returns a frame), rendered once before timing.
 """
 
@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from lsn.config import field
+from lsn.sim.multi import simulate_sequence
 from lsn.voxel.detector import VoxelCnnDetector
-from lsn.voxel.sequence import simulate_sequence
 
 
 @dataclass(frozen=True)

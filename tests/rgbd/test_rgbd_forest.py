@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import ModelFileError, NotFittedError
-from lsn.forest import ForestClassifier, ForestConfig, load_model, save_model
+from lsn.rgbd.forest import ForestClassifier, ForestConfig, load_model, save_model
 from lsn.trees import TreeEnsemble
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from lsn.assembly import AssemblyConfig, assemble
 from lsn.errors import InputError
+from lsn.rgbd.assembly import AssemblyConfig, assemble
 
 
 def _chain(x: float, y: float, n: int = 6, sh: float = 0.25) -> tuple[np.ndarray, np.ndarray]:

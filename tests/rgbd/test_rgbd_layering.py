@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lsn.layering import LayeringConfig, assign_layers, n_layers
+from lsn.rgbd.layering import LayeringConfig, assign_layers, n_layers
 
 
 def test_layer_count_and_bounds():

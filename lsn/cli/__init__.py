@@ -19,13 +19,13 @@ from lsn.errors import LsnError
 
 # Modules that define commands, in the order their verbs appear in --help.
 COMMAND_MODULES: tuple[str, ...] = (
-    "lsn.demo",
-    "lsn.sim.commands",
-    "lsn.rgbd.commands",
-    "lsn.laser.commands",
-    "lsn.voxel.commands",
-    "lsn.io.commands",
-    "lsn.commands",
+    "lsn.cli.demo",
+    "lsn.cli.sim",
+    "lsn.cli.rgbd",
+    "lsn.cli.laser",
+    "lsn.cli.voxel",
+    "lsn.cli.io",
+    "lsn.cli.experiment",
 )
 
 VERBS: dict[str, str] = {

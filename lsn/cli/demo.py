@@ -22,10 +22,10 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
 
     Returns the summary that is written to ``detections.json``.
     """
-    from lsn.experiment import pyplot
-    from lsn.rgbd.bench import simulated_frame
+    from lsn.cli.bench_rgbd import simulated_frame
     from lsn.rgbd.detector import DEFAULT_MODEL, SurfaceNormalDetector
     from lsn.rgbd.display import DetectionDisplay
+    from lsn.studies.experiment import pyplot
 
     plt = pyplot()
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from lsn.features import FeatureConfig, cluster_features, feature_names
+from lsn.rgbd.features import FeatureConfig, cluster_features, feature_names
 
 
 def test_histograms_width_depth_of_a_wall_patch_facing_the_sensor():

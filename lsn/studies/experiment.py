@@ -9,9 +9,7 @@ to ``sys.path``.
 
 from __future__ import annotations
 
-import csv
 import importlib.util
-import json
 import os
 import sys
 from collections.abc import Sequence
@@ -19,12 +17,11 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-import numpy as np
-
 from lsn import __version__
 from lsn.errors import ConfigError, DataFileError
+from lsn.io.tables import jsonable, read_csv, write_csv, write_json  # noqa: F401 - the experiments' table helpers
 
-_REPO_ROOT = Path(__file__).resolve().parent.parent
+_REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def experiments_dir() -> Path:
@@ -78,20 +75,6 @@ def plot(results_dir: str | Path) -> list[Path]:
     return list(module.plot(results_dir))
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
-
-
 def pyplot() -> Any:
     """``matplotlib.pyplot`` on the non-interactive Agg backend (studies write figures, never show them)."""
     import matplotlib
@@ -112,37 +95,6 @@ def save_figure(fig: Any, path: str | Path, *, dpi: int = 120) -> Path:
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
-
-
-def write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON (numpy values converted, NaN/inf as null)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n", encoding="utf-8")
-    return path
-
-
-def write_csv(path: str | Path, rows: Sequence[dict[str, Any]]) -> Path:
-    """Write a list of dicts as CSV (columns in the order of the first row)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not rows:
-        raise ConfigError(f"{path}: no rows to write")
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in _jsonable(row).items()})
-    return path
-
-
-def read_csv(path: str | Path) -> list[dict[str, str]]:
-    """Read a CSV written by :func:`write_csv` (values as strings)."""
-    path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"{path}: table not found (run the experiment first)")
-    with path.open(newline="", encoding="utf-8") as fh:
-        return list(csv.DictReader(fh))
 
 
 def write_run_config(out_dir: str | Path, config: dict[str, Any]) -> Path:

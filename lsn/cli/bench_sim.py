@@ -1,4 +1,4 @@
-"""Speed of the simulated sensors: ``python -m lsn.sim.bench``.
+"""Speed of the simulated sensors: ``python -m lsn.cli.bench_sim``.
 
 Prints the median and best wall-clock time (ms) over ``--repeat`` runs of:
 building the ray-casting BVH of a scene instant, ray casting a 640x480 Kinect v1
@@ -124,7 +124,7 @@ def run(repeat: int = 20, seed: int = 0) -> list[tuple[str, float, float, float]
 
 def main(argv: list[str] | None = None) -> int:
     """Print the benchmark table."""
-    p = argparse.ArgumentParser(prog="python -m lsn.sim.bench", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m lsn.cli.bench_sim", description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=20, help="timed runs per case")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)

@@ -42,7 +42,7 @@ def _add_bench_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _run_bench(args: argparse.Namespace) -> int:
-    from lsn.sim.bench import main
+    from lsn.cli.bench_sim import main
 
     return main(["--repeat", str(args.repeat), "--seed", str(args.seed)])
 

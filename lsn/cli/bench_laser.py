@@ -123,7 +123,7 @@ def describe(result: dict[str, Any]) -> str:
 
 def synthetic_scans(n: int, seed: int = 0) -> list[LaserScan]:
     """``n`` 768-beam scans of a room with two people, for benchmarks without the shared data."""
-    from lsn.laser.synthetic import Scene2D, cast
+    from lsn.sim.analytic_laser import Scene2D, cast
 
     rng = np.random.default_rng(seed)
     out = []

@@ -131,8 +131,9 @@ def _add_detect(p: argparse.ArgumentParser) -> None:
 
 def _run_detect(args: argparse.Namespace) -> int:
     from lsn.config import load_toml
+    from lsn.io.sequence import load_sequence
+    from lsn.sim.multi import simulate_sequence
     from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
-    from lsn.voxel.sequence import load_sequence, simulate_sequence
 
     if (args.sequence is None) == (args.simulate <= 0):
         raise InputError("give either a SEQUENCE.npz or --simulate N (N > 0)")
@@ -164,7 +165,7 @@ def _add_bench(p: argparse.ArgumentParser) -> None:
 
 
 def _run_bench(args: argparse.Namespace) -> int:
-    from lsn.voxel.bench import BenchConfig, run_bench
+    from lsn.cli.bench_voxel import BenchConfig, run_bench
     from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector
 
     det = VoxelCnnDetector.load(args.model or DEFAULT_MODEL)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from lsn import experiment
 from lsn.cli import Command
+from lsn.studies import experiment
 
 
 def _experiment_args(p: argparse.ArgumentParser) -> None:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lsn.clustering import ClusteringConfig, cluster_layers
+from lsn.rgbd.clustering import ClusteringConfig, cluster_layers
 from lsn.voxel_grid import VoxelGrid
 
 

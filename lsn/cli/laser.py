@@ -140,7 +140,7 @@ def _bench_args(p: argparse.ArgumentParser) -> None:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from lsn.laser.bench import bench, describe
+    from lsn.cli.bench_laser import bench, describe
 
     det = _load_detector(args.model, args.pipeline)
     if args.bag:
@@ -159,7 +159,7 @@ def _bench(args: argparse.Namespace) -> int:
             scans = [s for b in POSITIVE_BAGS for s in read_scans(root / b, "/training_scan")]
             source = "shared positive bags /training_scan"
         else:
-            from lsn.laser.bench import synthetic_scans
+            from lsn.cli.bench_laser import synthetic_scans
 
             scans = synthetic_scans(1000)
             source = "synthetic 768-beam scans (shared data not found)"

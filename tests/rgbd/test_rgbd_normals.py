@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lsn.normals import NormalsConfig, estimate_normals, smallest_eigenvectors
+from lsn.rgbd.normals import NormalsConfig, estimate_normals, smallest_eigenvectors
 from lsn.voxel_grid import VoxelGrid
 
 

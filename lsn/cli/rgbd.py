@@ -119,7 +119,7 @@ def _train_arguments(p: argparse.ArgumentParser) -> None:
 def _train_run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from lsn.rgbd.training import TrainingConfig, training_set
+    from lsn.studies.rgbd_training import TrainingConfig, training_set
 
     if args.out.exists() and not args.overwrite:
         raise InputError(f"{args.out}: exists; pass --overwrite to replace it")
@@ -151,7 +151,7 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _bench_run(args: argparse.Namespace) -> int:
-    from lsn.rgbd.bench import bench, simulated_frame
+    from lsn.cli.bench_rgbd import bench, simulated_frame
 
     det = _detector(args)
     if args.file is not None:
@@ -189,7 +189,7 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _eval_run(args: argparse.Namespace) -> int:
-    from lsn.rgbd.evaluation import CATEGORIES, evaluate, held_out_frames, merge_rates, side_by_side_frames
+    from lsn.studies.rgbd_evaluation import CATEGORIES, evaluate, held_out_frames, merge_rates, side_by_side_frames
 
     det = _detector(args)
     cats = CATEGORIES if args.category == "all" else (args.category,)

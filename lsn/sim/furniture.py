@@ -45,6 +45,7 @@ __all__ = [
     "door_frame",
     "floor_lamp",
     "footprint",
+    "footprint_overlaps",
     "lamp_post",
     "monitor",
     "pillar",
@@ -100,6 +101,12 @@ def footprint(objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarray]:
         raise InputError("footprint of no objects")
     v = np.concatenate([o.mesh.vertices for o in objects])
     return v[:, :2].min(axis=0), v[:, :2].max(axis=0)
+
+
+def footprint_overlaps(lo: np.ndarray, hi: np.ndarray, rects: list[tuple[np.ndarray, np.ndarray]],
+                       margin: float) -> bool:
+    """Whether the footprint ``lo`` (2,) .. ``hi`` (2,) comes within ``margin`` of any ``(lo, hi)`` of ``rects``."""
+    return any(not (np.any(lo >= r_hi + margin) or np.any(hi <= r_lo - margin)) for r_lo, r_hi in rects)
 
 
 def _legs(width: float, depth: float, height: float, leg: float, inset: float, round_legs: bool) -> list[Mesh]:

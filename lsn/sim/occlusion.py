@@ -7,6 +7,10 @@ from the floor and its height is searched (it hides the body from below, as in
 Fig. 3 of the local-surface-normals paper); for a 2D laser, whose scan plane a
 cupboard either cuts or not, a full-height cupboard is slid in from the side.
 Every candidate is verified by ray casting the sensor's own rays.
+
+:func:`cupboard_between` builds the paper's fixed 80 cm cupboard on the line from a
+person to the sensor, and :func:`add_person_behind_cupboard` puts a new person behind
+one on free floor in the sensor's view (no ray casting: the cupboard's size is given).
 """
 
 from __future__ import annotations
@@ -19,18 +23,23 @@ from typing import Literal
 import numpy as np
 
 from lsn.errors import InputError
+from lsn.sim import furniture as fu
 from lsn.sim.camera import DepthCamera
 from lsn.sim.laser import Laser2D
+from lsn.sim.people import BodyShape, make_person, random_pose_kwargs, sample_body
 from lsn.sim.raycast import RangeSensor, RayCaster, person_sight_counts
-from lsn.sim.scene import Mesh, ObjectClass, Scene, SceneObject
+from lsn.sim.scene import Mesh, ObjectClass, PersonTruth, Scene, SceneObject
 
 log = logging.getLogger(__name__)
+
+__all__ = ["add_person_behind_cupboard", "cupboard_between", "hidden_fraction", "occlude_person"]
 
 _BOX_TRIANGLES = np.array(
     [[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
      [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]],
     dtype=np.int32,
 )
+_STRUCTURE = (ObjectClass.FLOOR, ObjectClass.CEILING)
 
 
 def _cupboard(centre_xy: np.ndarray, yaw: float, width: float, depth: float, z0: float, z1: float) -> Mesh:
@@ -180,3 +189,89 @@ def occlude_person(
     occluder = SceneObject(f"occluder_{person_id}", ObjectClass.OCCLUDER, make(best_p))
     log.debug("occluder for person %d: hides %.3f (asked %.3f)", person_id, best_h, fraction)
     return dataclasses.replace(scene, objects=[*scene.objects, occluder])
+
+
+def cupboard_between(
+    person: PersonTruth,
+    sensor_xy: np.ndarray | tuple[float, float],
+    *,
+    height: float = 0.8,
+    width: float = 1.0,
+    depth: float = 0.45,
+    distance_from_person: float | None = None,
+    cls: ObjectClass = ObjectClass.OCCLUDER,
+    name: str = "occluder",
+) -> list[SceneObject]:
+    """A cupboard on the line from ``person`` to the sensor, its back to the person, its doors to the sensor.
+
+    ``distance_from_person`` is from the person's floor position to the
+    cupboard's back face; by default the body's extent towards the sensor
+    (from its box) plus 8 cm, so that the cupboard never cuts the body.
+    """
+    s = np.asarray(sensor_xy, dtype=np.float64)[:2]
+    p = np.asarray(person.position, dtype=np.float64)[:2]
+    d = s - p
+    dist = float(np.linalg.norm(d))
+    if not dist > 0:
+        raise InputError("cupboard_between: the sensor stands on the person's position")
+    u = d / dist
+    if distance_from_person is None:
+        corners = np.array([[x, y] for x in (person.box_min[0], person.box_max[0])
+                            for y in (person.box_min[1], person.box_max[1])])
+        distance_from_person = float(np.max((corners - p) @ u)) + 0.08
+    if distance_from_person + depth >= dist:
+        raise InputError(f"cupboard_between: a {depth} m cupboard {distance_from_person:.2f} m from the person "
+                         f"does not fit before the sensor {dist:.2f} m away")
+    centre = p + (distance_from_person + depth / 2) * u
+    return fu.cupboard(centre, float(np.arctan2(u[1], u[0])), width=width, depth=depth, height=height, cls=cls,
+                       name=name)
+
+
+def add_person_behind_cupboard(
+    scene: Scene,
+    rng: np.random.Generator,
+    person_id: int,
+    sensor_xy: np.ndarray | tuple[float, float],
+    sensor_yaw: float,
+    *,
+    distance: tuple[float, float] = (1.5, 4.0),
+    fov: float = np.radians(50.0),
+    shape: BodyShape | None = None,
+    pose: str = "standing",
+    cupboard_height: float = 0.8,
+    cupboard_width: float = 1.0,
+    tries: int = 200,
+) -> PersonTruth:
+    """Put a person behind an 80 cm cupboard (class OCCLUDER) in view of a sensor; adds both to ``scene``.
+
+    The person stands ``distance`` (m) from ``sensor_xy``, within ``fov`` (rad,
+    full angle) around ``sensor_yaw``, roughly facing the sensor, on floor free of
+    the scene's objects; the cupboard stands between them (:func:`cupboard_between`).
+    Raises InputError when no free spot is found.
+    """
+    if any(p.person_id == person_id for p in scene.people):
+        raise InputError(f"add_person_behind_cupboard: person {person_id} is already in the scene")
+    if pose not in ("standing", "bending", "crouching", "walking", "carrying"):
+        raise InputError(f"add_person_behind_cupboard: pose {pose!r} does not stand behind a cupboard")
+    s = np.asarray(sensor_xy, dtype=np.float64)[:2]
+    rects = [fu.footprint([o]) for o in scene.objects if o.cls not in _STRUCTURE]
+    lo_b, hi_b = scene.bounds_min[:2], scene.bounds_max[:2]
+    for _ in range(tries):
+        body = shape if shape is not None else sample_body(rng)
+        r = rng.uniform(*distance)
+        bearing = sensor_yaw + rng.uniform(-fov / 2, fov / 2)
+        xy = s + r * np.array([np.cos(bearing), np.sin(bearing)])
+        yaw = float(np.arctan2(s[1] - xy[1], s[0] - xy[0]) + rng.normal(0.0, 0.5))
+        objs, truth = make_person(person_id, body, pose, xy, yaw, **{k: v for k, v in random_pose_kwargs(pose, rng).items()
+                                                                      if k != "arms"})
+        occ = cupboard_between(truth, s, height=cupboard_height, width=cupboard_width,
+                               name=f"occluder_person{person_id}")
+        lo, hi = fu.footprint(objs + occ)
+        if np.any(lo < lo_b) or np.any(hi > hi_b) or fu.footprint_overlaps(lo, hi, rects, 0.05):
+            continue
+        if np.linalg.norm(s - 0.5 * (lo + hi)) < 0.5:
+            continue
+        scene.objects += objs + occ
+        scene.people.append(truth)
+        return truth
+    raise InputError(f"add_person_behind_cupboard: no free floor {distance} m from the sensor within the field of view")

@@ -36,6 +36,7 @@ __all__ = [
     "make_person",
     "move_person",
     "place_group",
+    "random_pose_kwargs",
     "sample_body",
     "stride_length",
 ]
@@ -688,6 +689,25 @@ def move_person(objects: list[SceneObject], truth: PersonTruth, position: np.nda
     v = np.concatenate([o.mesh.vertices for o in body])
     return moved, PersonTruth(truth.person_id, truth.pose, np.array([pos[0], pos[1], 0.0]), truth.height,
                               truth.standing_height, v.min(axis=0), v.max(axis=0), float(yaw))
+
+
+def random_pose_kwargs(pose: str, rng: np.random.Generator) -> dict:
+    """Random keyword arguments of :func:`make_person` for ``pose``, drawn from ``rng``.
+
+    Arms of a standing person, gait phase and amplitude of a walking, running or carrying
+    one, the bend of a bending one, the carried box's size; always ``rng`` itself.
+    """
+    kw: dict = {"rng": rng}
+    if pose == "standing":
+        kw["arms"] = str(rng.choice(["down", "down", "crossed", "hips", "raised", "phone"]))
+    if pose in ("walking", "running", "carrying"):
+        kw["phase"] = float(rng.random())
+        kw["gait_amplitude"] = float(rng.uniform(0.75, 1.1)) if pose != "carrying" else float(rng.uniform(0.0, 0.8))
+    if pose == "bending":
+        kw["bend"] = float(np.radians(rng.uniform(40, 90)))
+    if pose == "carrying":
+        kw["carried_size"] = tuple(rng.uniform([0.25, 0.35, 0.2], [0.45, 0.45, 0.45]))
+    return kw
 
 
 # ----------------------------------------------------------------------------- groups

@@ -24,9 +24,10 @@ import numpy as np
 
 from lsn import __version__
 from lsn.config import to_dict
-from lsn.data import cache_dir
+from lsn.data import cache_dir, data_path
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
+from lsn.io.bag import read_labelled_scans, read_scans
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
 from lsn.scan import LaserScan
@@ -235,8 +236,6 @@ def load_positive_bag(
     The result is cached in :func:`lsn.data.cache_dir` keyed by the bag (path, size, time),
     the configs and the lsn version; ``LSN_LASER_NO_CACHE=1`` disables the cache.
     """
-    from lsn.io.bag import read_labelled_scans
-
     path = Path(path)
 
     def build() -> ClusterSet:
@@ -263,8 +262,6 @@ def load_negative_bag(
 
     Cached like :func:`load_positive_bag`.
     """
-    from lsn.io.bag import read_scans
-
     path = Path(path)
     sets = []
     for t in topics:
@@ -288,8 +285,6 @@ def load_leg_tracker(
     ignore_radius: float = 0.15,
 ) -> ClusterSet:
     """The labelled clusters of the shared leg_tracker bags (defaults: all six positive bags and negative_2.bag)."""
-    from lsn.data import data_path
-
     pos = [Path(p) for p in positive] if positive is not None else [data_path(*LEG_TRACKER_DIR, b) for b in POSITIVE_BAGS]
     neg = [Path(p) for p in negative] if negative is not None else [data_path(*LEG_TRACKER_DIR, b) for b in NEGATIVE_BAGS]
     sets = [load_positive_bag(p, seg_config, feat_config, match_radius, ignore_radius) for p in pos]

@@ -6,14 +6,14 @@ The sequences are :class:`lsn.io.sequence.DepthSequence` objects, written and re
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
+from lsn.errors import InputError
 from lsn.io.sequence import DepthSequence
-
-if TYPE_CHECKING:
-    from lsn.sim.camera import DepthCameraConfig
+from lsn.sim.camera import KINECT_V2, DepthCameraConfig, DepthSensorRig, camera_pose_looking_at
+from lsn.sim.motion import PeopleTrack, Stander, random_path
+from lsn.sim.people import sample_body
+from lsn.sim.rooms import make_scene
 
 
 def ceiling_sensor_poses(bounds_min: np.ndarray, bounds_max: np.ndarray, n: int = 6, ring: float = 0.45,
@@ -34,8 +34,6 @@ def ceiling_sensor_poses(bounds_min: np.ndarray, bounds_max: np.ndarray, n: int 
     -------
     list of ndarray of shape (4, 4)
     """
-    from lsn.sim.camera import camera_pose_looking_at
-
     lo, hi = np.asarray(bounds_min, float), np.asarray(bounds_max, float)
     c = 0.5 * (lo + hi)
     half = 0.5 * float(min(hi[0] - lo[0], hi[1] - lo[1]))
@@ -68,12 +66,6 @@ def simulate_sequence(
     DepthSequence
         With ``person_ids`` and ``truth`` (rows x, y, height, id; NaN padded to ``max_people``).
     """
-    from lsn.errors import InputError
-    from lsn.sim.camera import KINECT_V2, DepthSensorRig
-    from lsn.sim.motion import PeopleTrack, Stander, random_path
-    from lsn.sim.people import sample_body
-    from lsn.sim.rooms import make_scene
-
     if n_frames < 1 or max_people < 0 or n_sensors < 1:
         raise InputError(f"simulate_sequence: need n_frames >= 1, max_people >= 0, n_sensors >= 1, "
                          f"got {n_frames}, {max_people}, {n_sensors}")

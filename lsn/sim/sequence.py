@@ -30,6 +30,8 @@ import numpy as np
 from lsn import __version__
 from lsn.config import field, to_dict
 from lsn.errors import InputError
+from lsn.io.bag import write_scans
+from lsn.io.cloud import write_cloud
 from lsn.io.tables import write_json
 from lsn.sim.camera import (
     KINECT_V1,
@@ -42,7 +44,9 @@ from lsn.sim.camera import (
 )
 from lsn.sim.frames import LaserFrame, MultiDepthFrame, RGBDFrame
 from lsn.sim.laser import SICK_LMS200, Laser2D, LaserConfig
+from lsn.sim.motion import PeopleTrack, random_path, random_walkers
 from lsn.sim.raycast import RayCaster
+from lsn.sim.rooms import ROOM_KINDS, make_scene
 from lsn.sim.scene import ObjectClass, PersonTruth, Scene
 
 log = logging.getLogger(__name__)
@@ -50,7 +54,7 @@ log = logging.getLogger(__name__)
 World = Callable[[float], Scene]
 Frame = RGBDFrame | LaserFrame | MultiDepthFrame
 
-SCENE_KINDS = ("office", "laboratory", "corridor", "living_room", "entrance", "outdoor")  # lsn.sim.rooms.ROOM_KINDS
+SCENE_KINDS = ROOM_KINDS  # the room kinds of lsn.sim.rooms
 SENSORS = ("rgbd", "laser", "multi")
 
 
@@ -104,9 +108,6 @@ def default_world(config: SequenceConfig, rng: np.random.Generator) -> World:
     :func:`lsn.sim.rooms.make_scene` with ``n_people`` in its mix of poses (standing,
     sitting, groups...), still.
     """
-    from lsn.sim.motion import PeopleTrack, random_walkers
-    from lsn.sim.rooms import make_scene
-
     room = config.scene.removesuffix("_empty")
     if config.motion == "static" or config.n_people == 0:
         scene = make_scene(room, rng, n_people=config.n_people) if config.n_people else make_scene(f"{room}_empty", rng)
@@ -132,8 +133,6 @@ def sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 1
     every person, the one whose distance to that centroid is nearest 3 m (or the group's
     spread plus 1.5 m, at most 6 m).
     """
-    from lsn.sim.motion import random_path
-
     people = np.array([p.position[:2] for p in scene.people]).reshape(-1, 2)
     if len(people):
         anchor = people[int(rng.integers(len(people)))]
@@ -160,9 +159,6 @@ def sensor_start(scene: Scene, rng: np.random.Generator, *, keep_away: float = 1
         best = np.asarray(scene.bounds_min[:2], dtype=np.float64) + 0.3
     d = target - best
     return best, math.atan2(d[1], d[0])
-
-
-_sensor_start = sensor_start  # the name lsn.studies.laser_sim imported first
 
 
 # ----------------------------------------------------------------------------- rendering
@@ -220,8 +216,6 @@ def _prepare_out(out_dir: Path, overwrite: bool) -> None:
 
 
 def _write_depth(out_dir: Path, stem: str, frame: RGBDFrame, fmt: str, overwrite: bool) -> dict:
-    from lsn.io.cloud import write_cloud
-
     cloud = out_dir / f"{stem}.{fmt}"
     colors = frame.colors.astype(np.float64) / 255.0 if frame.colors is not None else None
     write_cloud(cloud, frame.points, colors, frame.person_id, overwrite=overwrite)
@@ -274,8 +268,6 @@ def write_sequence(
         log.info("frame %d/%d", i + 1, config.n_frames)
     files: dict[str, str] = {}
     if scans:
-        from lsn.io.bag import write_scans
-
         write_scans(out / "scans.bag", "/scan", scans, overwrite=overwrite)
         labels = out / "scan_labels.npz"
         if labels.exists() and not overwrite:

@@ -9,6 +9,7 @@ beams hit a person.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,6 +22,21 @@ from lsn.laser.data import ClusterSet
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
 from lsn.scan import LaserScan
+from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
+from lsn.sim.geometry import cylinder, oriented_box
+from lsn.sim.laser import (
+    BENCHMARK_SCANNER,
+    LEG_TRACKER_SCANNER,
+    LEG_TRACKER_SCANNER_FOOTPRINT,
+    SICK_LMS200,
+    Laser2D,
+    LaserConfig,
+)
+from lsn.sim.motion import PeopleTrack, random_path, random_walkers
+from lsn.sim.raycast import RayCaster
+from lsn.sim.rooms import make_scene
+from lsn.sim.scene import Mesh, ObjectClass, Scene, SceneObject
+from lsn.sim.sequence import SequenceConfig, World, default_world, sensor_start
 
 SCANNERS = ("leg_tracker", "leg_tracker_footprint", "lms200", "benchmark")
 """Names of the scanner presets a :class:`SimRecordingConfig` can simulate."""
@@ -102,9 +118,7 @@ class SimRecording:
     laser_pose: np.ndarray | None = None
 
 
-def _scanner(name: str):  # noqa: ANN202 - a lsn.sim.laser.LaserConfig
-    from lsn.sim.laser import BENCHMARK_SCANNER, LEG_TRACKER_SCANNER, LEG_TRACKER_SCANNER_FOOTPRINT, SICK_LMS200
-
+def _scanner(name: str) -> LaserConfig:
     return {"leg_tracker": LEG_TRACKER_SCANNER, "leg_tracker_footprint": LEG_TRACKER_SCANNER_FOOTPRINT,
             "lms200": SICK_LMS200, "benchmark": BENCHMARK_SCANNER}[name]
 
@@ -113,10 +127,8 @@ CLUTTER_KINDS = ("chair", "table", "pole", "post", "box", "corner")
 """Kinds of :func:`add_leg_height_clutter` items, drawn with equal probability."""
 
 
-def _clutter_item(kind: str, x: float, y: float, rng: np.random.Generator) -> list:  # list of Mesh
-    from lsn.sim.geometry import cylinder, oriented_box
-
-    def leg(px: float, py: float, r: float, h: float):  # noqa: ANN202 - a Mesh
+def _clutter_item(kind: str, x: float, y: float, rng: np.random.Generator) -> list[Mesh]:
+    def leg(px: float, py: float, r: float, h: float) -> Mesh:
         return cylinder(np.array([px, py, 0.0]), np.array([px, py, h]), r, segments=16 if r > 0.03 else 8)
 
     yaw = float(rng.uniform(0, 2 * np.pi))
@@ -156,7 +168,7 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray
 
 
 def add_leg_height_clutter(
-    scene,  # noqa: ANN001 - a lsn.sim.scene.Scene
+    scene: Scene,
     rng: np.random.Generator,
     per_m2: float,
     keep_clear: Sequence[np.ndarray] = (),
@@ -185,9 +197,6 @@ def add_leg_height_clutter(
     int
         Items placed.
     """
-    from lsn.sim.motion import random_path
-    from lsn.sim.scene import ObjectClass, SceneObject
-
     area = float(np.prod(np.asarray(scene.bounds_max[:2]) - scene.bounds_min[:2]))
     n = int(np.floor(per_m2 * area + rng.random()))
     lines = [np.asarray(q, dtype=np.float64).reshape(-1, 2) for q in keep_clear]
@@ -213,13 +222,10 @@ def add_leg_height_clutter(
     return placed
 
 
-def _world(room: str, n_people: int, clutter_per_m2: float, rng: np.random.Generator, s_rng: np.random.Generator):  # noqa: ANN202
+def _world(room: str, n_people: int, clutter_per_m2: float, rng: np.random.Generator,
+           s_rng: np.random.Generator) -> tuple[World, np.ndarray, float]:
     """:func:`lsn.sim.sequence.default_world` (people walking free paths in an empty furnished room) with
     leg-height clutter off their paths and 1 m from the sensor; returns (world, sensor xy, sensor yaw)."""
-    from lsn.sim.motion import PeopleTrack, random_walkers
-    from lsn.sim.rooms import make_scene
-    from lsn.sim.sequence import sensor_start
-
     base = make_scene(f"{room}_empty", rng)
     walkers = []
     if n_people:
@@ -240,11 +246,7 @@ def _world(room: str, n_people: int, clutter_per_m2: float, rng: np.random.Gener
 
 def simulate(config: SimRecordingConfig) -> list[SimRecording]:
     """Render the configured sequences (laser, and the camera when ``config.camera``)."""
-    from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
     from lsn.sim.frames import CameraIntrinsics
-    from lsn.sim.laser import Laser2D
-    from lsn.sim.raycast import RayCaster
-    from lsn.sim.sequence import SequenceConfig, _sensor_start, default_world
 
     laser = Laser2D(_scanner(config.scanner))
     camera = None
@@ -253,8 +255,6 @@ def simulate(config: SimRecordingConfig) -> list[SimRecording]:
         s = config.camera_scale
         w, h = int(round(640 * s)), int(round(480 * s))
         ci = CameraIntrinsics(width=w, height=h, fx=525.0 * s, fy=525.0 * s, cx=(w - 1) / 2, cy=(h - 1) / 2)
-        import dataclasses
-
         camera = DepthCamera(dataclasses.replace(KINECT_V1, intrinsics=ci, invalid_border=(0, 0, 0, 0), colors=False))
         intr = (ci.fx, ci.fy, ci.cx, ci.cy, ci.width, ci.height)
     out = []
@@ -267,7 +267,7 @@ def simulate(config: SimRecordingConfig) -> list[SimRecording]:
             try:
                 if config.clutter_per_m2 == 0:
                     world = default_world(seq, w_rng)
-                    start, yaw = _sensor_start(world(0.0), s_rng)
+                    start, yaw = sensor_start(world(0.0), s_rng)
                 else:
                     world, start, yaw = _world(room, config.n_people, config.clutter_per_m2, w_rng, s_rng)
                 break

@@ -20,11 +20,13 @@ joblib's dask backend (install the ``dask`` extra).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import logging
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from lsn.data import cache_dir
 from lsn.errors import ConfigError, OptionalDependencyError
 
 log = logging.getLogger(__name__)
@@ -49,8 +51,6 @@ def add_arguments(parser: argparse.ArgumentParser, *, default_seed: int = 0) -> 
 
 def code_fingerprint() -> str:
     """SHA-256 (16 hex digits) of every ``.py``, ``.npz`` and ``.json`` file of the installed ``lsn`` package."""
-    import hashlib
-
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for f in sorted(root.rglob("*")):
@@ -62,8 +62,6 @@ def code_fingerprint() -> str:
 
 def default_cache_dir() -> Path:
     """``<lsn.data.cache_dir()>/studies``."""
-    from lsn.data import cache_dir
-
     return Path(cache_dir()) / "studies"
 
 

@@ -1,0 +1,116 @@
+"""A constant-velocity Kalman filter on the floor plane, batched over all tracks at once.
+
+State of a track: ``(x, y, vx, vy)`` in a fixed frame (m, m/s). Motion: constant velocity
+driven by white acceleration noise of spectral density ``q`` (the continuous white-noise
+acceleration model: per axis ``Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]]``). Measurement:
+the position, with isotropic noise of standard deviation ``r`` (one per measurement).
+
+Why not filterpy: filterpy's ``KalmanFilter`` is one object per track, so a frame with
+ten people makes ten predict and ten update calls of small matrices in Python (0.20 ms a
+frame for predict + update of 10 tracks, measured on this project's machine), and the
+gating needs every track's innovation covariance at once anyway. Here one numpy call
+predicts, gates or updates every track of a frame; the equations are the textbook ones
+(Bar-Shalom, Li and Kirubarajan, *Estimation with Applications to Tracking*, 6.2.2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["initial_state", "innovation", "predict", "update"]
+
+
+def initial_state(z: np.ndarray, r: np.ndarray, speed_std: float) -> tuple[np.ndarray, np.ndarray]:
+    """States of new tracks at measured positions, at rest with velocity uncertainty ``speed_std``.
+
+    Parameters
+    ----------
+    z : ndarray of shape (n, 2)
+        Measured positions.
+    r : ndarray of shape (n,)
+        Measurement noise standard deviations (m).
+    speed_std : float
+        Standard deviation of the unknown initial velocity (m/s, per axis).
+
+    Returns
+    -------
+    x : ndarray of shape (n, 4)
+    P : ndarray of shape (n, 4, 4)
+    """
+    n = z.shape[0]
+    x = np.zeros((n, 4))
+    x[:, :2] = z
+    P = np.zeros((n, 4, 4))
+    P[:, 0, 0] = P[:, 1, 1] = r**2
+    P[:, 2, 2] = P[:, 3, 3] = speed_std**2
+    return x, P
+
+
+def predict(x: np.ndarray, P: np.ndarray, dt: float, q: float) -> tuple[np.ndarray, np.ndarray]:
+    """States and covariances ``dt`` seconds later.
+
+    Parameters
+    ----------
+    x : ndarray of shape (n, 4)
+    P : ndarray of shape (n, 4, 4)
+    dt : float
+        Time step (s), >= 0.
+    q : float
+        Spectral density of the white acceleration noise (m^2/s^3).
+
+    Returns
+    -------
+    x, P : the predicted states (n, 4) and covariances (n, 4, 4) (new arrays)
+    """
+    if dt <= 0 or x.shape[0] == 0:
+        return x.copy(), P.copy()
+    x = x.copy()
+    x[:, :2] += dt * x[:, 2:]
+    # F P F' with F = [[I, dt I], [0, I]], written out blockwise (no (n, 4, 4) matmuls)
+    A, B, C, D = P[:, :2, :2], P[:, :2, 2:], P[:, 2:, :2], P[:, 2:, 2:]
+    out = np.empty_like(P)
+    out[:, :2, :2] = A + dt * (B + C) + dt * dt * D
+    out[:, :2, 2:] = B + dt * D
+    out[:, 2:, :2] = C + dt * D
+    out[:, 2:, 2:] = D
+    q11, q12, q22 = q * dt**3 / 3.0, q * dt**2 / 2.0, q * dt
+    for i in (0, 1):
+        out[:, i, i] += q11
+        out[:, i, i + 2] += q12
+        out[:, i + 2, i] += q12
+        out[:, i + 2, i + 2] += q22
+    return x, out
+
+
+def innovation(P: np.ndarray, r: np.ndarray | float) -> np.ndarray:
+    """Innovation covariances ``S = H P H' + R`` of a position measurement, shape (n, 2, 2)."""
+    S = P[:, :2, :2].copy()
+    r2 = np.broadcast_to(np.asarray(r, dtype=np.float64) ** 2, (P.shape[0],))
+    S[:, 0, 0] += r2
+    S[:, 1, 1] += r2
+    return S
+
+
+def update(x: np.ndarray, P: np.ndarray, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """States and covariances after measuring positions ``z`` (one measurement per state).
+
+    Parameters
+    ----------
+    x : ndarray of shape (n, 4)
+    P : ndarray of shape (n, 4, 4)
+    z : ndarray of shape (n, 2)
+    r : ndarray of shape (n,)
+        Measurement noise standard deviations (m).
+
+    Returns
+    -------
+    x, P : updated states (n, 4) and covariances (n, 4, 4) (Joseph-free form, symmetrised)
+    """
+    if x.shape[0] == 0:
+        return x.copy(), P.copy()
+    S = innovation(P, r)
+    Sinv = np.linalg.inv(S)
+    K = P[:, :, :2] @ Sinv  # (n, 4, 2)
+    x = x + np.einsum("nij,nj->ni", K, z - x[:, :2])
+    P = P - K @ P[:, :2, :]
+    return x, 0.5 * (P + P.transpose(0, 2, 1))

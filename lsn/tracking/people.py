@@ -1,0 +1,197 @@
+"""People tracking for the three detectors: their outputs as tracker input, and the static map beside the tracker.
+
+:class:`PeopleTracking` runs, per frame: the static-clutter query of the detections
+(:class:`~lsn.tracking.static.StaticMap`), the :class:`~lsn.tracking.tracker.Tracker`, and
+then adds the frame's non-person points to the map. The ``*_measurements`` functions
+turn one frame of a detector into :class:`Measurements`:
+
+* laser (:class:`lsn.laser.LaserDetection`): people at their leg pairs' midpoints; a lone
+  leg (the other hidden behind it, the self-occlusion of a walking person) is a
+  measurement of the same person with a larger noise (``lone_leg_noise``), so its track
+  goes on through the occlusion with both legs' evidence; the static map is queried at
+  the legs and learns from the scan points;
+* RGB-D (:class:`lsn.rgbd.detector.Detection`): the floor positions; the map learns from
+  the cloud's points between knee and head height, in the floor frame;
+* voxel rig (:class:`lsn.voxel.detector.VoxelDetection`): the floor positions of the
+  boxes' centres; the map learns from the merged voxel cloud.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.scan import LaserScan
+from lsn.tracking.static import StaticMap, StaticMapConfig
+from lsn.tracking.tracker import Track, Tracker, TrackerConfig, pose_2d
+
+__all__ = [
+    "Measurements",
+    "PeopleTracking",
+    "PeopleTrackingConfig",
+    "laser_measurements",
+    "points_measurements",
+]
+
+
+@dataclass(frozen=True)
+class PeopleTrackingConfig:
+    """The tracker, the static-clutter map and how detections become measurements."""
+
+    tracker: TrackerConfig = field(default_factory=TrackerConfig, description="the multi-person tracker")
+    static_map: StaticMapConfig = field(default_factory=StaticMapConfig, description="the map of non-person points")
+    use_static_map: bool = field(True, description="keep static clutter from starting tracks (off: the tracker alone)")
+    lone_leg_noise: float = field(0.15, description="laser: position noise (m) of a person seen by one leg only")
+    min_height: float = field(0.1, description="RGB-D and voxel: lowest point height (m) the static map learns from")
+    max_height: float = field(1.8, description="RGB-D and voxel: highest point height (m) the static map learns from")
+    point_stride: int = field(4, description="RGB-D: the static map learns from every k-th row and column of a cloud")
+
+    def __post_init__(self) -> None:
+        if not self.lone_leg_noise > 0:
+            raise InputError(f"PeopleTrackingConfig.lone_leg_noise must be > 0, got {self.lone_leg_noise}")
+        if not self.min_height < self.max_height:
+            raise InputError("PeopleTrackingConfig: min_height must be below max_height")
+        if self.point_stride < 1:
+            raise InputError(f"PeopleTrackingConfig.point_stride must be >= 1, got {self.point_stride}")
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """One frame of detections as the tracker takes them (sensor frame, floor plane).
+
+    Attributes
+    ----------
+    xy : ndarray of shape (k, 2)
+    scores : ndarray of shape (k,)
+    noise : ndarray of shape (k,) or None
+        Position noise per detection (m); None: the tracker's default.
+    probes : ndarray of shape (k, p, 2) or None
+        Where to ask the static map about each detection (NaN rows unused); None: at ``xy``.
+    points : ndarray of shape (n, 2) or None
+        The frame's points for the static map (sensor frame, floor plane).
+    """
+
+    xy: np.ndarray
+    scores: np.ndarray
+    noise: np.ndarray | None = None
+    probes: np.ndarray | None = None
+    points: np.ndarray | None = None
+
+
+def laser_measurements(detection: Any, scan: LaserScan | None, lone_leg_noise: float = 0.15,
+                       measurement_noise: float = 0.1) -> Measurements:
+    """The people of a :class:`~lsn.laser.LaserDetection` (and the points of its scan).
+
+    A person seen by one leg gets ``lone_leg_noise``, a pair ``measurement_noise``; the static
+    map is probed at each of the person's legs.
+    """
+    people = detection.people
+    legs = np.asarray(people.legs, dtype=np.int64).reshape(-1, 2)
+    leg_xy = np.asarray(detection.legs, dtype=np.float64).reshape(-1, 2)
+    probes = np.full((len(legs), 2, 2), np.nan)
+    if len(legs):
+        probes[:, 0] = leg_xy[legs[:, 0]]
+        two = legs[:, 1] >= 0
+        probes[two, 1] = leg_xy[legs[two, 1]]
+    noise = np.where(legs[:, 1] < 0, lone_leg_noise, measurement_noise)
+    return Measurements(np.asarray(people.positions, dtype=np.float64).reshape(-1, 2),
+                        np.asarray(people.scores, dtype=np.float64).reshape(-1), noise, probes,
+                        scan.points() if scan is not None else None)
+
+
+def points_measurements(positions: np.ndarray, scores: np.ndarray, points: np.ndarray | None = None,
+                        min_height: float = 0.1, max_height: float = 1.8) -> Measurements:
+    """Floor-frame detections (RGB-D ``floor_position``, voxel ``position``) and floor-frame points.
+
+    Parameters
+    ----------
+    positions : ndarray of shape (k, 2) or (k, 3)
+        Detections in the floor frame (x, y used).
+    scores : ndarray of shape (k,)
+    points : ndarray of shape (n, 3), optional
+        The frame's points in the floor frame (NaN allowed); those between ``min_height`` and
+        ``max_height`` feed the static map.
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    pos = pos.reshape(-1, pos.shape[-1] if pos.ndim > 1 else 2)[:, :2]
+    pts = None
+    if points is not None:
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        with np.errstate(invalid="ignore"):
+            keep = (p[:, 2] >= min_height) & (p[:, 2] <= max_height)
+        pts = p[keep, :2]
+    return Measurements(pos, np.asarray(scores, dtype=np.float64).reshape(-1), points=pts)
+
+
+class PeopleTracking:
+    """The tracker and its static-clutter map for one sensor (see the module docstring).
+
+    Parameters
+    ----------
+    config : PeopleTrackingConfig, optional
+
+    Attributes
+    ----------
+    tracker_ : Tracker
+    static_map_ : StaticMap or None
+    """
+
+    def __init__(self, config: PeopleTrackingConfig | None = None) -> None:
+        self.config = config
+        self.reset()
+
+    @property
+    def cfg(self) -> PeopleTrackingConfig:
+        return self.config if self.config is not None else PeopleTrackingConfig()
+
+    def reset(self) -> PeopleTracking:
+        """Start again: no tracks, an empty map; returns self."""
+        cfg = self.cfg
+        self.tracker_ = Tracker(cfg.tracker)
+        self.static_map_ = StaticMap(cfg.static_map) if cfg.use_static_map else None
+        return self
+
+    def step(self, m: Measurements, stamp: float, sensor_pose: np.ndarray | None = None) -> list[Track]:
+        """Track one frame; returns the confirmed tracks (see :meth:`Tracker.update`).
+
+        Parameters
+        ----------
+        m : Measurements
+            The frame's detections (sensor frame).
+        stamp : float
+        sensor_pose : ndarray, optional
+            Sensor -> fixed frame (see :func:`~lsn.tracking.tracker.pose_2d`).
+        """
+        R, t = pose_2d(sensor_pose)
+        static = None
+        smap = self.static_map_
+        if smap is not None and len(m.xy):
+            probes = m.xy[:, None, :] if m.probes is None else m.probes
+            flat = probes.reshape(-1, 2)
+            ok = np.isfinite(flat).all(axis=1)
+            hit = np.zeros(len(flat), dtype=bool)
+            hit[ok] = smap.is_static(flat[ok] @ R.T + t)
+            static = hit.reshape(probes.shape[:2]).any(axis=1)
+        tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static)
+        if smap is not None and m.points is not None:
+            smap.add(m.points @ R.T + t, self.tracker_.confirmed_positions())
+        return tracks
+
+    def step_laser(self, detection: Any, scan: LaserScan | None = None,
+                   sensor_pose: np.ndarray | None = None) -> list[Track]:
+        """Track one :class:`~lsn.laser.LaserDetection` (its scan feeds the static map)."""
+        cfg = self.cfg
+        m = laser_measurements(detection, scan, cfg.lone_leg_noise, cfg.tracker.measurement_noise)
+        return self.step(m, float(detection.stamp), sensor_pose)
+
+    def step_floor(self, positions: np.ndarray, scores: np.ndarray, stamp: float,
+                   points: np.ndarray | None = None, sensor_pose: np.ndarray | None = None) -> list[Track]:
+        """Track floor-frame detections (RGB-D ``floor_position``, voxel ``position``); ``points`` (n, 3) floor frame."""
+        cfg = self.cfg
+        m = points_measurements(positions, scores, points, cfg.min_height, cfg.max_height)
+        return self.step(m, stamp, sensor_pose)
+

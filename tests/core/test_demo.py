@@ -17,8 +17,8 @@ def test_demo_finds_the_three_simulated_people(tmp_path, capsys):
     assert (out / "demo.png").stat().st_size > 10_000
     assert "3 of 3 true people matched" in capsys.readouterr().out
     # A second run does not overwrite the first one's output without being asked.
-    with pytest.raises(DataFileError, match="overwrite"):
-        from lsn.cli.demo import run_demo
+    from lsn.cli.demo import run_demo
 
+    with pytest.raises(DataFileError, match="overwrite"):
         run_demo(out)
     assert main(["demo", "--out", str(out), "--overwrite"]) == 0

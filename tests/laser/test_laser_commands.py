@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 import lsn.cli as cli
@@ -54,16 +53,16 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
     assert det.cfg.classifier.kind == "adaboost" and det.training_info_["legs"] > 90
     # refuses to overwrite, and a pipeline with other features than the model's
     assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg), "--out", str(out)]) == 1
-    with pytest.raises(ModelFileError, match="features"):
-        from lsn.cli.laser import _load_detector
+    from lsn.cli.laser import _load_detector
 
+    with pytest.raises(ModelFileError, match="features"):
         _load_detector(str(out), "pipelines/laser_paper.toml")
     assert _main(monkeypatch, ["bench", "laser", str(pos), "--topic", "/training_scan", "--model", str(out),
                                "--repeat", "1", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["scans"] == 83 and res["beams"] == 768 and res["scans_per_s"] > 0
     assert set(res["ms_per_scan"]) == {"segmentation", "features", "classification", "pairing", "end_to_end"}
-    assert np.isfinite(res["clusters_per_scan"])
+    assert res["clusters_per_scan"] >= 1  # the labelled legs at least
 
 
 def test_missing_bag_is_a_clear_error(monkeypatch, capsys, tmp_path):

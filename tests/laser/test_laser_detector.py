@@ -81,7 +81,9 @@ def test_batch_equals_single_and_json(detector):
     rng = np.random.default_rng(2)
     scans = [cast(_scene(rng, 1)[0], noise=0.01, rng=rng, stamp=float(i))[0] for i in range(5)]
     batch = detector.detect_batch(scans)
-    for s, b in zip(scans, batch):
+    assert len(batch) == 5 and [b.stamp for b in batch] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert sum(len(b.people) for b in batch) >= 3  # one person in each scene: most of them found
+    for s, b in zip(scans, batch, strict=True):
         one = detector.detect(s)
         np.testing.assert_allclose(one.legs, b.legs)
         np.testing.assert_allclose(one.people.scores, b.people.scores)

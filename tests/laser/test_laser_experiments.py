@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from lsn.studies import experiment
@@ -33,8 +32,11 @@ def test_heldout_quick(real_data, tmp_path):
     assert int(t5["legs"]) * 2 == int(t5["n"])  # balanced test set
     assert int(t5["train_legs"]) == int(t5["train_background"])
     t6 = read_csv(tmp_path / "table6.csv")[0]
-    assert float(t6["obs_pos_pred_pos_pct"]) + float(t6["obs_pos_pred_neg_pct"]) == pytest.approx(100.0)
-    assert float(t5["accuracy"]) > 0.6  # the balanced forest beats a coin
+    # the confusion matrix covers the balanced test set: its legs, then as many background clusters
+    assert int(t6["tp"]) + int(t6["fn"]) == int(t5["legs"]) == int(t6["fp"]) + int(t6["tn"])
+    # the balanced forest beats a coin on both classes (measured 70 % of legs, 73 % of background)
+    assert float(t5["accuracy"]) > 0.6
+    assert float(t6["obs_pos_pred_pos_pct"]) > 55.0 and float(t6["obs_neg_pred_neg_pct"]) > 55.0
     assert len(read_csv(tmp_path / "table4.csv")) == 4
 
 
@@ -75,5 +77,11 @@ def test_autolabel_quick(tmp_path):
                     and r["camera_delay_s"] == delay and r["lateral_tolerance_m"] == "0")
     assert prec("0.25") > prec("none")  # the depth check rejects background inside a person's mask
     assert prec("0.25") > 0.9
-    tr = read_csv(tmp_path / "training.csv")
-    assert all(np.isfinite(float(r["max_f1"])) for r in tr)
+    # three training sets tested on the held-out simulated sequences; the auto labels cover only
+    # the clusters in the camera's view, a subset of all clusters
+    tr = {r["trained_on"]: r for r in read_csv(tmp_path / "training.csv")}
+    assert list(tr) == ["auto labels", "true labels (same clusters)", "true labels (all clusters)"]
+    assert {r["tested_on"] for r in tr.values()} == {"sim held-out sequences"}
+    assert int(tr["auto labels"]["train_clusters"]) == int(tr["true labels (same clusters)"]["train_clusters"])
+    assert int(tr["auto labels"]["train_clusters"]) < int(tr["true labels (all clusters)"]["train_clusters"])
+    assert all(0.0 < float(r["max_f1"]) <= 1.0 for r in tr.values())

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lsn.errors import DataFileError, OptionalDependencyError
+from lsn.errors import DataFileError, InputError, OptionalDependencyError
 from lsn.laser.labelling import (
     CameraModel,
     LabellingConfig,
@@ -104,8 +104,8 @@ def test_mask_rcnn_never_downloads_and_says_what_is_missing(tmp_path):
 
 def test_bad_masks():
     seg, _ = _leg_scene()
-    with pytest.raises(Exception, match="shape"):
+    with pytest.raises(InputError, match=r"shape \(10, 10\), the camera model \(120, 160\)"):
         label_clusters(seg, SimulatorMasks([np.zeros((10, 10))], None), T, CAM, LabellingConfig())
-    with pytest.raises(Exception, match="mask frames"):
+    with pytest.raises(InputError, match="1 scans but only 0 mask frames"):
         label_clusters(seg, SimulatorMasks([], None), T, CAM, LabellingConfig())
     assert PersonMasks(np.zeros((2, 2))).depth is None

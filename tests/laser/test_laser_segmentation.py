@@ -81,8 +81,11 @@ def test_batch_equals_one_by_one_and_never_crosses_scans():
     rng = np.random.default_rng(3)
     scans = [cast(LEGS, noise=0.005, rng=rng, stamp=i)[0] for i in range(4)]
     batch = segment_scans(scans, SegmentationConfig())
+    # each scan: two legs and the wall cut in three by their shadows
+    assert batch.n_clusters == 4 * 5 and np.bincount(batch.scan).tolist() == [5, 5, 5, 5]
     for i, s in enumerate(scans):
         one = segment_scan(s, SegmentationConfig())
+        assert one.n_clusters == 5
         np.testing.assert_allclose(batch.centroids()[batch.scan == i], one.centroids())
     # a wall touching both ends of the scan must not join across scans
     assert np.all(batch.scan[:-1] <= batch.scan[1:])

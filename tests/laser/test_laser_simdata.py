@@ -55,7 +55,7 @@ def test_clutter_is_configured_and_checked():
     seg = SegmentationConfig()
     n_clutter = segment_scans(simulate(cfg)[0].scans, seg).n_clusters
     n_plain = segment_scans(simulate(plain)[0].scans, seg).n_clusters
-    assert n_clutter > 0 and n_plain > 0 and n_clutter != n_plain
+    assert n_plain > 0 and n_clutter > n_plain  # the clutter adds clusters (measured 29 vs 27)
 
 
 def test_scanner_height_is_drawn_per_sequence_unless_fixed():

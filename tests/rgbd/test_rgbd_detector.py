@@ -52,8 +52,10 @@ def test_three_cylinders_found_at_their_positions_in_the_camera_frame(analytic_d
 def test_return_clusters_gives_points_of_each_person(analytic_detector):
     cloud, _, pose = render(_three_people_scene(), Camera(scale=0.5))
     people = analytic_detector.detect(cloud, pose=pose, return_clusters=True)
+    assert len(people) == 3
     for p in people:
-        assert len(p.clusters) == p.n_clusters
+        assert len(p.clusters) == p.n_clusters >= 3
+        assert len(p.points) >= sum(len(c) for c in p.clusters) > 0  # each voxel holds a point or more
         assert np.all(p.points >= p.box_min - 1e-9) and np.all(p.points <= p.box_max + 1e-9)
 
 
@@ -72,8 +74,8 @@ def test_bad_input_gives_clear_errors_or_nothing(analytic_detector):
         det.detect(np.zeros((10, 2)), pose=pose)
     with pytest.raises(ValueError, match="dtype"):
         det.detect(np.zeros((10, 3), dtype=np.int32), pose=pose)
+    cloud, _, p3 = render(_three_people_scene(), Camera(scale=0.25))
     with pytest.raises(ValueError, match="millimetres"):
-        cloud, _, p3 = render(_three_people_scene(), Camera(scale=0.25))
         det.detect(cloud * 1000.0, pose=p3)
     with pytest.raises(ValueError, match="exactly one"):
         det.detect(cloud)

@@ -19,7 +19,7 @@ def test_histograms_width_depth_of_a_wall_patch_facing_the_sensor():
     # n.u = +1 (towards the sensor) -> last u bin; n.v = 0 -> bin 2 of [-1,1] in 4 bins; n.z = 0 -> bin 2
     assert row["nu_03"] == 1.0 and row["nv_02"] == 1.0 and row["nz_02"] == 1.0
     assert sum(row[f"nu_{b:02d}"] for b in range(4)) == 1.0
-    assert row["width"] == np.float64(0.6) or abs(row["width"] - 0.6) < 1e-12
+    assert abs(row["width"] - 0.6) < 1e-12
     assert abs(row["depth"]) < 1e-12
 
 

@@ -113,6 +113,7 @@ def test_a_config_file_sets_the_sensor_model(tmp_path):
 def test_the_package_exports_resolve_lazily():
     import lsn.sim as sim
 
+    assert {"KINECT_V1", "SICK_LMS200"} <= set(sim.__all__)
     for name in sim.__all__:
         assert getattr(sim, name) is not None
     assert sim.KINECT_V1.intrinsics.fx == 525.0 and sim.SICK_LMS200.n_beams == 361

@@ -89,7 +89,8 @@ def test_gait_phase_moves_legs_and_is_periodic() -> None:
         right0 = low0[low0[:, 1] < 0][:, 0].mean()
         righth = lowh[lowh[:, 1] < 0][:, 0].mean()
         assert right0 > 0.15 and righth < -0.1
-        assert lowq is not None
+        # a quarter cycle on, mid-swing: the feet pass each other (0.61 vs 0.95 m walking, 0.64 vs 1.17 running)
+        assert np.ptp(lowq[:, 0]) < 0.8 * np.ptp(low0[:, 0])
 
 
 def test_running_has_larger_stride_and_lean() -> None:
@@ -222,8 +223,6 @@ def test_groups_have_the_requested_spacing(n: int, arrangement: str) -> None:
         nearest = dist.min(axis=1)
         assert np.all(nearest >= 0.4 - 1e-9) and np.all(nearest <= 0.6 + 1e-9)
         assert np.linalg.norm(xy.mean(axis=0) - [2.0, 3.0]) < 0.6
-        # built bodies of neighbours do not overlap much: hip centres stay apart by the spacing
-        assert dist.min() >= 0.4 - 1e-9
 
 
 def _inside(mesh, points: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ import pytest
 
 from lsn.errors import InputError
 from lsn.sim import geometry as g
+from lsn.sim.raycast import RayCaster
 from lsn.sim.rooms import (
     ROOM_KINDS,
     SCENE_KINDS,
@@ -209,14 +210,14 @@ def test_apartment() -> None:
     for i, a in enumerate(names):
         for b in names[i + 1:]:
             assert _disjoint(units[a], units[b]), (a, b)
-    walls = [o for o in scene.objects if o.cls == C.WALL]
+    # walls are unions of slabs (door openings between): a view 0.3 m or more from every wall
+    # surface lies in no slab thinner than 0.6 m (measured 0.67-0.83 m)
+    walls = RayCaster([o for o in scene.objects if o.cls == C.WALL])
     for name, (x, y, yaw) in views.items():
         assert scene.bounds_min[0] < x < scene.bounds_max[0] and scene.bounds_min[1] < y < scene.bounds_max[1]
         for fp in units.values():
             assert not (np.all([x, y] > fp[0] - 0.2) and np.all([x, y] < fp[1] + 0.2)), name
-        for w in walls:  # not inside a wall slab: no wall vertex box contains it (walls are unions of slabs)
-            tri = w.mesh.vertices[w.mesh.triangles]
-            assert np.all(np.isfinite(tri))
+        assert walls.distance(np.array([[x, y, 1.0]]))[0] > 0.3, name
         assert np.isfinite(yaw)
     assert len({round(v[0], 3) for v in views.values()}) >= 3
 
@@ -234,8 +235,12 @@ def test_cupboard_between_sits_between_without_touching() -> None:
     off = centre - person.position[:2]
     assert abs(off[0] * u[1] - off[1] * u[0]) < 0.05  # on the line of sight
     assert 0.3 < off @ u < 1.0
-    assert not _disjoint((v[:, :2].min(0), v[:, :2].max(0)), (v[:, :2].min(0), v[:, :2].max(0)))
     body = [o for o in scene.objects if o.person_id == person.person_id][0].mesh.vertices
+    # all of it between the body's front and the sensor along the line of sight (measured 0.37-0.85 m
+    # from the person, the body reaching 0.25 m towards the sensor)
+    along = (v[:, :2] - person.position[:2]) @ u
+    body_front = ((body[:, :2] - person.position[:2]) @ u).max()
+    assert body_front < along.min() and along.max() < np.linalg.norm(sensor - person.position[:2])
     # no body vertex inside the cupboard's oriented box
     local = (body[:, :2] - centre) @ np.array([[u[0], -u[1]], [u[1], u[0]]])
     inside = (np.abs(local[:, 0]) < 0.225) & (np.abs(local[:, 1]) < 0.5) & (body[:, 2] < 0.8)

@@ -80,8 +80,10 @@ def test_training_is_deterministic_and_learns_a_separable_toy_problem():
     imgs, y = _toy_images(48, 0)
     a = VoxelImageClassifier(CnnConfig(input_size=32, widths=(8, 16)), TINY).fit(imgs, y)
     b = VoxelImageClassifier(CnnConfig(input_size=32, widths=(8, 16)), TINY).fit(imgs, y)
-    for (ka, va), (kb, vb) in zip(a.network_.state_dict().items(), b.network_.state_dict().items()):
-        assert ka == kb and torch.equal(va, vb)
+    sa, sb = a.network_.state_dict(), b.network_.state_dict()
+    assert list(sa) == list(sb) and len(sa) >= 4  # weights and biases of two convolutions at least
+    for k in sa:
+        assert torch.equal(sa[k], sb[k]), k
     test_imgs, test_y = _toy_images(40, 1)
     assert np.mean(a.predict(test_imgs) == test_y) >= 0.9
     p = a.predict_proba(test_imgs)

@@ -60,7 +60,7 @@ def test_either_view_rule_finds_at_least_as_many(detector, frame):
     _, clouds, poses = frame
     both = detector.detect(clouds, poses)
     either = VoxelCnnDetector(VoxelDetectorConfig(require_both_views=False), detector.classifier_).detect(clouds, poses)
-    assert len(either) >= len(both)
+    assert len(both) == 3 and len(either) >= len(both)
 
 
 def test_save_load_keeps_config_and_outputs(detector, frame, tmp_path):
@@ -72,7 +72,7 @@ def test_save_load_keeps_config_and_outputs(detector, frame, tmp_path):
     assert back.config_ == cfg
     a = [d.as_dict() for d in det.detect(clouds, poses)]
     b = [d.as_dict() for d in back.detect(clouds, poses)]
-    assert a == b
+    assert len(a) == 3 and a == b
 
 
 def test_unfitted_and_bad_files():

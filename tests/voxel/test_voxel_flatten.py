@@ -48,8 +48,13 @@ def test_flattened_simulated_people_match_the_real_human_images(real_file):
             # 4 cm voxels: image height = person height / 0.04 within two voxels
             true_h = min(people, key=lambda p: np.hypot(p.x - c.center[0], p.y - c.center[1])).height
             assert abs(h * 0.04 + 0.08 - true_h) <= 0.08  # the grid starts 0.08 m above the floor
-            # Up is up, as in the real images: feet on the bottom row, the top third narrower than the bottom.
-            assert img[-1].max() > 0 and img[0].max() > 0
-    # The real Human images: the bottom row is occupied in nearly all (feet on the floor).
-    bottom = np.mean([im[-1].max() > 10 for im in human])
-    assert bottom > 0.95
+            # Up is up: the widest row (shoulders and arms) in the upper half, and the ceiling sensors'
+            # returns brightest in the top third (head and shoulders: 0.38-0.41 of the sum, the legs 0.27-0.28)
+            assert np.argmax((img > 0).sum(axis=1)) < h / 2
+            assert img[: h // 3].sum() > img[-(h // 3):].sum()
+    # The real Human images the same way up: the bottom row occupied in nearly all (feet on the floor),
+    # the top third brighter than the bottom third in most (medians 0.31 vs 0.27 of the sum)
+    assert np.mean([im[-1].max() > 10 for im in human]) > 0.95
+    top = np.array([im[: im.shape[0] // 3].sum(dtype=float) / im.sum() for im in human])
+    low = np.array([im[-(im.shape[0] // 3):].sum(dtype=float) / im.sum() for im in human])
+    assert np.median(top) > np.median(low) and np.mean(top > low) > 0.55

@@ -5,18 +5,17 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lsn.cli.voxel import COMMANDS
+from lsn.studies import experiment
 from lsn.voxel.cnn import VoxelImageClassifier
 from lsn.voxel.detector import DEFAULT_MODEL
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 
 pytest.importorskip("torch")  # CI installs the cnn extra (.ci/setup), so this always runs there
-REPO = Path(__file__).resolve().parents[2]
 
 
 def _cli(argv: list[str], capsys) -> str:
@@ -77,12 +76,15 @@ def test_train_and_eval_commands_round_trip(real_file, tmp_path, capsys):
     res = json.loads(_cli(["eval", "voxel-images", str(folder), "--model", str(tmp_path / "m.npz"),
                            "--list", str(lst), "--heldout", "--json"], capsys))
     assert res["n_images"] == round(0.2 * len(pick)) == 31
-    assert set(res) >= {"accuracy", "n_images", "confusion_matrix"}
-    assert 0.0 <= res["accuracy"] <= 1.0
+    # the confusion matrix counts the 31 held-out images, and the accuracy is its diagonal share
+    cm = np.array(res["confusion_matrix"])
+    assert cm.shape == (2, 2) and cm.sum() == 31
+    assert res["accuracy"] == pytest.approx(np.trace(cm) / 31)
 
 
+@pytest.mark.slow
 def test_real_images_experiment_quick(real_file, tmp_path):
-    out = subprocess.run([sys.executable, str(REPO / "experiments" / "voxel_real_images.py"), "--quick",
+    out = subprocess.run([sys.executable, str(experiment.experiments_dir() / "voxel_real_images.py"), "--quick",
                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads((tmp_path / "results.json").read_text())

@@ -6,6 +6,7 @@ from lsn.cli import main
 from lsn.errors import DataFileError
 
 
+@pytest.mark.slow
 def test_demo_finds_the_three_simulated_people(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out)]) == 0

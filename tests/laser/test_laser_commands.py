@@ -42,6 +42,7 @@ def test_detect_json_lines_on_the_benchmark_bag(real_file, monkeypatch, capsys):
 
 
 @pytest.mark.real_data
+@pytest.mark.slow
 def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
     pos = real_file("laser", "leg_tracker", "positive_2_extracted.bag")
     neg = real_file("laser", "leg_tracker", "negative_2.bag")

@@ -128,6 +128,7 @@ def test_border_margins_measure_the_invalid_bands():
     assert R.border_margins(pts) == {"left": 7, "right": 3, "top": 5, "bottom": 0}
 
 
+@pytest.mark.slow
 def test_quick_experiment_on_the_real_recordings(real_data, tmp_path):
     # loaded as `lsn experiment sim_realism` loads it
     assert experiment.run("sim_realism", ["--quick", "--out", str(tmp_path)]) == 0

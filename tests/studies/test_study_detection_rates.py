@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import pytest
+
 from lsn.studies import experiment
 from lsn.studies.experiment import read_csv
 
 ONE_PERSON_CASES = ("standing", "sitting", "occluded", "not_moving", "running")
 
 
+@pytest.mark.slow
 def test_quick_detection_rates(tmp_path):
     out = tmp_path / "detection_rates"
     assert experiment.run("detection_rates", ["--quick", "--out", str(out), "--no-progress", "--no-cache"]) == 0

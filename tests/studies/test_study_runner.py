@@ -51,6 +51,7 @@ def test_no_cache_recomputes():
     assert CALLS == [2, 2]
 
 
+@pytest.mark.slow
 def test_loky_workers_give_the_sequential_answer():
     pts = [(np.array([[0.0, 0.0], [0.1, 0.0], [3.0, 0.0]]), 0.5), (np.array([[1.0, 1.0]]), 0.5)]
     with StudyRunner(jobs=2, backend="loky", progress=False) as runner:
@@ -61,6 +62,7 @@ def test_loky_workers_give_the_sequential_answer():
         np.testing.assert_array_equal(n1, n2)
 
 
+@pytest.mark.slow
 def test_dask_backend_on_a_local_cluster():
     # needs the dask extra (pip install "lsn[dask]"); CI installs it
     with StudyRunner(jobs=2, backend="dask", progress=False) as runner:

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from lsn.studies import experiment
 from lsn.studies.experiment import read_csv
 
 
+@pytest.mark.slow
 def test_quick_search_scenario(tmp_path):
     out = tmp_path / "search_scenario"
     assert experiment.run("search_scenario", ["--quick", "--out", str(out), "--no-progress", "--no-cache"]) == 0

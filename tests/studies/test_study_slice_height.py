@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from lsn.studies import experiment
 from lsn.studies.experiment import read_csv
 
 
+@pytest.mark.slow
 def test_quick_slice_height(tmp_path):
     out = tmp_path / "slice_height"
     assert experiment.run("slice_height", ["--quick", "--out", str(out), "--no-progress", "--cache",

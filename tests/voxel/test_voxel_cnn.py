@@ -76,6 +76,7 @@ def test_native_input_keeps_one_pixel_per_voxel_centred_and_stretch_fills_the_in
     assert out[:2, :2].max() > 0.3 and out[-2:, -2:].max() > 0.15  # corners reach the input's corners
 
 
+@pytest.mark.slow
 def test_training_is_deterministic_and_learns_a_separable_toy_problem():
     imgs, y = _toy_images(48, 0)
     a = VoxelImageClassifier(CnnConfig(input_size=32, widths=(8, 16)), TINY).fit(imgs, y)

@@ -51,6 +51,7 @@ def test_held_out_split_is_the_same_whatever_the_class_order(real_file):
     assert meta["extra"]["training_data"]["n_images"] == len(names) == 11520
 
 
+@pytest.mark.slow
 def test_three_short_epochs_on_306_real_images_beat_the_majority_class(real_file):
     folder = real_file("voxel", "dybedal")
     names, labels = list_names(folder, read_name_list(folder / "indoor_first_set.txt"))

@@ -40,6 +40,7 @@ def test_voxel_sim_quick(tmp_path):
     assert bg["fp"] == 0 and bg["tp"] + bg["fn"] == 4 and bg["tp"] >= c["tp"]
 
 
+@pytest.mark.slow
 def test_voxel_sim_sequence_reaches_four_people():
     # The study's sequence (issue 5: zero to four people entering and leaving): its schedule alone, no rendering.
     from lsn.sim.motion import PeopleTrack

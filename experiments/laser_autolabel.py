@@ -38,7 +38,7 @@ from lsn.config import to_dict
 from lsn.eval.metrics import pr_curve
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.features import FeatureConfig, compute_features
-from lsn.laser.labelling import CameraModel, LabellingConfig, SimulatorMasks, agreement, label_clusters, project
+from lsn.laser.labelling import LabellingConfig, SimulatorMasks, agreement, label_clusters, project
 from lsn.laser.segmentation import SegmentationConfig, segment_scans
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies.laser_sim import SimRecordingConfig, simulate, truth_labels
@@ -50,15 +50,14 @@ LATERAL = (0.0, 0.15)  # sideways search (m)
 
 
 def _label(rec, seg, cfg: LabellingConfig) -> np.ndarray:
-    fx, fy, cx, cy, w, h = rec.intrinsics
     return label_clusters(seg, SimulatorMasks(rec.masks, rec.depths if cfg.use_depth else None), rec.laser_to_camera,
-                          CameraModel(fx, fy, cx, cy, w, h), cfg)
+                          rec.intrinsics, cfg)
 
 
 def _failures(rec, seg, auto: np.ndarray, truth: np.ndarray) -> dict[str, int]:
     """Why labels disagree: legs out of view, masked-out legs, depth mismatches, background inside masks."""
-    fx, fy, cx, cy, w, h = rec.intrinsics
-    cam = CameraModel(fx, fy, cx, cy, w, h)
+    cam = rec.intrinsics
+    w, h = cam.width, cam.height
     uv, _ = project(seg.points, rec.laser_to_camera, cam)
     u = np.round(uv[:, 0])
     v = np.round(uv[:, 1])

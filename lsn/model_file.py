@@ -9,23 +9,29 @@ UTF-8 JSON: the caller's metadata (config, feature layout, training info) plus `
 unreadable file, one without metadata, of another format or format version, written by
 another lsn minor version, or whose arrays do not match their recorded checksums.
 
-It also reads the older layout of the RGB-D detector's files (``metadata`` JSON, bare array
-names and one SHA-256 over a fixed list of arrays), so that files written before the formats
-were merged still load with the same checks.
+:func:`check_version` is the one version rule of every lsn model file, this format's and the
+voxel CNN's (``.npz`` of tensors plus a ``.json``) alike: the file's ``format`` and
+``format_version`` must be those the reader reads, and its ``lsn_version`` of the same minor
+version as this lsn (0.1.x reads 0.1.y); anything else is refused, saying what the file is,
+what this lsn reads, and how to retrain.
+
+A file of the first RGB-D layout (``metadata`` JSON, bare array names, one SHA-256 over a
+fixed list of arrays) is refused with a message that says so. The archive itself is read by
+:func:`lsn.npz.read_npz` (numeric arrays only, bounded in size).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lsn import __version__
-from lsn.errors import InputError, ModelFileError
+from lsn.errors import DataFileError, InputError, ModelFileError
+from lsn.npz import read_npz
 
 _META = "meta_json"
 _PREFIX = "a_"
@@ -125,10 +131,9 @@ def load_arrays(
     if not path.is_file():
         raise ModelFileError(f"{path}: no such model file")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            contents = {k: z[k] for k in z.files}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
-        raise ModelFileError(f"{path}: not a readable lsn model file ({exc})") from exc
+        contents = read_npz(path, what="lsn model file")
+    except DataFileError as exc:
+        raise ModelFileError(str(exc)) from exc
     hint = f"; {retrain_hint}" if retrain_hint else ""
     if _META not in contents:
         if "metadata" in contents:  # the layout of lsn's first RGB-D models, no longer read
@@ -140,16 +145,7 @@ def load_arrays(
         raise ModelFileError(f"{path}: metadata is not valid JSON ({exc})") from exc
     if not isinstance(meta, dict):
         raise ModelFileError(f"{path}: metadata is not a JSON object")
-    if meta.get("format") != format:
-        raise ModelFileError(f"{path}: format {meta.get('format')!r}, expected {format!r}")
-    if meta.get("format_version") != format_version:
-        raise ModelFileError(
-            f"{path}: model format version {meta.get('format_version')!r}; this lsn reads version {format_version}{hint}"
-        )
-    if _minor(meta.get("lsn_version")) != _minor(__version__):
-        raise ModelFileError(
-            f"{path}: written by lsn {meta.get('lsn_version')}, this is lsn {__version__}{hint}"
-        )
+    check_version(meta, path, format, format_version, retrain_hint=retrain_hint)
     arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
     expected = meta.get("sha256")
     if not isinstance(expected, dict) or set(expected) != set(arrays):
@@ -163,8 +159,41 @@ def load_arrays(
     return arrays, meta
 
 
+def check_version(
+    meta: dict[str, Any], path: str | Path, format: str, format_version: int, *, retrain_hint: str = ""
+) -> None:
+    """The one version rule of lsn's model files; raises unless ``meta`` is of a version this lsn reads.
+
+    Parameters
+    ----------
+    meta : dict
+        The file's metadata, with the ``format``, ``format_version`` and ``lsn_version`` it was written with.
+    path : str or Path
+        The file, for the message.
+    format, format_version
+        What this caller reads.
+    retrain_hint : str
+        Appended to the refusal of another version (e.g. the command that retrains the model).
+
+    Raises
+    ------
+    ModelFileError
+        Another ``format``; another ``format_version`` (the message gives the file's and the one
+        this lsn reads); or written by another lsn minor version (``0.1.x`` reads ``0.1.y`` only).
+    """
+    hint = f"; {retrain_hint}" if retrain_hint else ""
+    if meta.get("format") != format:
+        raise ModelFileError(f"{path}: not a {format} model (format {meta.get('format')!r}, expected {format!r})")
+    if meta.get("format_version") != format_version:
+        raise ModelFileError(
+            f"{path}: model format version {meta.get('format_version')!r}; this lsn reads version {format_version}{hint}"
+        )
+    if _minor(meta.get("lsn_version")) != _minor(__version__):
+        raise ModelFileError(f"{path}: written by lsn {meta.get('lsn_version')}, this is lsn {__version__}{hint}")
+
+
 def _minor(version: Any) -> tuple[str, ...]:
     return tuple(str(version).split(".")[:2])
 
 
-__all__ = ["array_digests", "load_arrays", "save_arrays"]
+__all__ = ["array_digests", "check_version", "load_arrays", "save_arrays"]

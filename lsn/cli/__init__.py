@@ -24,6 +24,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "lsn.cli.rgbd",
     "lsn.cli.laser",
     "lsn.cli.voxel",
+    "lsn.cli.track",
     "lsn.cli.io",
     "lsn.cli.experiment",
 )
@@ -37,6 +38,7 @@ VERBS: dict[str, str] = {
     "experiment": "run one of the papers' studies, writing results/NAME/",
     "plot": "redraw the figures of a results folder from its saved tables",
     "bench": "measure a detector's speed (frames/s, ms per stage, peak memory)",
+    "track": "follow people over time in a recording (ids, velocities)",
 }
 
 

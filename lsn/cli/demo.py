@@ -14,6 +14,7 @@ import numpy as np
 
 from lsn.cli import Command
 from lsn.errors import DataFileError
+from lsn.geometry import KINECT_V1
 from lsn.eval import match_positions
 
 
@@ -56,9 +57,7 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
     for p in people:  # the person's box, projected into the image
         corners = np.array([[x, y, z] for x in (p.box_min[0], p.box_max[0]) for y in (p.box_min[1], p.box_max[1])
                             for z in (p.box_min[2], p.box_max[2])])
-        z = np.maximum(corners[:, 2], 0.1)
-        u = 525.0 * corners[:, 0] / z + 319.5
-        v = 525.0 * corners[:, 1] / z + 239.5
+        u, v, _ = KINECT_V1.project(np.column_stack([corners[:, :2], np.maximum(corners[:, 2], 0.1)]))
         ax_img.add_patch(plt.Rectangle((u.min(), v.min()), u.max() - u.min(), v.max() - v.min(),
                                        fill=False, ec="red", lw=1.5))
         ax_img.text(u.min(), v.min() - 4, f"{p.score:.2f}", color="red", fontsize=8)

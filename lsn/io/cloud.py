@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import tempfile
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from lsn.errors import DataFileError, InputError
 from lsn.io.fields import Cloud, cloud_from_fields
 from lsn.io.pcd import read_pcd, write_pcd
 from lsn.io.ply import read_ply, write_ply
+from lsn.npz import read_npz
 
 __all__ = ["Cloud", "load_npz_cloud", "read_cloud", "save_npz_cloud", "write_cloud"]
 
@@ -243,17 +243,7 @@ def load_npz_cloud(path: PathLike) -> Cloud:
         Missing, truncated or corrupt file, pickled objects, no or malformed ``points``.
     """
     p = Path(path)
-    if not p.exists():
-        raise DataFileError(f"{p}: no such file")
-    try:
-        with np.load(p, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except ValueError as err:
-        raise DataFileError(f"{p}: npz holds pickled objects or a corrupt array; refused ({err})") from err
-    except (zipfile.BadZipFile, OSError, EOFError, KeyError) as err:
-        raise DataFileError(
-            f"{p}: not a readable npz file, truncated or corrupt? ({type(err).__name__}: {err})"
-        ) from err
+    arrays = read_npz(p, what="npz file")
     if "points" not in arrays:
         raise DataFileError(f"{p}: npz cloud without a 'points' array (has {sorted(arrays)})")
     try:

@@ -11,16 +11,14 @@ from pathlib import Path
 import numpy as np
 
 from lsn.errors import DataFileError, InputError
+from lsn.geometry import KINECT_V1, CameraIntrinsics
 
 __all__ = ["depth_to_cloud", "read_depth_image"]
 
 
 def depth_to_cloud(
     depth: np.ndarray,
-    fx: float,
-    fy: float,
-    cx: float,
-    cy: float,
+    intrinsics: CameraIntrinsics = KINECT_V1,
     *,
     depth_scale: float = 1.0,
     organized: bool = True,
@@ -29,11 +27,11 @@ def depth_to_cloud(
 
     Parameters
     ----------
-    depth : ndarray of shape (h, w)
+    depth : ndarray of shape (intrinsics.height, intrinsics.width)
         Depth along z per pixel, in units of ``depth_scale`` metres (e.g. millimetres
         with ``depth_scale=0.001``). 0, NaN, inf and negative values mean no return.
-    fx, fy, cx, cy : float
-        Focal lengths and principal point in pixels (Kinect v1: 525, 525, 319.5, 239.5).
+    intrinsics : CameraIntrinsics
+        The camera's pinhole model (default :data:`lsn.geometry.KINECT_V1`: 640x480, 525 px, centre 319.5, 239.5).
     depth_scale : float
         Metres per depth unit.
     organized : bool
@@ -48,12 +46,15 @@ def depth_to_cloud(
     d = np.asarray(depth)
     if d.ndim != 2 or not np.issubdtype(d.dtype, np.number):
         raise InputError(f"depth must be a numeric (h, w) image, got {d.dtype} {d.shape}")
-    for name, value in (("fx", fx), ("fy", fy), ("depth_scale", depth_scale)):
-        if not np.isfinite(value) or value <= 0:
-            raise InputError(f"{name} must be finite and > 0, got {value}")
-    for name, value in (("cx", cx), ("cy", cy)):
-        if not np.isfinite(value):
-            raise InputError(f"{name} must be finite, got {value}")
+    if not isinstance(intrinsics, CameraIntrinsics):
+        raise InputError(f"intrinsics must be a lsn.geometry.CameraIntrinsics, got {type(intrinsics).__name__}")
+    if d.shape != intrinsics.shape:
+        raise InputError(
+            f"depth image is {d.shape[1]}x{d.shape[0]} px but the intrinsics are for {intrinsics.width}x{intrinsics.height}"
+        )
+    if not np.isfinite(depth_scale) or depth_scale <= 0:
+        raise InputError(f"depth_scale must be finite and > 0, got {depth_scale}")
+    fx, fy, cx, cy = intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy
     z = d.astype(np.float64) * float(depth_scale)
     with np.errstate(invalid="ignore"):
         ok = np.isfinite(z) & (z > 0)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.errors import DataFileError
+from lsn.npz import read_npz
 
 
 @dataclass(frozen=True)
@@ -53,11 +54,7 @@ def save_sequence(path: str | Path, seq: DepthSequence) -> Path:
 def load_sequence(path: str | Path) -> DepthSequence:
     """Read a sequence written by :func:`save_sequence`; :class:`DataFileError` if malformed."""
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError) as exc:
-        raise DataFileError(f"{path}: not a readable .npz sequence: {exc}") from exc
+    arrays = read_npz(path, what=".npz sequence")
     for key in ("poses", "clouds"):
         if key not in arrays:
             raise DataFileError(f"{path}: no '{key}' array (has {sorted(arrays)})")

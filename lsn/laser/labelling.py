@@ -26,23 +26,8 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import DataFileError, InputError, ModelFileError, OptionalDependencyError
+from lsn.geometry import CameraIntrinsics, validate_pose
 from lsn.laser.segmentation import Segments
-
-
-@dataclass(frozen=True)
-class CameraModel:
-    """Pinhole intrinsics of the camera whose masks label the laser."""
-
-    fx: float = field(525.0, description="focal length along x (px)")
-    fy: float = field(525.0, description="focal length along y (px)")
-    cx: float = field(319.5, description="principal point x (px)")
-    cy: float = field(239.5, description="principal point y (px)")
-    width: int = field(640, description="image width (px)")
-    height: int = field(480, description="image height (px)")
-
-    def __post_init__(self) -> None:
-        if not (self.fx > 0 and self.fy > 0 and self.width > 0 and self.height > 0):
-            raise InputError("CameraModel: focal lengths and image size must be positive")
 
 
 @dataclass(frozen=True)
@@ -193,7 +178,7 @@ class MaskRCNNMasks:
         return PersonMasks(labels, depth)
 
 
-def project(points_xy: np.ndarray, laser_to_camera: np.ndarray, camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+def project(points_xy: np.ndarray, laser_to_camera: np.ndarray, camera: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
     """Pixel coordinates and optical depth of laser points.
 
     Parameters
@@ -201,7 +186,7 @@ def project(points_xy: np.ndarray, laser_to_camera: np.ndarray, camera: CameraMo
     points_xy : ndarray of shape (n, 2)
         Points in the laser frame (its scan plane, z = 0).
     laser_to_camera : ndarray of shape (4, 4)
-    camera : CameraModel
+    camera : CameraIntrinsics
 
     Returns
     -------
@@ -210,14 +195,9 @@ def project(points_xy: np.ndarray, laser_to_camera: np.ndarray, camera: CameraMo
     z : ndarray of shape (n,)
         Depth along the optical axis (m).
     """
-    T = np.asarray(laser_to_camera, dtype=np.float64)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise InputError(f"laser_to_camera must be a finite 4x4 matrix, got shape {T.shape}")
+    T = validate_pose(laser_to_camera, "laser_to_camera")
     p = points_xy @ T[:3, :2].T + T[:3, 3]
-    z = p[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = np.where(z > 1e-6, camera.fx * p[:, 0] / z + camera.cx, np.nan)
-        v = np.where(z > 1e-6, camera.fy * p[:, 1] / z + camera.cy, np.nan)
+    u, v, z = camera.project(p)
     return np.column_stack([u, v]), z
 
 
@@ -225,7 +205,7 @@ def label_clusters(
     seg: Segments,
     masks: MaskProvider,
     laser_to_camera: np.ndarray,
-    camera: CameraModel,
+    camera: CameraIntrinsics,
     config: LabellingConfig,
 ) -> np.ndarray:
     """Leg (1) / background (0) / unlabelled (-1) for every cluster, from the masks of its scan.
@@ -236,7 +216,7 @@ def label_clusters(
         Clusters of ``seg.n_scans`` scans; scan ``s`` is labelled by ``masks.person_masks(s)``.
     masks : MaskProvider
     laser_to_camera : ndarray of shape (4, 4)
-    camera : CameraModel
+    camera : CameraIntrinsics
     config : LabellingConfig
 
     Returns

@@ -25,15 +25,16 @@ import numpy as np
 
 from lsn.config import from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.geometry import invert_pose, transform_points, validate_pose
 from lsn.rgbd.assembly import assemble
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
 from lsn.rgbd.features import cluster_features, feature_names
-from lsn.rgbd.floor import estimate_floor, invert_pose, pose_from_plane, pose_from_transform
+from lsn.rgbd.floor import estimate_floor, pose_from_plane
 from lsn.rgbd.forest import ForestClassifier, TreeEnsemble, load_model, save_model
 from lsn.rgbd.layering import assign_layers
 from lsn.rgbd.normals import estimate_normals
-from lsn.rgbd.roi import crop, rigid_transform
+from lsn.rgbd.roi import crop
 from lsn.voxel_grid import VoxelGrid, Voxels
 
 log = logging.getLogger(__name__)
@@ -229,7 +230,7 @@ class SurfaceNormalDetector:
         if given != 1:
             raise InputError("give exactly one of pose=, floor_plane= or auto_floor=True (the sensor pose is needed)")
         if pose is not None:
-            return pose_from_transform(pose)
+            return validate_pose(pose, "pose")
         if floor_plane is not None:
             return pose_from_plane(floor_plane, self.config.floor.forward)
         plane = estimate_floor(self._as_cloud(cloud), self.config.floor)
@@ -329,7 +330,7 @@ class SurfaceNormalDetector:
             raise InputError("extract: the frame has no per-point labels")
         if np.size(labels) != np.size(frame.cloud) // 3:
             raise InputError(f"labels must have one entry per point ({np.size(frame.cloud) // 3}), got {np.size(labels)}")
-        seg = self.segment(frame.cloud, pose_from_transform(frame.pose))
+        seg = self.segment(frame.cloud, validate_pose(frame.pose, "frame.pose"))
         y = self.cluster_labels(seg, np.asarray(labels).reshape(np.shape(frame.cloud)[:-1]))
         use = y >= 0
         return seg.features[use], y[use]
@@ -431,7 +432,6 @@ class SurfaceNormalDetector:
         if not groups:
             return []
         back = invert_pose(seg.pose)
-        r, tr = back[:3, :3], back[:3, 3]
         # person of each kept point through its cluster (one gather, no per-person isin)
         person_of_cluster = np.full(seg.n_clusters + 1, -1, dtype=np.int64)
         for k, g in enumerate(groups):
@@ -463,14 +463,14 @@ class SurfaceNormalDetector:
             ids = person[g]
             pts_s = sp[bounds[k] : bounds[k + 1]] if return_clusters else None
             det = Detection(
-                position=rigid_transform(mean_f[k][None], r, tr)[0],
+                position=transform_points(mean_f[k][None], back)[0],
                 box_min=box[0, k].copy(),
                 box_max=box[1, k].copy(),
                 height=float(top[k]),
                 score=float(prob[ids].mean()),
                 n_clusters=len(ids),
                 floor_position=mean_f[k].copy(),
-                clusters=[rigid_transform(seg.voxels.centroids[seg.labels == cid], r, tr) for cid in ids] if return_clusters else None,
+                clusters=[transform_points(seg.voxels.centroids[seg.labels == cid], back) for cid in ids] if return_clusters else None,
                 points=pts_s,
                 cluster_ids=ids if return_clusters else None,
             )

@@ -5,7 +5,7 @@ Detectors work in the *floor frame*: z up, the floor at z = 0. A sensor pose is 
 
 Three ways to get it:
 
-* :func:`pose_from_transform` checks a given 4x4 sensor-to-floor transform;
+* a given 4x4 sensor-to-floor transform, checked by :func:`lsn.geometry.validate_pose`;
 * :func:`pose_from_plane` builds one from a floor plane ``a x + b y + c z + d = 0`` given in
   the sensor frame (either sign of the normal: the side the sensor is on is "up");
 * :func:`estimate_floor` finds the floor plane in a cloud by a RANSAC whose hypotheses are
@@ -49,23 +49,6 @@ class FloorConfig:
     parallel_deg: float = field(10.0, description="planes within this angle of the best-supported one compete for the floor")
     max_range: float = field(6.0, description="points farther than this from the sensor are not used (noisy depth)")
     seed: int = field(0, description="seed of the RANSAC sampling (results are deterministic)")
-
-
-def pose_from_transform(transform: np.ndarray) -> np.ndarray:
-    """Check a 4x4 sensor-to-floor transform and return it as float64.
-
-    Raises
-    ------
-    InputError
-        Not a finite 4x4 rigid transform (rotation part orthonormal with det +1).
-    """
-    t = np.asarray(transform, dtype=np.float64)
-    if t.shape != (4, 4) or not np.isfinite(t).all():
-        raise InputError(f"pose must be a finite 4x4 matrix, got shape {t.shape}")
-    r = t[:3, :3]
-    if not np.allclose(r @ r.T, np.eye(3), atol=1e-4) or np.linalg.det(r) < 0 or not np.allclose(t[3], [0, 0, 0, 1]):
-        raise InputError("pose must be a rigid transform: orthonormal rotation with det +1 and last row 0 0 0 1")
-    return t.copy()
 
 
 def pose_from_plane(
@@ -249,22 +232,3 @@ def _refit(p: np.ndarray, up: np.ndarray) -> np.ndarray:
     if n @ mu > 0:  # sensor (origin) on the positive side: d = -n . mu > 0
         n = -n
     return np.array([n[0], n[1], n[2], -n @ mu])
-
-
-def transform_points(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
-    """Apply a 4x4 transform to (n, 3) points."""
-    t = np.asarray(transform, dtype=np.float64)
-    p = np.asarray(points, dtype=np.float64)
-    out = np.empty(p.shape)
-    for j in range(3):
-        out[:, j] = p[:, 0] * t[j, 0] + p[:, 1] * t[j, 1] + p[:, 2] * t[j, 2] + t[j, 3]
-    return out
-
-
-def invert_pose(transform: np.ndarray) -> np.ndarray:
-    """Inverse of a rigid 4x4 transform."""
-    t = np.asarray(transform, dtype=np.float64)
-    inv = np.eye(4)
-    inv[:3, :3] = t[:3, :3].T
-    inv[:3, 3] = -t[:3, :3].T @ t[:3, 3]
-    return inv

@@ -6,8 +6,8 @@ laser detector), whose ``predict_proba`` equals the sklearn forest's ``predict_p
 
 Files (:func:`save_model` / :func:`load_model`) use the one safe format of
 :mod:`lsn.model_file` (npz read with ``allow_pickle=False``, JSON metadata, SHA-256 of every
-array, format and lsn version checks). Files of the older RGB-D layout (format version 1)
-are still read, with their own checksum.
+array, and the one version rule of :func:`lsn.model_file.check_version`). Files of the older
+RGB-D layout (format version 1) are refused, with the command that retrains the model.
 """
 
 from __future__ import annotations

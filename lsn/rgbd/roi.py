@@ -113,16 +113,3 @@ def crop(
         out[:, j] = xk * r[j, 0] + yk * r[j, 1] + zk * r[j, 2] + s[j]
     out[:, 2] = np.take(hz, index) + s[2]
     return out, index
-
-
-def rigid_transform(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
-    """``points @ rotation.T + translation`` for (n, 3) points, by columns.
-
-    Not a BLAS matmul on purpose: OpenBLAS threads an (n, 3) x (3, 3) product, and on a busy
-    machine its threads wait for cores: measured 180 ms wall for 110k points against 3 ms here.
-    """
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    out = np.empty((len(points), 3))
-    for j in range(3):
-        out[:, j] = x * rotation[j, 0] + y * rotation[j, 1] + z * rotation[j, 2] + translation[j]
-    return out

@@ -25,7 +25,8 @@ _EXPORTS = {
          "render_multi", "robot_camera_pose", "room_corner_poses"),
         "lsn.sim.camera",
     ),
-    **dict.fromkeys(("CameraIntrinsics", "LaserFrame", "MultiDepthFrame", "RGBDFrame"), "lsn.sim.frames"),
+    "CameraIntrinsics": "lsn.geometry",
+    **dict.fromkeys(("LaserFrame", "MultiDepthFrame", "RGBDFrame"), "lsn.sim.frames"),
     **dict.fromkeys(
         ("BENCHMARK_SCANNER", "LEG_TRACKER_SCANNER", "SICK_LMS200", "Laser2D", "LaserConfig", "laser_pose"),
         "lsn.sim.laser",

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lsn.geometry import KINECT_V1, CameraIntrinsics
+
 
 @dataclass(frozen=True)
 class Cylinder:
@@ -46,7 +48,7 @@ class AnalyticScene:
 
 @dataclass(frozen=True)
 class Camera:
-    """Pinhole depth camera; ``scale`` shrinks the 640x480 image (0.25 -> 160x120)."""
+    """Pinhole depth camera with the Kinect v1 intrinsics; ``scale`` shrinks the 640x480 image (0.25 -> 160x120)."""
 
     x: float = 0.0
     y: float = 0.0
@@ -58,8 +60,14 @@ class Camera:
     noise: float = 0.0
 
     @property
+    def intrinsics(self) -> CameraIntrinsics:
+        """:data:`lsn.geometry.KINECT_V1` scaled by ``scale``."""
+        return KINECT_V1.scaled(self.scale)
+
+    @property
     def shape(self) -> tuple[int, int]:
-        return int(round(480 * self.scale)), int(round(640 * self.scale))
+        """``(height, width)`` of the image."""
+        return self.intrinsics.shape
 
     def pose(self) -> np.ndarray:
         """Sensor-to-floor transform (camera x right, y down, z forward)."""
@@ -84,11 +92,9 @@ def render(scene: AnalyticScene, camera: Camera, rng: np.random.Generator | None
     pose : ndarray of shape (4, 4)
         Sensor-to-floor transform.
     """
-    h, w = camera.shape
-    f = 525.0 * camera.scale
-    cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
-    u, v = np.meshgrid(np.arange(w), np.arange(h))
-    dirs_c = np.stack([(u - cx) / f, (v - cy) / f, np.ones_like(u, dtype=np.float64)], axis=-1).reshape(-1, 3)
+    intrinsics = camera.intrinsics
+    h, w = intrinsics.shape
+    dirs_c = intrinsics.ray_directions().reshape(-1, 3)
     pose = camera.pose()
     d = dirs_c @ pose[:3, :3].T  # floor frame; z-component of camera ray = 1 -> t is depth
     o = pose[:3, 3]

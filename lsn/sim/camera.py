@@ -42,7 +42,8 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import InputError
-from lsn.sim.frames import CameraIntrinsics, MultiDepthFrame, RGBDFrame
+from lsn.geometry import CameraIntrinsics
+from lsn.sim.frames import MultiDepthFrame, RGBDFrame
 from lsn.sim.raycast import Hits, RangeSensor, RayCaster, as_caster, check_pose, visible_fractions
 from lsn.sim.scene import ObjectClass, PersonTruth, Scene, SceneObject
 

@@ -18,42 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lsn.config import field as cfg_field
+from lsn.geometry import CameraIntrinsics, transform_points
 from lsn.scan import LaserScan
 from lsn.sim.scene import PersonTruth
-
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Pinhole intrinsics of a depth camera (pixels)."""
-
-    width: int = cfg_field(640, description="image width (px)")
-    height: int = cfg_field(480, description="image height (px)")
-    fx: float = cfg_field(525.0, description="focal length along x (px)")
-    fy: float = cfg_field(525.0, description="focal length along y (px)")
-    cx: float = cfg_field(319.5, description="principal point x (px), pixel centres at integers")
-    cy: float = cfg_field(239.5, description="principal point y (px), pixel centres at integers")
-
-    def matrix(self) -> np.ndarray:
-        """The 3x3 camera matrix K."""
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
-
-    def ray_directions(self) -> np.ndarray:
-        """Direction of every pixel's ray in the optical frame with z = 1, shape (height, width, 3).
-
-        ``depth * ray_directions()`` is the organized point cloud of a depth image.
-        """
-        u = (np.arange(self.width, dtype=np.float64) - self.cx) / self.fx
-        v = (np.arange(self.height, dtype=np.float64) - self.cy) / self.fy
-        d = np.empty((self.height, self.width, 3))
-        d[..., 0] = u[None, :]
-        d[..., 1] = v[:, None]
-        d[..., 2] = 1.0
-        return d
-
-
-def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    return np.einsum("ij,kj->ik", points, pose[:3, :3]) + pose[:3, 3]  # einsum: BLAS is slow for (n, 3)
 
 
 @dataclass(frozen=True)
@@ -119,7 +86,7 @@ class RGBDFrame:
         object_class : ndarray of shape (n,)
         """
         ok = self.valid
-        return _transform(self.points[ok], self.pose), self.person_id[ok], self.object_class[ok]
+        return transform_points(self.points[ok], self.pose), self.person_id[ok], self.object_class[ok]
 
 
 @dataclass(frozen=True)
@@ -160,7 +127,7 @@ class LaserFrame:
         ok = self.scan.valid()
         xy = self.scan.points(only_valid=True)
         pts = np.column_stack([xy, np.zeros(len(xy))])
-        return _transform(pts, self.pose), self.person_id[ok], self.object_class[ok]
+        return transform_points(pts, self.pose), self.person_id[ok], self.object_class[ok]
 
 
 @dataclass(frozen=True)

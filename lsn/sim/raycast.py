@@ -16,6 +16,7 @@ import numpy as np
 import open3d as o3d
 
 from lsn.errors import InputError
+from lsn.geometry import validate_pose
 from lsn.sim.scene import ObjectClass, Scene, SceneObject
 
 log = logging.getLogger(__name__)
@@ -188,11 +189,8 @@ def as_caster(scene: Scene | RayCaster) -> RayCaster:
 
 
 def check_pose(pose: np.ndarray) -> np.ndarray:
-    """A sensor -> world pose as a float64 4x4 array; :class:`InputError` unless finite and 4x4."""
-    pose = np.asarray(pose, dtype=np.float64)
-    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
-        raise InputError(f"sensor pose must be a finite 4x4 matrix, got shape {pose.shape}")
-    return pose
+    """A sensor -> world pose as a float64 4x4 array (:func:`lsn.geometry.validate_pose`: rigid, or InputError)."""
+    return validate_pose(pose, "sensor pose")
 
 
 class RangeSensor:

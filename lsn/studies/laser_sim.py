@@ -18,6 +18,7 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import InputError
+from lsn.geometry import CameraIntrinsics
 from lsn.laser.data import ClusterSet
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
@@ -103,7 +104,8 @@ class SimRecording:
         Per frame, the person id of each camera pixel (-1 none): the simulator's instance masks.
     depths : list of ndarray of shape (h, w), or None
         Per frame, the camera depth image (m, NaN where nothing was seen).
-    intrinsics : tuple (fx, fy, cx, cy, width, height) or None
+    intrinsics : CameraIntrinsics or None
+        The camera's pinhole intrinsics.
     laser_pose : ndarray of shape (4, 4) or None
         Laser -> world pose of the (static) scanner.
     """
@@ -114,7 +116,7 @@ class SimRecording:
     laser_to_camera: np.ndarray | None = None
     masks: list[np.ndarray] | None = None
     depths: list[np.ndarray] | None = None
-    intrinsics: tuple[float, float, float, float, int, int] | None = None
+    intrinsics: CameraIntrinsics | None = None
     laser_pose: np.ndarray | None = None
 
 
@@ -246,17 +248,13 @@ def _world(room: str, n_people: int, clutter_per_m2: float, rng: np.random.Gener
 
 def simulate(config: SimRecordingConfig) -> list[SimRecording]:
     """Render the configured sequences (laser, and the camera when ``config.camera``)."""
-    from lsn.sim.frames import CameraIntrinsics
-
     laser = Laser2D(_scanner(config.scanner))
     camera = None
     intr = None
     if config.camera:
         s = config.camera_scale
-        w, h = int(round(640 * s)), int(round(480 * s))
-        ci = CameraIntrinsics(width=w, height=h, fx=525.0 * s, fy=525.0 * s, cx=(w - 1) / 2, cy=(h - 1) / 2)
-        camera = DepthCamera(dataclasses.replace(KINECT_V1, intrinsics=ci, invalid_border=(0, 0, 0, 0), colors=False))
-        intr = (ci.fx, ci.fy, ci.cx, ci.cy, ci.width, ci.height)
+        intr = KINECT_V1.intrinsics.scaled(s)
+        camera = DepthCamera(dataclasses.replace(KINECT_V1, intrinsics=intr, invalid_border=(0, 0, 0, 0), colors=False))
     out = []
     root = np.random.default_rng(config.seed)
     for k in range(config.n_sequences):

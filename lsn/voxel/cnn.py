@@ -18,7 +18,9 @@ Resizing and augmentation are one affine ``grid_sample`` per batch from a fixed
 PyTorch is an optional extra: this module imports without it, and every function
 that needs it raises :class:`~lsn.errors.OptionalDependencyError` saying how to
 install it. Saved models are a ``.npz`` of the network's tensors (read with
-``allow_pickle=False``) plus a ``.json`` of metadata; nothing in them can run code.
+``allow_pickle=False``) plus a ``.json`` of metadata; nothing in them can run code. A model
+of another format version or lsn minor version is refused (the one rule of
+:func:`lsn.model_file.check_version`).
 """
 
 from __future__ import annotations
@@ -38,7 +40,9 @@ import numpy as np
 
 from lsn import __version__
 from lsn.config import field, from_dict, to_dict
-from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError, OptionalDependencyError
+from lsn.errors import ConfigError, DataFileError, InputError, ModelFileError, NotFittedError, OptionalDependencyError
+from lsn.model_file import check_version
+from lsn.npz import read_npz
 
 logger = logging.getLogger(__name__)
 
@@ -50,6 +54,7 @@ CANVAS = 64
 
 MODEL_FORMAT = "lsn.voxel.cnn"
 MODEL_FORMAT_VERSION = 1
+_RETRAIN = "retrain with `lsn train voxel-images`"
 TORCH_INSTALL = "pip install torch==2.13.0"
 
 
@@ -454,13 +459,9 @@ class VoxelImageClassifier:
             meta = json.loads(meta_path.read_text(encoding="utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise ModelFileError(f"{meta_path}: not valid JSON: {exc}") from exc
-        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
-            raise ModelFileError(f"{meta_path}: not a {MODEL_FORMAT} model (format {meta.get('format')!r})"
-                                 if isinstance(meta, dict) else f"{meta_path}: not a model description")
-        if meta.get("format_version") != MODEL_FORMAT_VERSION:
-            raise ModelFileError(
-                f"{meta_path}: model format version {meta.get('format_version')} but this lsn reads {MODEL_FORMAT_VERSION}"
-            )
+        if not isinstance(meta, dict):
+            raise ModelFileError(f"{meta_path}: not a model description")
+        check_version(meta, meta_path, MODEL_FORMAT, MODEL_FORMAT_VERSION, retrain_hint=_RETRAIN)
         if meta.get("class_names") != list(CLASS_NAMES):
             raise ModelFileError(f"{meta_path}: class names {meta.get('class_names')} differ from {list(CLASS_NAMES)}")
         digest = hashlib.sha256(npz.read_bytes()).hexdigest()
@@ -471,13 +472,10 @@ class VoxelImageClassifier:
             train = from_dict(TrainConfig, meta["train"])
         except (KeyError, ConfigError) as exc:
             raise ModelFileError(f"{meta_path}: bad configuration: {exc}") from exc
-        if meta.get("lsn_version") != __version__:
-            logger.warning("%s was written by lsn %s, this is lsn %s", meta_path, meta.get("lsn_version"), __version__)
         try:
-            with np.load(npz, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except (ValueError, OSError, EOFError) as exc:
-            raise ModelFileError(f"{npz}: not a readable npz of tensors: {exc}") from exc
+            arrays = read_npz(npz, what="npz of tensors")
+        except DataFileError as exc:
+            raise ModelFileError(str(exc)) from exc
         net = build_network(cnn)
         expected = net.state_dict()
         if set(arrays) != set(expected):

@@ -27,6 +27,7 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import InputError
+from lsn.geometry import validate_pose
 
 
 @dataclass(frozen=True)
@@ -148,22 +149,6 @@ def _sensor_points(cloud: np.ndarray, name: str) -> np.ndarray:
     return arr
 
 
-def _check_pose(pose: np.ndarray, name: str) -> np.ndarray:
-    p = np.asarray(pose, dtype=np.float64)
-    if p.shape != (4, 4) or not np.all(np.isfinite(p)):
-        raise InputError(f"{name} must be a finite 4x4 matrix, got shape {p.shape}")
-    # np.allclose(p[3], [0, 0, 0, 1]) and np.allclose(R R^T, I, atol=1e-6), written out (several times cheaper).
-    rot = p[:3, :3]
-    if not ((np.abs(p[3] - _LAST_ROW) <= 1e-8 + 1e-5 * _LAST_ROW).all()
-            and (np.abs(rot @ rot.T - _EYE3) <= 1e-6 + 1e-5 * _EYE3).all()):
-        raise InputError(f"{name} must be a rigid transform (orthonormal rotation, last row 0 0 0 1)")
-    return p
-
-
-_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
-_EYE3 = np.eye(3)
-
-
 def _axis(row: np.ndarray, offset: float, xyz: np.ndarray) -> np.ndarray:
     """``row[0] * x + row[1] * y + row[2] * z + offset`` of the rows (3, n) of ``xyz``, in its dtype."""
     r = [float(c) for c in row]  # Python floats keep float32 clouds float32
@@ -233,7 +218,7 @@ def voxel_keys(
     ref2 = 1.0 / config.reference_range**2
     for i, (cloud, pose) in enumerate(zip(clouds, poses)):
         pts = _sensor_points(cloud, f"clouds[{i}]")
-        p = _check_pose(pose, f"poses[{i}]")
+        p = validate_pose(pose, f"poses[{i}]")
         rows = p[:3, :3] * inv
         offs = [float(v) for v in (p[:3, 3] - lo) * inv]
         xyz, vz = _height_crop(pts, rows[2], offs[2], nz)

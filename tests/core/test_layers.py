@@ -1,7 +1,7 @@
 """The package's layers (STYLE.md): every ``lsn`` import points to the same layer or one below.
 
 The layers, bottom to top: the ground floor (errors, geometry, config, data paths, the laser scan
-type, the model-file format), ``io``, the shared stages and evaluation, the three detectors,
+type, the npz reader, the model-file format), ``io``, the shared stages and evaluation, the three detectors,
 tracking, the simulator, the studies, and the CLI. Imports inside functions count as well:
 a lazy import does not make an upward arrow legal.
 """
@@ -24,6 +24,7 @@ LAYERS: dict[str, int] = {
     "lsn.data": 1,
     "lsn.scan": 1,
     "lsn.model_file": 1,
+    "lsn.npz": 1,
     "lsn.io": 2,
     "lsn.voxel_grid": 3,
     "lsn.trees": 3,

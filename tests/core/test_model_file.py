@@ -39,3 +39,97 @@ def test_round_trip_and_refusals(tmp_path):
     np.savez(tmp_path / "fewer.npz", **contents)
     with pytest.raises(ModelFileError, match="list recorded"):
         load_arrays(tmp_path / "fewer.npz", "fmt-a", 4)
+
+
+# ------------------------------------------------------------------ one version rule for every detector's model
+
+
+def _rewrite_npz_meta(src, dst, **changes):
+    with np.load(src, allow_pickle=False) as z:
+        contents = {k: z[k] for k in z.files}
+    meta = json.loads(contents["meta_json"].tobytes())
+    meta.update(changes)
+    contents["meta_json"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    with open(dst, "wb") as fh:
+        np.savez_compressed(fh, **contents)
+    return dst
+
+
+def _voxel_copy(dst, **changes):
+    import shutil
+
+    from lsn.voxel.detector import DEFAULT_MODEL
+
+    npz = dst.with_suffix(".npz")
+    shutil.copyfile(DEFAULT_MODEL, npz)
+    meta = json.loads(DEFAULT_MODEL.with_suffix(".json").read_text())
+    meta.update(changes)
+    npz.with_suffix(".json").write_text(json.dumps(meta))
+    return npz
+
+
+def _detectors():
+    from lsn.laser.detector import DEFAULT_MODEL as LASER
+    from lsn.laser.detector import LaserLegDetector
+    from lsn.rgbd.detector import DEFAULT_MODEL as RGBD
+    from lsn.rgbd.detector import SurfaceNormalDetector
+
+    out = {
+        "rgbd": (SurfaceNormalDetector.load, lambda dst, **ch: _rewrite_npz_meta(RGBD, dst, **ch), RGBD),
+        "laser": (LaserLegDetector.load, lambda dst, **ch: _rewrite_npz_meta(LASER, dst, **ch), LASER),
+    }
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        return out
+    from lsn.voxel.detector import DEFAULT_MODEL as VOXEL
+    from lsn.voxel.detector import VoxelCnnDetector
+
+    out["voxel"] = (VoxelCnnDetector.load, _voxel_copy, VOXEL)
+    return out
+
+
+def test_the_shipped_models_record_what_the_rule_reads():
+    from lsn.laser.classifiers import FORMAT_VERSION as LASER_VERSION
+    from lsn.rgbd.forest import FORMAT_VERSION as RGBD_VERSION
+    from lsn.voxel.cnn import MODEL_FORMAT_VERSION as VOXEL_VERSION
+
+    detectors = _detectors()
+    want = {"rgbd": RGBD_VERSION, "laser": LASER_VERSION, "voxel": VOXEL_VERSION}
+    for kind, (load, _, shipped) in detectors.items():
+        if kind == "voxel":
+            meta = json.loads(shipped.with_suffix(".json").read_text())
+        else:
+            with np.load(shipped, allow_pickle=False) as z:
+                meta = json.loads(z["meta_json"].tobytes())
+        assert meta["format_version"] == want[kind] and meta["lsn_version"].split(".")[:2] == __version__.split(".")[:2]
+        load(shipped)
+
+
+def test_every_detector_refuses_a_model_of_another_format_or_lsn_version(tmp_path):
+    detectors = _detectors()
+    assert {"rgbd", "laser"} <= set(detectors)
+    for kind, (load, copy, _) in detectors.items():
+        newer = copy(tmp_path / f"{kind}_v99.npz", format_version=99)
+        with pytest.raises(ModelFileError, match=r"model format version 99; this lsn reads version \d+; retrain with `lsn train"):
+            load(newer)
+        minor = ".".join(__version__.split(".")[:1] + [str(int(__version__.split(".")[1]) + 1), "0"])
+        other = copy(tmp_path / f"{kind}_lsn.npz", lsn_version=minor)
+        with pytest.raises(ModelFileError, match=rf"written by lsn {minor}, this is lsn {__version__}; retrain"):
+            load(other)
+        # a patch release of this lsn still reads it
+        patch = ".".join(__version__.split(".")[:2] + ["99"])
+        load(copy(tmp_path / f"{kind}_patch.npz", lsn_version=patch))
+
+
+def test_check_version_is_the_rule():
+    from lsn.model_file import check_version
+
+    meta = {"format": "f", "format_version": 2, "lsn_version": __version__}
+    check_version(meta, "m.npz", "f", 2)
+    with pytest.raises(ModelFileError, match=r"m\.npz: not a g model \(format 'f', expected 'g'\)"):
+        check_version(meta, "m.npz", "g", 2)
+    with pytest.raises(ModelFileError, match=r"m\.npz: model format version 2; this lsn reads version 3; do this"):
+        check_version(meta, "m.npz", "f", 3, retrain_hint="do this")
+    with pytest.raises(ModelFileError, match="written by lsn None"):
+        check_version({"format": "f", "format_version": 2}, "m.npz", "f", 2)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import DataFileError, InputError
+from lsn.geometry import KINECT_V1
 from lsn.io.cloud import load_npz_cloud, read_cloud, save_npz_cloud, write_cloud
 from lsn.io.pcd import lzf_compress_literal, lzf_decompress, read_pcd, read_pcd_header, write_pcd
 
@@ -19,7 +20,6 @@ NAN_PIXELS = {
     "frame_20121214T142256.068683.pcd": 35805,
     "frame_20121214T142256.332395.pcd": 35872,
 }
-KINECT = (525.0, 525.0, 319.5, 239.5)
 
 
 @pytest.fixture(scope="session")
@@ -41,12 +41,11 @@ def test_shared_cloud_is_organized_640x480_with_nan(shared_clouds, name):
     assert np.array_equal(nan.any(-1), nan.all(-1))  # a pixel is seen in all of x, y, z or none
     assert int(nan.all(-1).sum()) == NAN_PIXELS[name]
     # camera frame: every seen pixel lies on its own ray through the Kinect intrinsics
-    fx, fy, cx, cy = KINECT
     v, u = np.nonzero(c.valid())
-    x, y, z = c.points[v, u].T
+    pu, pv, z = KINECT_V1.project(c.points[v, u])
     assert np.all(z > 0.4) and np.all(z < 10.0)
-    assert np.abs(fx * x / z + cx - u).max() < 0.51
-    assert np.abs(fy * y / z + cy - v).max() < 0.51
+    assert np.abs(pu - u).max() < 0.51
+    assert np.abs(pv - v).max() < 0.51
 
 
 def test_shared_cloud_flat_and_keep_nan(real_file, shared_clouds):

@@ -7,11 +7,11 @@ import pytest
 from PIL import Image
 
 from lsn.errors import DataFileError, InputError
+from lsn.geometry import KINECT_V1, CameraIntrinsics
 from lsn.io.cloud import read_cloud
 from lsn.io.depth import depth_to_cloud, read_depth_image
 from lsn.io.images import list_labelled_images, read_gray_image, read_image_list
 
-KINECT = dict(fx=525.0, fy=525.0, cx=319.5, cy=239.5)
 VOXEL = ("voxel", "dybedal")
 
 
@@ -21,32 +21,39 @@ VOXEL = ("voxel", "dybedal")
 def test_depth_to_cloud_known_pixels():
     depth = np.full((480, 640), 2000, dtype=np.uint16)  # 2 m in millimetres
     depth[10, 20] = 0
-    cloud = depth_to_cloud(depth, **KINECT, depth_scale=0.001)
+    cloud = depth_to_cloud(depth, KINECT_V1, depth_scale=0.001)
     assert cloud.shape == (480, 640, 3)
     assert np.isnan(cloud[10, 20]).all()
     np.testing.assert_allclose(cloud[0, 0], [-319.5 * 2 / 525, -239.5 * 2 / 525, 2.0])
     np.testing.assert_allclose(cloud[479, 639], [319.5 * 2 / 525, 239.5 * 2 / 525, 2.0])
     # a pixel right of and below the centre is at +x (right), +y (down)
     assert cloud[300, 400, 0] > 0 and cloud[300, 400, 1] > 0
-    flat = depth_to_cloud(depth, **KINECT, depth_scale=0.001, organized=False)
+    flat = depth_to_cloud(depth, depth_scale=0.001, organized=False)  # KINECT_V1 by default
     assert flat.shape == (480 * 640 - 1, 3) and np.isfinite(flat).all()
 
 
 def test_depth_to_cloud_invalid_values_and_arguments():
     depth = np.array([[1.0, 0.0, np.nan], [np.inf, -1.0, 3.0]])
-    cloud = depth_to_cloud(depth, 1.0, 1.0, 0.0, 0.0)
+    unit = CameraIntrinsics(width=3, height=2, fx=1.0, fy=1.0, cx=0.0, cy=0.0)
+    cloud = depth_to_cloud(depth, unit)
     assert np.isfinite(cloud).all(-1).tolist() == [[True, False, False], [False, False, True]]
     np.testing.assert_allclose(cloud[1, 2], [2 * 3.0, 1 * 3.0, 3.0])
     with pytest.raises(InputError, match=r"\(h, w\) image"):
-        depth_to_cloud(np.zeros(5), 1, 1, 0, 0)
+        depth_to_cloud(np.zeros(5), unit)
     with pytest.raises(InputError, match="fx must be finite and > 0"):
-        depth_to_cloud(depth, 0.0, 1, 0, 0)
+        CameraIntrinsics(width=3, height=2, fx=0.0, fy=1.0, cx=0.0, cy=0.0)
+    with pytest.raises(InputError, match="depth image is 3x2 px but the intrinsics are for 640x480"):
+        depth_to_cloud(depth)
+    with pytest.raises(InputError, match="depth_scale must be finite and > 0"):
+        depth_to_cloud(depth, unit, depth_scale=0.0)
+    with pytest.raises(InputError, match="must be a lsn.geometry.CameraIntrinsics, got float"):
+        depth_to_cloud(depth, 525.0)
 
 
 def test_depth_of_shared_cloud_reprojects_to_it(real_file):
     # the z channel of a real Kinect cloud, back-projected with the Kinect intrinsics, is that cloud
     c = read_cloud(real_file("rgbd", "pcl", "frame_20121214T142256.068683.pcd"), organized=True)
-    again = depth_to_cloud(c.points[..., 2], **KINECT)
+    again = depth_to_cloud(c.points[..., 2], KINECT_V1)
     assert np.array_equal(np.isnan(again), np.isnan(c.points))
     ok = c.valid()
     # within half a pixel of the ray at the measured depth (<= 2 mm at these 0.7-1.7 m)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from lsn.errors import DataFileError, InputError, OptionalDependencyError
+from lsn.geometry import CameraIntrinsics
 from lsn.laser.labelling import (
-    CameraModel,
     LabellingConfig,
     MaskRCNNMasks,
     PersonMasks,
@@ -22,7 +22,7 @@ from lsn.sim.analytic_laser import Scene2D, cast
 # Camera 0.3 m above the laser, looking along the laser's x axis: optical z = laser x,
 # optical x = -laser y, optical y = -(laser z) + 0.3 (image rows grow downwards).
 T = np.array([[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.3], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-CAM = CameraModel(fx=100.0, fy=100.0, cx=79.5, cy=59.5, width=160, height=120)
+CAM = CameraIntrinsics(fx=100.0, fy=100.0, cx=79.5, cy=59.5, width=160, height=120)
 
 
 def test_projection_of_known_points():
@@ -76,9 +76,7 @@ def test_simulator_masks_label_simulated_legs():
 
     rec = simulate(SimRecordingConfig(n_sequences=1, n_frames=4, camera=True, camera_scale=0.4, seed=3))[0]
     seg = segment_scans(rec.scans, SegmentationConfig())
-    fx, fy, cx, cy, w, h = rec.intrinsics
-    auto = label_clusters(seg, SimulatorMasks(rec.masks, rec.depths), rec.laser_to_camera,
-                          CameraModel(fx, fy, cx, cy, w, h), LabellingConfig())
+    auto = label_clusters(seg, SimulatorMasks(rec.masks, rec.depths), rec.laser_to_camera, rec.intrinsics, LabellingConfig())
     ag = agreement(auto, truth_labels(seg, rec.person_id))
     assert ag["labelled"] > 20 and ag["tp"] >= 4
     # measured here: agreement 0.946, precision 0.867 (the full study, 2,127 clusters: 0.948 / 0.907)

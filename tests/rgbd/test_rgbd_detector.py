@@ -5,8 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from lsn.geometry import invert_pose, transform_points
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.rgbd.floor import invert_pose, plane_of_pose, transform_points
+from lsn.rgbd.floor import plane_of_pose
 from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, Cylinder, render
 
 

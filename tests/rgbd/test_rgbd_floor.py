@@ -4,14 +4,8 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
-from lsn.rgbd.floor import (
-    FloorConfig,
-    estimate_floor,
-    invert_pose,
-    pose_from_plane,
-    pose_from_transform,
-    transform_points,
-)
+from lsn.geometry import invert_pose, transform_points
+from lsn.rgbd.floor import FloorConfig, estimate_floor, pose_from_plane
 from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, render
 
 
@@ -36,15 +30,8 @@ def test_pose_from_plane_puts_the_floor_at_zero_either_sign(sign):
     assert pose[0, :3] @ np.array([0, 0, 1.0]) > 0.9
 
 
-def test_pose_from_transform_rejects_non_rigid():
-    pose_from_transform(np.eye(4))
-    bad = np.eye(4)
-    bad[0, 0] = 2.0
-    with pytest.raises(InputError):
-        pose_from_transform(bad)
-    with pytest.raises(InputError):
-        pose_from_transform(np.eye(3))
-    with pytest.raises(InputError):
+def test_a_zero_plane_normal_is_refused():
+    with pytest.raises(InputError, match="normal"):
         pose_from_plane([0.0, 0.0, 0.0, 1.0])
 
 

@@ -1,0 +1,211 @@
+"""The tracking commands: ``lsn track laser | rgbd | voxel`` and ``lsn bench track``.
+
+``lsn track laser BAG --topic /scan [--fixed-frame odom] [--json] [--out-bag OUT.bag] [--plot OUT.gif]``
+prints one line (or JSON object) per scan:
+``{"stamp", "frame_id", "tracks": [{"id", "position", "fixed_position", "velocity", "score", "age"}]}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+from lsn.cli import Command
+from lsn.errors import InputError
+
+# ------------------------------------------------------------------------------------ shared
+
+
+def _common_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="one JSON object per frame: stamp, frame_id, tracks")
+    p.add_argument("--tracking", type=Path, default=None, metavar="TOML",
+                   help="tracking settings ([tracker], [static_map], ... of lsn.tracking.people.PeopleTrackingConfig)")
+    p.add_argument("--no-static-map", action="store_true", help="no map of static clutter (the travel rule stays)")
+    p.add_argument("--plot", type=Path, default=None, metavar="OUT.gif|OUT.mp4",
+                   help="draw the frames, detections and tracks as an animation (mp4 needs ffmpeg)")
+    p.add_argument("--plot-frames", type=int, default=300, help="frames drawn by --plot, from the start (default 300)")
+
+
+def _tracking_config(args: argparse.Namespace):  # noqa: ANN202 - a PeopleTrackingConfig
+    import dataclasses
+
+    from lsn.config import load_toml
+    from lsn.tracking.people import PeopleTrackingConfig
+
+    cfg = load_toml(PeopleTrackingConfig, args.tracking) if args.tracking is not None else PeopleTrackingConfig()
+    if args.no_static_map:
+        cfg = dataclasses.replace(cfg, use_static_map=False)
+    return cfg
+
+
+def _emit(frames: Iterator, args: argparse.Namespace) -> list:
+    """Print every frame; keep what --plot and --out-bag need."""
+    out = sys.stdout
+    kept = []
+    keep_frames = args.plot is not None or getattr(args, "out_bag", None) is not None
+    n = 0
+    try:
+        for f in frames:
+            if args.json:
+                out.write(json.dumps(f.to_json()) + "\n")
+            else:
+                tracks = " ".join(f"{t.id}:({t.position[0]:.2f},{t.position[1]:.2f})" for t in f.tracks)
+                out.write(f"{f.stamp:.3f}  tracks {len(f.tracks)}  {tracks}\n")
+            if keep_frames:
+                keep = args.plot is not None and n < args.plot_frames
+                kept.append(f if keep else f.__class__(f.stamp, f.frame_id, None, f.tracks, f.sensor_pose, None))
+            n += 1
+        out.flush()
+    except BrokenPipeError:  # the reader (e.g. `head`) stopped listening
+        return kept
+    return kept
+
+
+def _plot(frames: list, args: argparse.Namespace, sensor: str) -> None:
+    from lsn.cli.track_plot import animate  # lazy: keeps lsn --help fast
+
+    path = animate(frames[: args.plot_frames], args.plot, sensor)
+    print(f"wrote {path}", file=sys.stderr)
+
+
+# ------------------------------------------------------------------------------------ laser
+
+
+def _laser_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", help="a ROS bag (.bag, ROS 2 folder, or .bag.zip) holding sensor_msgs/LaserScan")
+    p.add_argument("--topic", default="/scan", help="the LaserScan topic (default /scan)")
+    p.add_argument("--fixed-frame", default=None, metavar="FRAME",
+                   help="track in this frame of the bag's /tf (e.g. odom); positions are given in both frames")
+    p.add_argument("--moving-sensor", action="store_true",
+                   help="the scanner moves and the bag has no odometry: no static map, no travel rule")
+    p.add_argument("--model", default=None, help="a laser model file (default: the shipped one)")
+    p.add_argument("--leg-threshold", type=float, default=None,
+                   help="leg score at which clusters reach the tracker (default 0.2: weak legs continue tracks)")
+    p.add_argument("--out-bag", type=Path, default=None, metavar="OUT.bag",
+                   help="write a copy of the bag with the tracks as visualization_msgs/MarkerArray on /people_tracks")
+    p.add_argument("--batch", type=int, default=256, help="scans detected at once (default 256)")
+    _common_args(p)
+
+
+def laser_detector(model: str | None, leg_threshold: float | None):  # noqa: ANN201 - a LaserLegDetector
+    """The laser detector for tracking: its classifier threshold lowered to ``leg_threshold``."""
+    import dataclasses
+
+    from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector
+    from lsn.tracking.recording import LASER_LEG_THRESHOLD
+
+    path = Path(model) if model else DEFAULT_MODEL
+    base = LaserLegDetector.load(path)
+    thr = LASER_LEG_THRESHOLD if leg_threshold is None else leg_threshold
+    cfg = dataclasses.replace(base.config, classifier=dataclasses.replace(base.config.classifier, threshold=thr))
+    return LaserLegDetector.load(path, cfg)
+
+
+def _laser(args: argparse.Namespace) -> int:
+    from lsn.tracking.recording import laser_tracking_config, track_laser_bag  # lazy: keeps lsn --help fast
+
+    if args.moving_sensor and args.fixed_frame:
+        raise InputError("--moving-sensor is for bags without odometry; with --fixed-frame the tracker knows the motion")
+    det = laser_detector(args.model, args.leg_threshold)
+    cfg = laser_tracking_config(args.moving_sensor, _tracking_config(args))
+    frames = track_laser_bag(args.bag, args.topic, det, fixed_frame=args.fixed_frame, config=cfg, batch=args.batch)
+    kept = _emit(frames, args)
+    if args.out_bag is not None:
+        from lsn.io.markers import write_tracks_bag
+
+        fixed = args.fixed_frame
+        rows = [(f.stamp, fixed or f.frame_id, [(t.id, t.fixed_position if fixed else t.position) for t in f.tracks])
+                for f in kept]
+        write_tracks_bag(args.bag, args.out_bag, "/people_tracks", rows, overwrite=True)
+        print(f"wrote {args.out_bag} (tracks on /people_tracks)", file=sys.stderr)
+    if args.plot is not None:
+        _plot(kept, args, "laser")
+    return 0
+
+
+# ------------------------------------------------------------------------------------ rgbd
+
+
+def _rgbd_args(p: argparse.ArgumentParser) -> None:
+    from lsn.cli.rgbd import _pose_arguments
+
+    p.add_argument("source", type=Path, metavar="DIR_OR_BAG",
+                   help="a folder of .pcd/.ply clouds (name order) or a bag with sensor_msgs/PointCloud2")
+    p.add_argument("--topic", default=None, help="the PointCloud2 topic of a bag (default: its only one)")
+    p.add_argument("--rate", type=float, default=10.0, help="frames per second of a folder of clouds (default 10)")
+    _pose_arguments(p)
+    _common_args(p)
+
+
+def _rgbd(args: argparse.Namespace) -> int:
+    from lsn.cli.rgbd import _detector, _read_pose
+    from lsn.tracking.recording import iter_clouds, track_rgbd_clouds  # lazy: keeps lsn --help fast
+
+    det = _detector(args)
+    pose = _read_pose(args.pose) if args.pose is not None else None
+    frames = track_rgbd_clouds(iter_clouds(args.source, args.topic, args.rate), det, pose=pose,
+                               floor_plane=args.floor_plane, config=_tracking_config(args))
+    kept = _emit(frames, args)
+    if args.plot is not None:
+        _plot(kept, args, "rgbd")
+    return 0
+
+
+# ------------------------------------------------------------------------------------ voxel
+
+
+def _voxel_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("sequence", type=Path, help="a multi-sensor sequence .npz (lsn.io.sequence, e.g. lsn simulate)")
+    p.add_argument("--model", type=Path, default=None, help="voxel model (default: the shipped one)")
+    p.add_argument("--rate", type=float, default=10.0, help="frames per second of the sequence (default 10)")
+    _common_args(p)
+
+
+def _voxel(args: argparse.Namespace) -> int:
+    from lsn.io.sequence import load_sequence  # lazy: keeps lsn --help fast
+    from lsn.tracking.recording import track_voxel_sequence
+    from lsn.voxel.detector import VoxelCnnDetector
+
+    if not args.rate > 0:
+        raise InputError(f"--rate must be > 0, got {args.rate}")
+    det = VoxelCnnDetector.load(args.model) if args.model is not None else VoxelCnnDetector.default()
+    seq = load_sequence(args.sequence)
+    frames = ((k / args.rate, seq.frame(k), list(seq.poses)) for k in range(seq.n_frames))
+    kept = _emit(track_voxel_sequence(frames, det, config=_tracking_config(args)), args)
+    if args.plot is not None:
+        _plot(kept, args, "voxel")
+    return 0
+
+
+# ------------------------------------------------------------------------------------ bench
+
+
+def _bench_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", nargs="?", default=None,
+                   help="a laser bag for the end-to-end rate (default: the shared person-following benchmark bag)")
+    p.add_argument("--topic", default="/scan_base2", help="its LaserScan topic (default /scan_base2)")
+    p.add_argument("--people", type=int, default=10, help="people in the tracker-only measurement (default 10)")
+    p.add_argument("--frames", type=int, default=2000, help="frames of the tracker-only measurement (default 2000)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from lsn.cli.bench_track import bench, describe  # lazy: keeps lsn --help fast
+
+    result = bench(args.bag, args.topic, n_people=args.people, n_frames=args.frames)
+    print(json.dumps(result) if args.json else describe(result))
+    return 0
+
+
+COMMANDS = [
+    Command("track", "laser", "track people through the LaserScans of a bag (one line or JSON object per scan)",
+            _laser_args, _laser),
+    Command("track", "rgbd", "track people through RGB-D clouds (a folder of PCD/PLY files or a PointCloud2 bag)",
+            _rgbd_args, _rgbd),
+    Command("track", "voxel", "track people through a multi-sensor depth sequence (.npz)", _voxel_args, _voxel),
+    Command("bench", "track", "speed of the tracker (ms a frame for 10 people) and of lsn track laser (scans/s)",
+            _bench_args, _bench),
+]

@@ -1,0 +1,205 @@
+"""Tracking people through a whole recording: a laser bag, a folder or bag of RGB-D clouds, a voxel-rig sequence.
+
+Each function yields, frame by frame, what a command or a study needs to print, draw or
+score: the frame's stamp and frame id, the detections and the confirmed tracks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsn.errors import DataFileError, InputError
+from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
+from lsn.tracking.tracker import Track
+
+__all__ = ["TrackedFrame", "laser_tracking_config", "track_laser_bag", "track_rgbd_clouds", "track_voxel_sequence"]
+
+log = logging.getLogger(__name__)
+
+LASER_LEG_THRESHOLD = 0.2
+"""Leg score at which a laser cluster is handed to the tracker: weaker legs than the detector's own 0.5 keep a
+track going (the tracker starts tracks only from people scoring ``TrackerConfig.birth_score``)."""
+
+
+@dataclass(frozen=True)
+class TrackedFrame:
+    """One frame of a tracked recording.
+
+    Attributes
+    ----------
+    stamp : float
+    frame_id : str
+        The sensor frame of the positions (``"floor"`` for RGB-D and voxel data).
+    detections : Any
+        The detector's output for the frame (a LaserDetection, a list of RGB-D or voxel detections).
+    tracks : list of Track
+    sensor_pose : ndarray of shape (4, 4) or None
+        Sensor -> fixed frame, when a fixed frame was given.
+    data : Any
+        The frame's input (the LaserScan, or the cloud), for drawing.
+    """
+
+    stamp: float
+    frame_id: str
+    detections: Any
+    tracks: list[Track]
+    sensor_pose: np.ndarray | None = None
+    data: Any = None
+
+    def to_json(self, decimals: int = 4) -> dict[str, Any]:
+        """``{"stamp", "frame_id", "tracks": [...]}`` (the CLI's JSON line)."""
+        return {"stamp": round(float(self.stamp), 6), "frame_id": self.frame_id,
+                "tracks": [t.to_json(decimals) for t in self.tracks]}
+
+
+def laser_tracking_config(moving_sensor: bool, base: PeopleTrackingConfig | None = None) -> PeopleTrackingConfig:
+    """The tracking config for a laser recording.
+
+    ``moving_sensor``: the scanner moves and no fixed frame is known, so nothing stands still in
+    the tracker's frame: the static map and the travel rule are turned off.
+    """
+    cfg = base if base is not None else PeopleTrackingConfig()
+    if not moving_sensor:
+        return cfg
+    return dataclasses.replace(cfg, use_static_map=False, tracker=dataclasses.replace(cfg.tracker, min_travel=0.0))
+
+
+def track_laser_bag(
+    path: str | os.PathLike[str],
+    topic: str,
+    detector: Any,
+    *,
+    fixed_frame: str | None = None,
+    config: PeopleTrackingConfig | None = None,
+    batch: int = 256,
+) -> Iterator[TrackedFrame]:
+    """Detect and track the people in the LaserScans of ``topic``.
+
+    Parameters
+    ----------
+    path : path of the bag
+    topic : str
+    detector : lsn.laser.LaserLegDetector
+        Its classifier threshold decides which legs reach the tracker (see :data:`LASER_LEG_THRESHOLD`).
+    fixed_frame : str, optional
+        Track in this frame of the bag's ``/tf`` (e.g. ``"odom"``); positions are reported in both.
+    config : PeopleTrackingConfig, optional
+    batch : int
+        Scans detected at once.
+    """
+    from lsn.io.bag import iter_scans
+
+    if batch < 1:
+        raise InputError(f"batch must be >= 1, got {batch}")
+    tf = None
+    if fixed_frame is not None:
+        from lsn.io.tf import read_transforms
+
+        tf = read_transforms(path)
+    tracking = PeopleTracking(config)
+    buf: list = []
+
+    def flush() -> Iterator[TrackedFrame]:
+        for scan, det in zip(buf, detector.detect_batch(buf)):
+            pose = tf.lookup(fixed_frame, scan.frame_id, scan.stamp) if tf is not None else None
+            tracks = tracking.step_laser(det, scan, pose)
+            yield TrackedFrame(scan.stamp, scan.frame_id, det, tracks, pose, scan)
+        buf.clear()
+
+    for scan in iter_scans(path, topic):
+        buf.append(scan)
+        if len(buf) >= batch:
+            yield from flush()
+    yield from flush()
+    if tf is not None and tf.extrapolated:
+        log.warning("%s: %d scans lay outside the recorded transforms to %r (the nearest was used)", path,
+                    tf.extrapolated, fixed_frame)
+
+
+def _cloud_files(folder: Path) -> list[Path]:
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".pcd", ".ply"))
+    if not files:
+        raise DataFileError(f"{folder}: no .pcd or .ply clouds in this folder")
+    return files
+
+
+def iter_clouds(source: str | os.PathLike[str], topic: str | None = None, rate: float = 10.0
+                ) -> Iterator[tuple[float, str, np.ndarray]]:
+    """(stamp, name, cloud) of a folder of PCD/PLY files in name order (stamps ``k / rate``) or of a bag's PointCloud2."""
+    src = Path(source)
+    if src.is_dir() and not (src / "metadata.yaml").is_file():
+        from lsn.io.cloud import read_cloud
+
+        if not rate > 0:
+            raise InputError(f"rate must be > 0, got {rate}")
+        for k, f in enumerate(_cloud_files(src)):
+            yield k / rate, f.name, read_cloud(f, organized=True).points
+        return
+    from lsn.io.bag import iter_pointclouds, list_topics
+
+    if topic is None:
+        clouds = [t for t, ty in list_topics(src).items() if ty.endswith("PointCloud2")]
+        if len(clouds) != 1:
+            raise InputError(f"{src}: give --topic, the bag has {len(clouds)} PointCloud2 topics ({', '.join(clouds)})")
+        topic = clouds[0]
+    for stamp, cloud in iter_pointclouds(src, topic, organized=True):
+        yield stamp, topic, cloud.points
+
+
+def _floor_points(cloud: np.ndarray, pose: np.ndarray, stride: int) -> np.ndarray:
+    pts = cloud[::stride, ::stride].reshape(-1, 3) if cloud.ndim == 3 else cloud[::stride * stride]
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    return pts @ pose[:3, :3].T + pose[:3, 3]
+
+
+def track_rgbd_clouds(
+    clouds: Iterator[tuple[float, str, np.ndarray]] | Sequence[tuple[float, str, np.ndarray]],
+    detector: Any,
+    *,
+    pose: np.ndarray | None = None,
+    floor_plane: Sequence[float] | None = None,
+    config: PeopleTrackingConfig | None = None,
+) -> Iterator[TrackedFrame]:
+    """Detect and track people in the clouds of a fixed RGB-D camera.
+
+    The sensor -> floor pose is ``pose``, or found from ``floor_plane``, or estimated from the
+    first cloud (:meth:`SurfaceNormalDetector.resolve_pose`) and kept: the camera does not move.
+    Tracks live in that floor frame (``frame_id`` ``"floor"``).
+    """
+    tracking = PeopleTracking(config)
+    cfg = tracking.cfg
+    floor_pose = None if pose is None else np.asarray(pose, dtype=np.float64)
+    for stamp, _name, cloud in clouds:
+        if floor_pose is None:
+            floor_pose = detector.resolve_pose(cloud, floor_plane=floor_plane, auto_floor=floor_plane is None)
+        dets = detector.detect(cloud, pose=floor_pose)
+        xy = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+        sc = np.array([d.score for d in dets])
+        tracks = tracking.step_floor(xy, sc, stamp, _floor_points(cloud, floor_pose, cfg.point_stride))
+        yield TrackedFrame(stamp, "floor", dets, tracks, None, cloud)
+
+
+def track_voxel_sequence(
+    frames: Iterator[tuple[float, Sequence[np.ndarray], Sequence[np.ndarray]]],
+    detector: Any,
+    *,
+    config: PeopleTrackingConfig | None = None,
+) -> Iterator[TrackedFrame]:
+    """Detect and track people in frames ``(stamp, clouds, poses)`` of a fixed multi-sensor rig (floor frame)."""
+    tracking = PeopleTracking(config)
+    for stamp, clouds, poses in frames:
+        analysis = detector.analyse(clouds, poses)
+        dets = analysis.detections
+        xy = np.array([d.position[:2] for d in dets]).reshape(-1, 2)
+        sc = np.array([d.score for d in dets])
+        pts, _ = analysis.cloud.points()
+        tracks = tracking.step_floor(xy, sc, stamp, pts)
+        yield TrackedFrame(stamp, "floor", dets, tracks, None, analysis.cloud)

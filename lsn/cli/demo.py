@@ -14,8 +14,8 @@ import numpy as np
 
 from lsn.cli import Command
 from lsn.errors import DataFileError
-from lsn.geometry import KINECT_V1
 from lsn.eval import match_positions
+from lsn.geometry import KINECT_V1
 
 
 def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:

@@ -126,6 +126,7 @@ def test_save_load_round_trip_and_refusals(detector, tmp_path):
 
 
 @pytest.mark.real_data
+@pytest.mark.slow
 def test_real_bags_held_out_bag_legs(real_file):
     """Train on positive bags 1-4 + the left negative scans; test on positive bag 6 + the rear negative scans.
 

@@ -7,7 +7,7 @@ import pytest
 from lsn.studies import experiment
 from lsn.studies.experiment import read_csv
 
-pytestmark = pytest.mark.real_data
+pytestmark = [pytest.mark.real_data, pytest.mark.slow]  # each runs a whole study (1-5 s)
 
 
 def _run(name: str, out, *extra: str) -> None:
@@ -40,7 +40,6 @@ def test_heldout_quick(real_data, tmp_path):
     assert len(read_csv(tmp_path / "table4.csv")) == 4
 
 
-@pytest.mark.slow
 def test_sources_quick(real_data, tmp_path):
     _run("laser_sources", tmp_path)
     rows = read_csv(tmp_path / "maxf1.csv")
@@ -70,7 +69,6 @@ def test_people_quick(real_data, tmp_path):
     assert (tmp_path / "people.png").is_file()
 
 
-@pytest.mark.slow
 def test_autolabel_quick(tmp_path):
     _run("laser_autolabel", tmp_path)
     rows = read_csv(tmp_path / "agreement.csv")

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import pytest
+
 from lsn.studies import experiment
 from lsn.studies.experiment import read_csv
 
 
+@pytest.mark.slow
 def test_quick_classifier_comparison(tmp_path):
     out = tmp_path / "classifier_comparison"
     assert experiment.run("classifier_comparison", ["--quick", "--out", str(out), "--no-progress", "--no-cache"]) == 0

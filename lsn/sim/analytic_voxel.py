@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lsn.errors import InputError
+from lsn.geometry import validate_pose
 
 KINECT_V2 = (512, 424, 70.6, 60.0)
 """Width, height (px) and horizontal, vertical field of view (deg) of the Kinect v2 depth camera."""
@@ -146,9 +146,7 @@ def render(
     person_id : ndarray of shape (height, width), int32
         Id of the person hit, -1 otherwise.
     """
-    pose = np.asarray(pose, dtype=np.float64)
-    if pose.shape != (4, 4):
-        raise InputError(f"pose must be 4x4, got {pose.shape}")
+    pose = validate_pose(pose)
     rays = camera_rays(*camera)
     h, w = rays.shape[:2]
     d_cam = rays.reshape(-1, 3)

@@ -77,7 +77,7 @@ def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[st
     -------
     dict
         ``mota``, ``motp`` (mean match distance, m), ``id_switches``, ``false_positives``, ``misses``,
-        ``matches``, ``truths`` (truth instances), ``tracks`` (track instances), ``precision``,
+        ``matches`` (truths found by the same track as before; an identity switch is counted apart), ``truths`` (truth instances), ``tracks`` (track instances), ``precision``,
         ``recall``, ``idf1``, ``fragmentations``, ``mostly_tracked``, ``mostly_lost``, ``truth_ids``,
         ``frames``.
     """

@@ -1,0 +1,148 @@
+"""The tracker on hand-made scenes with known answers: crossings, clutter, birth, deletion, a moving sensor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lsn.errors import InputError
+from lsn.tracking import StaticMap, StaticMapConfig, Tracker, TrackerConfig
+from lsn.tracking.people import Measurements, PeopleTracking, PeopleTrackingConfig
+
+RATE = 10.0
+
+
+def _run(tracker: Tracker, frames):  # frames: [(xy (k, 2), scores (k,) or None)]
+    return [tracker.update(xy, sc, k / RATE) for k, (xy, sc) in enumerate(frames)]
+
+
+def test_two_people_crossing_keep_their_ids():
+    rng = np.random.default_rng(0)
+    t = np.arange(60) / RATE  # 6 s; they meet at the origin at t = 3 s
+    a = np.column_stack([-3 + t, -3 + t])  # walking north-east at 1.4 m/s
+    b = np.column_stack([-3 + t, 3 - t])  # walking south-east
+    frames = [(np.stack([a[k], b[k]]) + rng.normal(0, 0.03, (2, 2)), np.array([0.8, 0.8])) for k in range(len(t))]
+    out = _run(Tracker(), frames)
+    assert all(len(tr) == 2 for tr in out[5:])  # both confirmed after M of N frames and half a metre
+    apart = [k for k in range(5, len(t)) if np.linalg.norm(a[k] - b[k]) > 0.5]  # not at the meeting point itself
+    assert min(apart) < 28 and max(apart) > 32
+    ids_a = {min(out[k], key=lambda x: np.linalg.norm(x.position - a[k])).id for k in apart}
+    ids_b = {min(out[k], key=lambda x: np.linalg.norm(x.position - b[k])).id for k in apart}
+    assert ids_a == {1} and ids_b == {2}
+    last = {x.id: x for x in out[-1]}
+    for tid, v in ((1, [1.0, 1.0]), (2, [1.0, -1.0])):  # velocities over the last two seconds
+        mean_v = np.mean([x.velocity for tr in out[-20:] for x in tr if x.id == tid], axis=0)
+        np.testing.assert_allclose(mean_v, v, atol=0.1)
+    assert last[1].age == pytest.approx(5.9)
+
+
+def test_a_static_object_never_becomes_a_confirmed_track():
+    rng = np.random.default_rng(1)
+    frames = [(np.array([[2.0, 1.0]]) + rng.normal(0, 0.03, (1, 2)), np.array([0.8])) for _ in range(200)]
+    tracker = Tracker()
+    assert all(tr == [] for tr in _run(tracker, frames))
+    assert tracker.n_tracks == 1  # held as a tentative track all along, never reported
+    # what scores very high is a person although it never moves (someone standing still)
+    strong = [(xy, np.array([0.95])) for xy, _ in frames]
+    out = _run(Tracker(), strong)
+    assert out[-1] and out[-1][0].id == 1
+
+
+def test_birth_after_m_of_n_frames():
+    cfg = TrackerConfig(confirm_hits=3, confirm_window=5, min_travel=0.0)
+    p = np.array([[1.0, 0.0]])
+    seen = [True, False, True, False, True, True]
+    tracker = Tracker(cfg)
+    counts = [len(tracker.update(p if s else np.zeros((0, 2)), None, k / RATE)) for k, s in enumerate(seen)]
+    assert counts == [0, 0, 0, 0, 1, 1]  # the third hit in five frames confirms
+    # two hits in five frames: dropped once the window has passed
+    tracker = Tracker(cfg)
+    for k, s in enumerate([True, False, False, True, False, False]):
+        assert tracker.update(p if s else np.zeros((0, 2)), None, k / RATE) == []
+    assert tracker.n_tracks == 0
+
+
+def test_deletion_after_misses_and_report_window():
+    cfg = TrackerConfig(min_travel=0.0, max_misses=5, report_misses=2)
+    tracker = Tracker(cfg)
+    for k in range(5):
+        tracks = tracker.update(np.array([[1.0 + 0.1 * k, 0.0]]), None, k / RATE)
+    assert [t.id for t in tracks] == [1]
+    reported = [len(tracker.update(np.zeros((0, 2)), None, (5 + k) / RATE)) for k in range(7)]
+    assert reported == [1, 1, 0, 0, 0, 0, 0]  # coasting is reported for report_misses frames
+    assert tracker.n_tracks == 0  # deleted after max_misses frames without a detection
+    # a later detection starts a new track with the next id
+    for k in range(12, 16):
+        tracks = tracker.update(np.array([[3.0, 0.1 * k]]), None, k / RATE)
+    assert [t.id for t in tracks] == [2]
+
+
+def test_a_moving_sensor_with_odometry_keeps_a_still_person_still():
+    # the robot drives along x at 0.5 m/s while turning; a person stands at (4, 1), a pole at (3, -1),
+    # and another person walks north at 1 m/s from (2, -3)
+    tracking = PeopleTracking(PeopleTrackingConfig(tracker=TrackerConfig(static_score=0.9)))
+    rng = np.random.default_rng(2)
+    for k in range(80):
+        t = k / RATE
+        x, y, yaw = 0.5 * t, 0.0, 0.3 * np.sin(t)
+        R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        world = np.array([[4.0, 1.0], [3.0, -1.0], [2.0, -3.0 + t]])
+        local = (world - [x, y]) @ R + rng.normal(0, 0.02, (3, 2))  # sensor frame: R' (p - t)
+        tracks = tracking.step(Measurements(local, np.array([0.95, 0.7, 0.7])), t, np.array([x, y, yaw]))
+    by_id = {tr.id: tr for tr in tracks}
+    assert sorted(by_id) == [1, 2]  # the standing person (strong) and the walker; never the pole
+    still = min(by_id.values(), key=lambda tr: np.linalg.norm(tr.fixed_position - [4.0, 1.0]))
+    np.testing.assert_allclose(still.fixed_position, [4.0, 1.0], atol=0.05)
+    np.testing.assert_allclose(still.velocity, [0.0, 0.0], atol=0.1)
+    np.testing.assert_allclose(still.position, (still.fixed_position - [x, y]) @ R, atol=1e-9)
+    walker = [tr for tr in by_id.values() if tr is not still][0]
+    np.testing.assert_allclose(walker.velocity, [0.0, 1.0], atol=0.15)
+    # without odometry the pole moves in the sensor frame, and becomes a (false) track
+    plain = PeopleTracking()
+    for k in range(80):
+        t = k / RATE
+        x, yaw = 0.5 * t, 0.3 * np.sin(t)
+        R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        tracks = plain.step(Measurements((np.array([[3.0, -1.0]]) - [x, 0.0]) @ R, np.array([0.7])), t)
+    assert len(tracks) == 1
+
+
+def test_static_map_marks_what_stays_and_forgets_it():
+    smap = StaticMap(StaticMapConfig(min_frames=10, forget_frames=50))
+    pole = np.array([[2.0, 0.0], [2.02, 0.01], [1.98, -0.01]])
+    person = np.array([[0.0, 1.0], [0.05, 1.0]])
+    for _ in range(12):
+        smap.add(np.concatenate([pole, person]), people=np.array([[0.0, 1.0]]))
+    assert smap.is_static(np.array([[2.0, 0.0], [2.1, 0.05], [0.0, 1.0], [5.0, 5.0]])).tolist() == [True, True, False, False]
+    for _ in range(51):
+        smap.add(np.zeros((0, 2)))
+    assert not smap.is_static(np.array([[2.0, 0.0]]))[0]  # not seen for forget_frames: free again
+
+
+def test_static_map_keeps_clutter_from_starting_tracks_even_when_it_jitters():
+    # chair legs: the detector pairs them differently from scan to scan, so the "person" jumps by 0.3 m
+    legs = np.array([[2.0, 0.0], [2.4, 0.0], [2.0, 0.4], [2.4, 0.4]])
+    rng = np.random.default_rng(3)
+    tracking = PeopleTracking()
+    plain = PeopleTracking(PeopleTrackingConfig(use_static_map=False, tracker=TrackerConfig(min_travel=0.2)))
+    n_map = n_plain = 0
+    for k in range(200):
+        pair = rng.permutation(4)[:2]
+        xy = legs[pair].mean(axis=0, keepdims=True)
+        m = Measurements(xy, np.array([0.7]), points=legs + rng.normal(0, 0.01, (4, 2)))
+        n_map += len(tracking.step(m, k / RATE))
+        n_plain += len(plain.step(m, k / RATE))
+    assert n_map == 0
+    assert n_plain > 0  # with a low travel threshold and no map, the jitter confirms a false track
+
+
+def test_bad_input_is_refused():
+    tracker = Tracker()
+    with pytest.raises(InputError, match="2 detections but 1 scores"):
+        tracker.update(np.zeros((2, 2)), np.ones(1), 0.0)
+    with pytest.raises(InputError, match="finite"):
+        tracker.update(np.array([[np.nan, 0.0]]), None, 0.0)
+    with pytest.raises(InputError, match="sensor_pose"):
+        tracker.update(np.zeros((1, 2)), None, 0.0, sensor_pose=np.eye(2))
+    with pytest.raises(InputError, match="confirm_hits"):
+        TrackerConfig(confirm_hits=6, confirm_window=5)

@@ -11,26 +11,23 @@ import math
 import resource
 import time
 import tracemalloc
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import STAGES, SurfaceNormalDetector
 
 
-@dataclass(frozen=True)
-class BenchFrame:
-    """A frame to time: an organised cloud, how to get its pose, and a description."""
+def simulated_frame(seed: int = 0) -> tuple[RGBDFrame, str]:
+    """The fixed simulated frame of ``lsn bench rgbd``: a 640x480 Kinect v1 view of an office with three people.
 
-    cloud: np.ndarray
-    pose: np.ndarray | None
-    description: str
-    truth: list[np.ndarray] | None = None
-
-
-def simulated_frame(seed: int = 0) -> BenchFrame:
-    """The fixed simulated frame of ``lsn bench rgbd``: a 640x480 Kinect v1 view of an office with three people."""
+    Returns
+    -------
+    frame : RGBDFrame
+        With the scene's truth (``frame.people``), without visible fractions.
+    description : str
+    """
     from lsn.sim.camera import DepthCamera, robot_camera_pose
     from lsn.sim.rooms import make_scene
 
@@ -45,8 +42,7 @@ def simulated_frame(seed: int = 0) -> BenchFrame:
     yaw = math.atan2(d[1], d[0])
     pose = robot_camera_pose(float(best[0]), float(best[1]), yaw, height=1.1, tilt=math.radians(10.0))
     frame = DepthCamera().render(scene, pose, rng, visibility=False)
-    truth = [np.asarray(p.position, dtype=np.float64) for p in scene.people]
-    return BenchFrame(frame.points, frame.pose, f"simulated office, 3 people, seed {seed}, 640x480 Kinect v1", truth)
+    return frame, f"simulated office, 3 people, seed {seed}, 640x480 Kinect v1"
 
 
 def bench(

@@ -37,20 +37,20 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
         raise DataFileError(f"{existing[0]} exists; pass --overwrite to replace the demo's output")
     out_dir.mkdir(parents=True, exist_ok=True)
 
-    frame = simulated_frame(seed)  # 640x480 Kinect v1 view of an office with three people
+    frame, description = simulated_frame(seed)  # 640x480 Kinect v1 view of an office with three people
     detector = SurfaceNormalDetector.load(DEFAULT_MODEL)
     # The camera's pose on the robot (sensor -> floor) is known, as on a robot with a calibrated mount;
     # `lsn detect rgbd --floor auto` shows the automatic floor estimate instead.
-    people = detector.detect(frame.cloud, pose=frame.pose, return_clusters=True)
+    people = detector.detect(frame.points, pose=frame.pose, return_clusters=True)
 
     # Compare with the simulator's truth on the floor (world frame).
     det_world = np.array([frame.pose[:3, :3] @ p.position + frame.pose[:3, 3] for p in people]).reshape(-1, 3)
-    truth = np.array(frame.truth).reshape(-1, 3)
+    truth = np.array([p.position for p in frame.people], dtype=np.float64).reshape(-1, 3)
     match = match_positions(det_world[:, :2], truth[:, :2], 0.5)
 
     fig = plt.figure(figsize=(17, 5.2))
     ax_img = fig.add_subplot(1, 3, 1)
-    depth = frame.cloud[..., 2]
+    depth = frame.depth()
     ax_img.imshow(depth, cmap="viridis", vmin=0.5, vmax=5.0)
     ax_img.set_title("simulated Kinect v1 depth (m)")
     ax_img.axis("off")
@@ -61,7 +61,7 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
         ax_img.add_patch(plt.Rectangle((u.min(), v.min()), u.max() - u.min(), v.max() - v.min(),
                                        fill=False, ec="red", lw=1.5))
         ax_img.text(u.min(), v.min() - 4, f"{p.score:.2f}", color="red", fontsize=8)
-    display = DetectionDisplay.from_detector(detector, frame.cloud, people, pose=frame.pose)
+    display = DetectionDisplay.from_detector(detector, frame.points, people, pose=frame.pose)
     display.plot(axes=(fig.add_subplot(1, 3, 2), fig.add_subplot(1, 3, 3)))
     fig.suptitle(f"lsn demo: {len(people)} people found, {match.n_true_positives} of {len(truth)} "
                  f"true people matched within 0.5 m")
@@ -70,7 +70,7 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
     plt.close(fig)
 
     summary = {
-        "scene": frame.description,
+        "scene": description,
         "people": [p.to_json() for p in people],
         "truth_world_xy": truth[:, :2].round(3).tolist(),
         "detections_world_xy": det_world[:, :2].round(3).tolist(),

@@ -158,8 +158,8 @@ def _bench_run(args: argparse.Namespace) -> int:
         cloud, desc = read_cloud_file(args.file), str(args.file)
         kwargs = _pose_kwargs(args)
     else:
-        frame = simulated_frame()
-        cloud, desc = frame.cloud, frame.description
+        frame, desc = simulated_frame()
+        cloud = frame.points
         kwargs = _pose_kwargs(args) if (args.pose or args.floor_plane or args.floor) else {"pose": frame.pose}
     res = bench(det, cloud, repeat=args.repeat, warmup=args.warmup, **kwargs)
     res["frame"] = desc

@@ -26,6 +26,7 @@ import numpy as np
 from lsn.config import from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
 from lsn.geometry import invert_pose, transform_points, validate_pose
+from lsn.io.frames import RGBDFrame  # the labelled frame fit trains on (re-exported by lsn.rgbd)
 from lsn.rgbd.assembly import assemble
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
@@ -41,25 +42,6 @@ log = logging.getLogger(__name__)
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "rgbd_default.npz"
 STAGES: tuple[str, ...] = ("pose", "roi", "voxel", "pairs", "layers", "clusters", "normals", "features", "forest", "assembly")
-
-
-@dataclass(frozen=True)
-class RGBDFrame:
-    """One sensor frame for training: a cloud, its sensor-to-floor pose, per-point labels.
-
-    Attributes
-    ----------
-    cloud : ndarray of shape (n, 3) or (h, w, 3)
-        Sensor-frame points (NaN allowed).
-    pose : ndarray of shape (4, 4)
-        Sensor-to-floor transform.
-    labels : ndarray of shape (n,) or (h, w) int, optional
-        Person id of each point (>= 0) or -1; may also be given to ``fit`` separately.
-    """
-
-    cloud: np.ndarray
-    pose: np.ndarray
-    labels: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -320,18 +302,20 @@ class SurfaceNormalDetector:
     def extract(self, frame: RGBDFrame, labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Features and training labels of the unambiguous clusters of one labelled frame.
 
+        ``labels`` (per-point person ids, -1 none) replace ``frame.person_id`` when given.
+
         Returns
         -------
         x : ndarray of shape (c, n_features)
         y : ndarray of shape (c,) in {0, 1}
         """
-        labels = frame.labels if labels is None else labels
+        labels = frame.person_id if labels is None else labels
         if labels is None:
-            raise InputError("extract: the frame has no per-point labels")
-        if np.size(labels) != np.size(frame.cloud) // 3:
-            raise InputError(f"labels must have one entry per point ({np.size(frame.cloud) // 3}), got {np.size(labels)}")
-        seg = self.segment(frame.cloud, validate_pose(frame.pose, "frame.pose"))
-        y = self.cluster_labels(seg, np.asarray(labels).reshape(np.shape(frame.cloud)[:-1]))
+            raise InputError("extract: the frame has no per-point labels (person_id)")
+        if np.size(labels) != np.size(frame.points) // 3:
+            raise InputError(f"labels must have one entry per point ({np.size(frame.points) // 3}), got {np.size(labels)}")
+        seg = self.segment(frame.points, validate_pose(frame.pose, "frame.pose"))
+        y = self.cluster_labels(seg, np.asarray(labels).reshape(np.shape(frame.points)[:-1]))
         use = y >= 0
         return seg.features[use], y[use]
 
@@ -341,8 +325,10 @@ class SurfaceNormalDetector:
         Parameters
         ----------
         frames : sequence of RGBDFrame
+            Sensor-frame ``points``, sensor-to-floor ``pose`` and per-point ``person_id`` each
+            (what :meth:`lsn.sim.DepthCamera.render` returns, or ``RGBDFrame(points, pose, person_id)``).
         labels : sequence of ndarray, optional
-            Per-point person ids (-1 none) for each frame; defaults to ``frame.labels``.
+            Per-point person ids (-1 none) for each frame; defaults to ``frame.person_id``.
         """
         if labels is not None and len(labels) != len(frames):
             raise InputError(f"fit: {len(frames)} frames but {len(labels)} label arrays")

@@ -1,5 +1,9 @@
 """What a simulated sensor returns: the measurement plus its ground truth.
 
+A depth camera returns the package's one labelled RGB-D frame, :class:`lsn.io.frames.RGBDFrame`
+(re-exported here), filled with the truth below; a 2D laser a :class:`LaserFrame`; a rig of
+fixed depth sensors a :class:`MultiDepthFrame`.
+
 Every frame carries, per point or beam, the person id (-1 for none) and the
 :class:`~lsn.sim.scene.ObjectClass` value (-1 where nothing was measured, or
 for a *mixed* measurement, see below) of the surface that produced it, the
@@ -18,75 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lsn.geometry import CameraIntrinsics, transform_points
+from lsn.geometry import transform_points
+from lsn.io.frames import RGBDFrame  # the one RGB-D frame
 from lsn.scan import LaserScan
 from lsn.sim.scene import PersonTruth
-
-
-@dataclass(frozen=True)
-class RGBDFrame:
-    """One organized depth-camera frame with ground truth.
-
-    Attributes
-    ----------
-    points : ndarray of shape (height, width, 3), float64
-        Points in the camera optical frame (x right, y down, z forward), NaN where nothing was seen.
-    person_id : ndarray of shape (height, width), int32
-        Person id of the surface each point lies on, -1 for none (and for NaN or mixed points).
-    object_class : ndarray of shape (height, width), int32
-        ObjectClass value of that surface, -1 where nothing was measured or the point is mixed.
-    pose : ndarray of shape (4, 4)
-        Camera (optical frame) -> world (floor frame, z up).
-    intrinsics : CameraIntrinsics
-    people : list of PersonTruth
-        Every person in the scene.
-    visible_fraction : dict of int to float
-        Per person id: pixels on which the sensor's line of sight reaches that person's body
-        within the range limits, divided by the same count with every other object removed
-        (0.0 for a person outside the field of view). Noise dropouts do not count as occlusion.
-    stamp : float
-        Time (s).
-    colors : ndarray of shape (height, width, 3), uint8, or None
-        A class-coloured, shaded image (people by id), black where nothing was seen.
-    mixed : ndarray of shape (height, width), bool
-        Valid points that lie between two surfaces (flying pixels).
-    """
-
-    points: np.ndarray
-    person_id: np.ndarray
-    object_class: np.ndarray
-    pose: np.ndarray
-    intrinsics: CameraIntrinsics
-    people: list[PersonTruth]
-    visible_fraction: dict[int, float]
-    stamp: float = 0.0
-    colors: np.ndarray | None = None
-    mixed: np.ndarray | None = None
-
-    @property
-    def valid(self) -> np.ndarray:
-        """Pixels with a measurement, shape (height, width)."""
-        return np.isfinite(self.points[..., 2])
-
-    def depth(self) -> np.ndarray:
-        """The depth image (z, m) with NaN where nothing was seen, shape (height, width)."""
-        return self.points[..., 2].copy()
-
-    def instance_mask(self, person_id: int) -> np.ndarray:
-        """Pixels measured on person ``person_id``, shape (height, width), bool."""
-        return self.person_id == person_id
-
-    def points_world(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The valid points in the world frame with their labels.
-
-        Returns
-        -------
-        points : ndarray of shape (n, 3)
-        person_id : ndarray of shape (n,)
-        object_class : ndarray of shape (n,)
-        """
-        ok = self.valid
-        return transform_points(self.points[ok], self.pose), self.person_id[ok], self.object_class[ok]
 
 
 @dataclass(frozen=True)

@@ -17,11 +17,28 @@ import dataclasses
 import functools
 import logging
 import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from lsn.errors import InputError
+from lsn.eval.matching import match_positions
+from lsn.rgbd.config import SurfaceNormalConfig
+from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.features import FeatureConfig, feature_names
+from lsn.rgbd.forest import ForestConfig
+from lsn.sim import furniture
+from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.motion import PeopleTrack, SensorPath, Stander, Walker, free_floor_obstacles
+from lsn.sim.occlusion import add_person_behind_cupboard, occlude_person
+from lsn.sim.people import BodyShape, make_person, sample_body
+from lsn.sim.raycast import RayCaster, person_sight_counts
+from lsn.sim.rooms import apartment_route, make_apartment, make_scene
+from lsn.sim.scene import Scene
+from lsn.studies.rgbd_evaluation import EvalSample, score, split_truth
+from lsn.studies.rgbd_training import TrainingConfig, simulate_frames
 
 log = logging.getLogger(__name__)
 
@@ -38,11 +55,8 @@ PAPER_TABLE1: dict[str, float] = {"standing": 87.29, "sitting": 74.94, "occluded
 # ----------------------------------------------------------------------------- shared helpers
 
 
-def _detector(slice_height: float | None = None, extra: bool | None = None):
+def _detector(slice_height: float | None = None, extra: bool | None = None) -> SurfaceNormalDetector:
     """A detector with the shipped defaults, optionally another slice height / descriptor (not fitted)."""
-    from lsn.rgbd.config import SurfaceNormalConfig
-    from lsn.rgbd.detector import SurfaceNormalDetector
-
     cfg = SurfaceNormalConfig()
     if slice_height is not None:
         cfg = dataclasses.replace(cfg, layering=dataclasses.replace(cfg.layering, slice_height=float(slice_height)))
@@ -52,21 +66,13 @@ def _detector(slice_height: float | None = None, extra: bool | None = None):
 
 
 @functools.lru_cache(maxsize=2)
-def _fitted_detector(model: str = ""):
+def _fitted_detector(model: str = "") -> SurfaceNormalDetector:
     """The shipped (or ``model``'s) detector, loaded once per worker process.
 
     Loading rebuilds the forest's compiled trees (about a second); a study's jobs run many per
     worker, and ``detect`` keeps no state between frames but its timings.
     """
-    from lsn.rgbd.detector import SurfaceNormalDetector
-
     return SurfaceNormalDetector.load(model) if model else SurfaceNormalDetector.default()
-
-
-def _obstacles(scene) -> list[tuple[np.ndarray, np.ndarray]]:
-    from lsn.sim.motion import free_floor_obstacles
-
-    return free_floor_obstacles(scene)
 
 
 def _clear(xy: np.ndarray, rects: list[tuple[np.ndarray, np.ndarray]], r: float, lo: np.ndarray, hi: np.ndarray) -> bool:
@@ -88,12 +94,11 @@ def _spot_in_view(rng: np.random.Generator, rects: list, lo: np.ndarray, hi: np.
     return None
 
 
-def _corner_camera(rng: np.random.Generator, scene, height: tuple[float, float] = (1.0, 1.4)):
+def _corner_camera(rng: np.random.Generator, scene: Scene, height: tuple[float, float] = (1.0, 1.4)
+                   ) -> tuple[np.ndarray, np.ndarray, float]:
     """A still robot camera near a random corner of the room, looking across it: (pose, xy, yaw)."""
-    from lsn.sim.camera import robot_camera_pose
-
     lo, hi = np.asarray(scene.bounds_min[:2]), np.asarray(scene.bounds_max[:2])
-    rects = _obstacles(scene)
+    rects = free_floor_obstacles(scene)
     centre = (lo + hi) / 2
     for _ in range(100):
         c = np.array([rng.choice([lo[0] + 0.4, hi[0] - 0.4]), rng.choice([lo[1] + 0.4, hi[1] - 0.4])])
@@ -132,20 +137,16 @@ def _view_path(rng: np.random.Generator, rects: list, lo: np.ndarray, hi: np.nda
     return np.array(pts)
 
 
-def _with(scene, objects: list, people: list):
-    from lsn.sim.scene import Scene
-
+def _with(scene: Scene, objects: list, people: list) -> Scene:
     return Scene(kind=scene.kind, objects=list(scene.objects) + list(objects), people=list(scene.people) + list(people),
                  bounds_min=scene.bounds_min.copy(), bounds_max=scene.bounds_max.copy())
 
 
-def subjects(n: int, seed: int) -> list:
+def subjects(n: int, seed: int) -> list[BodyShape]:
     """``n`` simulated subjects of varied build and height (BodyShape), reproducible from ``seed``.
 
     Heights are spread evenly over 1.55-1.92 m (shuffled), builds over 0.1-0.9, sexes alternate.
     """
-    from lsn.sim.people import sample_body
-
     rng = np.random.default_rng([seed, 7])
     heights = rng.permutation(np.linspace(1.55, 1.92, n))
     builds = rng.permutation(np.linspace(0.1, 0.9, n))
@@ -165,20 +166,17 @@ def subjects(n: int, seed: int) -> list:
 # ----------------------------------------------------------------------------- Objective 1: slice height
 
 
-def _occlusion_scene(rng: np.random.Generator, kind: str, min_unobstructed: float = 0.8):
+def _occlusion_scene(rng: np.random.Generator, kind: str, min_unobstructed: float = 0.8) -> tuple[Scene, np.ndarray]:
     """A furnished people-free room with one standing person in a robot camera's view: (scene, pose).
 
     The furniture blocks at most ``1 - min_unobstructed`` of the person's lines of sight, so that
     the occlusion levels are the cupboard's.
     """
-    from lsn.sim.people import make_person, sample_body
-    from lsn.sim.rooms import make_scene
-
     for _ in range(20):
         scene = make_scene(f"{kind}_empty", rng, ceiling=False)
         pose, cam_xy, yaw = _corner_camera(rng, scene)
         lo, hi = np.asarray(scene.bounds_min[:2]), np.asarray(scene.bounds_max[:2])
-        xy = _spot_in_view(rng, _obstacles(scene), lo, hi, cam_xy, yaw, distance=(2.0, 4.5), fov=math.radians(40))
+        xy = _spot_in_view(rng, free_floor_obstacles(scene), lo, hi, cam_xy, yaw, distance=(2.0, 4.5), fov=math.radians(40))
         if xy is None:
             continue
         pose_name = str(rng.choice(["standing", "standing", "walking"]))
@@ -190,11 +188,8 @@ def _occlusion_scene(rng: np.random.Generator, kind: str, min_unobstructed: floa
     raise InputError(f"no free spot in sight for a person in {kind} rooms")
 
 
-def _unobstructed(scene, pose: np.ndarray) -> float:
+def _unobstructed(scene: Scene, pose: np.ndarray) -> float:
     """Fraction of person 0's lines of sight that the rest of the scene does not block."""
-    from lsn.sim.camera import DepthCamera
-    from lsn.sim.raycast import RayCaster, person_sight_counts
-
     _, t_p, t_o = person_sight_counts(RayCaster(scene), DepthCamera(), pose, 0)
     seen = np.isfinite(t_p)
     return float(np.mean(t_p[seen] < t_o[seen])) if seen.any() else 0.0
@@ -217,9 +212,6 @@ def slice_features(level: float, chunk: int, n_frames: int, heights: tuple[float
     dict of float to (x, y, group)
         Per slice height: features (n, f), labels (n,) in {0, 1}, frame number (n,) (the CV groups).
     """
-    from lsn.sim.camera import DepthCamera
-    from lsn.sim.occlusion import occlude_person
-
     camera = DepthCamera()
     detectors = {h: _detector(h) for h in heights}
     out: dict[float, list] = {h: [] for h in heights}
@@ -257,13 +249,12 @@ def _balance(x: np.ndarray, y: np.ndarray, g: np.ndarray, ratio: float, rng: np.
     return x[keep], y[keep], g[keep]
 
 
-def _model(name: str, seed: int, n_estimators: int):
+def _model(name: str, seed: int, n_estimators: int) -> Any:
+    # lazy: these scikit-learn estimators add about half a second of imports, which only the classifier studies need
     from sklearn.ensemble import AdaBoostClassifier, RandomForestClassifier
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
     from sklearn.svm import SVC
-
-    from lsn.rgbd.forest import ForestConfig
 
     if name == "random_forest":
         c = ForestConfig(n_estimators=n_estimators, seed=seed)
@@ -286,7 +277,7 @@ def cv_error(x: np.ndarray, y: np.ndarray, groups: np.ndarray, folds: int, seed:
     ``neg_ratio`` keeps at most that many negatives per positive (drawn with ``seed``) before the
     folds are dealt; ``columns`` selects feature columns (None: all).
     """
-    from sklearn.model_selection import StratifiedGroupKFold
+    from sklearn.model_selection import StratifiedGroupKFold  # lazy: see _model
 
     rng = np.random.default_rng(seed)
     if columns is not None:
@@ -325,17 +316,132 @@ def slice_cv(level: float, height: float, parts: list, folds: int, seed: int, n_
 # ----------------------------------------------------------------------------- Objective 2: Table 1
 
 
-def _count(detector, frame, truths: np.ndarray, dont: np.ndarray, radius: float) -> tuple[int, int, int]:
-    from lsn.eval.matching import match_positions
+@dataclass
+class _Room:
+    """One subject's Table 1 set-up: the empty room, the still camera, and where the subject is now.
 
-    dets = detector.detect(frame.points, pose=frame.pose)
-    pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
-    m = match_positions(pos, truths.reshape(-1, 2), radius)
-    rest = pos[m.unmatched_detections]
-    fp = len(rest)
-    if len(dont) and len(rest):
-        fp = match_positions(rest, dont.reshape(-1, 2), radius).n_false_positives
-    return m.n_true_positives, m.n_false_negatives, fp
+    The cases move the subject by setting ``spot`` (with ``facing``, ``phase`` and ``seed``, the
+    seed of the subject's own draws there); the shared loop of :func:`detection_case` sets
+    ``spot`` to None to ask for a new one.
+    """
+
+    body: BodyShape
+    rng: np.random.Generator
+    base: Scene
+    pose: np.ndarray
+    cam_xy: np.ndarray
+    cam_yaw: float
+    rects: list[tuple[np.ndarray, np.ndarray]]
+    spot: np.ndarray | None = None
+    facing: float = 0.0
+    phase: float = 0.0
+    seed: int = 0
+
+    @property
+    def lo(self) -> np.ndarray:
+        return np.asarray(self.base.bounds_min[:2])
+
+    @property
+    def hi(self) -> np.ndarray:
+        return np.asarray(self.base.bounds_max[:2])
+
+
+def _still_spots(room: _Room, n_frames: int, distance: tuple[float, float]) -> Iterator[np.random.Generator]:
+    """The still cases' attempts: a new random spot and facing every 5 attempts (or when asked); the spot's generator."""
+    for k in range(10 * n_frames):
+        if k % 5 == 0 or room.spot is None:
+            room.spot = _spot_in_view(room.rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw, distance=distance)
+            room.facing = float(room.rng.uniform(-math.pi, math.pi))
+            room.phase = float(room.rng.random())
+            room.seed = int(room.rng.integers(1 << 30))
+        if room.spot is not None:
+            yield np.random.default_rng(room.seed)
+
+
+def _standing(room: _Room, n_frames: int) -> Iterator[Scene]:
+    """Standing on a random spot, a new spot and facing every 5 frames."""
+    for prng in _still_spots(room, n_frames, (1.2, 4.5)):
+        objs, truth = make_person(0, room.body, "standing", room.spot, room.facing, phase=room.phase, rng=prng)
+        yield _with(room.base, objs, [truth])
+
+
+def _sitting(room: _Room, n_frames: int) -> Iterator[Scene]:
+    """Sitting on a chair put on a random spot, a new one every 5 frames."""
+    for prng in _still_spots(room, n_frames, (1.2, 4.5)):
+        objs = furniture.chair(room.spot, room.facing, style=str(prng.choice(["four_legs", "office"])))
+        seat = furniture.chair_seat(room.spot, room.facing)
+        p_objs, truth = make_person(0, room.body, "sitting", seat.position, seat.yaw, seat_height=seat.height, rng=prng)
+        yield _with(room.base, objs + p_objs, [truth])
+
+
+def _occluded(room: _Room, n_frames: int) -> Iterator[Scene]:
+    """Standing behind an 80 cm cupboard, a new spot every 5 frames."""
+    for prng in _still_spots(room, n_frames, (1.8, 4.5)):
+        scene = _with(room.base, [], [])
+        try:
+            add_person_behind_cupboard(scene, prng, 0, room.cam_xy, room.cam_yaw, shape=room.body, distance=(1.8, 4.5),
+                                       fov=math.radians(45))
+        except InputError:
+            room.spot = None
+            continue
+        yield scene
+
+
+def _not_moving(room: _Room, n_frames: int) -> Iterator[Scene]:
+    """One spot for all frames (a new one only when asked), the person swaying slightly."""
+    for k in range(10 * n_frames):
+        if room.spot is None:
+            room.spot = _spot_in_view(room.rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw)
+            room.facing = float(room.rng.uniform(-math.pi, math.pi))
+        yield PeopleTrack([Stander(0, room.body, room.spot, room.facing, sway=0.3)]).scene_at(room.base, 0.2 * k)
+
+
+def _walking(room: _Room, n_frames: int) -> Iterator[Scene]:
+    """The subject among a group of 1-5 people walking random paths in view."""
+    rng = room.rng
+    agents = [Walker(k, room.body if k == 0 else sample_body(rng),
+                     _view_path(rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw),
+                     float(rng.uniform(1.0, 1.6)), "walking", float(rng.uniform(0, 2)) if k else 0.0, "stay",
+                     float(rng.random())) for k in range(int(rng.integers(1, 6)))]
+    return _tracked(room, agents, n_frames)
+
+
+def _running(room: _Room, n_frames: int) -> Iterator[Scene]:
+    """The subject jogging a random path in view (2.5-3.5 m/s)."""
+    rng = room.rng
+    path = _view_path(rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw, 16)
+    return _tracked(room, [Walker(0, room.body, path, float(rng.uniform(2.5, 3.5)), "running", 0.0, "leave",
+                                  float(rng.random()))], n_frames)
+
+
+def _tracked(room: _Room, agents: list[Walker], n_frames: int) -> Iterator[Scene]:
+    """The moving cases' attempts: ``agents`` at random times, skipping the times nobody is in view."""
+    track = PeopleTrack(agents)
+    times = room.rng.uniform(0.0, min(a.end_time for a in agents), 40 * n_frames)
+    for t in times:
+        _, now = track.at(float(t))
+        if any(_in_view(p.position[:2], room.cam_xy, room.cam_yaw) for p in now):  # else the paper's change detection skips it
+            yield track.scene_at(room.base, float(t))
+
+
+@dataclass(frozen=True)
+class _Case:
+    """How one Table 1 test case draws its frames and which of them it keeps."""
+
+    scenes: Callable[[_Room, int], Iterator[Scene]]
+    rooms: tuple[str, ...] = ("laboratory", "living_room")  # by subject, alternating
+    max_visible: float | None = None  # frames showing more of the subject are not this case (another spot)
+    subject_counts: bool = True  # frames in which the subject is not a person that counts are skipped (another spot)
+
+
+_CASES: dict[str, _Case] = {
+    "standing": _Case(_standing),
+    "sitting": _Case(_sitting),
+    "occluded": _Case(_occluded, max_visible=0.7),
+    "not_moving": _Case(_not_moving),
+    "walking": _Case(_walking, rooms=("entrance",), subject_counts=False),
+    "running": _Case(_running),
+}
 
 
 def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects: int = 10,
@@ -346,7 +452,7 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
 
     * standing: laboratory or living room (alternating subjects), a new random spot and facing every 5 frames;
     * sitting: on a chair put on a random free spot, a new one every 5 frames;
-    * occluded: standing behind an 80 cm cupboard (:func:`lsn.sim.rooms.add_person_behind_cupboard`),
+    * occluded: standing behind an 80 cm cupboard (:func:`lsn.sim.occlusion.add_person_behind_cupboard`),
       a new spot every 5 frames; only frames with >= 30 % of the body hidden count;
     * not_moving: one spot for all frames, the person swaying slightly;
     * walking: the building entrance, the subject among a group of 1-5 people walking random paths;
@@ -355,101 +461,39 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
     A person counts when >= 30 % of the body is in sight, 0.7-4.8 m away; detections within
     ``radius`` m of a person that does not count are neither hits nor false positives.
     """
-    from lsn.sim import furniture as fu
-    from lsn.sim.camera import DepthCamera
-    from lsn.sim.motion import PeopleTrack, Stander, Walker
-    from lsn.sim.people import make_person, sample_body
-    from lsn.sim.rooms import add_person_behind_cupboard, make_scene
-    from lsn.studies.rgbd_evaluation import split_truth
-
     if case not in CASES:
         raise InputError(f"case must be one of {CASES}, got {case!r}")
+    spec = _CASES[case]
     detector = _fitted_detector(model)
     body = subjects(n_subjects, seed)[subject]
     rng = np.random.default_rng([seed, CASES.index(case), subject])
-    env = "entrance" if case == "walking" else ("laboratory", "living_room")[subject % 2]
+    env = spec.rooms[subject % len(spec.rooms)]
     base = make_scene(f"{env}_empty", rng, ceiling=False)
     pose, cam_xy, cam_yaw = _corner_camera(rng, base)
-    lo, hi = np.asarray(base.bounds_min[:2]), np.asarray(base.bounds_max[:2])
-    rects = _obstacles(base)
+    room = _Room(body, rng, base, pose, cam_xy, cam_yaw, free_floor_obstacles(base))
     camera = DepthCamera()
     tp = fn = fp = used = 0
     hidden: list[float] = []
     people_per_frame: list[int] = []
-    track = None
-    times = None
-    if case in ("walking", "running"):
-        if case == "walking":
-            n = int(rng.integers(1, 6))
-            agents = [Walker(k, body if k == 0 else sample_body(rng), _view_path(rng, rects, lo, hi, cam_xy, cam_yaw),
-                             float(rng.uniform(1.0, 1.6)), "walking", float(rng.uniform(0, 2)) if k else 0.0, "stay",
-                             float(rng.random())) for k in range(n)]
-        else:
-            agents = [Walker(0, body, _view_path(rng, rects, lo, hi, cam_xy, cam_yaw, 16), float(rng.uniform(2.5, 3.5)), "running", 0.0,
-                             "leave", float(rng.random()))]
-        track = PeopleTrack(agents)
-        end = min(a.end_time for a in agents)
-        times = rng.uniform(0.0, end, 40 * n_frames)
-    spot = None
-    attempts = 0
-    while used < n_frames and attempts < (40 if track is not None else 10) * n_frames:
-        attempts += 1
-        k = attempts - 1
-        if track is not None:
-            t = float(times[k])
-            _, now = track.at(t)
-            if not any(_in_view(p.position[:2], cam_xy, cam_yaw) for p in now):
-                continue  # nobody in sight: the paper's change detection skips such frames
-            scene = track.scene_at(base, t)
-        elif case == "not_moving":
-            if spot is None:
-                spot = _spot_in_view(rng, rects, lo, hi, cam_xy, cam_yaw)
-                facing = float(rng.uniform(-math.pi, math.pi))
-            st = Stander(0, body, spot, facing, sway=0.3)
-            scene = PeopleTrack([st]).scene_at(base, 0.2 * k)
-        else:
-            if k % 5 == 0 or spot is None:
-                spot = _spot_in_view(rng, rects, lo, hi, cam_xy, cam_yaw, distance=(1.8, 4.5) if case == "occluded"
-                                     else (1.2, 4.5))
-                facing = float(rng.uniform(-math.pi, math.pi))
-                phase = float(rng.random())
-                seed_k = int(rng.integers(1 << 30))
-            if spot is None:
-                continue
-            prng = np.random.default_rng(seed_k)
-            if case == "standing":
-                objs, truth = make_person(0, body, "standing", spot, facing, phase=phase, rng=prng)
-                scene = _with(base, objs, [truth])
-            elif case == "sitting":
-                objs = fu.chair(spot, facing, style=str(prng.choice(["four_legs", "office"])))
-                seat = fu.chair_seat(spot, facing)
-                p_objs, truth = make_person(0, body, "sitting", seat.position, seat.yaw, seat_height=seat.height,
-                                            rng=prng)
-                scene = _with(base, objs + p_objs, [truth])
-            else:
-                scene = _with(base, [], [])
-                try:
-                    add_person_behind_cupboard(scene, prng, 0, cam_xy, cam_yaw, shape=body, distance=(1.8, 4.5),
-                                               fov=math.radians(45))
-                except InputError:
-                    spot = None
-                    continue
+    for scene in spec.scenes(room, n_frames):
         frame = camera.render(scene, pose, rng, visibility=True)
-        if case == "occluded":
+        if spec.max_visible is not None:
             v = frame.visible_fraction.get(0, 0.0)
-            if v > 0.7:  # less than 30 % hidden: not this test case; another spot
-                spot = None
+            if v > spec.max_visible:  # too little hidden: not this test case; another spot
+                room.spot = None
                 continue
             hidden.append(1.0 - v)
         truths, dont = split_truth(camera, frame, 0.3)
-        if case != "walking" and not np.any(np.all(np.isclose(truths, frame.people[0].position[:2]), axis=1)):
-            spot = None  # the subject is out of sight (the paper's change detection skips such frames): move on
+        if spec.subject_counts and not np.any(np.all(np.isclose(truths, frame.people[0].position[:2]), axis=1)):
+            room.spot = None  # the subject is out of sight (the paper's change detection skips such frames): move on
             continue
         if not len(truths):
             continue
-        a, b, c = _count(detector, frame, truths, dont, radius)
+        a, b, c = score(detector, EvalSample(frame, truths, dont), radius)
         tp, fn, fp, used = tp + a, fn + b, fp + c, used + 1
         people_per_frame.append(len(truths))
+        if used == n_frames:
+            break
     return {"case": case, "subject": subject, "environment": env, "frames": used, "people": tp + fn,
             "detected": tp, "missed": fn, "false_positives": fp,
             "mean_hidden": float(np.mean(hidden)) if hidden else float("nan"),
@@ -495,11 +539,6 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
     assignment within ``radius`` m (a person found more than once counts once: extra fused
     detections near a person are neither TP nor FP).
     """
-    from lsn.eval.matching import match_positions
-    from lsn.sim.camera import DepthCamera, robot_camera_pose
-    from lsn.sim.motion import SensorPath
-    from lsn.sim.rooms import apartment_route, make_apartment
-
     detector = _fitted_detector(model)
     rng = np.random.default_rng([seed, run])
     scene, views = make_apartment(rng, n_people=5, n_sitting=2, ceiling=False)
@@ -509,8 +548,6 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
     path = SensorPath(route, speed=0.5, height=camera_height, look_around=tuple(sorted(set(stops))),
                       start_yaw=float(views[order[0]][2]))
     camera = DepthCamera()
-    from lsn.sim.raycast import RayCaster
-
     caster = RayCaster(scene)
     found: list[np.ndarray] = []
     n_frames = 0
@@ -563,16 +600,14 @@ def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray,
     y : ndarray (n,) in {0, 1}
     groups : ndarray (n,) int, the frame of each cluster
     """
-    from lsn.studies.rgbd_training import TrainingConfig, simulate_frames
-
     n3 = max(1, n_frames // 3)
     cfg = TrainingConfig(n_negative_frames=n3, n_room_negative_frames=n3, n_positive_frames=n3, seed=seed)
     det = _detector(extra=True)
     xs, ys, gs = [], [], []
-    for k, fr in enumerate(simulate_frames(cfg)):
-        seg = det.segment(fr.cloud, fr.pose)
+    for k, (kind, fr) in enumerate(simulate_frames(cfg)):
+        seg = det.segment(fr.points, fr.pose)
         y = det.cluster_labels(seg, fr.person_id)
-        if fr.kind == "negative":
+        if kind == "negative":
             y = np.where(y >= 0, 0, -1)
         use = y >= 0
         xs.append(seg.features[use].astype(np.float32))
@@ -583,8 +618,6 @@ def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray,
 
 def base_columns() -> tuple[int, ...]:
     """Columns of the paper's base descriptor (normal histograms, width, depth) in the extra layout."""
-    from lsn.rgbd.features import FeatureConfig, feature_names
-
     base = feature_names(FeatureConfig(extra=False))
     full = feature_names(FeatureConfig(extra=True))
     if full[:len(base)] != base:

@@ -25,26 +25,40 @@ import numpy as np
 
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
+from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.occlusion import cupboard_between
+from lsn.sim.people import make_person, sample_body
+from lsn.sim.rooms import make_scene
+from lsn.sim.scene import Scene
+from lsn.studies.rgbd_training import _wall_objects
 
 CATEGORIES = ("standing", "sitting", "occluded")
 _ROOMS = ("office", "laboratory", "corridor", "living_room", "entrance")
 
 
-@dataclass(frozen=True)
-class EvalFrame:
-    """One held-out frame: cloud, pose, people that count and people that do not (floor x, y)."""
+@dataclass(frozen=True, eq=False)
+class EvalSample:
+    """One simulated frame and the people it is scored against.
 
-    cloud: np.ndarray
-    pose: np.ndarray
+    Attributes
+    ----------
+    frame : RGBDFrame
+        The simulated frame (sensor-frame points, camera -> floor pose, per-pixel person ids).
+    truths : ndarray of shape (k, 2)
+        Floor (x, y) of the people a detector must find.
+    dont_care : ndarray of shape (m, 2)
+        Floor (x, y) of the people that do not count (too hidden, too far): a detection there
+        is neither a hit nor a false positive.
+    """
+
+    frame: RGBDFrame
     truths: np.ndarray
     dont_care: np.ndarray
-    person_id: np.ndarray | None = None
 
 
 def _camera_pose(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    from lsn.sim.camera import robot_camera_pose
-
     corners = [np.array([x, y]) for x in (lo[0] + 0.35, hi[0] - 0.35) for y in (lo[1] + 0.35, hi[1] - 0.35)]
     near = [c for c in corners if 1.5 <= np.linalg.norm(c - target) <= 4.5]
     c = near[int(rng.integers(len(near)))] if near else min(corners, key=lambda c: abs(np.linalg.norm(c - target) - 3.0))
@@ -55,11 +69,8 @@ def _camera_pose(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, targe
     return pose, c
 
 
-def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visible: float = 0.3) -> Iterator[EvalFrame]:
-    """Simulated frames of ``category`` (see module doc); a seed fixes them."""
-    from lsn.sim.camera import DepthCamera
-    from lsn.sim.rooms import cupboard_between, make_scene
-
+def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visible: float = 0.3) -> Iterator[EvalSample]:
+    """Simulated frames of ``category`` (see module doc) with the people that count; a seed fixes them."""
     if category not in CATEGORIES:
         raise InputError(f"category must be one of {CATEGORIES}, got {category!r}")
     rng = np.random.default_rng(seed)
@@ -92,10 +103,10 @@ def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visib
         if not len(truths):
             continue
         made += 1
-        yield EvalFrame(frame.points, frame.pose, truths, dont)
+        yield EvalSample(frame, truths, dont)
 
 
-def split_truth(camera, frame, min_visible: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+def split_truth(camera: DepthCamera, frame: RGBDFrame, min_visible: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
     """Floor (x, y) of the people of ``frame`` that count, and of the others.
 
     A person counts when at least ``min_visible`` of the body is in sight of ``camera``
@@ -113,33 +124,35 @@ def split_truth(camera, frame, min_visible: float = 0.3) -> tuple[np.ndarray, np
     return np.array(truths).reshape(-1, 2), np.array(dont).reshape(-1, 2)
 
 
-def evaluate(detector: SurfaceNormalDetector, frames: list[EvalFrame], radius: float = 0.5) -> dict[str, float]:
-    """Detection rate and false positives per frame on ``frames``."""
+def score(detector: SurfaceNormalDetector, sample: EvalSample, radius: float = 0.5) -> tuple[int, int, int]:
+    """True positives, false negatives and false positives of ``detector`` on one frame.
+
+    Detections are matched to ``sample.truths`` within ``radius`` m (Hungarian assignment); the
+    unmatched ones within ``radius`` of a don't-care person are not false positives.
+    """
+    dets = detector.detect(sample.frame.points, pose=sample.frame.pose)
+    pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+    m = match_positions(pos, sample.truths.reshape(-1, 2), radius)
+    rest = pos[m.unmatched_detections]
+    fp = len(rest)
+    if len(sample.dont_care) and len(rest):
+        fp = match_positions(rest, sample.dont_care.reshape(-1, 2), radius).n_false_positives
+    return m.n_true_positives, m.n_false_negatives, fp
+
+
+def evaluate(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5) -> dict[str, float]:
+    """Detection rate and false positives per frame on ``frames`` (:func:`score` summed)."""
     tp = fn = fp = 0
-    for fr in frames:
-        dets = detector.detect(fr.cloud, pose=fr.pose)
-        pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
-        m = match_positions(pos, fr.truths, radius)
-        tp += m.n_true_positives
-        fn += m.n_false_negatives
-        rest = pos[m.unmatched_detections]
-        if len(fr.dont_care) and len(rest):
-            md = match_positions(rest, fr.dont_care, radius)
-            fp += md.n_false_positives
-        else:
-            fp += len(rest)
+    for sample in frames:
+        a, b, c = score(detector, sample, radius)
+        tp, fn, fp = tp + a, fn + b, fp + c
     n = max(len(frames), 1)
     return {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
             "false_positives": fp, "fp_per_frame": fp / n}
 
 
-def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float] = (0.4, 0.6)) -> Iterator[EvalFrame]:
+def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float] = (0.4, 0.6)) -> Iterator[EvalSample]:
     """Two standing or walking people side by side, ``gap`` m apart (centre to centre), 1.5-4 m from the camera."""
-    from lsn.sim.camera import DepthCamera, robot_camera_pose
-    from lsn.sim.people import make_person, sample_body
-    from lsn.sim.scene import Scene
-    from lsn.studies.rgbd_training import _wall_objects
-
     rng = np.random.default_rng(seed)
     camera = DepthCamera()
     for _ in range(n_frames):
@@ -166,11 +179,10 @@ def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float
         pose = robot_camera_pose(float(cam[0]), float(cam[1]), 0.0, height=float(rng.uniform(1.0, 1.4)),
                                  tilt=math.radians(float(rng.uniform(5, 15))))
         frame = camera.render(scene, pose, rng, visibility=False)
-        yield EvalFrame(frame.points, frame.pose, np.array([p.position[:2] for p in scene.people]), np.zeros((0, 2)),
-                        frame.person_id.astype(np.int64))
+        yield EvalSample(frame, np.array([p.position[:2] for p in scene.people]), np.zeros((0, 2)))
 
 
-def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalFrame]) -> dict[str, dict[str, float]]:
+def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> dict[str, dict[str, float]]:
     """Per assembly rule: fraction of side-by-side pairs reported as one merged person, and as two people.
 
     A detection is *merged* when at least 20 % of its points lie on each of the two people
@@ -184,11 +196,12 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalFrame]) -> dic
         det.feature_names_ = detector.feature_names_
         det.training_ = detector.training_
         merged = two = 0
-        for fr in frames:
-            dets = det.detect(fr.cloud, pose=fr.pose, return_clusters=True)
+        for sample in frames:
+            fr = sample.frame
+            dets = det.detect(fr.points, pose=fr.pose, return_clusters=True)
             if not dets:
                 continue
-            seg = det.segment(fr.cloud, fr.pose)
+            seg = det.segment(fr.points, fr.pose)
             pid = fr.person_id.reshape(-1)[seg.index]
             point_cluster = seg.labels[seg.voxels.inverse]
             is_merged = False
@@ -199,11 +212,12 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalFrame]) -> dic
             pos = np.array([d.floor_position[:2] for d in dets])
             if is_merged:
                 merged += 1
-            elif match_positions(pos, fr.truths, 0.5).n_true_positives == 2:
+            elif match_positions(pos, sample.truths, 0.5).n_true_positives == 2:
                 two += 1
         n = max(len(frames), 1)
         out[rule] = {"frames": len(frames), "merged_rate": merged / n, "both_found_rate": two / n}
     return out
 
 
-__all__ = ["CATEGORIES", "EvalFrame", "evaluate", "held_out_frames", "merge_rates", "side_by_side_frames", "split_truth"]
+__all__ = ["CATEGORIES", "EvalSample", "evaluate", "held_out_frames", "merge_rates", "score", "side_by_side_frames",
+           "split_truth"]

@@ -31,6 +31,13 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import InputError
+from lsn.io.frames import RGBDFrame
+from lsn.sim import furniture
+from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.geometry import box
+from lsn.sim.people import make_person, sample_body
+from lsn.sim.rooms import make_scene
+from lsn.sim.scene import ObjectClass, Scene, SceneObject
 
 log = logging.getLogger(__name__)
 
@@ -64,75 +71,57 @@ class TrainingConfig:
         return self.n_negative_frames + self.n_room_negative_frames + self.n_positive_frames + self.n_mixed_frames
 
 
-@dataclass(frozen=True)
-class SimFrame:
-    """One simulated training frame: organised cloud, per-pixel person id, camera pose, kind."""
-
-    cloud: np.ndarray
-    person_id: np.ndarray
-    pose: np.ndarray
-    kind: str
-    people: list
-
-
 def _wall_objects(w: float, d: float) -> list:
-    from lsn.sim import geometry as g
-    from lsn.sim.scene import ObjectClass, SceneObject
-
     t, h = 0.1, 2.6
     parts = [
-        ("floor", ObjectClass.FLOOR, g.box((-0.5, -0.5, -0.05), (w + 0.5, d + 0.5, 0.0))),
-        ("wall_s", ObjectClass.WALL, g.box((-t, -t, 0.0), (w + t, 0.0, h))),
-        ("wall_n", ObjectClass.WALL, g.box((-t, d, 0.0), (w + t, d + t, h))),
-        ("wall_w", ObjectClass.WALL, g.box((-t, 0.0, 0.0), (0.0, d, h))),
-        ("wall_e", ObjectClass.WALL, g.box((w, 0.0, 0.0), (w + t, d, h))),
+        ("floor", ObjectClass.FLOOR, box((-0.5, -0.5, -0.05), (w + 0.5, d + 0.5, 0.0))),
+        ("wall_s", ObjectClass.WALL, box((-t, -t, 0.0), (w + t, 0.0, h))),
+        ("wall_n", ObjectClass.WALL, box((-t, d, 0.0), (w + t, d + t, h))),
+        ("wall_w", ObjectClass.WALL, box((-t, 0.0, 0.0), (0.0, d, h))),
+        ("wall_e", ObjectClass.WALL, box((w, 0.0, 0.0), (w + t, d, h))),
     ]
     return [SceneObject(name, cls, mesh) for name, cls, mesh in parts]
 
 
 def _furniture(rng: np.random.Generator, centre: tuple[float, float], yaw: float) -> list:
-    from lsn.sim import furniture as f
-
     kind = rng.choice(
         ["table", "desk", "chair", "office_chair", "sofa", "shelf", "cupboard", "boxes", "bin", "plant",
          "pillar", "coat_stand", "whiteboard", "door_frame", "stool", "bench"]
     )
     if kind == "table":
-        return f.table(centre, yaw, width=float(rng.uniform(0.8, 1.8)), depth=float(rng.uniform(0.6, 1.0)))
+        return furniture.table(centre, yaw, width=float(rng.uniform(0.8, 1.8)), depth=float(rng.uniform(0.6, 1.0)))
     if kind == "desk":
-        return f.desk(centre, yaw)
+        return furniture.desk(centre, yaw)
     if kind == "chair":
-        return f.chair(centre, yaw)
+        return furniture.chair(centre, yaw)
     if kind == "office_chair":
-        return f.chair(centre, yaw, style="office", armrests=bool(rng.random() < 0.5))
+        return furniture.chair(centre, yaw, style="office", armrests=bool(rng.random() < 0.5))
     if kind == "stool":
-        return f.chair(centre, yaw, style="stool")
+        return furniture.chair(centre, yaw, style="stool")
     if kind == "sofa":
-        return f.sofa(centre, yaw)
+        return furniture.sofa(centre, yaw)
     if kind == "shelf":
-        return f.shelf(centre, yaw)
+        return furniture.shelf(centre, yaw)
     if kind == "cupboard":
-        return f.cupboard(centre, yaw)
+        return furniture.cupboard(centre, yaw)
     if kind == "boxes":
-        return f.boxes(centre, yaw, rng, n=int(rng.integers(1, 5)))
+        return furniture.boxes(centre, yaw, rng, n=int(rng.integers(1, 5)))
     if kind == "bin":
-        return f.bin_(centre)
+        return furniture.bin_(centre)
     if kind == "plant":
-        return f.plant(centre, rng, height=float(rng.uniform(0.6, 1.8)))
+        return furniture.plant(centre, rng, height=float(rng.uniform(0.6, 1.8)))
     if kind == "pillar":
-        return f.pillar(centre, round_=bool(rng.random() < 0.5))
+        return furniture.pillar(centre, round_=bool(rng.random() < 0.5))
     if kind == "coat_stand":
-        return f.coat_stand(centre, yaw, coat=bool(rng.random() < 0.6))
+        return furniture.coat_stand(centre, yaw, coat=bool(rng.random() < 0.6))
     if kind == "whiteboard":
-        return f.whiteboard(centre, yaw)
+        return furniture.whiteboard(centre, yaw)
     if kind == "bench":
-        return f.bench(centre, yaw)
-    return f.door_frame(centre, yaw)
+        return furniture.bench(centre, yaw)
+    return furniture.door_frame(centre, yaw)
 
 
 def _camera(rng: np.random.Generator, config: TrainingConfig, w: float, d: float) -> tuple[np.ndarray, float, tuple]:
-    from lsn.sim.camera import robot_camera_pose
-
     # near the west wall looking into the room; often close to a side wall too, so that walls
     # are also seen at grazing angles (where the Kinect's depth steps cut them into strips)
     x = float(rng.uniform(0.3, 0.8))
@@ -151,13 +140,20 @@ def _free(xy: np.ndarray, taken: list[tuple[np.ndarray, np.ndarray]], margin: fl
     return all(np.any(a_hi < t_lo) or np.any(a_lo > t_hi) for t_lo, t_hi in taken)
 
 
-def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFrame]:
-    """The training frames: ``n_negative_frames`` people-free, then ``n_positive_frames`` people-only."""
-    from lsn.sim import furniture as f
-    from lsn.sim.camera import DepthCamera
-    from lsn.sim.people import make_person, sample_body
-    from lsn.sim.scene import Scene
+def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple[str, RGBDFrame]]:
+    """The training frames, each with its kind: "negative", "positive" or "mixed".
 
+    First ``n_room_negative_frames`` of people-free :func:`lsn.sim.rooms.make_scene` rooms and
+    ``n_mixed_frames`` of such rooms with people, then ``n_negative_frames`` people-free
+    furnished rooms and ``n_positive_frames`` people-only rooms.
+
+    Yields
+    ------
+    kind : str
+    frame : RGBDFrame
+        The simulated Kinect v1 frame (organised (480, 640, 3) points, per-pixel ``person_id``,
+        camera -> floor ``pose``, the scene's ``people``), without visible fractions.
+    """
     rng = np.random.default_rng(config.seed)
     camera = DepthCamera()
     yield from _room_frames(config, rng, camera, config.n_room_negative_frames, people=False)
@@ -182,7 +178,7 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFr
                         continue
                     item_yaw = float(rng.choice([0.0, math.pi / 2, math.pi, -math.pi / 2]) + rng.normal(0, 0.2))
                     objs = _furniture(rng, c, item_yaw)
-                    lo, hi = f.footprint(objs)
+                    lo, hi = furniture.footprint(objs)
                     if _free(np.array(c), taken, 0.1, lo, hi):
                         for o in objs:
                             scene.add(o)
@@ -206,8 +202,8 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFr
                     if pose_name == "sitting":
                         style = str(rng.choice(["four_legs", "office", "stool"]))
                         chair_centre = c
-                        objs += f.chair(chair_centre, facing, style=style)
-                        seat = f.chair_seat(chair_centre, facing, style=style)
+                        objs += furniture.chair(chair_centre, facing, style=style)
+                        seat = furniture.chair_seat(chair_centre, facing, style=style)
                         c, facing, kwargs = seat.position, seat.yaw, {"seat_height": seat.height}
                     body = sample_body(rng)
                     person_objs, truth = make_person(
@@ -219,19 +215,15 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[SimFr
                     scene.people.append(truth)
                     taken.append((truth.box_min[:2], truth.box_max[:2]))
                     break
-        frame = camera.render(scene, pose, rng, visibility=False)
-        yield SimFrame(frame.points, frame.person_id.astype(np.int64), frame.pose, "negative" if negative else "positive",
-                       list(frame.people))
+        yield ("negative" if negative else "positive"), camera.render(scene, pose, rng, visibility=False)
 
 
 _ROOM_KINDS = ("office", "laboratory", "corridor", "living_room", "entrance")
 
 
-def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera, n: int, *, people: bool) -> Iterator[SimFrame]:
-    """Frames of :func:`lsn.sim.rooms.make_scene` rooms seen from a robot pose inside them."""
-    from lsn.sim.camera import robot_camera_pose
-    from lsn.sim.rooms import make_scene
-
+def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera: DepthCamera, n: int, *,
+                 people: bool) -> Iterator[tuple[str, RGBDFrame]]:
+    """Frames of :func:`lsn.sim.rooms.make_scene` rooms seen from a robot pose inside them, with their kind."""
     for _ in range(n):
         kind = str(rng.choice(_ROOM_KINDS))
         scene = make_scene(kind if people else f"{kind}_empty", rng, ceiling=False)
@@ -244,9 +236,7 @@ def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera, n: in
         yaw = [0.0, math.pi, math.pi / 2, -math.pi / 2][side] + float(rng.uniform(-0.6, 0.6))
         pose = robot_camera_pose(x, y, yaw, height=float(rng.uniform(*config.camera_height)),
                                  tilt=math.radians(float(rng.uniform(*config.camera_tilt_deg))))
-        frame = camera.render(scene, pose, rng, visibility=False)
-        yield SimFrame(frame.points, frame.person_id.astype(np.int64), frame.pose, "mixed" if people else "negative",
-                       list(frame.people))
+        yield ("mixed" if people else "negative"), camera.render(scene, pose, rng, visibility=False)
 
 
 def training_set(
@@ -271,12 +261,12 @@ def training_set(
         from tqdm import tqdm
 
         frames = tqdm(frames, total=config.n_frames, desc="simulating")
-    for fr in frames:
-        seg = detector.segment(fr.cloud, fr.pose)
+    for kind, fr in frames:
+        seg = detector.segment(fr.points, fr.pose)
         y = detector.cluster_labels(seg, fr.person_id)
-        counts[f"{fr.kind}_frames"] += 1
+        counts[f"{kind}_frames"] += 1
         counts["ambiguous_skipped"] += int((y < 0).sum())
-        if fr.kind == "negative":
+        if kind == "negative":
             y = np.where(y >= 0, 0, -1)  # nobody there: every clear cluster is a negative
             counts["negatives_from_empty_rooms"] += int((y == 0).sum())
         else:
@@ -285,7 +275,7 @@ def training_set(
         use = y >= 0
         xs.append(seg.features[use])
         ys.append(y[use])
-        kinds.append(np.full(int(use.sum()), fr.kind))
+        kinds.append(np.full(int(use.sum()), kind))
     if return_kinds:
         return np.concatenate(xs), np.concatenate(ys), counts, np.concatenate(kinds)
     return np.concatenate(xs), np.concatenate(ys), counts

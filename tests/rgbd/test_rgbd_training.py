@@ -9,12 +9,12 @@ from lsn.studies.rgbd_training import TrainingConfig, simulate_frames, training_
 def test_frames_of_each_kind_and_their_samples():
     cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, seed=3)
     frames = list(simulate_frames(cfg))
-    kinds = [f.kind for f in frames]
+    kinds = [kind for kind, _ in frames]
     assert kinds.count("negative") == 2 and kinds.count("positive") == 2
-    for f in frames:
-        assert f.cloud.shape == (480, 640, 3) and f.person_id.shape == (480, 640)
+    for kind, f in frames:
+        assert f.points.shape == (480, 640, 3) and f.person_id.shape == (480, 640)
         has_people = (f.person_id >= 0).any()
-        assert has_people == (f.kind == "positive")
+        assert has_people == (kind == "positive") == (len(f.people) > 0)
     x, y, counts = training_set(SurfaceNormalDetector(), cfg)
     assert counts["negative_frames"] == 2 and counts["positive_frames"] == 2
     assert counts["positives"] == int((y == 1).sum()) > 0

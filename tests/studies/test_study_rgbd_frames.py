@@ -1,0 +1,73 @@
+"""One labelled RGB-D frame type: the simulator makes it, the detector trains on it, the evaluation scores it."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+
+import lsn.io.frames
+import lsn.rgbd
+import lsn.sim
+from lsn.rgbd import SurfaceNormalDetector
+from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.rooms import make_scene
+from lsn.studies.rgbd_evaluation import EvalSample, evaluate, held_out_frames, score, split_truth
+from lsn.studies.rgbd_training import TrainingConfig, simulate_frames, training_set
+
+PACKAGE = Path(lsn.io.frames.__file__).resolve().parents[1]
+
+
+def test_the_package_defines_one_rgbd_frame_class_under_every_name():
+    assert lsn.sim.RGBDFrame is lsn.rgbd.RGBDFrame is lsn.io.frames.RGBDFrame
+    defined = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ClassDef) and node.name.endswith("Frame"):
+                defined.setdefault(node.name, []).append(path.relative_to(PACKAGE.parent).as_posix())
+    assert defined["RGBDFrame"] == ["lsn/io/frames.py"]
+    assert not {"SimFrame", "EvalFrame", "BenchFrame"} & set(defined)
+
+
+def test_a_hand_built_frame_needs_only_points_and_pose():
+    pose = np.eye(4)
+    pose[2, 3] = 1.0
+    frame = lsn.rgbd.RGBDFrame(np.array([[0.0, 0.0, 2.0], [np.nan, np.nan, np.nan], [1.0, 0.0, 3.0]]), pose)
+    assert frame.valid.tolist() == [True, False, True]
+    world, pid, cls = frame.points_world()
+    np.testing.assert_allclose(world, [[0.0, 0.0, 3.0], [1.0, 0.0, 4.0]])
+    assert pid.tolist() == cls.tolist() == [-1, -1]
+    assert frame.people == [] and frame.visible_fraction == {}
+
+
+def test_the_simulated_frame_trains_the_detector_as_the_training_study_counts_it():
+    cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, seed=3)
+    frames = [frame for _, frame in simulate_frames(cfg)]
+    assert all(type(f) is lsn.rgbd.RGBDFrame for f in frames)
+    det = SurfaceNormalDetector().fit(frames)
+    _, y, counts = training_set(SurfaceNormalDetector(), cfg)
+    # nobody in the people-free frames, so fit's labels from frame.person_id are the study's
+    assert det.training_["n_positive"] == counts["positives"] == int((y == 1).sum()) > 0
+    assert det.training_["n_negative"] == int((y == 0).sum()) > 0
+
+
+def test_the_simulated_frame_is_what_the_evaluation_scores():
+    rng = np.random.default_rng(4)
+    scene = make_scene("laboratory", rng, poses=["standing"], ceiling=False)
+    person = scene.people[0].position[:2]
+    camera = DepthCamera()
+    cam_xy = person - np.array([3.0, 0.0])
+    frame = camera.render(scene, robot_camera_pose(float(cam_xy[0]), float(cam_xy[1]), 0.0, height=1.2), rng)
+    assert isinstance(frame, lsn.rgbd.RGBDFrame)
+    truths, dont = split_truth(camera, frame)
+    np.testing.assert_allclose(truths, [person])  # in full view, 3 m ahead
+    sample = EvalSample(frame, truths, dont)
+    detector = SurfaceNormalDetector.default()
+    assert score(detector, sample) == (1, 0, 0)
+    res = evaluate(detector, [sample])
+    assert (res["people"], res["detected"], res["false_positives"]) == (1, 1, 0)
+    held = list(held_out_frames("standing", 2, seed=5))
+    assert len(held) == 2 and all(type(s.frame) is lsn.rgbd.RGBDFrame for s in held)
+    res = evaluate(detector, held)
+    assert (res["people"], res["detected"], res["false_positives"]) == (2, 2, 0)

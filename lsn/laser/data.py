@@ -30,6 +30,7 @@ from lsn.eval.matching import match_positions
 from lsn.io.bag import read_labelled_scans, read_scans
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
+from lsn.npz import read_npz
 from lsn.scan import LaserScan
 
 log = logging.getLogger(__name__)
@@ -207,10 +208,10 @@ def _cached(path: Path, what: dict, build: Callable[[], ClusterSet]) -> ClusterS
     key = _cache_key(path, what)
     if key is not None and key.is_file():
         try:
-            with np.load(key, allow_pickle=False) as z:
-                meta = json.loads(z["meta"].tobytes().decode())
-                return ClusterSet(z["X"], z["y"], z["group"], z["scan"], z["centroid"], meta["sources"],
-                                  tuple(meta["feature_names"]), meta["stats"])
+            z = read_npz(key, what="cluster cache file")
+            meta = json.loads(z["meta"].tobytes().decode())
+            return ClusterSet(z["X"], z["y"], z["group"], z["scan"], z["centroid"], meta["sources"],
+                              tuple(meta["feature_names"]), meta["stats"])
         except (OSError, ValueError, KeyError) as exc:
             log.warning("ignoring unreadable cache file %s (%s)", key, exc)
     cs = build()

@@ -61,7 +61,7 @@ def run(out: Path, quick: bool, model: Path) -> dict:
     base = LaserLegDetector.load(model)
     rows, pr = [], []
     for single in ("always", "occluded", "never"):
-        cfg = dataclasses.replace(base.cfg, pairing=dataclasses.replace(base.cfg.pairing, single_leg=single))
+        cfg = dataclasses.replace(base.config, pairing=dataclasses.replace(base.config.pairing, single_leg=single))
         det = LaserLegDetector.load(model, cfg)
         t1 = time.perf_counter()
         dets = det.detect_batch(scans)
@@ -86,7 +86,7 @@ def run(out: Path, quick: bool, model: Path) -> dict:
     write_csv(out / "pr_people.csv", pr)
     n_annot = sum(1 for t in truths if t)
     write_run_config(out, {"quick": quick, "model": model.name, "model_training": base.training_info_.get("positive_bags"),
-                           "detector": to_dict(base.cfg), "scans": len(scans), "annotated_scans": n_annot,
+                           "detector": to_dict(base.config), "scans": len(scans), "annotated_scans": n_annot,
                            "seconds": time.perf_counter() - t0})
     plot(out)
     return {"rows": rows}

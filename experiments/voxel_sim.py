@@ -112,7 +112,7 @@ def _class_keys(frame, merge: MergeConfig) -> dict[str, np.ndarray]:
 def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures: dict, errors: list,
                 false_positives: dict | None = None) -> dict:
     """Detect in one simulated frame, match to the truth, and attribute every miss."""
-    cfg = det.config_
+    cfg = det.config
     res = det.analyse(frame.points, frame.poses)
     truths = [p for p in frame.people]
     tru_xy = np.array([p.position[:2] for p in truths]) if truths else np.zeros((0, 2))
@@ -288,7 +288,7 @@ def lab_training_images(det: VoxelCnnDetector, n_layouts: int, seed: int) -> tup
         base = make_scene("laboratory_empty", rng, size=(8.0, 8.0))
         rig = DepthSensorRig(ceiling_poses(base), KINECT_V2)
         cfg = detector_config(base)
-        lab_det = VoxelCnnDetector(cfg, det.classifier_)
+        lab_det = VoxelCnnDetector.from_classifier(det.classifier_, cfg)
         agents = []
         taken: list[np.ndarray] = []
         for j in range(3):
@@ -330,7 +330,7 @@ def adapt(det: VoxelCnnDetector, n_layouts: int, seed: int, epochs: int, real_fr
     clf.train = dataclasses.replace(clf.train_, epochs=epochs, learning_rate=0.005, seed=seed, threads=1)
     clf.fit(list(real.images) + sim_imgs, np.r_[real.labels, np.asarray(sim_y, dtype=np.int64)])
     stats |= {"real_images": len(real), "epochs": epochs, "seconds": time.perf_counter() - t0}
-    return VoxelCnnDetector(det.config, clf), stats
+    return VoxelCnnDetector.from_classifier(clf, det.config), stats
 
 
 def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
@@ -349,7 +349,7 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
     seq_adapted = sequence_study(adapted, base, rig, 2 if quick else 80, 0.5, rng)
     seq_adapted["adaptation"] = adapt_stats
     # Beyond the paper: the static background (one frame of the empty lab) removed before clustering.
-    bg_det = VoxelCnnDetector(det.config, det.classifier_)
+    bg_det = VoxelCnnDetector.from_classifier(det.classifier_, det.config)
     empty = rig.render(base, np.random.default_rng(seed + 7))
     bg_det.fit_background([(empty.points, empty.poses)])
     rng.bit_generator.state = seq_state
@@ -359,7 +359,7 @@ def run(out: Path, quick: bool, seed: int, model: Path | None) -> dict:
                "paper": {"mean_abs_error": 0.037, "height": "1.76 +- 0.06 m for 1.75 m", "recall": 0.769,
                          "precision": 0.999, "f1": 0.87},
                "seconds": time.perf_counter() - t0}
-    config = {"detector": to_dict(det.config_), "sensors": [p.tolist() for p in poses], "camera": "KINECT_V2",
+    config = {"detector": to_dict(det.config), "sensors": [p.tolist() for p in poses], "camera": "KINECT_V2",
               "scene": {"kind": "laboratory_empty", "size": [8.0, 8.0], "objects": len(base.objects)},
               "match_radius_m": MATCH_RADIUS, "model": str(model) if model else "lsn/models/voxel_default"}
     out.mkdir(parents=True, exist_ok=True)

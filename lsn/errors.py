@@ -7,6 +7,9 @@ expect (``ValueError`` for bad values, ``OSError`` for files).
 
 from __future__ import annotations
 
+import threading
+from typing import Any
+
 
 class LsnError(Exception):
     """Base class of every error lsn raises on purpose."""
@@ -31,8 +34,33 @@ class ModelFileError(LsnError, ValueError):
     """A saved model is corrupt, of another format or version, or does not match the config."""
 
 
-class NotFittedError(LsnError, ValueError):
-    """A detector or classifier was used before ``fit`` (or ``load``)."""
+def _not_fitted_error() -> type[LsnError]:
+    from sklearn.exceptions import NotFittedError as SklearnNotFittedError
+
+    class NotFittedError(LsnError, SklearnNotFittedError):
+        """A detector or classifier was used before ``fit`` (or ``load``).
+
+        A :class:`sklearn.exceptions.NotFittedError` (so also a ``ValueError`` and an
+        ``AttributeError``), as scikit-learn's tools expect of an estimator.
+        """
+
+    NotFittedError.__qualname__ = "NotFittedError"  # lsn.errors.NotFittedError: pickles and prints as such
+    return NotFittedError
+
+
+_lazy_lock = threading.Lock()
+
+
+def __getattr__(name: str) -> Any:
+    # NotFittedError derives from scikit-learn's, and importing scikit-learn takes about a
+    # second: the class is made on first use, so that importing lsn.errors (the start of every
+    # command) stays fast. Made once, under a lock: every `except NotFittedError` sees one class.
+    if name != "NotFittedError":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    with _lazy_lock:
+        if name not in globals():
+            globals()[name] = _not_fitted_error()
+    return globals()[name]
 
 
 class OptionalDependencyError(LsnError, ImportError):

@@ -9,8 +9,9 @@ leaves), the probability of class 1 at each node, and ``start`` offsets of the t
 Prediction rebuilds scikit-learn's compiled ``Tree`` objects from these numbers (no pickle:
 only numeric arrays go in) and calls ``Tree.apply``; the mean leaf value over the trees,
 accumulated tree by tree, equals ``predict_proba(X)[:, 1]`` of the scikit-learn model bit
-for bit. :meth:`TreeEnsemble.apply_numpy` is a plain numpy traversal used as a reference
-(and as the fallback should the compiled rebuild be unavailable).
+for bit. The compiled trees are built when the ensemble is made (fit or load), so the first
+prediction costs what the later ones do. :meth:`TreeEnsemble.apply_numpy` is a plain numpy
+traversal used as a reference (and as the fallback should the compiled rebuild be unavailable).
 """
 
 from __future__ import annotations
@@ -52,6 +53,15 @@ class TreeEnsemble:
     value: np.ndarray
     start: np.ndarray
     n_features: int
+
+    def __post_init__(self) -> None:
+        # compile now (at fit or load), not on the first prediction: building scikit-learn's
+        # Tree objects (and importing scikit-learn) takes about a second
+        try:
+            compiled = _rebuild_sklearn_trees(self)
+        except (ImportError, AttributeError, KeyError, TypeError, ValueError):  # another scikit-learn layout
+            compiled = []
+        object.__setattr__(self, "_compiled_trees", compiled)
 
     # -- construction -------------------------------------------------------------------------
 
@@ -148,9 +158,9 @@ class TreeEnsemble:
         n = x.shape[0]
         if n == 0:
             return np.zeros(0)
-        compiled = self._compiled()
+        compiled = self._compiled_trees
         acc = np.zeros(n)
-        if compiled is None:
+        if not compiled:
             vals = self.apply_numpy(x)
             for i in range(self.n_trees):
                 acc += vals[:, i]
@@ -177,16 +187,6 @@ class TreeEnsemble:
             go_left = xs[rows, f] <= self.threshold[g]
             node = np.where(leaf, node, np.where(go_left, self.left[g], self.right[g]))
         return self.value[node + base]
-
-    def _compiled(self) -> list[Any] | None:
-        cache = self.__dict__.get("_compiled_trees")
-        if cache is None:
-            try:
-                cache = _rebuild_sklearn_trees(self)
-            except (ImportError, AttributeError, KeyError, TypeError, ValueError):  # another scikit-learn layout
-                cache = []
-            object.__setattr__(self, "_compiled_trees", cache)
-        return cache or None
 
 
 def _rebuild_sklearn_trees(ens: TreeEnsemble) -> list[Any]:

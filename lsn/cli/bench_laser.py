@@ -58,7 +58,7 @@ def bench(
         raise InputError("bench needs at least one scan")
     if batch_size < 1 or repeat < 1:
         raise InputError(f"batch_size and repeat must be >= 1, got {batch_size}, {repeat}")
-    cfg = detector.cfg
+    cfg = detector.config
     n = len(scans)
     batches = [scans[i : i + batch_size] for i in range(0, n, batch_size)]
     detector.detect_batch(scans[: min(n, batch_size)])  # warm up (imports, caches)

@@ -34,7 +34,7 @@ def _detect_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--topic", default="/scan", help="the LaserScan topic (default /scan)")
     p.add_argument("--model", default=None, help=f"a laser model file (default {DEFAULT_MODEL.name}, shipped with lsn)")
     p.add_argument("--pipeline", default=None, help="a pipelines/laser_*.toml preset overriding segmentation/pairing")
-    p.add_argument("--json", action="store_true", help="one JSON line per scan: stamp, legs, people")
+    p.add_argument("--json", action="store_true", help="one JSON frame per scan: people and legs (README: Output schema)")
     p.add_argument("--batch", type=int, default=256, help="scans processed at once (default 256)")
 
 
@@ -50,7 +50,7 @@ def _detect(args: argparse.Namespace) -> int:
     def flush() -> None:
         for d in det.detect_batch(buf):
             if args.json:
-                out.write(json.dumps(d.to_json_dict()) + "\n")
+                out.write(json.dumps(d.to_json()) + "\n")  # lsn.io.detections.frame_json
             else:
                 people = " ".join(f"({p[0]:.2f},{p[1]:.2f}):{s:.2f}" for p, s in zip(d.people.positions, d.people.scores))
                 out.write(f"{d.stamp:.3f}  legs {len(d.legs)}  people {len(d.people)}  {people}\n")

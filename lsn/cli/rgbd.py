@@ -78,7 +78,7 @@ def _detector(args: argparse.Namespace) -> SurfaceNormalDetector:
 def _detect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, metavar="FILE", help="point cloud (.pcd, .ply, .npz) in the sensor frame, metres")
     _pose_arguments(p)
-    p.add_argument("--json", action="store_true", help='print {"people": [...]} (positions in the cloud\'s frame)')
+    p.add_argument("--json", action="store_true", help="print one JSON frame (README: Output schema)")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="draw a top and a side view")
 
 
@@ -87,7 +87,9 @@ def _detect_run(args: argparse.Namespace) -> int:
     cloud = read_cloud_file(args.file)
     people = det.detect(cloud, return_clusters=args.plot is not None, **_pose_kwargs(args))
     if args.json:
-        print(json.dumps({"people": [p.to_json() for p in people]}))
+        from lsn.io.detections import frame_json
+
+        print(json.dumps(frame_json(args.file.name, None, [p.to_json() for p in people])))
     else:
         print(f"{args.file}: {len(people)} people")
         for k, p in enumerate(people):

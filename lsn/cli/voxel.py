@@ -66,7 +66,7 @@ def _run_train(args: argparse.Namespace) -> int:
     path = det.classifier_.save(
         args.out,
         extra={
-            "detector_config": to_dict(det.config_),
+            "detector_config": to_dict(det.config),
             "training_data": {
                 "folder": args.folder.name, "list": args.list.name if args.list else None,
                 "n_images": len(data), "holdout": args.holdout, "split_seed": args.seed, "n_train": len(tr),
@@ -126,11 +126,12 @@ def _add_detect(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the simulation")
     p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
     p.add_argument("--pipeline", type=Path, default=None, help="a pipelines/voxel_*.toml detector config")
-    p.add_argument("--json", action="store_true", help="one JSON object per frame")
+    p.add_argument("--json", action="store_true", help="one JSON frame per line (README: Output schema)")
 
 
 def _run_detect(args: argparse.Namespace) -> int:
     from lsn.config import load_toml
+    from lsn.io.detections import frame_json
     from lsn.io.sequence import load_sequence
     from lsn.sim.multi import simulate_sequence
     from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
@@ -141,14 +142,11 @@ def _run_detect(args: argparse.Namespace) -> int:
     if args.pipeline is not None:
         det.config = load_toml(VoxelDetectorConfig, args.pipeline)
     seq = load_sequence(args.sequence) if args.sequence else simulate_sequence(args.simulate, args.max_people, args.seed)
+    frame_id = args.sequence.name if args.sequence is not None else "simulated"
     for k in range(seq.n_frames):
         found = det.detect(seq.frame(k), list(seq.poses))
-        if args.json:
-            rec: dict[str, object] = {"frame": k, "detections": [d.as_dict() for d in found]}
-            if seq.truth is not None:
-                rows = seq.truth[k][np.isfinite(seq.truth[k][:, 0])]
-                rec["truth"] = [{"x": r[0], "y": r[1], "height": r[2]} for r in rows]
-            print(json.dumps(rec))
+        if args.json:  # frame k is line k; positions are in the floor frame of the sensor poses
+            print(json.dumps(frame_json(frame_id, None, [d.to_json() for d in found])))
         else:
             pos = "; ".join(f"({d.position[0]:.2f}, {d.position[1]:.2f}, {d.position[2]:.2f})" for d in found)
             print(f"frame {k}: {len(found)} people {pos}")

@@ -6,6 +6,10 @@ Pipeline per scan (vectorised over a batch of scans):
 2. features -- one geometric feature vector per cluster (:mod:`lsn.laser.features`);
 3. classification -- a leg score per cluster (:mod:`lsn.laser.classifiers`);
 4. pairing -- legs into people (:mod:`lsn.laser.people`).
+
+Scans arrive as :class:`~lsn.scan.LaserScan`, rosbags ``sensor_msgs/msg/LaserScan`` messages
+or ``(ranges, angle_min, angle_increment)`` tuples (:func:`lsn.io.inputs.as_scan`).
+Everything is in the scan's own frame (x forward, y left).
 """
 
 from __future__ import annotations
@@ -17,9 +21,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from sklearn.base import BaseEstimator
 
+from lsn import __version__
 from lsn.config import field, from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.io.detections import DECIMALS, frame_json, person_json, vector_json
+from lsn.io.inputs import as_scan
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier, load_model_file, save_model_file
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.people import PairingConfig, People, pair_legs_batch
@@ -56,6 +64,8 @@ class LaserDetection:
     people : People
     n_clusters : int
         Clusters the segmentation produced in this scan.
+    frame_id : str
+        The scan's frame (its ROS header's ``frame_id`` when read from a bag).
     """
 
     stamp: float
@@ -63,17 +73,29 @@ class LaserDetection:
     leg_scores: np.ndarray
     people: People
     n_clusters: int
+    frame_id: str = "laser"
 
-    def to_json_dict(self, decimals: int = 4) -> dict[str, Any]:
-        """``{"stamp": t, "legs": [[x, y], ...], "people": [{"position": [x, y], "score": s}]}``."""
-        return {
-            "stamp": float(self.stamp),
-            "legs": np.round(self.legs, decimals).tolist(),
-            "people": [
-                {"position": np.round(p, decimals).tolist(), "score": round(float(s), decimals)}
-                for p, s in zip(self.people.positions, self.people.scores)
-            ],
-        }
+    def to_json(self) -> dict[str, Any]:
+        """The scan as one frame of the common JSON form (:func:`lsn.io.detections.frame_json`).
+
+        Positions are 3-D with z = 0: the scan frame is the sensor frame, and the floor frame is
+        the scan frame on the floor plane (lsn does not know the scanner's height), so
+        ``floor_position`` equals ``position``. Beside ``people`` the frame lists every ``legs``
+        entry (``position``, ``score``); each person gives the indices of its legs in that list
+        (two for a pair, one for a single leg).
+        """
+        legs = [{"position": vector_json(_on_floor(p)), "score": round(float(s), DECIMALS)}
+                for p, s in zip(self.legs, self.leg_scores)]
+        people = [
+            person_json(_on_floor(p), _on_floor(p), float(s), legs=[int(i) for i in lg if i >= 0])
+            for p, s, lg in zip(self.people.positions, self.people.scores, self.people.legs)
+        ]
+        return frame_json(self.frame_id, self.stamp, people, legs=legs)
+
+
+def _on_floor(xy: np.ndarray) -> np.ndarray:
+    """x, y of the scan plane as x, y, 0."""
+    return np.array([xy[0], xy[1], 0.0])
 
 
 def scan_features(
@@ -90,8 +112,8 @@ def scan_features(
     return seg, compute_features(seg, feat_config)
 
 
-class LaserLegDetector:
-    """Leg and people detector for 2D laser scans.
+class LaserLegDetector(BaseEstimator):
+    """Leg and people detector for 2D laser scans (a scikit-learn estimator: ``get_params``, ``clone``).
 
     Parameters
     ----------
@@ -102,23 +124,24 @@ class LaserLegDetector:
     Attributes
     ----------
     classifier_ : LegClassifier
+        Set by :meth:`fit` or :meth:`load`, its compiled trees built then.
     feature_names_ : tuple of str
         The feature layout the classifier was trained on.
     training_info_ : dict
         What the classifier was trained on (recorded in saved models).
+    lsn_version_ : str or None
+        The lsn that trained the classifier.
     """
 
-    def __init__(self, config: LaserDetectorConfig | None = None, random_state: int = 0) -> None:
+    def __init__(self, config: LaserDetectorConfig = LaserDetectorConfig(), random_state: int = 0) -> None:
         self.config = config
         self.random_state = random_state
 
-    @property
-    def cfg(self) -> LaserDetectorConfig:
-        """The config in use (the default when none was given)."""
-        return self.config if self.config is not None else LaserDetectorConfig()
+    def __sklearn_is_fitted__(self) -> bool:
+        return "classifier_" in vars(self)
 
     def _check_fitted(self) -> None:
-        if "classifier_" not in self.__dict__:
+        if "classifier_" not in vars(self):
             raise NotFittedError("LaserLegDetector is not fitted: call fit() or LaserLegDetector.load(path)")
 
     def fit(self, X: np.ndarray, y: np.ndarray, training_info: dict[str, Any] | None = None) -> LaserLegDetector:
@@ -133,22 +156,36 @@ class LaserLegDetector:
         training_info : dict, optional
             JSON-serialisable description of the training data, kept in saved models.
         """
-        names = self.cfg.features.names
+        cfg = self.config
+        names = cfg.features.names
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != len(names):
-            raise InputError(f"fit: expected features of shape (n, {len(names)}) for set {self.cfg.features.set!r}, got {X.shape}")
-        self.classifier_ = LegClassifier(self.cfg.classifier, random_state=self.random_state).fit(X, y)
+            raise InputError(f"fit: expected features of shape (n, {len(names)}) for set {cfg.features.set!r}, got {X.shape}")
+        self.classifier_ = LegClassifier(cfg.classifier, random_state=self.random_state).fit(X, y)
         self.feature_names_ = names
         self.training_info_ = dict(training_info or {})
+        self.lsn_version_ = __version__
         return self
 
-    def detect(self, scan: LaserScan) -> LaserDetection:
-        """Legs and people of one scan."""
+    def detect(self, scan: LaserScan | Any) -> LaserDetection:
+        """Legs and people of one scan.
+
+        Parameters
+        ----------
+        scan : LaserScan, sensor_msgs/msg/LaserScan message (rosbags) or tuple (ranges, angle_min, angle_increment)
+            See :func:`lsn.io.inputs.as_scan`.
+        """
         return self.detect_batch([scan])[0]
 
-    def detect_batch(self, scans: Sequence[LaserScan]) -> list[LaserDetection]:
-        """Legs and people of every scan (scans are processed in runs of equal beam count)."""
+    def detect_batch(self, scans: Sequence[LaserScan | Any]) -> list[LaserDetection]:
+        """Legs and people of every scan (scans are processed in runs of equal beam count).
+
+        Parameters
+        ----------
+        scans : sequence of LaserScan, sensor_msgs/msg/LaserScan messages or (ranges, angle_min, angle_increment)
+        """
         self._check_fitted()
+        scans = [as_scan(s) for s in scans]
         out: list[LaserDetection] = []
         i = 0
         while i < len(scans):
@@ -160,7 +197,7 @@ class LaserLegDetector:
         return out
 
     def _detect_same_geometry(self, scans: Sequence[LaserScan]) -> list[LaserDetection]:
-        cfg = self.cfg
+        cfg = self.config
         # Step 1-2: clusters and their features, for the whole batch at once.
         seg, X = scan_features(scans, cfg.segmentation, cfg.features)
         # Step 3: leg scores.
@@ -184,7 +221,7 @@ class LaserLegDetector:
         legs = cent[leg_idx]
         leg_scores = scores[leg_idx]
         return [
-            LaserDetection(scan.stamp, legs[a:b], leg_scores[a:b], p, int(k))
+            LaserDetection(scan.stamp, legs[a:b], leg_scores[a:b], p, int(k), scan.frame_id)
             for scan, a, b, p, k in zip(scans, bounds[:-1], bounds[1:], people, n_clusters)
         ]
 
@@ -195,7 +232,7 @@ class LaserLegDetector:
         self._check_fitted()
         meta = {
             "detector": "laser",
-            "config": to_dict(self.cfg),
+            "config": to_dict(self.config),
             "feature_names": list(self.feature_names_),
             "n_features": self.classifier_.n_features_,
             "training": self.training_info_,

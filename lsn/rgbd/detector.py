@@ -6,9 +6,11 @@
          -> features -> random forest -> bottom-up assembly -> detections
 
 Clouds arrive in the sensor frame (camera: x right, y down, z forward), organised
-(h, w, 3) or not (n, 3), NaN where nothing was seen. The work is done in the floor frame
-(z up, floor at 0); every :class:`Detection` is reported in the caller's (sensor) frame,
-with its height above the floor.
+(h, w, 3) or not (n, 3), NaN where nothing was seen: a numpy array, an Open3D (legacy or
+tensor) cloud or a rosbags ``sensor_msgs/msg/PointCloud2`` message (:func:`lsn.io.inputs.as_points`).
+The work is done in the floor frame (x forward, y left, z up, floor at 0); every
+:class:`Detection` is reported in the caller's (sensor) frame, with its floor-frame position
+and its height above the floor.
 """
 
 from __future__ import annotations
@@ -22,11 +24,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from sklearn.base import BaseEstimator
 
 from lsn.config import from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
 from lsn.geometry import invert_pose, transform_points, validate_pose
+from lsn.io.detections import DECIMALS, person_json, vector_json
 from lsn.io.frames import RGBDFrame  # the labelled frame fit trains on (re-exported by lsn.rgbd)
+from lsn.io.inputs import as_points
 from lsn.rgbd.assembly import assemble
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
@@ -41,6 +46,7 @@ from lsn.voxel_grid import VoxelGrid, Voxels
 log = logging.getLogger(__name__)
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "rgbd_default.npz"
+DEFAULT_CONFIG = SurfaceNormalConfig()  # the paper's parameters with lsn's defaults (lsn.rgbd.config)
 STAGES: tuple[str, ...] = ("pose", "roi", "voxel", "pairs", "layers", "clusters", "normals", "features", "forest", "assembly")
 
 
@@ -81,15 +87,15 @@ class Detection:
     cluster_ids: np.ndarray | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """Plain dict (the CLI's ``--json`` form)."""
-        return {
-            "position": [round(float(v), 4) for v in self.position],
-            "box_min": [round(float(v), 4) for v in self.box_min],
-            "box_max": [round(float(v), 4) for v in self.box_max],
-            "height": round(float(self.height), 4),
-            "score": round(float(self.score), 4),
-            "n_clusters": int(self.n_clusters),
-        }
+        """The person in the common JSON form (:func:`lsn.io.detections.person_json`).
+
+        Extras: ``box_min``, ``box_max`` (caller's frame), ``height`` and ``n_clusters``.
+        """
+        return person_json(
+            self.position, self.floor_position, self.score,
+            box_min=vector_json(self.box_min), box_max=vector_json(self.box_max),
+            height=round(float(self.height), DECIMALS), n_clusters=int(self.n_clusters),
+        )
 
 
 @dataclass
@@ -132,8 +138,8 @@ class Segmentation:
     points: np.ndarray
 
 
-class SurfaceNormalDetector:
-    """The RGB-D local-surface-normal people detector.
+class SurfaceNormalDetector(BaseEstimator):
+    """The RGB-D local-surface-normal people detector (a scikit-learn estimator: ``get_params``, ``clone``).
 
     Parameters
     ----------
@@ -142,7 +148,7 @@ class SurfaceNormalDetector:
     Attributes
     ----------
     classifier_ : ForestClassifier
-        Set by :meth:`fit` or :meth:`load`.
+        Set by :meth:`fit` or :meth:`load`, its compiled trees built then.
     feature_names_ : list of str
     training_ : dict
         Sample counts of the training run (saved with the model).
@@ -160,15 +166,23 @@ class SurfaceNormalDetector:
     own detector.
     """
 
-    def __init__(self, config: SurfaceNormalConfig | None = None) -> None:
-        self.config = config if config is not None else SurfaceNormalConfig()
-        self._grid = VoxelGrid(self.config.voxel)
-        self.timings_: dict[str, float] = {}
-        self.cpu_timings_: dict[str, float] = {}
+    def __init__(self, config: SurfaceNormalConfig = DEFAULT_CONFIG) -> None:
+        self.config = config
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return "classifier_" in vars(self)
 
     # ------------------------------------------------------------------ helpers
-    def _as_cloud(self, cloud: np.ndarray) -> np.ndarray:
-        arr = np.asarray(cloud)
+    def _voxel_grid(self) -> VoxelGrid:
+        """The voxel grid of ``config.voxel``, kept with its lookup tables between frames."""
+        grid = vars(self).get("_grid")
+        if grid is None or grid.config != self.config.voxel:
+            grid = self._grid = VoxelGrid(self.config.voxel)
+        return grid
+
+    def _as_cloud(self, cloud: Any) -> np.ndarray:
+        arr = as_points(cloud)
+        shape = arr.shape
         if not np.issubdtype(arr.dtype, np.floating):
             raise InputError(f"cloud must hold floating-point metres, got dtype {arr.dtype}")
         if arr.ndim == 3 and arr.shape[2] == 3:
@@ -177,7 +191,7 @@ class SurfaceNormalDetector:
                 arr = arr[::s, ::s]
             arr = arr.reshape(-1, 3)
         if arr.ndim != 2 or arr.shape[1] != 3:
-            raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {np.shape(cloud)}")
+            raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {shape}")
         return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)  # the ROI reads float32 as it is
 
     def _pool(self) -> ThreadPoolExecutor | None:
@@ -218,11 +232,24 @@ class SurfaceNormalDetector:
         plane = estimate_floor(self._as_cloud(cloud), self.config.floor)
         return pose_from_plane(plane, self.config.floor.forward)
 
-    def segment(self, cloud: np.ndarray, pose: np.ndarray) -> Segmentation:
-        """Run the stages up to the features on one sensor-frame ``cloud`` with a known ``pose``."""
+    def segment(
+        self,
+        cloud: Any,
+        pose: np.ndarray,
+        *,
+        timings: dict[str, float] | None = None,
+        cpu_timings: dict[str, float] | None = None,
+    ) -> Segmentation:
+        """Run the stages up to the features on one sensor-frame ``cloud`` with a known ``pose``.
+
+        ``timings`` and ``cpu_timings``, when given, receive the milliseconds (wall clock, process
+        CPU) of each stage.
+        """
         c = self.config
         t, tc = time.perf_counter(), time.process_time()
-        timings, cpu = self.timings_, self.cpu_timings_
+        timings = {} if timings is None else timings
+        cpu = {} if cpu_timings is None else cpu_timings
+        voxel_grid = self._voxel_grid()
         p = self._as_cloud(cloud)
         self._check_units(p)
 
@@ -238,12 +265,12 @@ class SurfaceNormalDetector:
         kept, index = crop(p, pose, c.roi, pool=pool)
         lap("roi")
         # 2. one point per 3 cm cell
-        vox = self._grid(kept)
+        vox = voxel_grid(kept)
         lap("voxel")
         # 3. normals on the whole subsampled cloud, towards the sensor
         viewpoint = pose[:3, 3]
         grid = "grid" in (c.normals.method, c.clustering.method)
-        pairs = self._grid.pairs(vox) if grid else None  # 26-neighbour voxel pairs, shared
+        pairs = voxel_grid.pairs(vox) if grid else None  # 26-neighbour voxel pairs, shared
         lap("pairs")
         # (with threads, the normals are computed beside steps 4-5, which do not need them;
         # "normals" is then the time still waited for them afterwards)
@@ -370,8 +397,8 @@ class SurfaceNormalDetector:
 
         Parameters
         ----------
-        cloud : ndarray of shape (n, 3) or (h, w, 3)
-            Sensor-frame points in metres; NaN / inf allowed.
+        cloud : ndarray of shape (n, 3) or (h, w, 3), Open3D cloud or PointCloud2 message
+            Sensor-frame points in metres; NaN / inf allowed (see :func:`lsn.io.inputs.as_points`).
         pose : ndarray of shape (4, 4), optional
             Sensor-to-floor transform.
         floor_plane : (4,) array, optional
@@ -387,20 +414,23 @@ class SurfaceNormalDetector:
             Positions and boxes in the cloud's own frame; empty when nothing is in the ROI.
         """
         clf = self._require_fitted()
-        self.timings_, self.cpu_timings_ = {}, {}
+        timings: dict[str, float] = {}
+        cpu: dict[str, float] = {}
+        self.timings_, self.cpu_timings_ = timings, cpu
         t0, c0 = time.perf_counter(), time.process_time()
+        cloud = as_points(cloud)  # converted once, at the boundary
         pose_ = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, auto_floor=auto_floor)
-        self.timings_["pose"] = (time.perf_counter() - t0) * 1e3
-        self.cpu_timings_["pose"] = (time.process_time() - c0) * 1e3
+        timings["pose"] = (time.perf_counter() - t0) * 1e3
+        cpu["pose"] = (time.process_time() - c0) * 1e3
         self.last_pose_ = pose_
-        seg = self.segment(cloud, pose_)
+        seg = self.segment(cloud, pose_, timings=timings, cpu_timings=cpu)
         t, c = time.perf_counter(), time.process_time()
         prob = clf.predict_proba(seg.features) if seg.n_clusters else np.zeros(0)
         t1, c1 = time.perf_counter(), time.process_time()
         detections = self._assemble(seg, prob, return_clusters) if seg.n_clusters else []
         t2, c2 = time.perf_counter(), time.process_time()
-        self.timings_.update(forest=(t1 - t) * 1e3, assembly=(t2 - t1) * 1e3, total=(t2 - t0) * 1e3)
-        self.cpu_timings_.update(forest=(c1 - c) * 1e3, assembly=(c2 - c1) * 1e3, total=(c2 - c0) * 1e3)
+        timings.update(forest=(t1 - t) * 1e3, assembly=(t2 - t1) * 1e3, total=(t2 - t0) * 1e3)
+        cpu.update(forest=(c1 - c) * 1e3, assembly=(c2 - c1) * 1e3, total=(c2 - c0) * 1e3)
         return detections
 
     def _assemble(self, seg: Segmentation, prob: np.ndarray, return_clusters: bool) -> list[Detection]:

@@ -3,19 +3,28 @@
 A person is reported when both flattened views of a candidate cluster are
 classified 'Human'; its position is the centre of the cluster's box, and the box
 is reported with it (section 2.4 of the paper).
+
+Each sensor's cloud may be a numpy array, an Open3D (legacy or tensor) cloud or a rosbags
+``sensor_msgs/msg/PointCloud2`` message (:func:`lsn.io.inputs.as_points`). The detections are
+in the floor (world) frame of the sensor poses.
 """
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from sklearn.base import BaseEstimator
 
 from lsn.config import field, from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.io.detections import DECIMALS, person_json, vector_json
+from lsn.io.inputs import as_points
 from lsn.voxel.clustering import Cluster, ClusterConfig, candidate_mask, cluster_voxels
 from lsn.voxel.cnn import VoxelImageClassifier, model_paths
 from lsn.voxel.flatten import flatten_cluster
@@ -70,15 +79,19 @@ class VoxelDetection:
         """Top of the box above the floor (m): the measured height of a standing person."""
         return float(self.box_max[2])
 
-    def as_dict(self) -> dict[str, object]:
-        return {
-            "position": [round(float(v), 4) for v in self.position],
-            "box_min": [round(float(v), 4) for v in self.box_min],
-            "box_max": [round(float(v), 4) for v in self.box_max],
-            "score": round(self.score, 4),
-            "scores": [round(s, 4) for s in self.scores],
-            "n_voxels": self.n_voxels,
-        }
+    def to_json(self) -> dict[str, Any]:
+        """The person in the common JSON form (:func:`lsn.io.detections.person_json`).
+
+        The position is already in the floor (world) frame of the sensor poses, so
+        ``floor_position`` equals ``position``. Extras: ``box_min``, ``box_max``, ``height``,
+        ``scores`` (the xz and yz views' Human probabilities) and ``n_voxels``.
+        """
+        return person_json(
+            self.position, self.position, self.score,
+            box_min=vector_json(self.box_min), box_max=vector_json(self.box_max),
+            height=round(self.height, DECIMALS), scores=[round(float(s), DECIMALS) for s in self.scores],
+            n_voxels=int(self.n_voxels),
+        )
 
 
 @dataclass
@@ -113,20 +126,21 @@ class FrameAnalysis:
     cpu_seconds: dict[str, float]
 
 
-class VoxelCnnDetector:
-    """People in merged multi-sensor depth data, by flattened clusters and a CNN.
+class VoxelCnnDetector(BaseEstimator):
+    """People in merged multi-sensor depth data, by flattened clusters and a CNN (a scikit-learn estimator).
 
     Parameters
     ----------
-    config : VoxelDetectorConfig, optional
+    config : VoxelDetectorConfig
     classifier : VoxelImageClassifier, optional
-        An unfitted classifier for :meth:`fit` (default: the ``native`` preset), or a fitted
-        one, which :meth:`detect` then uses as it is.
+        The classifier :meth:`fit` trains a copy of (default: the ``native`` preset); a fitted one
+        with ``warm_start`` goes on training. A detector around an already fitted classifier:
+        :meth:`from_classifier`.
 
     Attributes
     ----------
     classifier_ : VoxelImageClassifier
-        The fitted classifier (after ``fit`` or ``load``).
+        The fitted classifier (after ``fit``, ``load`` or ``from_classifier``).
     background_ : ndarray of shape (nx, ny, nz), bool, or None
         Static voxels removed before clustering (after :meth:`fit_background`; not part of the paper's
         method, and not saved with the model: it belongs to one installation of the sensors).
@@ -138,16 +152,31 @@ class VoxelCnnDetector:
     threads: give each thread its own detector.
     """
 
-    def __init__(self, config: VoxelDetectorConfig | None = None, classifier: VoxelImageClassifier | None = None):
+    def __init__(
+        self, config: VoxelDetectorConfig = VoxelDetectorConfig(), classifier: VoxelImageClassifier | None = None
+    ) -> None:
         self.config = config
         self.classifier = classifier
-        self._cell_table = CleanTable()  # scratch lookup table of the clustering, reused between frames
 
-    @property
-    def config_(self) -> VoxelDetectorConfig:
-        return self.config or VoxelDetectorConfig()
+    def __sklearn_is_fitted__(self) -> bool:
+        return "classifier_" in vars(self)
 
-    def fit_background(self, frames: Sequence[tuple[Sequence[np.ndarray], Sequence[np.ndarray]]]) -> VoxelCnnDetector:
+    def _use(self, classifier: VoxelImageClassifier) -> VoxelCnnDetector:
+        """Make ``classifier`` (fitted) the detector's, with a fresh scratch lookup table of the clustering."""
+        self.classifier_ = classifier
+        self._cell_table = CleanTable()  # reused between frames
+        return self
+
+    @classmethod
+    def from_classifier(
+        cls, classifier: VoxelImageClassifier, config: VoxelDetectorConfig = VoxelDetectorConfig()
+    ) -> VoxelCnnDetector:
+        """A fitted detector around an already fitted (loaded, fine-tuned) ``classifier``."""
+        if "network_" not in vars(classifier):
+            raise NotFittedError("VoxelCnnDetector.from_classifier: the classifier is not fitted")
+        return cls(config, classifier)._use(classifier)
+
+    def fit_background(self, frames: Sequence[tuple[Sequence[Any], Sequence[np.ndarray]]]) -> VoxelCnnDetector:
         """Learn the static background from frames of the empty scene: ``[(clouds, poses), ...]``; returns self.
 
         Every voxel occupied in any of them, grown by ``background_dilation`` voxels, is
@@ -156,11 +185,11 @@ class VoxelCnnDetector:
         """
         from scipy import ndimage
 
-        cfg = self.config_
+        cfg = self.config
         occupied = np.zeros(cfg.merge.grid_shape, dtype=bool)
         flat = occupied.reshape(-1)
         for clouds, poses in frames:
-            flat[merge_clouds(clouds, poses, cfg.merge).keys] = True
+            flat[merge_clouds(_sensor_points(clouds), poses, cfg.merge).keys] = True
         if cfg.background_dilation > 0:
             occupied = ndimage.binary_dilation(occupied, np.ones((3, 3, 3), dtype=bool),
                                                iterations=cfg.background_dilation)
@@ -168,7 +197,7 @@ class VoxelCnnDetector:
         return self
 
     def _remove_background(self, cloud: VoxelCloud) -> VoxelCloud:
-        bg = getattr(self, "background_", None)
+        bg = vars(self).get("background_")
         if bg is None:
             return cloud
         if bg.shape != cloud.shape:
@@ -182,23 +211,20 @@ class VoxelCnnDetector:
         labels: Sequence[int] | np.ndarray,
         validation: tuple[Sequence[np.ndarray], Sequence[int] | np.ndarray] | None = None,
     ) -> VoxelCnnDetector:
-        """Train the classifier on flattened images (1 = Human); returns self."""
-        clf = self.classifier or VoxelImageClassifier()
-        self.classifier_ = clf.fit(images, labels, validation=validation)
-        return self
+        """Train a copy of ``classifier`` on flattened images (1 = Human); returns self."""
+        clf = copy.deepcopy(self.classifier) if self.classifier is not None else VoxelImageClassifier()
+        return self._use(clf.fit(images, labels, validation=validation))
 
     def _check_fitted(self) -> VoxelImageClassifier:
-        clf = getattr(self, "classifier_", None)
-        if clf is None and self.classifier is not None and getattr(self.classifier, "network_", None) is not None:
-            clf = self.classifier  # given already fitted (e.g. a loaded classifier)
-        if clf is None:
-            raise NotFittedError("VoxelCnnDetector is not fitted: call fit(), load() or default() first")
-        return clf
+        if "classifier_" not in vars(self):
+            raise NotFittedError("VoxelCnnDetector is not fitted: call fit(), load(), default() or from_classifier() first")
+        return self.classifier_
 
-    def analyse(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> FrameAnalysis:
+    def analyse(self, clouds: Sequence[Any], poses: Sequence[np.ndarray]) -> FrameAnalysis:
         """Run every stage on one frame of several sensors (see :meth:`detect`), keeping the intermediates."""
+        self._check_fitted()
         c0, t0 = time.process_time(), time.perf_counter()
-        cloud = merge_clouds(clouds, poses, self.config_.merge)
+        cloud = merge_clouds(_sensor_points(clouds), poses, self.config.merge)
         return self.analyse_cloud(cloud, merge_seconds=time.perf_counter() - t0,
                                   merge_cpu_seconds=time.process_time() - c0)
 
@@ -206,7 +232,7 @@ class VoxelCnnDetector:
                       merge_cpu_seconds: float = 0.0) -> FrameAnalysis:
         """Cluster, flatten and classify an already merged ``cloud`` (``merge_*``: the times to report for merging)."""
         clf = self._check_fitted()
-        cfg = self.config_
+        cfg = self.config
         c0, t0 = time.process_time(), time.perf_counter()
         cloud = self._remove_background(cloud)
         clusters = cluster_voxels(cloud, cfg.cluster, self._cell_table)
@@ -232,13 +258,13 @@ class VoxelCnnDetector:
         cpu = {"merge": merge_cpu_seconds, "cluster": c1 - c0, "flatten": c2 - c1, "classify": c3 - c2}
         return FrameAnalysis(cloud, clusters, candidates, scores, detections, detected, seconds, cpu)
 
-    def detect(self, clouds: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[VoxelDetection]:
+    def detect(self, clouds: Sequence[Any], poses: Sequence[np.ndarray]) -> list[VoxelDetection]:
         """People in one frame.
 
         Parameters
         ----------
-        clouds : sequence of arrays of shape (n_i, 3) or (h, w, 3)
-            Each sensor's points in its own frame; NaN where nothing returned.
+        clouds : sequence of arrays of shape (n_i, 3) or (h, w, 3), Open3D clouds or PointCloud2 messages
+            Each sensor's points in its own frame; NaN where nothing returned (see :func:`lsn.io.inputs.as_points`).
         poses : sequence of arrays of shape (4, 4)
             Sensor->floor poses.
 
@@ -252,7 +278,7 @@ class VoxelCnnDetector:
     def save(self, path: str | Path) -> Path:
         """Write the classifier (``.npz`` + ``.json``) with this detector's config; returns the .npz path."""
         clf = self._check_fitted()
-        return clf.save(path, extra={"detector_config": to_dict(self.config_)})
+        return clf.save(path, extra={"detector_config": to_dict(self.config)})
 
     @classmethod
     def load(cls, path: str | Path) -> VoxelCnnDetector:
@@ -263,14 +289,15 @@ class VoxelCnnDetector:
             config = from_dict(VoxelDetectorConfig, cfg_data) if cfg_data is not None else VoxelDetectorConfig()
         except (ConfigError, InputError) as exc:
             raise ModelFileError(f"{model_paths(path)[1]}: bad detector configuration: {exc}") from exc
-        det = cls(config, clf)
-        det.classifier_ = clf
-        return det
+        return cls.from_classifier(clf, config)
 
     @classmethod
     def default(cls, config: VoxelDetectorConfig | None = None) -> VoxelCnnDetector:
         """The detector with the model shipped in ``lsn/models/voxel_default`` (``config`` replaces its config)."""
         det = cls.load(DEFAULT_MODEL)
-        if config is not None:
-            det.config = config
-        return det
+        return det if config is None else det.set_params(config=config)
+
+
+def _sensor_points(clouds: Sequence[Any]) -> list[np.ndarray]:
+    """Each sensor's cloud as a numpy array (:func:`lsn.io.inputs.as_points`)."""
+    return [as_points(c, f"clouds[{i}]") for i, c in enumerate(clouds)]

@@ -23,7 +23,7 @@ def test_default_model_ships_and_says_what_it_was_trained_on():
     assert info["positive_bags"] == [f"positive_{i}_extracted.bag" for i in (1, 2, 3, 4, 6, 7)]
     assert info["negative_bags"] == ["negative_2.bag"]
     assert info["made_by"] == "lsn train laser" and info["pipeline"] == "laser_default.toml"
-    assert det.feature_names_ == det.cfg.features.names
+    assert det.feature_names_ == det.config.features.names
 
 
 @pytest.mark.real_data
@@ -33,12 +33,12 @@ def test_detect_json_lines_on_the_benchmark_bag(real_file, monkeypatch, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 6179 + 991  # every scan of the bag, one line each
     rows = [json.loads(s) for s in lines]
-    assert all(set(r) == {"stamp", "legs", "people"} for r in rows)
+    assert all(set(r) == {"frame_id", "stamp", "units", "people", "legs"} for r in rows)
     assert all(rows[i]["stamp"] <= rows[i + 1]["stamp"] for i in range(len(rows) - 1))
     with_people = [r for r in rows if r["people"]]
     assert len(with_people) > 0.5 * len(rows)  # someone is followed through most of the bag
     p = with_people[0]["people"][0]
-    assert len(p["position"]) == 2 and 0.0 <= p["score"] <= 1.0
+    assert len(p["position"]) == 3 and p["position"] == p["floor_position"] and 0.0 <= p["score"] <= 1.0
 
 
 @pytest.mark.real_data
@@ -51,7 +51,7 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
                                "--pipeline", "pipelines/laser_adaboost.toml", "--out", str(out)]) == 0
     assert "adaboost" in capsys.readouterr().out
     det = LaserLegDetector.load(out)
-    assert det.cfg.classifier.kind == "adaboost" and det.training_info_["legs"] > 90
+    assert det.config.classifier.kind == "adaboost" and det.training_info_["legs"] > 90
     # refuses to overwrite, and a pipeline with other features than the model's
     assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg), "--out", str(out)]) == 1
     from lsn.cli.laser import _load_detector
@@ -88,4 +88,4 @@ def test_every_laser_pipeline_loads_and_unknown_keys_are_refused(tmp_path):
     with pytest.raises(ConfigError, match="jump_distanse"):
         load_toml(LaserDetectorConfig, bad)
     # the shipped model was made with the default pipeline
-    assert LaserLegDetector.load(DEFAULT_MODEL).cfg == load_toml(LaserDetectorConfig, files[[f.stem for f in files].index("laser_default")])
+    assert LaserLegDetector.load(DEFAULT_MODEL).config == load_toml(LaserDetectorConfig, files[[f.stem for f in files].index("laser_default")])

@@ -87,9 +87,13 @@ def test_batch_equals_single_and_json(detector):
         one = detector.detect(s)
         np.testing.assert_allclose(one.legs, b.legs)
         np.testing.assert_allclose(one.people.scores, b.people.scores)
-    j = batch[0].to_json_dict()
-    assert set(j) == {"stamp", "legs", "people"} and j["stamp"] == 0.0
-    assert all(set(p) == {"position", "score"} for p in j["people"])
+    j = next(b for b in batch if len(b.people)).to_json()
+    assert set(j) == {"frame_id", "stamp", "units", "people", "legs"} and j["frame_id"] == "laser"
+    assert all(set(p) == {"position", "floor_position", "score", "legs"} for p in j["people"])
+    assert all(len(leg["position"]) == 3 and leg["position"][2] == 0.0 for leg in j["legs"])
+    for p in j["people"]:  # a person sits between its legs (one leg: on it)
+        legs = np.array([j["legs"][i]["position"] for i in p["legs"]])
+        np.testing.assert_allclose(p["position"], legs.mean(axis=0), atol=1e-4)
 
 
 def test_bad_scans_give_empty_results(detector):
@@ -109,11 +113,11 @@ def test_save_load_round_trip_and_refusals(detector, tmp_path):
     a, b = detector.detect(scan), again.detect(scan)
     np.testing.assert_array_equal(a.leg_scores, b.leg_scores)
     assert again.training_info_ == {"source": "synthetic test scenes"}
-    assert again.cfg == detector.cfg
+    assert again.config == detector.config
     # a config that changes only pairing is accepted; another feature set is refused
-    loose = dataclasses.replace(detector.cfg, pairing=dataclasses.replace(detector.cfg.pairing, max_pair_distance=0.8))
-    assert LaserLegDetector.load(path, loose).cfg.pairing.max_pair_distance == 0.8
-    other = dataclasses.replace(detector.cfg, features=FeatureConfig(set="paper"))
+    loose = dataclasses.replace(detector.config, pairing=dataclasses.replace(detector.config.pairing, max_pair_distance=0.8))
+    assert LaserLegDetector.load(path, loose).config.pairing.max_pair_distance == 0.8
+    other = dataclasses.replace(detector.config, features=FeatureConfig(set="paper"))
     with pytest.raises(ModelFileError, match="features"):
         LaserLegDetector.load(path, other)
     # flip bytes inside the archive: refused, never half-loaded

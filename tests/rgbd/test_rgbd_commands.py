@@ -44,7 +44,9 @@ def test_detect_json_positions_in_the_file_frame(rgbd_cli, scene_file, analytic_
     assert len(out["people"]) == 2
     z = sorted(p["position"][2] for p in out["people"])  # camera frame: z is depth, both in front
     assert 1.5 < z[0] < z[1] < 3.0
-    assert set(out["people"][0]) == {"position", "box_min", "box_max", "height", "score", "n_clusters"}
+    assert set(out["people"][0]) == {"position", "floor_position", "box_min", "box_max", "height", "score", "n_clusters"}
+    assert (out["frame_id"], out["stamp"], out["units"]) == ("scene.pcd", None, "m")
+    assert all(abs(p["floor_position"][2] - 0.9) < 0.3 for p in out["people"])  # the cylinders' centres, ~0.9 m up
     assert (tmp_path / "p.png").stat().st_size > 10_000
     np.savetxt(tmp_path / "pose.txt", pose)
     assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--pose", str(tmp_path / "pose.txt"), "--json"]) == 0

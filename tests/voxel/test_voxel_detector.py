@@ -59,19 +59,19 @@ def test_finds_the_people_and_not_the_structures(detector, frame):
 def test_either_view_rule_finds_at_least_as_many(detector, frame):
     _, clouds, poses = frame
     both = detector.detect(clouds, poses)
-    either = VoxelCnnDetector(VoxelDetectorConfig(require_both_views=False), detector.classifier_).detect(clouds, poses)
+    either = VoxelCnnDetector.from_classifier(detector.classifier_, VoxelDetectorConfig(require_both_views=False)).detect(clouds, poses)
     assert len(both) == 3 and len(either) >= len(both)
 
 
 def test_save_load_keeps_config_and_outputs(detector, frame, tmp_path):
     _, clouds, poses = frame
     cfg = VoxelDetectorConfig(threshold=0.7)
-    det = VoxelCnnDetector(cfg, detector.classifier_)
+    det = VoxelCnnDetector.from_classifier(detector.classifier_, cfg)
     det.save(tmp_path / "d")
     back = VoxelCnnDetector.load(tmp_path / "d")
-    assert back.config_ == cfg
-    a = [d.as_dict() for d in det.detect(clouds, poses)]
-    b = [d.as_dict() for d in back.detect(clouds, poses)]
+    assert back.config == cfg
+    a = [d.to_json() for d in det.detect(clouds, poses)]
+    b = [d.to_json() for d in back.detect(clouds, poses)]
     assert len(a) == 3 and a == b
 
 
@@ -88,7 +88,7 @@ def test_detect_command_on_a_recorded_sequence(frame, tmp_path, capsys):
     path = save_sequence(tmp_path / "seq.npz", seq)
     assert load_sequence(path).clouds.shape == (1, 6, 212, 256, 3)
     out = [json.loads(line) for line in _cli(["detect", "voxel", str(path), "--json"], capsys).splitlines()]
-    assert len(out) == 1 and len(out[0]["detections"]) == 3
+    assert len(out) == 1 and len(out[0]["people"]) == 3 and out[0]["frame_id"] == "seq.npz"
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(DataFileError):
         load_sequence(tmp_path / "bad.npz")
@@ -115,7 +115,7 @@ def test_background_removal_separates_a_person_touching_a_machine(detector):
     # The person and the machine are one cluster, 1.75 m high and about 1.6 m wide: a candidate, but not Human.
     near = [d for d in plain.detections if np.hypot(d.position[0] - 7.25, d.position[1] - 7.6) < 0.1]
     assert near == []
-    det = VoxelCnnDetector(detector.config_, detector.classifier_).fit_background([(empty, poses)])
+    det = VoxelCnnDetector.from_classifier(detector.classifier_, detector.config).fit_background([(empty, poses)])
     found = det.detect(busy, poses)
     assert len(found) == 1
     # Measured 0.081 m: the grown background also takes the person's voxels next to the machine.
@@ -123,16 +123,23 @@ def test_background_removal_separates_a_person_touching_a_machine(detector):
     assert det.detect(empty, poses) == []
 
 
-def test_detect_command_simulates_with_lsn_sim(capsys):
+def test_detect_command_simulates_with_lsn_sim(capsys, monkeypatch):
     # --simulate renders lsn.sim's furnished lab with six ceiling Kinect v2; seed 0, 3 frames: 9 people,
     # every detection is one of them (within 0.5 m) and most of them are found.
+    import lsn.sim.multi
+
+    made = []  # the sequence the command simulates, for its truth (the JSON frames hold detections only)
+    simulate = lsn.sim.multi.simulate_sequence
+    monkeypatch.setattr(lsn.sim.multi, "simulate_sequence", lambda *a, **k: made.append(simulate(*a, **k)) or made[0])
     out = [json.loads(line) for line in _cli(["detect", "voxel", "--simulate", "3", "--json"], capsys).splitlines()]
-    assert len(out) == 3
+    assert len(out) == 3 and len(made) == 1
     found, n_true = 0, 0
-    for rec in out:
-        truth = np.array([[t["x"], t["y"]] for t in rec["truth"]]).reshape(-1, 2)
+    for k, rec in enumerate(out):
+        assert rec["frame_id"] == "simulated" and rec["stamp"] is None
+        truth = made[0].truth[k][np.isfinite(made[0].truth[k][:, 0]), :2]
         n_true += len(truth)
-        for d in rec["detections"]:
+        for d in rec["people"]:
+            assert d["position"] == d["floor_position"]
             assert np.min(np.linalg.norm(truth - np.array(d["position"][:2]), axis=1)) < 0.5
             found += 1
     assert n_true == 9 and found >= 5

@@ -17,8 +17,15 @@ def test_frames_of_each_kind_and_their_samples():
         assert has_people == (kind == "positive") == (len(f.people) > 0)
     x, y, counts = training_set(SurfaceNormalDetector(), cfg)
     assert counts["negative_frames"] == 2 and counts["positive_frames"] == 2
-    assert counts["positives"] == int((y == 1).sum()) > 0
-    assert counts["negatives_from_empty_rooms"] + counts["negatives_from_people_frames"] == int((y == 0).sum()) > 0
+    # the truth images show one and two people in the two positive frames (seed 3); a person in sight
+    # spans six or more 25 cm layers, and three or more give a clear person cluster (measured 7 and 23)
+    visible = [len(np.unique(f.person_id[f.person_id >= 0])) for kind, f in frames if kind == "positive"]
+    assert visible == [1, 2]
+    assert counts["positives"] >= 3 * sum(visible)
+    assert counts["negatives_from_empty_rooms"] > 0 and counts["negatives_from_people_frames"] > 0
+    # each clear cluster is one sample, labelled 0 or 1; the ambiguous ones are left out
+    assert counts["positives"] + counts["negatives_from_empty_rooms"] + counts["negatives_from_people_frames"] == len(y)
+    assert set(np.unique(y).tolist()) == {0, 1}
     assert x.shape[0] == len(y) and np.isfinite(x).all()
     # a seed fixes the set
     x2, y2, _ = training_set(SurfaceNormalDetector(), cfg)

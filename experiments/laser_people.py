@@ -27,9 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.cli.laser import DEFAULT_MODEL
 from lsn.config import to_dict
-from lsn.laser.detector import LaserLegDetector
+from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies.laser_evaluation import people_counts
 

@@ -155,6 +155,36 @@ def _coerce(annotation: Any, value: Any, path: str) -> Any:
     return value
 
 
+PIPELINES_DIR = Path(__file__).resolve().parent.parent / "pipelines"
+"""The named pipeline presets (``pipelines/NAME.toml`` of the source tree)."""
+
+
+def pipeline_names(prefix: str = "") -> list[str]:
+    """Names of the presets in :data:`PIPELINES_DIR` that start with ``prefix`` (e.g. ``"rgbd_"``)."""
+    if not PIPELINES_DIR.is_dir():
+        return []
+    return sorted(p.stem for p in PIPELINES_DIR.glob("*.toml") if p.stem.startswith(prefix))
+
+
+def pipeline_path(name_or_path: str | Path, *, prefix: str = "") -> Path:
+    """The TOML file of a pipeline: a file path as it is, or a preset name (``rgbd_fast``) from :data:`PIPELINES_DIR`.
+
+    An unknown name (or a path that is no file) raises :class:`ConfigError` listing the presets
+    that start with ``prefix``.
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    preset = PIPELINES_DIR / (path.name if path.suffix == ".toml" else f"{path.name}.toml")
+    if path.name == str(name_or_path) and preset.is_file():  # a bare name, not a path
+        return preset
+    names = pipeline_names(prefix)
+    raise ConfigError(
+        f"{str(name_or_path)!r}: no such pipeline file or preset; presets: {', '.join(names) or 'none'} "
+        f"(in {PIPELINES_DIR}), or give a .toml file"
+    )
+
+
 def load_toml(cls: type[T], path: str | Path, *, section: str | None = None) -> T:
     """Load a config of type ``cls`` from a TOML file (optionally from one ``section``).
 

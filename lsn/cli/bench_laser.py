@@ -101,6 +101,8 @@ def bench(
         "cpu_count": os.cpu_count(),
         "repeat": repeat,
         "timing": "fastest of `repeat` runs, scans in memory (bag reading not counted)",
+        "floor": "none: 2D scans, detected in the laser's own frame",
+        "threads": "1: the detector runs in the calling thread (numpy, no worker threads), as `lsn detect laser`",
     }
 
 
@@ -117,6 +119,7 @@ def describe(result: dict[str, Any]) -> str:
             f"  {result['clusters_per_scan']:.1f} clusters and {result['legs_per_scan']:.2f} legs per scan; "
             f"peak RSS {result['peak_rss_mb']:.0f} MB; load average {result['load_average_1min']:.1f} "
             f"on {result['cpu_count']} CPUs",
+            f"  floor: {result['floor']}; threads: {result['threads']}",
         ]
     )
 

@@ -130,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     print(f"lsn.sim bench: Open3D {o3d.__version__}, numpy {np.__version__}, {platform.processor() or platform.machine()}, "
           f"{len(os.sched_getaffinity(0))} cores, load average {os.getloadavg()[0]:.1f}; {args.repeat} runs (ms)")
+    print(f"  threads: Open3D ray casting with nthreads={RayCaster([]).nthreads} (0: all cores, as `lsn simulate`) "
+          "except the last two rows; floor: none (the simulator knows every sensor's pose)")
     print(f"  {'case':55s} {'median':>8s} {'best':>8s} {'CPU':>8s}")
     for name, med, best, cpu in run(args.repeat, args.seed):
         print(f"  {name:55s} {med:8.1f} {best:8.1f} {cpu:8.1f}")

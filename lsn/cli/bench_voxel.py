@@ -6,6 +6,8 @@ Frames come from :func:`lsn.sim.multi.simulate_sequence` (lsn.sim lab, six ceili
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import resource
 import sys
 import time
@@ -28,7 +30,9 @@ class BenchConfig:
     sensors: int = field(6, description="ceiling Kinect v2 sensors")
     max_people: int = field(4, description="people per frame, 0..this")
     seed: int = field(0, description="seed of the simulated frames")
-    threads: int = field(0, description="torch CPU threads for classification (0: torch's default)")
+    threads: int | None = field(
+        None, description="torch CPU threads of the classify stage (None: the detector's VoxelDetectorConfig.threads; 0: torch's own)"
+    )
 
 
 def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> dict[str, object]:
@@ -41,13 +45,14 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
         over frames, wall clock), ``cpu_ms_per_stage`` (the same in process CPU time), ``ms_total_p95``, ``points_per_frame``, ``candidates_per_frame``,
         ``peak_traced_mb`` (Python allocations of one frame, tracemalloc), ``max_rss_mb``,
         ``cpu_ms_per_frame`` and ``frames_per_cpu_second`` (process CPU time: on a shared machine
-        the wall-clock rate falls with the load, the CPU time much less).
+        the wall-clock rate falls with the load, the CPU time much less), ``floor`` and ``threads``
+        (the floor frame and the thread setting timed, in words).
     """
     config = config or BenchConfig()
-    if config.threads:
-        import torch
-
-        torch.set_num_threads(config.threads)
+    if config.threads is not None:  # on a copy: the caller's detector keeps its config
+        detector = copy.copy(detector)
+        detector.config = dataclasses.replace(detector.config, threads=config.threads)
+    threads = detector.config.threads
     seq = simulate_sequence(config.frames, config.max_people, config.seed, n_sensors=config.sensors)
     frames = [seq.frame(k) for k in range(seq.n_frames)]
     poses = list(seq.poses)
@@ -89,4 +94,7 @@ def run_bench(detector: VoxelCnnDetector, config: BenchConfig | None = None) -> 
         "candidates_per_frame": float(np.mean(n_cand)),
         "peak_traced_mb": peak / 1e6,
         "max_rss_mb": rss_mb,
+        "floor": "given: every sensor's pose (sensor -> floor) from the simulator",
+        "threads": (f"{threads} torch thread(s) in the classify stage" if threads else "torch's own setting")
+        + (" (the detector's default, as `lsn detect voxel`)" if config.threads is None else " (--threads)"),
     }

@@ -10,12 +10,8 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
 from lsn.cli import Command
 from lsn.errors import DataFileError
-from lsn.eval import match_positions
-from lsn.geometry import KINECT_V1
 
 
 def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
@@ -23,7 +19,11 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
 
     Returns the summary that is written to ``detections.json``.
     """
+    import numpy as np  # lazy: keeps lsn --help fast
+
     from lsn.cli.bench_rgbd import simulated_frame
+    from lsn.eval import match_positions
+    from lsn.geometry import KINECT_V1
     from lsn.rgbd.detector import DEFAULT_MODEL, SurfaceNormalDetector
     from lsn.rgbd.display import DetectionDisplay
     from lsn.studies.experiment import pyplot
@@ -97,7 +97,7 @@ def _run(args: argparse.Namespace) -> int:
     for p, xy in zip(s["people"], s["detections_world_xy"]):
         print(f"  person at x={xy[0]:.2f} y={xy[1]:.2f} m (room), height {p['height']:.2f} m, "
               f"score {p['score']:.2f}, {p['n_clusters']} clusters")
-    total = sum(s["timings_ms"].values())
+    total = s["timings_ms"]["total"]  # the detector's own end-to-end time, as in detections.json
     print(f"detection took {total:.0f} ms; wrote {args.out / 'demo.png'} and {args.out / 'detections.json'}")
     return 0
 

@@ -5,15 +5,18 @@ from __future__ import annotations
 import argparse
 
 from lsn.cli import Command
-from lsn.studies import experiment
 
 
 def _experiment_args(p: argparse.ArgumentParser) -> None:
+    from lsn.studies import experiment  # lazy: keeps lsn --help fast (only `lsn experiment --help` lists the studies)
+
     p.add_argument("name", help=f"the study to run (one of: {', '.join(experiment.available()) or 'none yet'})")
     p.add_argument("args", nargs=argparse.REMAINDER, help="options passed to the study, e.g. --quick --jobs 2")
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    from lsn.studies import experiment  # lazy: keeps lsn --help fast
+
     return experiment.run(args.name, args.args)
 
 
@@ -22,6 +25,8 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from lsn.studies import experiment  # lazy: keeps lsn --help fast
+
     for path in experiment.plot(args.results_dir):
         print(path)
     return 0

@@ -7,8 +7,6 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
 from lsn.cli import Command
 from lsn.errors import DataFileError
 
@@ -23,6 +21,8 @@ def _is_bag(path: Path) -> bool:
 
 def describe(path: Path) -> list[str]:
     """Lines describing a bag (topics, types, counts), a cloud, or an image."""
+    import numpy as np  # lazy: keeps lsn --help fast
+
     from lsn.io import bag, cloud, images
 
     if path.suffix.lower() in _CLOUD_SUFFIXES:

@@ -7,21 +7,29 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from lsn.cli import Command
-from lsn.config import load_toml, to_dict
+from lsn.config import load_toml, pipeline_names, pipeline_path, to_dict
 from lsn.errors import InputError
-from lsn.laser.detector import DEFAULT_MODEL, LaserDetectorConfig, LaserLegDetector
+
+if TYPE_CHECKING:
+    from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
 
 log = logging.getLogger(__name__)
 
+_PIPELINE_HELP = f"a name in pipelines/ ({', '.join(pipeline_names('laser_'))}) or a .toml file"
 
 
 def _config(pipeline: str | None) -> LaserDetectorConfig | None:
-    return load_toml(LaserDetectorConfig, pipeline) if pipeline else None
+    from lsn.laser.detector import LaserDetectorConfig  # lazy: keeps lsn --help fast
+
+    return load_toml(LaserDetectorConfig, pipeline_path(pipeline, prefix="laser_")) if pipeline else None
 
 
 def _load_detector(model: str | None, pipeline: str | None) -> LaserLegDetector:
+    from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector  # lazy: keeps lsn --help fast
+
     path = Path(model) if model else DEFAULT_MODEL
     return LaserLegDetector.load(path, _config(pipeline))
 
@@ -32,8 +40,9 @@ def _load_detector(model: str | None, pipeline: str | None) -> LaserLegDetector:
 def _detect_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("bag", help="a ROS bag (.bag, ROS 2 folder, or .bag.zip) holding sensor_msgs/LaserScan")
     p.add_argument("--topic", default="/scan", help="the LaserScan topic (default /scan)")
-    p.add_argument("--model", default=None, help=f"a laser model file (default {DEFAULT_MODEL.name}, shipped with lsn)")
-    p.add_argument("--pipeline", default=None, help="a pipelines/laser_*.toml preset overriding segmentation/pairing")
+    p.add_argument("--model", default=None, help="a laser model file (default: the one shipped with lsn)")
+    p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
+                   help=f"a preset overriding segmentation/pairing: {_PIPELINE_HELP}")
     p.add_argument("--json", action="store_true", help="one JSON frame per scan: people and legs (README: Output schema)")
     p.add_argument("--batch", type=int, default=256, help="scans processed at once (default 256)")
 
@@ -77,7 +86,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
                    help="bags with /training_scan + /leg_cluster_positions (default: the six shared positive bags)")
     p.add_argument("--negative", nargs="*", default=None,
                    help="bags with nobody in them, all LaserScan topics used (default: the shared negative_2.bag)")
-    p.add_argument("--pipeline", default=None, help="a pipelines/laser_*.toml preset (features, classifier, ...)")
+    p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
+                   help=f"a preset (features, classifier, ...): {_PIPELINE_HELP}")
     p.add_argument("--out", required=True, help="model file to write (.npz)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the classifier")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
@@ -86,7 +96,7 @@ def _train_args(p: argparse.ArgumentParser) -> None:
 def _train(args: argparse.Namespace) -> int:
     from lsn.data import data_dir
     from lsn.io.bag import list_topics
-    from lsn.laser.data import (
+    from lsn.laser.data import (  # lazy: keeps lsn --help fast
         LEG_TRACKER_DIR,
         NEGATIVE_BAGS,
         POSITIVE_BAGS,
@@ -94,6 +104,7 @@ def _train(args: argparse.Namespace) -> int:
         load_negative_bag,
         load_positive_bag,
     )
+    from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
 
     out = Path(args.out)
     if out.exists() and not args.overwrite:
@@ -114,7 +125,7 @@ def _train(args: argparse.Namespace) -> int:
         "legs": int(data.y.sum()),
         "per_source": data.stats,
         "seed": args.seed,
-        "pipeline": Path(args.pipeline).name if args.pipeline else None,
+        "pipeline": pipeline_path(args.pipeline).name if args.pipeline else None,
         "made_by": "lsn train laser",
     }
     det = LaserLegDetector(cfg, random_state=args.seed).fit(data.X, data.y, training_info=info)
@@ -133,7 +144,7 @@ def _bench_args(p: argparse.ArgumentParser) -> None:
                    help="a bag of scans (default: the /training_scan of the six shared positive bags, 768 beams)")
     p.add_argument("--topic", default="/scan", help="LaserScan topic of BAG (default /scan)")
     p.add_argument("--model", default=None, help="model file (default: the shipped one)")
-    p.add_argument("--pipeline", default=None, help="a pipelines/laser_*.toml preset")
+    p.add_argument("--pipeline", default=None, metavar="NAME|TOML", help=f"a preset: {_PIPELINE_HELP}")
     p.add_argument("--batch", type=int, default=256, help="scans per detect_batch call (default 256)")
     p.add_argument("--repeat", type=int, default=5, help="runs per measurement; the fastest counts (default 5)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
@@ -165,7 +176,8 @@ def _bench(args: argparse.Namespace) -> int:
             source = "synthetic 768-beam scans (shared data not found)"
     result = bench(det, scans, batch_size=args.batch, repeat=args.repeat)
     result["source"] = source
-    print(json.dumps(result) if args.json else describe(result) + f"\n  data: {source}")
+    result["pipeline"] = args.pipeline or "the model's own config (as `lsn detect laser`)"
+    print(json.dumps(result) if args.json else describe(result) + f"\n  data: {source}; pipeline: {result['pipeline']}")
     return 0
 
 

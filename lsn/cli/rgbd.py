@@ -5,14 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from lsn.cli import Command
-from lsn.config import load_toml
+from lsn.config import load_toml, pipeline_names, pipeline_path
 from lsn.errors import DataFileError, InputError
-from lsn.rgbd.config import SurfaceNormalConfig
-from lsn.rgbd.detector import DEFAULT_MODEL, STAGES, SurfaceNormalDetector
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from lsn.rgbd.config import SurfaceNormalConfig
+    from lsn.rgbd.detector import SurfaceNormalDetector
 
 
 def read_cloud_file(path: Path) -> np.ndarray:
@@ -23,6 +26,8 @@ def read_cloud_file(path: Path) -> np.ndarray:
 
 
 def _read_pose(path: Path) -> np.ndarray:
+    import numpy as np  # lazy: keeps lsn --help fast
+
     try:
         if path.suffix == ".npy":
             pose = np.load(path, allow_pickle=False)
@@ -48,15 +53,27 @@ def _floor_plane(text: str) -> list[float]:
     return vals
 
 
-def _pose_arguments(p: argparse.ArgumentParser) -> None:
+def _pose_arguments(p: argparse.ArgumentParser, floor_help: str = "find the floor in the cloud (the default)",
+                    floor_choices: tuple[str, ...] = ("auto",)) -> None:
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--floor", choices=("auto",), default=None, help="find the floor in the cloud (the default)")
+    g.add_argument("--floor", choices=floor_choices, default=None, help=floor_help)
     g.add_argument("--floor-plane", type=_floor_plane, default=None, metavar="A,B,C,D",
                    help="floor plane a x + b y + c z + d = 0 in the sensor frame (either sign)")
     g.add_argument("--pose", type=Path, default=None, metavar="FILE",
                    help="4x4 sensor-to-floor transform (text, .npy or .json)")
-    p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset (e.g. pipelines/rgbd_fast.toml)")
-    p.add_argument("--model", type=Path, default=None, metavar="FILE", help=f"model file (default {DEFAULT_MODEL.name})")
+    _pipeline_argument(p)
+    p.add_argument("--model", type=Path, default=None, metavar="FILE", help="model file (default: the shipped one)")
+
+
+def _pipeline_argument(p: argparse.ArgumentParser, help: str = "pipeline preset") -> None:
+    p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
+                   help=f"{help}: a name in pipelines/ ({', '.join(pipeline_names('rgbd_'))}) or a .toml file")
+
+
+def _config(args: argparse.Namespace) -> SurfaceNormalConfig | None:
+    from lsn.rgbd.config import SurfaceNormalConfig  # lazy: keeps lsn --help fast
+
+    return load_toml(SurfaceNormalConfig, pipeline_path(args.pipeline, prefix="rgbd_")) if args.pipeline else None
 
 
 def _pose_kwargs(args: argparse.Namespace) -> dict:
@@ -68,7 +85,9 @@ def _pose_kwargs(args: argparse.Namespace) -> dict:
 
 
 def _detector(args: argparse.Namespace) -> SurfaceNormalDetector:
-    config = load_toml(SurfaceNormalConfig, args.pipeline) if args.pipeline is not None else None
+    from lsn.rgbd.detector import SurfaceNormalDetector  # lazy: keeps lsn --help fast
+
+    config = _config(args)
     if args.model is not None:
         return SurfaceNormalDetector.load(args.model, config)
     return SurfaceNormalDetector.default(config)
@@ -107,8 +126,8 @@ def _detect_run(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------- train
 def _train_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, default=DEFAULT_MODEL, help=f"model file to write (default {DEFAULT_MODEL})")
-    p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset to train for")
+    p.add_argument("--out", type=Path, default=None, help="model file to write (default: the shipped lsn/models/rgbd_default.npz)")
+    _pipeline_argument(p, "pipeline preset to train for")
     p.add_argument("--training", type=Path, default=None, metavar="TOML", help="TrainingConfig settings (frames, poses, ...)")
     p.add_argument("--seed", type=int, default=None, help="seed of the simulated training set (default 0)")
     p.add_argument("--negative-frames", type=int, default=None, help="people-free frames of the own furnished rooms (default 240)")
@@ -121,11 +140,16 @@ def _train_arguments(p: argparse.ArgumentParser) -> None:
 def _train_run(args: argparse.Namespace) -> int:
     import dataclasses
 
+    import numpy as np  # lazy: keeps lsn --help fast
+
+    from lsn.rgbd.config import SurfaceNormalConfig
+    from lsn.rgbd.detector import DEFAULT_MODEL, SurfaceNormalDetector
     from lsn.studies.rgbd_training import TrainingConfig, training_set
 
+    args.out = args.out or DEFAULT_MODEL
     if args.out.exists() and not args.overwrite:
         raise InputError(f"{args.out}: exists; pass --overwrite to replace it")
-    config = load_toml(SurfaceNormalConfig, args.pipeline) if args.pipeline is not None else SurfaceNormalConfig()
+    config = _config(args) or SurfaceNormalConfig()
     tcfg = load_toml(TrainingConfig, args.training) if args.training is not None else TrainingConfig()
     over = {"seed": args.seed, "n_negative_frames": args.negative_frames, "n_positive_frames": args.positive_frames}
     tcfg = dataclasses.replace(tcfg, **{k: v for k, v in over.items() if v is not None})
@@ -146,32 +170,52 @@ def _train_run(args: argparse.Namespace) -> int:
 def _bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, nargs="?", default=None, metavar="FILE",
                    help="cloud to time (default: a fixed simulated 640x480 office frame with three people)")
-    _pose_arguments(p)
+    _pose_arguments(p, floor_choices=("auto", "known"),
+                    floor_help="auto: find the floor in every frame (the default, as `lsn detect rgbd`); "
+                    "known: the simulated frame's camera pose")
     p.add_argument("--repeat", type=int, default=30, help="timed runs (median reported)")
     p.add_argument("--warmup", type=int, default=3, help="untimed runs first")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _floor_mode(args: argparse.Namespace) -> str:
+    """How the bench gets the sensor pose, in words (the floor line of its output)."""
+    if args.floor == "known":
+        return "given: the simulator's camera pose"
+    if args.pose is not None:
+        return f"given: pose {args.pose}"
+    if args.floor_plane is not None:
+        return f"given: plane {','.join(f'{v:g}' for v in args.floor_plane)}"
+    return "auto: estimated in every frame (as `lsn detect rgbd`)"
+
+
 def _bench_run(args: argparse.Namespace) -> int:
     from lsn.cli.bench_rgbd import bench, simulated_frame
+    from lsn.rgbd.detector import STAGES  # lazy: keeps lsn --help fast
 
     det = _detector(args)
     if args.file is not None:
+        if args.floor == "known":
+            raise InputError("--floor known is the simulated frame's pose; for a FILE give --pose or --floor-plane")
         cloud, desc = read_cloud_file(args.file), str(args.file)
         kwargs = _pose_kwargs(args)
     else:
         frame, desc = simulated_frame()
         cloud = frame.points
-        kwargs = _pose_kwargs(args) if (args.pose or args.floor_plane or args.floor) else {"pose": frame.pose}
+        kwargs = {"pose": frame.pose} if args.floor == "known" else _pose_kwargs(args)
     res = bench(det, cloud, repeat=args.repeat, warmup=args.warmup, **kwargs)
     res["frame"] = desc
     res["pose_from"] = next(iter(kwargs))
+    res["floor"] = _floor_mode(args)
+    res["threads"] = det.config.input.threads
+    res["pipeline"] = args.pipeline or "the model's own config (as `lsn detect rgbd`)"
     if args.json:
         print(json.dumps(res))
     else:
         print(f"{desc}: {res['median_ms']:.1f} ms median ({res['fps']:.1f} frames/s, min {res['min_ms']:.1f} ms, "
               f"CPU {res['cpu_ms']:.1f} ms), "
               f"{res['n_people']} people, peak traced {res['peak_traced_mib']:.0f} MiB, max RSS {res['max_rss_mib']:.0f} MiB")
+        print(f"  floor: {res['floor']}; threads: {res['threads']} (InputConfig.threads); pipeline: {res['pipeline']}")
         print(f"  {'stage':<9} {'wall ms':>8} {'CPU ms':>8}")
         for s in STAGES:
             print(f"  {s:<9} {res['stages_ms'][s]:8.2f} {res['stages_cpu_ms'][s]:8.2f}")
@@ -180,8 +224,8 @@ def _bench_run(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------- eval
 def _eval_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--pipeline", type=Path, default=None, metavar="TOML", help="pipeline preset")
-    p.add_argument("--model", type=Path, default=None, metavar="FILE", help=f"model file (default {DEFAULT_MODEL.name})")
+    _pipeline_argument(p)
+    p.add_argument("--model", type=Path, default=None, metavar="FILE", help="model file (default: the shipped one)")
     p.add_argument("--category", choices=("standing", "sitting", "occluded", "all"), default="all")
     p.add_argument("--frames", type=int, default=40, help="held-out frames per category")
     p.add_argument("--side-by-side", type=int, default=0, metavar="N",

@@ -8,13 +8,18 @@ from pathlib import Path
 
 from lsn.cli import Command
 from lsn.config import load_toml
-from lsn.sim.sequence import SCENE_KINDS, SENSORS, SequenceConfig, write_sequence
+
+# What --help lists; lsn.sim.sequence.SequenceConfig checks the values (it imports Open3D, which
+# `lsn simulate --help` must not wait for). tests/core/test_cli_forms.py keeps the lists equal.
+SCENE_HELP = "office, laboratory, corridor, living_room, entrance or outdoor"
+SENSOR_HELP = "rgbd (a robot's Kinect v1), laser (a 2D scanner) or multi (fixed wall Kinect v2)"
 
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="folder to write (must be empty unless --overwrite)")
-    p.add_argument("--scene", choices=SCENE_KINDS, default=None, help="scene kind (default office)")
-    p.add_argument("--sensor", choices=SENSORS, default=None, help="rgbd camera, 2D laser or fixed wall sensors (default rgbd)")
+    p.add_argument("--scene", default=None, metavar="KIND", help=f"scene kind: {SCENE_HELP} (default office)")
+    p.add_argument("--sensor", default=None, metavar="KIND",
+                   help=f"{SENSOR_HELP} (default rgbd; `lsn detect voxel DIR` reads a multi folder)")
     p.add_argument("--frames", type=int, default=None, help="number of frames (default 10)")
     p.add_argument("--people", type=int, default=None, help="number of people (default 3)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
@@ -25,6 +30,8 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from lsn.sim.sequence import SequenceConfig, write_sequence  # lazy: keeps lsn --help fast
+
     config = load_toml(SequenceConfig, args.config) if args.config is not None else SequenceConfig()
     overrides = {
         "scene": args.scene, "sensor": args.sensor, "n_frames": args.frames, "n_people": args.people,

@@ -2,7 +2,8 @@
 
 * ``lsn train voxel-images DIR --out MODEL``: train the classifier on Human/ NotHuman/ images;
 * ``lsn eval voxel-images --model MODEL DIR [--json]``: accuracy and confusion matrix;
-* ``lsn detect voxel (SEQUENCE.npz | --simulate N)``: people in a multi-sensor sequence;
+* ``lsn detect voxel (SEQUENCE.npz | DIR | --simulate N)``: people in a multi-sensor sequence
+  (DIR: a folder written by ``lsn simulate --sensor multi``);
 * ``lsn bench voxel [--json]``: speed of merge, cluster, flatten, classify.
 """
 
@@ -12,12 +13,20 @@ import argparse
 import json
 import sys
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from lsn.cli import Command
-from lsn.config import to_dict
+from lsn.config import pipeline_names, to_dict
 from lsn.errors import DataFileError, InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from lsn.voxel.detector import VoxelCnnDetector
+
+# What --help lists (lsn.voxel.cnn.PRESETS, whose import would load scipy); from_preset checks the
+# name, and tests/core/test_cli_forms.py keeps the two equal.
+PRESET_HELP = "native (the default: 48x48 grey, one pixel per voxel) or paper (224x224x3 stretched)"
 
 
 def _names(list_file: Path | None) -> list[str] | None:
@@ -27,11 +36,9 @@ def _names(list_file: Path | None) -> list[str] | None:
 
 
 def _add_train(p: argparse.ArgumentParser) -> None:
-    from lsn.voxel.cnn import PRESETS
-
     p.add_argument("folder", type=Path, help="folder with Human/ and NotHuman/ grey images")
     p.add_argument("--out", type=Path, required=True, help="model path (MODEL.npz and MODEL.json are written)")
-    p.add_argument("--preset", choices=sorted(PRESETS), default="native", help="network preset (default native)")
+    p.add_argument("--preset", default="native", metavar="NAME", help=f"network preset: {PRESET_HELP}")
     p.add_argument("--epochs", type=int, default=None, help="epochs (default: the preset's)")
     p.add_argument("--seed", type=int, default=0, help="seed of initialisation, shuffling, augmentation and split")
     p.add_argument("--list", type=Path, default=None, help="train only on the images of this list file")
@@ -41,6 +48,8 @@ def _add_train(p: argparse.ArgumentParser) -> None:
 
 
 def _split_for(labels: np.ndarray, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    import numpy as np  # lazy: keeps lsn --help fast
+
     from lsn.voxel.training import split_indices
 
     if not 0.0 <= holdout < 1.0:
@@ -56,10 +65,10 @@ def _run_train(args: argparse.Namespace) -> int:
     from lsn.voxel.detector import VoxelCnnDetector
     from lsn.voxel.training import read_labelled_images
 
+    overrides = {"seed": args.seed, "threads": args.threads} | ({"epochs": args.epochs} if args.epochs is not None else {})
+    clf = VoxelImageClassifier.from_preset(args.preset, **overrides)  # first: a wrong --preset says so at once
     data = read_labelled_images(args.folder, _names(args.list))
     train_i, _ = _split_for(data.labels, args.holdout, args.seed)
-    overrides = {"seed": args.seed, "threads": args.threads} | ({"epochs": args.epochs} if args.epochs is not None else {})
-    clf = VoxelImageClassifier.from_preset(args.preset, **overrides)
     det = VoxelCnnDetector(classifier=clf)
     tr = data.subset(train_i)
     det.fit(tr.images, tr.labels)
@@ -119,29 +128,41 @@ def _run_eval(args: argparse.Namespace) -> int:
 
 
 def _add_detect(p: argparse.ArgumentParser) -> None:
-    p.add_argument("sequence", type=Path, nargs="?", default=None, help="a .npz multi-sensor sequence")
+    p.add_argument("sequence", type=Path, nargs="?", default=None, metavar="SEQUENCE",
+                   help="a .npz multi-sensor sequence, or the folder `lsn simulate --sensor multi` writes")
     p.add_argument("--simulate", type=int, default=0, metavar="N",
                    help="instead, simulate N frames (lsn.sim) of six ceiling Kinect v2 over a furnished 10 x 10 m lab")
     p.add_argument("--max-people", type=int, default=4, help="people per simulated frame, 0..this")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulation")
     p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
-    p.add_argument("--pipeline", type=Path, default=None, help="a pipelines/voxel_*.toml detector config")
+    p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
+                   help=f"detector config: a name in pipelines/ ({', '.join(pipeline_names('voxel_'))}) or a .toml file")
     p.add_argument("--json", action="store_true", help="one JSON frame per line (README: Output schema)")
 
 
+def _load_detector(model: Path | None, pipeline: str | None) -> VoxelCnnDetector:
+    from lsn.config import load_toml, pipeline_path
+    from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig  # lazy: keeps lsn --help fast
+
+    det = VoxelCnnDetector.load(model or DEFAULT_MODEL)
+    if pipeline is not None:
+        det.config = load_toml(VoxelDetectorConfig, pipeline_path(pipeline, prefix="voxel_"))
+    return det
+
+
 def _run_detect(args: argparse.Namespace) -> int:
-    from lsn.config import load_toml
-    from lsn.io.detections import frame_json
+    from lsn.io.detections import frame_json  # lazy: keeps lsn --help fast
     from lsn.io.sequence import load_sequence
-    from lsn.sim.multi import simulate_sequence
-    from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
 
     if (args.sequence is None) == (args.simulate <= 0):
-        raise InputError("give either a SEQUENCE.npz or --simulate N (N > 0)")
-    det = VoxelCnnDetector.load(args.model or DEFAULT_MODEL)
-    if args.pipeline is not None:
-        det.config = load_toml(VoxelDetectorConfig, args.pipeline)
-    seq = load_sequence(args.sequence) if args.sequence else simulate_sequence(args.simulate, args.max_people, args.seed)
+        raise InputError("give either a SEQUENCE (.npz, or a folder of `lsn simulate --sensor multi`) or --simulate N (N > 0)")
+    det = _load_detector(args.model, args.pipeline)
+    if args.sequence is not None:
+        seq = load_sequence(args.sequence)
+    else:
+        from lsn.sim.multi import simulate_sequence
+
+        seq = simulate_sequence(args.simulate, args.max_people, args.seed)
     frame_id = args.sequence.name if args.sequence is not None else "simulated"
     for k in range(seq.n_frames):
         found = det.detect(seq.frame(k), list(seq.poses))
@@ -158,19 +179,24 @@ def _add_bench(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=int, default=3, help="distinct simulated frames")
     p.add_argument("--repeats", type=int, default=10, help="passes over the frames")
     p.add_argument("--sensors", type=int, default=6, help="ceiling Kinect v2 sensors")
-    p.add_argument("--threads", type=int, default=0, help="torch threads (0: default)")
+    p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
+                   help="detector config, as for `lsn detect voxel` (default: the model's own)")
+    p.add_argument("--threads", type=int, default=None,
+                   help="torch threads of the classify stage (default: the detector's, as `lsn detect voxel`: 1; "
+                   "0: torch's own)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
 def _run_bench(args: argparse.Namespace) -> int:
     from lsn.cli.bench_voxel import BenchConfig, run_bench
-    from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector
 
-    det = VoxelCnnDetector.load(args.model or DEFAULT_MODEL)
+    det = _load_detector(args.model, args.pipeline)
     res = run_bench(det, BenchConfig(frames=args.frames, repeats=args.repeats, sensors=args.sensors,
                                      threads=args.threads))
-    res["command"] = (f"lsn bench voxel --frames {args.frames} --repeats {args.repeats} --sensors {args.sensors} "
-                      f"--threads {args.threads}" + (f" --model {args.model}" if args.model else ""))
+    res["command"] = (f"lsn bench voxel --frames {args.frames} --repeats {args.repeats} --sensors {args.sensors}"
+                      + (f" --threads {args.threads}" if args.threads is not None else "")
+                      + (f" --model {args.model}" if args.model else "")
+                      + (f" --pipeline {args.pipeline}" if args.pipeline else ""))
     if args.json:
         print(json.dumps(res, indent=1))
     else:
@@ -181,6 +207,7 @@ def _run_bench(args: argparse.Namespace) -> int:
         print("ms per stage (CPU):  " + ", ".join(f"{k} {v:.1f}" for k, v in res["cpu_ms_per_stage"].items()))
         print(f"CPU time {res['cpu_ms_per_frame']:.1f} ms a frame ({res['frames_per_cpu_second']:.1f} frames per CPU second)")
         print(f"peak traced memory {res['peak_traced_mb']:.1f} MB, max RSS {res['max_rss_mb']:.0f} MB")
+        print(f"floor: {res['floor']}; threads: {res['threads']}")
     sys.stdout.flush()
     return 0
 

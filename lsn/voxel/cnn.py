@@ -25,13 +25,14 @@ of another format version or lsn minor version is refused (the one rule of
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -68,6 +69,21 @@ def require_torch() -> Any:
             "(the CPU build; or `pip install lsn[cnn]`)"
         ) from exc
     return torch
+
+
+@contextlib.contextmanager
+def torch_threads(n: int) -> Iterator[None]:
+    """Run the block with ``n`` torch CPU threads (0: torch's own setting), then restore the caller's."""
+    if n <= 0:
+        yield
+        return
+    torch = require_torch()
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 @dataclass(frozen=True)

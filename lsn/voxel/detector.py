@@ -26,7 +26,7 @@ from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
 from lsn.io.detections import DECIMALS, person_json, vector_json
 from lsn.io.inputs import as_points
 from lsn.voxel.clustering import Cluster, ClusterConfig, candidate_mask, cluster_voxels
-from lsn.voxel.cnn import VoxelImageClassifier, model_paths
+from lsn.voxel.cnn import VoxelImageClassifier, model_paths, torch_threads
 from lsn.voxel.flatten import flatten_cluster
 from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds
 from lsn.voxel_grid import CleanTable
@@ -45,10 +45,16 @@ class VoxelDetectorConfig:
     background_dilation: int = field(
         1, description="voxels by which the static background of fit_background is grown before it is removed"
     )
+    threads: int = field(
+        1, description="torch CPU threads of the classify stage, set around it and restored (0: the caller's torch "
+        "setting); 1 measured 36 merged frames/s against 3.9 with torch's own 2 threads on a 2-core machine"
+    )
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
             raise ConfigError(f"threshold must be in [0, 1], got {self.threshold}")
+        if self.threads < 0:
+            raise ConfigError(f"threads must be >= 0, got {self.threads}")
 
 
 @dataclass(frozen=True)
@@ -242,7 +248,8 @@ class VoxelCnnDetector(BaseEstimator):
         for i in candidates:
             images.extend(flatten_cluster(clusters[i]))
         c2, t2 = time.process_time(), time.perf_counter()
-        scores = clf.predict_proba(images)[:, 1].reshape(-1, 2) if images else np.zeros((0, 2))
+        with torch_threads(cfg.threads if images else 0):
+            scores = clf.predict_proba(images)[:, 1].reshape(-1, 2) if images else np.zeros((0, 2))
         c3, t3 = time.process_time(), time.perf_counter()
         detections, detected = [], []
         for i, (s_xz, s_yz) in zip(candidates, scores):

@@ -7,9 +7,8 @@ import json
 import pytest
 
 import lsn.cli as cli
-from lsn.cli.laser import DEFAULT_MODEL
 from lsn.errors import ModelFileError
-from lsn.laser.detector import LaserLegDetector
+from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector
 
 
 def _main(monkeypatch, argv: list[str]) -> int:
@@ -58,12 +57,17 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
 
     with pytest.raises(ModelFileError, match="features"):
         _load_detector(str(out), "pipelines/laser_paper.toml")
+    with pytest.raises(ModelFileError, match="features"):  # the preset by its name
+        _load_detector(str(out), "laser_paper")
     assert _main(monkeypatch, ["bench", "laser", str(pos), "--topic", "/training_scan", "--model", str(out),
                                "--repeat", "1", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["scans"] == 83 and res["beams"] == 768 and res["scans_per_s"] > 0
     assert set(res["ms_per_scan"]) == {"segmentation", "features", "classification", "pairing", "end_to_end"}
     assert res["clusters_per_scan"] >= 1  # the labelled legs at least
+    # what was timed: lsn detect laser's defaults (the model's config, batch 256, one thread, no floor)
+    assert res["batch_size"] == 256 and res["floor"].startswith("none") and res["threads"].startswith("1")
+    assert res["pipeline"].startswith("the model's own config")
 
 
 def test_missing_bag_is_a_clear_error(monkeypatch, capsys, tmp_path):

@@ -89,3 +89,44 @@ def test_train_refuses_to_replace_a_model_without_overwrite(rgbd_cli, tmp_path, 
     assert rgbd_cli(["train", "rgbd", "--out", str(out), "--no-progress"]) == 1
     assert "overwrite" in capsys.readouterr().err
     assert out.read_bytes() == b"the user's model"
+
+
+def test_floor_plane_with_a_negative_first_coefficient_and_presets_by_name(rgbd_cli, scene_file, analytic_detector,
+                                                                          tmp_path, capsys):
+    path, pose, _ = scene_file
+    model = tmp_path / "m.npz"
+    analytic_detector.save(model)
+    plane = plane_of_pose(pose)
+    plane = -plane if plane[0] >= 0 else plane  # either sign is the same floor; the text starts with "-"
+    text = ",".join(f"{v:.9f}" for v in plane)
+    assert text.startswith("-")
+    outs = []
+    for form in (["--floor-plane", text], [f"--floor-plane={text}"]):
+        assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), *form, "--json"]) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    assert len(outs[0]["people"]) == 2 and outs[0] == outs[1]
+    # --pipeline takes a preset's name as well as its file
+    by_name, by_path = [], []
+    for spec, out in (("rgbd_default", by_name), (str(PIPELINES[0]), by_path)):
+        assert PIPELINES[0].stem == "rgbd_default"
+        assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--floor-plane", text,
+                         "--pipeline", spec, "--json"]) == 0
+        out.append(json.loads(capsys.readouterr().out))
+    assert len(by_name[0]["people"]) == 2 and by_name == by_path
+    assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--pipeline", "rgbd_nope"]) == 1
+    assert "rgbd_default, rgbd_fast, rgbd_paper" in capsys.readouterr().err
+
+
+def test_bench_defaults_are_those_of_detect(rgbd_cli, scene_file, analytic_detector, tmp_path, capsys):
+    path, pose, _ = scene_file
+    model = tmp_path / "m.npz"
+    analytic_detector.save(model)
+    assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--repeat", "2", "--warmup", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "floor: auto" in out and "threads: 2" in out  # lsn detect rgbd's defaults: automatic floor, 2 threads
+    assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--repeat", "2", "--warmup", "0",
+                     "--floor-plane", ",".join(f"{v:.9f}" for v in plane_of_pose(pose)), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["floor"].startswith("given: plane") and res["threads"] == 2 and res["n_people"] == 2
+    assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--floor", "known"]) == 1
+    assert "--floor known" in capsys.readouterr().err

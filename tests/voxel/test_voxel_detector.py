@@ -101,7 +101,53 @@ def test_bench_command_reports_every_stage(capsys):
     assert res["cpu_ms_per_stage"]["merge"] > 0 and res["cpu_ms_per_stage"]["total"] == res["cpu_ms_per_frame"]
     assert res["frames_per_second"] > 0 and res["sensors"] == 2 and res["points_per_frame"] > 100_000
     assert res["max_rss_mb"] > 0
-    assert res["command"] == "lsn bench voxel --frames 1 --repeats 1 --sensors 2 --threads 0"
+    assert res["command"] == "lsn bench voxel --frames 1 --repeats 1 --sensors 2"
+    # the defaults of `lsn detect voxel`: the sensors' given poses, one torch thread in the classify stage
+    assert res["floor"].startswith("given") and res["threads"].startswith("1 torch thread")
+
+
+def test_classify_stage_runs_on_one_torch_thread_and_restores_the_callers(detector, frame, monkeypatch):
+    torch = pytest.importorskip("torch")
+    _, clouds, poses = frame
+    assert VoxelDetectorConfig().threads == 1
+    seen = []
+    predict = detector.classifier_.predict_proba
+    monkeypatch.setattr(detector.classifier_, "predict_proba", lambda images: seen.append(torch.get_num_threads())
+                        or predict(images))
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        assert len(detector.detect(clouds, poses)) == 3
+        assert seen == [1] and torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
+def test_detect_command_reads_the_folder_of_lsn_simulate(detector, tmp_path, capsys):
+    from lsn.cli import main
+
+    out_dir = tmp_path / "multi"
+    assert main(["simulate", "--sensor", "multi", "--frames", "1", "--seed", "0", "--out", str(out_dir)]) == 0
+    capsys.readouterr()
+    seq = load_sequence(out_dir)  # manifest.json + one organised cloud per frame and wall sensor
+    manifest = json.loads((out_dir / "manifest.json").read_text())
+    assert seq.n_frames == 1 and seq.clouds.shape[:2] == (1, len(manifest["frames"][0]["sensors"]))
+    truth = seq.truth[0][np.isfinite(seq.truth[0][:, 0])]
+    assert len(truth) == len(manifest["frames"][0]["people"]) == 3
+    assert set(np.unique(seq.person_ids)) >= {-1, *truth[:, 3].astype(int)}
+    found = detector.detect(seq.frame(0), list(seq.poses))
+    # seed 0: three people in the office, two of them side by side (one cluster); every detection is a true person
+    assert len(found) >= 2
+    for d in found:
+        assert np.min(np.hypot(truth[:, 0] - d.position[0], truth[:, 1] - d.position[1])) < 0.5
+    lines = _cli(["detect", "voxel", str(out_dir)], capsys).splitlines()
+    assert lines[0].startswith(f"frame 0: {len(found)} people") and len(lines) == 1
+    (tmp_path / "rgbd").mkdir()
+    (tmp_path / "rgbd" / "manifest.json").write_text(json.dumps({"sensor": "rgbd", "frames": []}))
+    with pytest.raises(DataFileError, match="--sensor multi"):
+        load_sequence(tmp_path / "rgbd")
+    with pytest.raises(DataFileError, match="manifest"):
+        load_sequence(tmp_path)
 
 
 def test_background_removal_separates_a_person_touching_a_machine(detector):

@@ -170,8 +170,9 @@ def _train_run(args: argparse.Namespace) -> int:
 def _bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, nargs="?", default=None, metavar="FILE",
                    help="cloud to time (default: a fixed simulated 640x480 office frame with three people)")
-    _pose_arguments(p, floor_choices=("auto", "known"),
+    _pose_arguments(p, floor_choices=("auto", "once", "known"),
                     floor_help="auto: find the floor in every frame (the default, as `lsn detect rgbd`); "
+                    "once: find it once before timing and keep it (as `lsn track rgbd`); "
                     "known: the simulated frame's camera pose")
     p.add_argument("--repeat", type=int, default=30, help="timed runs (median reported)")
     p.add_argument("--warmup", type=int, default=3, help="untimed runs first")
@@ -182,6 +183,8 @@ def _floor_mode(args: argparse.Namespace) -> str:
     """How the bench gets the sensor pose, in words (the floor line of its output)."""
     if args.floor == "known":
         return "given: the simulator's camera pose"
+    if args.floor == "once":
+        return "estimated once before timing, then kept (as `lsn track rgbd`)"
     if args.pose is not None:
         return f"given: pose {args.pose}"
     if args.floor_plane is not None:
@@ -203,6 +206,8 @@ def _bench_run(args: argparse.Namespace) -> int:
         frame, desc = simulated_frame()
         cloud = frame.points
         kwargs = {"pose": frame.pose} if args.floor == "known" else _pose_kwargs(args)
+    if args.floor == "once":
+        kwargs = {"pose": det.resolve_pose(cloud, auto_floor=True)}
     res = bench(det, cloud, repeat=args.repeat, warmup=args.warmup, **kwargs)
     res["frame"] = desc
     res["pose_from"] = next(iter(kwargs))

@@ -128,5 +128,9 @@ def test_bench_defaults_are_those_of_detect(rgbd_cli, scene_file, analytic_detec
                      "--floor-plane", ",".join(f"{v:.9f}" for v in plane_of_pose(pose)), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["floor"].startswith("given: plane") and res["threads"] == 2 and res["n_people"] == 2
+    assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--repeat", "2", "--warmup", "0",
+                     "--floor", "once", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["floor"].startswith("estimated once") and res["n_people"] == 2
     assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--floor", "known"]) == 1
     assert "--floor known" in capsys.readouterr().err

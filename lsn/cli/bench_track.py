@@ -47,13 +47,14 @@ def tracker_ms(n_people: int = 10, n_frames: int = 2000, seed: int = 0) -> dict[
 def laser_scans_per_s(bag: str | Path, topic: str) -> dict[str, float]:
     """Scans per second of ``lsn track laser BAG --topic TOPIC --json > /dev/null`` (the run function, in process)."""
     from lsn.cli.track import laser_detector
-    from lsn.tracking.recording import track_laser_bag
+    from lsn.tracking.recording import laser_tracking_config, track_laser_bag
 
     det = laser_detector(None, None)
+    cfg = laser_tracking_config(True)  # what lsn track laser runs without --fixed-frame
     t0 = time.perf_counter()
     n = 0
     with open(os.devnull, "w") as out:
-        for f in track_laser_bag(bag, topic, det):
+        for f in track_laser_bag(bag, topic, det, config=cfg):
             out.write(json.dumps(f.to_json()) + "\n")
             n += 1
     dt = time.perf_counter() - t0

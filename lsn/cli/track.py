@@ -79,8 +79,9 @@ def _laser_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--topic", default="/scan", help="the LaserScan topic (default /scan)")
     p.add_argument("--fixed-frame", default=None, metavar="FRAME",
                    help="track in this frame of the bag's /tf (e.g. odom); positions are given in both frames")
-    p.add_argument("--moving-sensor", action="store_true",
-                   help="the scanner moves and the bag has no odometry: no static map, no travel rule")
+    p.add_argument("--static-sensor", action="store_true",
+                   help="the scanner stands still, so its own frame is fixed: keep the static map and the travel rule "
+                        "there (by default they need --fixed-frame: in a moving frame nothing stands still)")
     p.add_argument("--model", default=None, help="a laser model file (default: the shipped one)")
     p.add_argument("--leg-threshold", type=float, default=None,
                    help="leg score at which clusters reach the tracker (default 0.2: weak legs continue tracks)")
@@ -107,10 +108,10 @@ def laser_detector(model: str | None, leg_threshold: float | None):  # noqa: ANN
 def _laser(args: argparse.Namespace) -> int:
     from lsn.tracking.recording import laser_tracking_config, track_laser_bag  # lazy: keeps lsn --help fast
 
-    if args.moving_sensor and args.fixed_frame:
-        raise InputError("--moving-sensor is for bags without odometry; with --fixed-frame the tracker knows the motion")
+    if args.static_sensor and args.fixed_frame:
+        raise InputError("--static-sensor and --fixed-frame exclude each other: give the one that holds")
     det = laser_detector(args.model, args.leg_threshold)
-    cfg = laser_tracking_config(args.moving_sensor, _tracking_config(args))
+    cfg = laser_tracking_config(not (args.static_sensor or args.fixed_frame), _tracking_config(args))
     frames = track_laser_bag(args.bag, args.topic, det, fixed_frame=args.fixed_frame, config=cfg, batch=args.batch)
     kept = _emit(frames, args)
     if args.out_bag is not None:

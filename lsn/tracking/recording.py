@@ -63,8 +63,9 @@ class TrackedFrame:
 def laser_tracking_config(moving_sensor: bool, base: PeopleTrackingConfig | None = None) -> PeopleTrackingConfig:
     """The tracking config for a laser recording.
 
-    ``moving_sensor``: the scanner moves and no fixed frame is known, so nothing stands still in
-    the tracker's frame: the static map and the travel rule are turned off.
+    ``moving_sensor``: the scanner may move and no fixed frame is known, so nothing is known to stand
+    still in the tracker's frame: the static map and the travel rule are turned off (with them, a
+    person a robot follows, still in the robot's frame, would count as static clutter).
     """
     cfg = base if base is not None else PeopleTrackingConfig()
     if not moving_sensor:

@@ -10,8 +10,9 @@ Each frame (:meth:`Tracker.update`):
    ByteTrack does: first the detections scoring at least ``birth_score``, then the
    weaker ones for the tracks still unmatched (a weak detection continues a track but
    never starts one);
-4. matched tracks are updated; a detection matched to nothing starts a tentative track,
-   unless it lies on static clutter (:class:`~lsn.tracking.static.StaticMap`);
+4. matched tracks are updated; a detection matched to nothing starts a tentative track.
+   A detection on static clutter (:class:`~lsn.tracking.static.StaticMap`) takes no part in
+   any of this unless it scores ``static_score``: a track drawn onto clutter starves and dies;
 5. life cycle: a tentative track is confirmed, and given the next public id, once it was
    detected in ``confirm_hits`` of its last ``confirm_window`` frames *and* it has moved
    ``min_travel`` metres (or scores at least ``static_score``): what never moves is not a
@@ -215,8 +216,8 @@ class Tracker:
         noise : ndarray of shape (k,), optional
             Standard deviation of each detection's position (m); default ``measurement_noise``.
         static : ndarray of shape (k,), bool, optional
-            Detections on static clutter (:meth:`StaticMap.is_static`, fixed frame): they start no track
-            (unless they score ``static_score``) and a tentative track on them gains no travel.
+            Detections on static clutter (:meth:`StaticMap.is_static`, fixed frame): unless they score
+            ``static_score`` they neither start nor continue a track.
 
         Returns
         -------
@@ -243,12 +244,14 @@ class Tracker:
         # Step 1: predict every track to this stamp.
         dt = 0.0 if self.last_stamp_ is None else max(0.0, float(stamp) - self.last_stamp_)
         self._x, self._P = kalman.predict(self._x, self._P, dt, cfg.process_noise)
-        # Step 2: associate, strong detections first, then weak ones for the tracks left.
+        # Step 2: associate, strong detections first, then weak ones for the tracks left; a detection on
+        # static clutter feeds no track (unless it scores static_score), so a track pulled onto clutter dies.
         n = self._x.shape[0]
         det_of = np.full(n, -1, dtype=np.int64)
+        usable = ~st | (sc >= cfg.static_score)
         strong = sc >= cfg.birth_score
         free_tracks = np.arange(n)
-        for pool in (np.flatnonzero(strong), np.flatnonzero(~strong)):
+        for pool in (np.flatnonzero(strong & usable), np.flatnonzero(~strong & usable)):
             if not len(pool) or not len(free_tracks):
                 continue
             ti, dj = self._associate(free_tracks, zf[pool], r[pool])
@@ -262,9 +265,6 @@ class Tracker:
             self._x[mi], self._P[mi] = kalman.update(self._x[mi], self._P[mi], zf[dj], r[dj])
             a = cfg.score_smoothing
             self._score[mi] = (1 - a) * self._score[mi] + a * sc[dj]
-            on_static = st[dj] & (self._id[mi] < 0)
-            self._anchor[mi[on_static]] = self._x[mi[on_static], :2]
-            self._travel[mi[on_static]] = 0.0
         self._hist = ((self._hist << 1) | matched) & 0xFFFF
         self._hits += matched
         self._misses = np.where(matched, 0, self._misses + 1)
@@ -274,7 +274,7 @@ class Tracker:
         # Step 4: births from the strong detections nobody took (not on static clutter).
         used = np.zeros(len(zf), dtype=bool)
         used[det_of[matched]] = True
-        born = np.flatnonzero(~used & strong & (~st | (sc >= cfg.static_score)))
+        born = np.flatnonzero(~used & strong & usable)
         if len(born):
             self._birth(zf[born], sc[born], r[born], float(stamp))
         # Step 5: life cycle.

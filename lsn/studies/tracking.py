@@ -1,0 +1,465 @@
+"""People tracking studies: CLEAR-MOT of the three detectors' tracks, in simulation and on the annotated benchmark bag.
+
+Simulated sequences (:func:`simulate_sequence`): one furnished, otherwise empty room of
+:mod:`lsn.sim.rooms` with 1-8 people who
+
+* ``walking`` -- walk long random free paths through the room the whole time;
+* ``crossing`` -- enter on one side of the room and leave on another, some side by side
+  (:func:`lsn.sim.motion.crossing_walkers`), at random times;
+* ``standing`` -- appear at random times, walk a few metres and stand still for the rest
+  of the sequence;
+
+and, in every sequence, two static person-like objects in view for the whole time: a coat
+stand (a 5 cm pole) and a chair's four legs, plus random leg-height clutter. The sensors:
+
+* ``laser`` -- the leg_tracker scanner (768 beams, 270 deg) on a robot standing by a wall
+  (people count up to 5 m from it, the reach of the leg detector's training data);
+* ``rgbd`` -- a fixed Kinect v1 at 1.1 m by the same wall, looking into the room;
+* ``voxel`` -- four Kinect v2 under the ceiling (the voxel paper's rig).
+
+A person counts in a frame when the sensor sees them (laser: at least 3 beams on them;
+depth sensors: at least 30 % of the body in sight, 0.7-4.8 m from the RGB-D camera); a
+track near a person who is there but not seen (hidden, out of view) is neither a hit nor a
+false positive. Scores: per-frame people precision and recall of the detector's own output
+and of the confirmed tracks (0.75 m, Hungarian), CLEAR-MOT and HOTA at 0.75 m
+(:mod:`lsn.eval.mot`), identity switches per person-minute, and the confirmed tracks that
+stayed on a static object.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lsn.config import field
+from lsn.errors import InputError
+from lsn.eval.matching import match_positions
+from lsn.eval.mot import MotFrame, clear_mot, hota
+from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
+from lsn.tracking.recording import LASER_LEG_THRESHOLD
+from lsn.tracking.tracker import Track
+
+__all__ = [
+    "SCENARIOS",
+    "SENSORS",
+    "SequenceTruth",
+    "TrackingStudyConfig",
+    "benchmark_bag",
+    "evaluate",
+    "run_sequence",
+    "simulate_sequence",
+]
+
+log = logging.getLogger(__name__)
+
+SCENARIOS = ("walking", "crossing", "standing")
+SENSORS = ("laser", "rgbd", "voxel")
+MATCH = 0.75  # m, the leg_tracker benchmarks' CLEAR-MOT threshold
+
+
+@dataclass(frozen=True)
+class TrackingStudyConfig:
+    """One run of the simulated tracking study."""
+
+    sensors: tuple[str, ...] = field(SENSORS, description="which sensors to simulate")
+    scenarios: tuple[str, ...] = field(SCENARIOS, description="how the people move")
+    n_people: tuple[int, ...] = field((1, 2, 4, 8), description="people per sequence (one sequence per count)")
+    laser_seconds: float = field(30.0, description="length of a laser sequence (s)")
+    rgbd_seconds: float = field(12.0, description="length of an RGB-D sequence (s)")
+    voxel_seconds: float = field(10.0, description="length of a voxel-rig sequence (s)")
+    frame_rate: float = field(10.0, description="frames per second (laser and RGB-D)")
+    voxel_frame_rate: float = field(5.0, description="frames per second of the voxel rig")
+    room_size: tuple[float, float] = field((7.0, 6.0), description="room size (m); the sensors stand by its west wall")
+    laser_range: float = field(5.0, description="people farther from the scanner do not count (the leg detector's "
+                               "training data reach 5 m)")
+    voxel_sensors: int = field(4, description="ceiling Kinect v2 sensors of the voxel rig")
+    clutter_per_m2: float = field(0.05, description="random leg-height clutter items per m^2 (besides the coat stand "
+                                  "and the chair)")
+    seed: int = field(0, description="seed of rooms, paths and sensor noise")
+    tracking: PeopleTrackingConfig = field(default_factory=PeopleTrackingConfig, description="the tracker")
+
+    def __post_init__(self) -> None:
+        bad = [s for s in self.sensors if s not in SENSORS] + [s for s in self.scenarios if s not in SCENARIOS]
+        if bad:
+            raise InputError(f"TrackingStudyConfig: unknown sensors or scenarios {bad}")
+        if any(n < 1 or n > 12 for n in self.n_people):
+            raise InputError(f"TrackingStudyConfig.n_people must lie in 1..12, got {self.n_people}")
+        if not (self.frame_rate > 0 and self.voxel_frame_rate > 0):
+            raise InputError("TrackingStudyConfig: frame rates must be > 0")
+
+    def seconds(self, sensor: str) -> float:
+        return {"laser": self.laser_seconds, "rgbd": self.rgbd_seconds, "voxel": self.voxel_seconds}[sensor]
+
+    def rate(self, sensor: str) -> float:
+        return self.voxel_frame_rate if sensor == "voxel" else self.frame_rate
+
+
+@dataclass
+class SequenceTruth:
+    """A simulated sequence: the frames and, per frame, who counts.
+
+    Attributes
+    ----------
+    name : str
+    sensor : str
+    stamps : list of float
+    frames : list
+        The sensor frames (LaserFrame, RGBDFrame or MultiDepthFrame of :mod:`lsn.sim.frames`).
+    truth_ids, truth_xy : list of ndarray
+        The people who count, per frame: ids (k,) and floor positions (k, 2) in the tracker's frame.
+    dont_care_xy : list of ndarray
+        People there but not seen, per frame (m, 2).
+    static_xy : ndarray of shape (s, 2)
+        The static person-like objects, in the tracker's frame.
+    """
+
+    name: str
+    sensor: str
+    stamps: list[float]
+    frames: list[Any]
+    truth_ids: list[np.ndarray]
+    truth_xy: list[np.ndarray]
+    dont_care_xy: list[np.ndarray]
+    static_xy: np.ndarray
+
+
+# ----------------------------------------------------------------------------- worlds
+
+
+def _static_objects(base: Any, sensor_xy: np.ndarray) -> np.ndarray:
+    """A coat stand and a chair's four legs in front of the sensor (added to ``base``); their floor positions."""
+    from lsn.sim.geometry import cylinder
+    from lsn.sim.scene import ObjectClass, SceneObject
+
+    stand = sensor_xy + [2.5, 1.0]
+    chair = sensor_xy + [3.2, -1.2]
+    base.add(SceneObject("coat_stand", ObjectClass.COAT_STAND,
+                         cylinder(np.r_[stand, 0.0], np.r_[stand, 1.7], 0.025, segments=12)))
+    for j, (du, dv) in enumerate(((-0.2, -0.2), (0.2, -0.2), (0.2, 0.2), (-0.2, 0.2))):
+        p = chair + [du, dv]
+        base.add(SceneObject(f"chair_leg_{j}", ObjectClass.CHAIR, cylinder(np.r_[p, 0.0], np.r_[p, 0.45], 0.015, 8)))
+    return np.array([stand, chair])
+
+
+def _world(scenario: str, n_people: int, seconds: float, cfg: TrackingStudyConfig, rng: np.random.Generator
+           ) -> tuple[Callable[[float], Any], np.ndarray, np.ndarray, Any]:
+    """(world(t), sensor floor xy, static objects xy, base scene) of one sequence."""
+    from lsn.sim.motion import PeopleTrack, crossing_walkers, random_walkers
+    from lsn.sim.rooms import make_scene
+    from lsn.studies.laser_sim import add_leg_height_clutter
+
+    base = make_scene("laboratory_empty", rng, size=tuple(cfg.room_size))
+    lo, hi = np.asarray(base.bounds_min[:2], float), np.asarray(base.bounds_max[:2], float)
+    sensor = np.array([lo[0] + 0.4, 0.5 * (lo[1] + hi[1])])
+    if scenario == "crossing":
+        walkers = crossing_walkers(rng, lo + 1.5, hi - 1.5, n_people, time_range=(0.0, max(0.0, seconds - 8.0)))
+    else:
+        walking = scenario == "walking"
+        for n_waypoints in ((12, 9, 6, 4, 3) if walking else (3, 2)):  # furniture may leave no long free path
+            try:
+                walkers = random_walkers(rng, base, n_people, n_waypoints=n_waypoints, end="stay",
+                                         start_range=(0.0, 0.0) if walking else (0.0, seconds / 2))
+                break
+            except InputError:
+                continue
+        else:
+            raise InputError(f"no free paths for {n_people} walkers in the room")
+    static_xy = _static_objects(base, sensor)
+    keep = [w.waypoints for w in walkers] + [sensor[None, :], static_xy]
+    add_leg_height_clutter(base, rng, cfg.clutter_per_m2, keep, clearance=0.45)
+    track = PeopleTrack(walkers)
+    return (lambda t: track.scene_at(base, t)), sensor, static_xy, base
+
+
+def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingStudyConfig, seed: int) -> SequenceTruth:
+    """Render one simulated sequence with its truth (see the module docstring)."""
+    from lsn.sim.raycast import RayCaster
+
+    rng = np.random.default_rng(seed)
+    n_rng = rng.spawn(1)[0]
+    seconds, rate = cfg.seconds(sensor), cfg.rate(sensor)
+    for attempt in range(5):  # a crowded room may hold no free paths: draw another room
+        try:
+            world, sensor_xy, static_xy, base = _world(scenario, n_people, seconds, cfg, rng.spawn(1)[0])
+            break
+        except InputError:
+            if attempt == 4:
+                raise
+    stamps = list(np.arange(int(round(seconds * rate))) / rate)
+    frames, ids, xys, dont = [], [], [], []
+    if sensor == "laser":
+        from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
+
+        laser = Laser2D(LEG_TRACKER_SCANNER)
+        pose = laser.pose_at(float(sensor_xy[0]), float(sensor_xy[1]), 0.0)
+        inv = np.linalg.inv(pose)
+        for t in stamps:
+            f = laser.render(RayCaster(world(t)), pose, n_rng, stamp=t, visibility=False)
+            beams = {p.person_id: int(np.sum(f.person_id == p.person_id)) for p in f.people}
+            near = {p.person_id: np.linalg.norm(p.position[:2] - sensor_xy) <= cfg.laser_range for p in f.people}
+            seen = [p for p in f.people if beams[p.person_id] >= 3 and near[p.person_id]]
+            hidden = [p for p in f.people if not (beams[p.person_id] >= 3 and near[p.person_id])]
+            frames.append(f)
+            ids.append(np.array([p.person_id for p in seen], dtype=np.int64))
+            xys.append(_to(inv, [p.position for p in seen]))
+            dont.append(_to(inv, [p.position for p in hidden]))
+        return SequenceTruth(f"laser_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont,
+                             _to(inv, [np.r_[s, 0.0] for s in static_xy]))
+    if sensor == "rgbd":
+        from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
+
+        camera = DepthCamera(KINECT_V1)
+        pose = robot_camera_pose(float(sensor_xy[0]), float(sensor_xy[1]), 0.0, 1.1, math.radians(10.0))
+        for t in stamps:
+            f = camera.render(RayCaster(world(t)), pose, n_rng, stamp=t)
+            ok = [camera.in_sight_fraction(f, p) >= 0.3 and 0.7 <= np.linalg.norm(p.position[:2] - sensor_xy) <= 4.8
+                  for p in f.people]
+            frames.append(f)
+            ids.append(np.array([p.person_id for p, o in zip(f.people, ok) if o], dtype=np.int64))
+            xys.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if o]).reshape(-1, 2))
+            dont.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if not o]).reshape(-1, 2))
+        return SequenceTruth(f"rgbd_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont, static_xy)
+    from lsn.sim.camera import KINECT_V2, DepthSensorRig
+    from lsn.sim.multi import ceiling_sensor_poses
+
+    rig = DepthSensorRig(ceiling_sensor_poses(base.bounds_min, base.bounds_max, cfg.voxel_sensors), KINECT_V2)
+    for t in stamps:
+        f = rig.render(RayCaster(world(t)), n_rng, stamp=t)
+        vis = f.visible_fraction
+        ok = [vis.get(p.person_id, 0.0) >= 0.3 for p in f.people]
+        frames.append(f)
+        ids.append(np.array([p.person_id for p, o in zip(f.people, ok) if o], dtype=np.int64))
+        xys.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if o]).reshape(-1, 2))
+        dont.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if not o]).reshape(-1, 2))
+    return SequenceTruth(f"voxel_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont, static_xy)
+
+
+def _to(inv: np.ndarray, positions: Sequence[np.ndarray]) -> np.ndarray:
+    """World floor positions -> the sensor's floor plane (x, y), shape (k, 2)."""
+    p = np.asarray([np.r_[q[:2], 0.0] for q in positions], dtype=np.float64).reshape(-1, 3)
+    return (p @ inv[:3, :3].T + inv[:3, 3])[:, :2]
+
+
+# ----------------------------------------------------------------------------- detection and tracking
+
+
+def _detectors(sensor: str) -> tuple[Any, Any]:
+    """(the detector as shipped, the detector the tracker reads) for ``sensor``."""
+    if sensor == "laser":
+        from lsn.laser.detector import LaserLegDetector
+
+        base = LaserLegDetector.default()
+        low = dataclasses.replace(base.config, classifier=dataclasses.replace(base.config.classifier,
+                                                                              threshold=LASER_LEG_THRESHOLD))
+        return base, LaserLegDetector.default(low)
+    if sensor == "rgbd":
+        from lsn.rgbd.detector import SurfaceNormalDetector
+
+        det = SurfaceNormalDetector.default()
+        return det, det
+    from lsn.voxel.detector import VoxelCnnDetector
+
+    det = VoxelCnnDetector.default()
+    return det, det
+
+
+def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig, detectors: tuple[Any, Any] | None = None
+                 ) -> dict[str, Any]:
+    """Detect and track through ``seq``; returns per-frame detections (x, y, score) and tracks, and the time taken."""
+    shipped, reader = detectors if detectors is not None else _detectors(seq.sensor)
+    tracker = PeopleTracking(tracking)
+    dets_xy, tracks_out = [], []
+    t_det = t_track = 0.0
+    if seq.sensor == "laser":
+        scans = [f.scan for f in seq.frames]
+        t0 = time.perf_counter()
+        plain = shipped.detect_batch(scans)
+        low = reader.detect_batch(scans)
+        t_det = time.perf_counter() - t0
+        for scan, d0, d in zip(scans, plain, low):
+            dets_xy.append(np.asarray(d0.people.positions).reshape(-1, 2))
+            t0 = time.perf_counter()
+            tracks_out.append(tracker.step_laser(d, scan))
+            t_track += time.perf_counter() - t0
+    else:
+        for f in seq.frames:
+            t0 = time.perf_counter()
+            if seq.sensor == "rgbd":
+                dets = shipped.detect(f.points, pose=f.pose)
+                xy = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+                pts = f.points[::tracking.point_stride, ::tracking.point_stride].reshape(-1, 3)
+                pts = pts[np.isfinite(pts).all(axis=1)] @ f.pose[:3, :3].T + f.pose[:3, 3]
+            else:
+                analysis = shipped.analyse(f.points, f.poses)
+                dets = analysis.detections
+                xy = np.array([d.position[:2] for d in dets]).reshape(-1, 2)
+                pts = analysis.cloud.points()[0]
+            t_det += time.perf_counter() - t0
+            dets_xy.append(xy)
+            t0 = time.perf_counter()
+            tracks_out.append(tracker.step_floor(xy, np.array([d.score for d in dets]), f.stamp, pts))
+            t_track += time.perf_counter() - t0
+    return {"detections": dets_xy, "tracks": tracks_out, "detect_seconds": t_det, "track_seconds": t_track}
+
+
+def _without_dont_care(xy: np.ndarray, truth: np.ndarray, dont: np.ndarray) -> np.ndarray:
+    """Indices of the positions that are not explained by a person who is there but not seen."""
+    keep = np.arange(len(xy))
+    if not len(dont) or not len(xy):
+        return keep
+    m = match_positions(xy, truth, MATCH)
+    rest = m.unmatched_detections
+    near = match_positions(xy[rest], dont, MATCH)
+    drop = rest[near.pairs[:, 0]] if len(near.pairs) else np.zeros(0, dtype=np.int64)
+    return np.setdiff1d(keep, drop)
+
+
+def evaluate(seq: SequenceTruth, run: dict[str, Any]) -> dict[str, Any]:
+    """Scores of one tracked sequence (see the module docstring)."""
+    before = {"tp": 0, "fp": 0, "fn": 0}
+    after = {"tp": 0, "fp": 0, "fn": 0}
+    frames = []
+    track_positions: dict[int, list[np.ndarray]] = {}
+    for k in range(len(seq.stamps)):
+        gt, gid, dc = seq.truth_xy[k], seq.truth_ids[k], seq.dont_care_xy[k]
+        det = run["detections"][k]
+        det = det[_without_dont_care(det, gt, dc)]
+        m = match_positions(det, gt, MATCH)
+        before["tp"] += m.n_true_positives
+        before["fp"] += m.n_false_positives
+        before["fn"] += m.n_false_negatives
+        tracks: list[Track] = run["tracks"][k]
+        txy = np.array([t.position for t in tracks]).reshape(-1, 2)
+        tid = np.array([t.id for t in tracks], dtype=np.int64)
+        for t in tracks:
+            track_positions.setdefault(t.id, []).append(t.position)
+        keep = _without_dont_care(txy, gt, dc)
+        txy, tid = txy[keep], tid[keep]
+        m = match_positions(txy, gt, MATCH)
+        after["tp"] += m.n_true_positives
+        after["fp"] += m.n_false_positives
+        after["fn"] += m.n_false_negatives
+        frames.append(MotFrame.of(gid, gt, tid, txy))
+    mot = clear_mot(frames, MATCH)
+    h = hota(frames, MATCH)
+    rate = 1.0 / np.median(np.diff(seq.stamps)) if len(seq.stamps) > 1 else 1.0
+    person_minutes = sum(len(g) for g in seq.truth_ids) / rate / 60.0
+    static_tracks = 0
+    for pos in track_positions.values():
+        p = np.asarray(pos)
+        if len(seq.static_xy) and np.min(np.max(np.linalg.norm(p[:, None, :] - seq.static_xy[None], axis=2), axis=0)) < MATCH:
+            static_tracks += 1
+    n = len(seq.stamps)
+
+    def pr(c: dict[str, int]) -> tuple[float, float]:
+        return (c["tp"] / (c["tp"] + c["fp"]) if c["tp"] + c["fp"] else float("nan"),
+                c["tp"] / (c["tp"] + c["fn"]) if c["tp"] + c["fn"] else float("nan"))
+
+    p0, r0 = pr(before)
+    p1, r1 = pr(after)
+    return {
+        "sequence": seq.name, "sensor": seq.sensor, "frames": n, "truths": mot["truths"], "person_minutes": person_minutes,
+        "precision_detector": p0, "recall_detector": r0, "precision_tracks": p1, "recall_tracks": r1,
+        "mota": mot["mota"], "motp": mot["motp"], "id_switches": mot["id_switches"],
+        "false_positives": mot["false_positives"], "misses": mot["misses"], "idf1": mot["idf1"],
+        "hota": h["hota"], "deta": h["deta"], "assa": h["assa"],
+        "switches_per_person_minute": mot["id_switches"] / person_minutes if person_minutes else float("nan"),
+        "tracks_on_static_objects": static_tracks, "track_ids": len(track_positions),
+        "track_ms_per_frame": 1e3 * run["track_seconds"] / max(n, 1),
+        "detect_ms_per_frame": 1e3 * run["detect_seconds"] / max(n, 1),
+    }
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Pooled scores of the rows of one sensor: MOTA over all truths, switches per person-minute, and the rest."""
+    truths = sum(r["truths"] for r in rows)
+    errors = sum(r["misses"] + r["false_positives"] + r["id_switches"] for r in rows)
+    pm = sum(r["person_minutes"] for r in rows)
+    sw = sum(r["id_switches"] for r in rows)
+    return {
+        "sequences": len(rows), "truths": truths, "person_minutes": pm,
+        "mota": 1.0 - errors / truths if truths else float("nan"),
+        "id_switches": sw, "switches_per_person_minute": sw / pm if pm else float("nan"),
+        "false_positives": sum(r["false_positives"] for r in rows), "misses": sum(r["misses"] for r in rows),
+        "tracks_on_static_objects": sum(r["tracks_on_static_objects"] for r in rows),
+        "min_sequence_mota": min(r["mota"] for r in rows),
+        "mean_hota": float(np.mean([r["hota"] for r in rows])),
+        "track_ms_per_frame": float(np.mean([r["track_ms_per_frame"] for r in rows])),
+    }
+
+
+# ----------------------------------------------------------------------------- the benchmark bag
+
+BENCH_BAG = ("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
+
+
+def benchmark_bag(configs: dict[str, PeopleTrackingConfig], max_scans: int | None = None) -> list[dict[str, Any]]:
+    """Tracks on ``person_following_outdoor_1``: per config, per-frame people precision / recall and CLEAR-MOT.
+
+    Only the followed person (id 2) is annotated, so scores count in the annotated scans (6,179 of
+    the 7,170; a track on another real passer-by there is a false positive), as ``laser_people`` does;
+    "all scans" adds the unannotated scans' tracks as false positives. The message written after
+    scan k belongs to scan k (:func:`lsn.io.bag.read_scans_with_tracks`). The bag has no odometry
+    (its topics: the scan, the ground truth, markers), so the tracker's frame is the laser's.
+    """
+    from lsn.data import data_path
+    from lsn.io.bag import read_scans_with_tracks
+
+    pairs = read_scans_with_tracks(data_path(*BENCH_BAG), "/scan_base2", "/ground_truth_people_tracks")
+    if max_scans is not None:
+        pairs = pairs[:max_scans]
+    scans = [s for s, _ in pairs]
+    shipped, reader = _detectors("laser")
+    t0 = time.perf_counter()
+    low = reader.detect_batch(scans)
+    plain = shipped.detect_batch(scans)
+    t_det = time.perf_counter() - t0
+    rows = []
+    for name, cfg in [("detector alone", None), *configs.items()]:
+        frames_ann, frames_all = [], []
+        t_track = 0.0
+        tracking = PeopleTracking(cfg) if cfg is not None else None
+        fresh = -1
+        for (scan, gt), d, d0 in zip(pairs, low, plain):
+            gx = np.array([p for _, p in gt]).reshape(-1, 2)
+            gi = np.array([i for i, _ in gt], dtype=np.int64)
+            if tracking is None:
+                # the detector has no identities: a detection takes the id of the truth it matches (so no
+                # switches, and MOTA is the detection-only MODA), any other a new one
+                xy = np.asarray(d0.people.positions).reshape(-1, 2)
+                ids = np.arange(fresh, fresh - len(xy), -1, dtype=np.int64)
+                fresh -= len(xy)
+                m = match_positions(xy, gx, MATCH)
+                ids[m.pairs[:, 0]] = gi[m.pairs[:, 1]]
+            else:
+                t1 = time.perf_counter()
+                tracks = tracking.step_laser(d, scan)
+                t_track += time.perf_counter() - t1
+                xy = np.array([t.position for t in tracks]).reshape(-1, 2)
+                ids = np.array([t.id for t in tracks], dtype=np.int64)
+            f = MotFrame.of(gi, gx, ids, xy)
+            frames_all.append(f)
+            if len(gt):
+                frames_ann.append(f)
+        for span, frames in (("annotated scans", frames_ann), ("all scans", frames_all)):
+            mot = clear_mot(frames, MATCH)
+            row = {"tracker": name, "scored_in": span, "scans": len(frames),
+                   "mota": mot["mota"], "motp": mot["motp"], "id_switches": mot["id_switches"],
+                   "false_positives": mot["false_positives"], "misses": mot["misses"], "idf1": mot["idf1"],
+                   "precision": mot["precision"], "recall": mot["recall"]}
+            if span == "annotated scans":
+                row["hota"] = hota(frames, MATCH)["hota"]
+            else:
+                row["hota"] = float("nan")
+            row["track_ms_per_scan"] = 1e3 * t_track / len(pairs) if tracking is not None else float("nan")
+            row["detect_ms_per_scan"] = 1e3 * t_det / len(pairs) / 2
+            rows.append(row)
+        log.info("%s: %s", name, {k: rows[-2][k] for k in ("mota", "precision", "recall", "id_switches")})
+    return rows

@@ -52,9 +52,11 @@ __all__ = [
     "SequenceTruth",
     "TrackingStudyConfig",
     "benchmark_bag",
+    "detectors",
     "evaluate",
     "run_sequence",
     "simulate_sequence",
+    "summarise",
 ]
 
 log = logging.getLogger(__name__)
@@ -250,7 +252,7 @@ def _to(inv: np.ndarray, positions: Sequence[np.ndarray]) -> np.ndarray:
 # ----------------------------------------------------------------------------- detection and tracking
 
 
-def _detectors(sensor: str) -> tuple[Any, Any]:
+def detectors(sensor: str) -> tuple[Any, Any]:
     """(the detector as shipped, the detector the tracker reads) for ``sensor``."""
     if sensor == "laser":
         from lsn.laser.detector import LaserLegDetector
@@ -273,7 +275,7 @@ def _detectors(sensor: str) -> tuple[Any, Any]:
 def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig, detectors: tuple[Any, Any] | None = None
                  ) -> dict[str, Any]:
     """Detect and track through ``seq``; returns per-frame detections (x, y, score) and tracks, and the time taken."""
-    shipped, reader = detectors if detectors is not None else _detectors(seq.sensor)
+    shipped, reader = detectors if detectors is not None else detectors(seq.sensor)
     tracker = PeopleTracking(tracking)
     dets_xy, tracks_out = [], []
     t_det = t_track = 0.0
@@ -416,7 +418,7 @@ def benchmark_bag(configs: dict[str, PeopleTrackingConfig], max_scans: int | Non
     if max_scans is not None:
         pairs = pairs[:max_scans]
     scans = [s for s, _ in pairs]
-    shipped, reader = _detectors("laser")
+    shipped, reader = detectors("laser")
     t0 = time.perf_counter()
     low = reader.detect_batch(scans)
     plain = shipped.detect_batch(scans)

@@ -1,0 +1,126 @@
+"""People tracking (issue 14): CLEAR-MOT of the tracks of the three detectors, simulated and on the benchmark bag.
+
+* ``person_following_outdoor_1.bag.zip`` (leg_tracker_benchmarks): the shipped laser detector
+  alone, and its people tracked (lsn.tracking) with the static rule off (the bag has no
+  odometry and the robot follows the person: nothing stands still in the laser frame) and,
+  for comparison, on; scored in the annotated scans, CLEAR-MOT at 0.75 m.
+* simulated sequences (lsn.studies.tracking): laser, fixed RGB-D camera and four-sensor voxel
+  rig, people walking / crossing / standing, a coat stand and a chair in view all the time.
+* speed: the tracker alone for 10 people, and ``lsn track laser`` end to end on the bag.
+
+Writes results/tracking/ (or --out): benchmark_bag.csv, sim_sequences.csv, sim_summary.csv,
+speed.json, config.json, mota.png.
+
+    python experiments/tracking.py            # the default preset (1, 4, 8 people per scenario)
+    python experiments/tracking.py --quick    # one short sequence per sensor, 600 scans of the bag (the test)
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+import time
+from pathlib import Path
+
+from lsn.config import to_dict
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.studies.tracking import (
+    TrackingStudyConfig,
+    benchmark_bag,
+    detectors,
+    evaluate,
+    run_sequence,
+    simulate_sequence,
+    summarise,
+)
+from lsn.tracking.people import PeopleTrackingConfig
+from lsn.tracking.recording import laser_tracking_config
+
+logger = logging.getLogger("tracking")
+
+PRESETS = {
+    "default": TrackingStudyConfig(n_people=(1, 4, 8)),
+    "quick": TrackingStudyConfig(scenarios=("crossing",), n_people=(2,), laser_seconds=6.0, rgbd_seconds=1.5,
+                                 voxel_seconds=1.6),
+}
+
+
+def run(out: Path, preset: str) -> dict:
+    from lsn.cli.bench_track import laser_scans_per_s, tracker_ms
+    from lsn.data import data_dir
+
+    cfg = PRESETS[preset]
+    t0 = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    # The benchmark bag.
+    bag_rows = []
+    bag = data_dir().joinpath("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
+    if bag.exists():
+        configs = {"tracker, static rule off (no odometry)": laser_tracking_config(True),
+                   "tracker, static rule on in the laser frame": PeopleTrackingConfig()}
+        bag_rows = benchmark_bag(configs, max_scans=600 if preset == "quick" else None)
+        write_csv(out / "benchmark_bag.csv", bag_rows)
+    else:
+        logger.warning("%s not found: the benchmark bag is skipped", bag)
+    # Simulated sequences.
+    rows = []
+    seed = cfg.seed
+    for sensor in cfg.sensors:
+        dets = detectors(sensor)
+        for scenario in cfg.scenarios:
+            for n in cfg.n_people:
+                seed += 1
+                t1 = time.perf_counter()
+                seq = simulate_sequence(sensor, scenario, n, cfg, seed)
+                row = evaluate(seq, run_sequence(seq, cfg.tracking, dets))
+                row.update(scenario=scenario, people=n, seed=seed, seconds=time.perf_counter() - t1)
+                rows.append(row)
+                logger.info("%s: MOTA %.3f, %d switches, %d FP, %d misses (%.0f s)", seq.name, row["mota"],
+                            row["id_switches"], row["false_positives"], row["misses"], row["seconds"])
+    write_csv(out / "sim_sequences.csv", rows)
+    summary = [{"sensor": s, **summarise([r for r in rows if r["sensor"] == s])} for s in cfg.sensors]
+    write_csv(out / "sim_summary.csv", summary)
+    # Speed.
+    speed = {"tracker": tracker_ms(10, 500 if preset == "quick" else 2000)}
+    if bag.exists():
+        speed["track_laser"] = laser_scans_per_s(bag, "/scan_base2")
+    write_json(out / "speed.json", speed)
+    write_run_config(out, {"preset": preset, "study": to_dict(dataclasses.replace(cfg)),
+                           "seconds": time.perf_counter() - t0})
+    plot(out)
+    return {"bag": bag_rows, "sequences": rows, "summary": summary, "speed": speed}
+
+
+def plot(results_dir: Path) -> list[Path]:
+    plt = pyplot()
+    rows = read_csv(Path(results_dir) / "sim_sequences.csv")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    sensors = list(dict.fromkeys(r["sensor"] for r in rows))
+    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
+    for s in sensors:
+        for sc, marker in zip(scenarios, "os^"):
+            sel = [r for r in rows if r["sensor"] == s and r["scenario"] == sc]
+            ax.plot([int(r["people"]) for r in sel], [float(r["mota"]) for r in sel], marker=marker, ls="-",
+                    label=f"{s} {sc}", color={"laser": "tab:blue", "rgbd": "tab:orange", "voxel": "tab:green"}.get(s))
+    ax.axhline(0.85, color="0.5", ls=":", lw=1)
+    ax.set_xlabel("people in the sequence")
+    ax.set_ylabel("MOTA (0.75 m)")
+    ax.set_ylim(min(0.0, ax.get_ylim()[0]), 1.02)
+    ax.legend(fontsize=7, ncol=3)
+    ax.set_title("tracking in simulation")
+    return [save_figure(fig, Path(results_dir) / "mota.png")]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="one short crossing sequence per sensor and 600 bag scans")
+    p.add_argument("--out", type=Path, default=None, help="results folder (default results/tracking)")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    run(args.out or results_root() / "tracking", "quick" if args.quick else "default")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -160,8 +160,15 @@ def test_without_torch_lsn_works_and_the_cnn_says_how_to_install_it(monkeypatch)
     with pytest.raises(OptionalDependencyError, match="torch"):
         VoxelImageClassifier.load("whatever.npz")
     # In a fresh interpreter without torch: lsn and every voxel module import, and the torch-free stages run.
+    # torch is hidden as an uninstalled package is: no entry in sys.modules (a None entry there breaks
+    # scipy, which takes any 'torch' key for the module), and `import torch` raises ModuleNotFoundError.
     code = (
-        "import sys; sys.modules['torch'] = None\n"
+        "import sys\n"
+        "class NoTorch:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.partition('.')[0] == 'torch':\n"
+        "            raise ModuleNotFoundError(f'No module named {name!r}', name=name)\n"
+        "sys.meta_path.insert(0, NoTorch())\n"
         "import numpy as np, lsn, lsn.voxel, lsn.cli.voxel, lsn.cli.bench_voxel, lsn.voxel.training\n"
         "from lsn.voxel import merge_clouds, cluster_voxels, flatten_cluster, VoxelCnnDetector\n"
         "from lsn.errors import OptionalDependencyError\n"

@@ -24,8 +24,12 @@ import numpy as np
 from lsn.config import field
 from lsn.errors import InputError
 
-POSE_TOLERANCE = 1e-6
-"""Largest entry of ``|R R^T - I|`` a pose's rotation ``R`` may have (float32 poses, about 1e-7, pass)."""
+POSE_TOLERANCE = 1e-4
+"""Largest entry of ``|R R^T - I|`` a pose's rotation ``R`` may have.
+
+Poses come from float32 tf messages (about 1e-7 off), calibration files and hand-typed matrices
+with four decimals (a 27 deg pitch written as 0.8910 / 0.4540 is 1e-5 off): all of those pass. A
+scale or shear of 1e-4 or more (0.01 %) is refused: it is a wrong matrix, not a rounded one."""
 
 _EYE3 = np.eye(3)
 

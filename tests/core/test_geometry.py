@@ -84,8 +84,17 @@ def test_the_tolerance_of_the_rotation():
     nearly[0, 1] = 0.4 * POSE_TOLERANCE  # R R^T off the identity by 0.4 tolerance: accepted
     validate_pose(nearly)
     nearly[0, 1] = 2 * POSE_TOLERANCE
-    with pytest.raises(InputError, match=r"largest \|R R\^T - I\| entry 2e-06, tolerance 1e-06"):
+    with pytest.raises(InputError, match=r"largest \|R R\^T - I\| entry 0.0002, tolerance 0.0001"):
         validate_pose(nearly)
+
+
+def test_poses_rounded_to_four_decimals_or_float32_pass():
+    # a camera pitched 27 deg down, written by hand with four decimals (cos 0.8910, sin 0.4540)
+    typed = np.array([[1, 0, 0, 0], [0, 0.4540, 0.8910, 0], [0, -0.8910, 0.4540, 2.4], [0, 0, 0, 1]])
+    np.testing.assert_array_equal(validate_pose(typed), typed)
+    a = np.deg2rad(33.3)
+    tf32 = np.array([[np.cos(a), -np.sin(a), 0, 1], [np.sin(a), np.cos(a), 0, 2], [0, 0, 1, 0.3], [0, 0, 0, 1]], np.float32)
+    validate_pose(tf32)
 
 
 def test_transform_and_invert_round_trip():

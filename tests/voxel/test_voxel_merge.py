@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
+from lsn.geometry import POSE_TOLERANCE
 from lsn.sim.analytic_voxel import look_at
 from lsn.voxel import merge
 from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds, sum_by_key
@@ -80,15 +81,15 @@ def test_bad_inputs_are_refused_with_clear_errors():
         merge_clouds([np.zeros((1, 3)), np.zeros((1, 3))], [np.eye(4)], CFG)
     with pytest.raises(InputError, match="rigid"):
         merge_clouds([np.zeros((1, 3))], [np.diag([2.0, 1, 1, 1])], CFG)
-    # The tolerances of np.allclose: 1e-8 on the last row's zeros, 1e-6 on R R^T.
+    # lsn.geometry.validate_pose: the last row exactly 0 0 0 1, R R^T within POSE_TOLERANCE.
     bad_row = np.eye(4)
     bad_row[3, 2] = 1e-7
     with pytest.raises(InputError, match=r"poses\[0\] must be a rigid"):
         merge_clouds([np.zeros((1, 3))], [bad_row], CFG)
     nearly = np.eye(4)
-    nearly[0, 1] = 4e-7  # R R^T off the identity by 4e-7: accepted
+    nearly[0, 1] = 0.4 * POSE_TOLERANCE  # R R^T off the identity by 0.4 tolerance: accepted
     merge_clouds([np.zeros((1, 3))], [nearly], CFG)
-    nearly[0, 1] = 2e-6
+    nearly[0, 1] = 2 * POSE_TOLERANCE
     with pytest.raises(InputError, match="rigid"):
         merge_clouds([np.zeros((1, 3))], [nearly], CFG)
     with pytest.raises(InputError, match=r"clouds\[0\] must have shape"):

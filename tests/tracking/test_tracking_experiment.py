@@ -1,0 +1,29 @@
+"""The tracking study end to end at its quick preset (one short sequence per sensor, 600 scans of the bag)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from lsn.studies.experiment import load, read_csv
+
+
+@pytest.mark.slow
+def test_quick_tracking_experiment(tmp_path, real_file):
+    real_file("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
+    module = load("tracking")
+    assert module.main(["--quick", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"benchmark_bag.csv", "sim_sequences.csv", "sim_summary.csv", "speed.json", "config.json", "mota.png"} <= names
+    bag = {(r["tracker"], r["scored_in"]): r for r in read_csv(tmp_path / "benchmark_bag.csv")}
+    tracked = bag[("tracker, static rule off (no odometry)", "annotated scans")]
+    alone = bag[("detector alone", "annotated scans")]
+    # on the first 600 scans tracking lifts recall and precision over the detector alone
+    assert float(tracked["recall"]) > float(alone["recall"]) + 0.2
+    assert float(tracked["precision"]) > float(alone["precision"])
+    assert float(tracked["mota"]) > 0.85
+    rows = read_csv(tmp_path / "sim_sequences.csv")
+    assert sorted(r["sensor"] for r in rows) == ["laser", "rgbd", "voxel"]
+    assert all(math.isfinite(float(r["track_ms_per_frame"])) for r in rows)
+    assert module.plot(tmp_path)[0].name == "mota.png"

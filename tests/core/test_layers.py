@@ -25,6 +25,7 @@ LAYERS: dict[str, int] = {
     "lsn.scan": 1,
     "lsn.model_file": 1,
     "lsn.npz": 1,
+    "lsn.limits": 1,
     "lsn.io": 2,
     "lsn.voxel_grid": 3,
     "lsn.trees": 3,
@@ -42,7 +43,9 @@ DETECTORS = ("lsn.rgbd", "lsn.laser", "lsn.voxel")
 
 def _layer(module: str) -> int:
     parts = module.split(".")
-    for k in range(len(parts), 0, -1):
+    if parts == ["lsn"]:
+        return LAYERS["lsn"]
+    for k in range(len(parts), 1, -1):  # lsn.X at least: a new top-level module needs its own entry
         prefix = ".".join(parts[:k])
         if prefix in LAYERS:
             return LAYERS[prefix]

@@ -21,8 +21,12 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from lsn.errors import ConfigError
+from lsn.limits import read_text
 
 T = TypeVar("T")
+
+MAX_TOML_BYTES = 1 << 20
+"""Largest pipeline or settings file read (1 MiB; the presets are under 2 kB)."""
 
 
 def field(default: Any = dataclasses.MISSING, *, description: str, default_factory: Any = dataclasses.MISSING) -> Any:
@@ -88,7 +92,7 @@ def from_dict(cls: type[T], data: dict[str, Any], *, where: str = "") -> T:
         kwargs[key] = _coerce(hints[key], value, path)
     try:
         return cls(**kwargs)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, ArithmeticError) as exc:  # a __post_init__ refusing a value (InputError)
         raise ConfigError(f"{where or cls.__name__}: {exc}") from exc
 
 
@@ -175,6 +179,8 @@ def pipeline_path(name_or_path: str | Path, *, prefix: str = "") -> Path:
     path = Path(name_or_path)
     if path.is_file():
         return path
+    if path.is_dir():
+        raise ConfigError(f"{path}: a folder, not a pipeline file (give a .toml file or a preset name)")
     preset = PIPELINES_DIR / (path.name if path.suffix == ".toml" else f"{path.name}.toml")
     if path.name == str(name_or_path) and preset.is_file():  # a bare name, not a path
         return preset
@@ -192,12 +198,11 @@ def load_toml(cls: type[T], path: str | Path, *, section: str | None = None) -> 
     and are not passed to the config.
     """
     path = Path(path)
+    text = read_text(path, what="pipeline file", max_bytes=MAX_TOML_BYTES, error=ConfigError)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise ConfigError(f"{path}: no such pipeline file") from exc
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+        data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc or type(exc).__name__}") from exc
     if section is not None:
         if section not in data:
             raise ConfigError(f"{path}: no [{section}] table (has: {', '.join(sorted(data)) or 'nothing'})")

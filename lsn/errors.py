@@ -65,3 +65,12 @@ def __getattr__(name: str) -> Any:
 
 class OptionalDependencyError(LsnError, ImportError):
     """An optional extra (e.g. PyTorch for the voxel CNN) is needed but not installed."""
+
+
+class OutputError(LsnError, OSError):
+    """An output path cannot be written as asked.
+
+    It exists and overwriting was not allowed, it is a folder where a file is written (or a
+    file where a folder is), or it lies under a file or in a folder that cannot be written.
+    The message names the path and the problem.
+    """

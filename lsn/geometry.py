@@ -56,7 +56,10 @@ def validate_pose(pose: np.ndarray, name: str = "pose") -> np.ndarray:
         other than ``0 0 0 1``, a rotation part that is not orthonormal within
         :data:`POSE_TOLERANCE` (a scale or shear), or one with determinant -1 (a reflection).
     """
-    arr = np.asarray(pose)
+    try:
+        arr = np.asarray(pose)
+    except (TypeError, ValueError) as exc:  # ragged nested lists
+        raise InputError(f"{name} must be a 4x4 matrix of real numbers ({exc})") from exc
     if arr.dtype.kind not in "iuf":
         raise InputError(f"{name} must be a 4x4 matrix of real numbers, got dtype {arr.dtype}")
     if arr.shape != (4, 4):

@@ -15,6 +15,9 @@ voxel CNN's (``.npz`` of tensors plus a ``.json``) alike: the file's ``format`` 
 version as this lsn (0.1.x reads 0.1.y); anything else is refused, saying what the file is,
 what this lsn reads, and how to retrain.
 
+The metadata is bounded (:data:`lsn.limits.MAX_JSON_BYTES`, checked before it is unpacked, and
+:data:`lsn.limits.MAX_JSON_DEPTH` levels), and so is the archive (:func:`lsn.npz.read_npz`).
+
 A file of the first RGB-D layout (``metadata`` JSON, bare array names, one SHA-256 over a
 fixed list of arrays) is refused with a message that says so. The archive itself is read by
 :func:`lsn.npz.read_npz` (numeric arrays only, bounded in size).
@@ -31,6 +34,7 @@ import numpy as np
 
 from lsn import __version__
 from lsn.errors import DataFileError, InputError, ModelFileError
+from lsn.limits import MAX_JSON_BYTES, parse_json
 from lsn.npz import read_npz
 
 _META = "meta_json"
@@ -124,14 +128,17 @@ def load_arrays(
     Raises
     ------
     ModelFileError
-        Missing, not an npz, without metadata, of another format, format version or lsn
-        version, or whose arrays do not match their recorded SHA-256 (tampered or corrupt).
+        Missing, not an npz, without metadata, metadata too large or too deeply nested, of
+        another format, format version or lsn version, or whose arrays do not match their
+        recorded SHA-256 (tampered or corrupt).
     """
     path = Path(path)
+    if path.is_dir():
+        raise ModelFileError(f"{path}: a folder, not a model file")
     if not path.is_file():
         raise ModelFileError(f"{path}: no such model file")
     try:
-        contents = read_npz(path, what="lsn model file")
+        contents = read_npz(path, what="lsn model file", member_bytes={_META: MAX_JSON_BYTES + 128})
     except DataFileError as exc:
         raise ModelFileError(str(exc)) from exc
     hint = f"; {retrain_hint}" if retrain_hint else ""
@@ -139,19 +146,22 @@ def load_arrays(
         if "metadata" in contents:  # the layout of lsn's first RGB-D models, no longer read
             raise ModelFileError(f"{path}: a model of an older lsn layout (before per-array checksums){hint}")
         raise ModelFileError(f"{path}: no metadata ({_META}); not an lsn model file")
-    try:
-        meta = json.loads(contents.pop(_META).tobytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ModelFileError(f"{path}: metadata is not valid JSON ({exc})") from exc
+    raw = contents.pop(_META)
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise ModelFileError(f"{path}: metadata must be a 1-d uint8 array of JSON, got {raw.dtype} {raw.shape}")
+    meta = parse_json(raw.tobytes(), path, what="metadata", error=ModelFileError)
     if not isinstance(meta, dict):
         raise ModelFileError(f"{path}: metadata is not a JSON object")
     check_version(meta, path, format, format_version, retrain_hint=retrain_hint)
     arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
+    odd = sorted(k for k, v in arrays.items() if v.dtype.kind not in "biuf")
+    if odd:
+        raise ModelFileError(f"{path}: array(s) {', '.join(odd)} are not numeric; not an lsn model file")
     expected = meta.get("sha256")
     if not isinstance(expected, dict) or set(expected) != set(arrays):
         raise ModelFileError(f"{path}: the arrays do not match the list recorded in the metadata")
     got = array_digests(arrays)
-    bad = sorted(k for k in arrays if got[k] != expected[k])
+    bad = sorted(k for k in arrays if got[k] != expected[k])  # (a non-string digest never equals)
     if bad:
         raise ModelFileError(
             f"{path}: array(s) {', '.join(bad)} do not match their recorded checksum SHA-256 (corrupt or edited)"

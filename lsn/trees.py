@@ -23,6 +23,9 @@ import numpy as np
 
 from lsn.errors import InputError, ModelFileError
 
+#: Most features a tree ensemble read from a file may split on.
+MAX_FEATURES = 100_000
+
 #: Names of the arrays of :meth:`TreeEnsemble.arrays` (the keys stored in model files).
 TREE_ARRAYS = ("tree_left", "tree_right", "tree_feature", "tree_threshold", "tree_value", "tree_start")
 
@@ -102,8 +105,9 @@ class TreeEnsemble:
         Raises
         ------
         ModelFileError
-            Missing arrays, wrong shapes, children before their parent or outside their tree,
-            features outside ``0..n_features-1``, non-finite leaf values.
+            Missing arrays, wrong shapes, children before their parent or outside their tree, a
+            node that is not the child of exactly one parent (not a tree), features outside
+            ``0..n_features-1``, NaN thresholds, node values that are not probabilities in [0, 1].
         """
         missing = [k for k in TREE_ARRAYS if k not in arrays]
         if missing:
@@ -226,6 +230,8 @@ def _check(a: dict[str, np.ndarray], n_features: int) -> None:
     total = a["tree_left"].size
     if a["tree_left"].ndim != 1 or total == 0:
         raise ModelFileError("tree arrays: tree_left must be a non-empty 1-d array")
+    if n_features > MAX_FEATURES:
+        raise ModelFileError(f"tree arrays: n_features {n_features} is more than {MAX_FEATURES}")
     if starts.ndim != 1 or starts.size < 2 or starts[0] != 0 or starts[-1] != total or np.any(np.diff(starts) < 1):
         raise ModelFileError("tree arrays: tree_start does not partition the nodes")
     for key in ("tree_right", "tree_feature", "tree_threshold", "tree_value"):
@@ -243,10 +249,22 @@ def _check(a: dict[str, np.ndarray], n_features: int) -> None:
             raise ModelFileError(f"tree {i}: children must come after their parent")
         if np.any(lf[inner] >= e - s) or np.any(rt[inner] >= e - s):
             raise ModelFileError(f"tree {i}: a child index points outside the tree")
+        parents = np.bincount(np.concatenate([lf[inner], rt[inner]]), minlength=e - s)
+        if parents[0] != 0 or np.any(parents[1:] != 1):
+            raise ModelFileError(f"tree {i}: not a tree (a node is the child of no or of several parents)")
         if np.any(ft[inner] < 0) or np.any(ft[inner] >= n_features):
             raise ModelFileError(f"tree {i}: a split uses a feature outside 0..{n_features - 1}")
-    if not np.all(np.isfinite(a["tree_value"])):
+        if np.any(np.isnan(a["tree_threshold"][s:e][inner])):
+            raise ModelFileError(f"tree {i}: a split threshold is NaN")
+    value = a["tree_value"]
+    if not np.all(np.isfinite(value)):
         raise ModelFileError("tree arrays: leaf values are not finite")
+    if np.any(value < 0.0) or np.any(value > 1.0):
+        bad = value[(value < 0.0) | (value > 1.0)]
+        raise ModelFileError(
+            f"tree arrays: node values must be probabilities in [0, 1], got {bad.size} outside (e.g. {bad[0]:g}); "
+            "edited or corrupt"
+        )
 
 
 __all__ = ["TREE_ARRAYS", "TreeEnsemble"]

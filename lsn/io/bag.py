@@ -34,6 +34,7 @@ import numpy as np
 from lsn.data import cache_dir
 from lsn.errors import DataFileError, InputError, LsnError
 from lsn.io.fields import Cloud, cloud_from_fields
+from lsn.limits import MAX_RATIO, unpack_bound
 from lsn.scan import LaserScan
 
 __all__ = [
@@ -86,7 +87,10 @@ def open_bag_file(path: PathLike) -> Path:
         A ROS 1 ``.bag``, a ROS 2 folder (with ``metadata.yaml``), ``.db3`` or ``.mcap``,
         or a ``.zip`` holding one of them. A zip is extracted into
         ``lsn.data.cache_dir()/bags/`` (never beside the data, which may be read-only),
-        keyed by the zip's name, size and modification time, and reused afterwards.
+        keyed by the zip's name, size and modification time, and reused afterwards. The unzip is
+        bounded (at most :data:`lsn.limits.MAX_RATIO` times the zip's size, 64 MiB always allowed, and
+        :data:`MAX_UNZIP_BYTES`), goes to a temporary folder renamed when complete, and leaves
+        nothing behind when it fails.
 
     Returns
     -------
@@ -96,7 +100,8 @@ def open_bag_file(path: PathLike) -> Path:
     Raises
     ------
     DataFileError
-        The path does not exist, is not a bag, or the zip is corrupt or holds no bag.
+        The path does not exist, is not a bag, or the zip is corrupt, unpacks to more than its
+        bound, has unsafe member paths or holds no bag.
     """
     p = Path(path).expanduser()
     if not p.exists():
@@ -123,39 +128,81 @@ def open_bag_file(path: PathLike) -> Path:
     return p
 
 
+MAX_UNZIP_BYTES = 16 << 30
+"""Most bytes a zipped bag may unpack to (16 GiB); it must also stay within :func:`lsn.limits.unpack_bound` of the zip."""
+
+
 def _unzip_bag(zpath: Path) -> Path:
     st = zpath.stat()
     key = hashlib.sha1(f"{zpath.resolve()}|{st.st_size}|{st.st_mtime_ns}".encode()).hexdigest()[:12]
     stem = zpath.name[: -len(".zip")]
-    target = cache_dir() / "bags" / f"{stem}-{key}"
-    if not target.is_dir():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{stem}-", dir=target.parent))
-        try:
-            with zipfile.ZipFile(zpath) as zf:
-                members = [m for m in zf.infolist() if not m.is_dir()]
-                for m in members:
-                    parts = Path(m.filename).parts
-                    if Path(m.filename).is_absolute() or ".." in parts:
-                        raise DataFileError(f"{zpath}: refusing zip member with unsafe path {m.filename!r}")
-                zf.extractall(tmp)
-        except (zipfile.BadZipFile, zlib.error) as err:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise DataFileError(f"{zpath}: not a readable zip file, truncated or corrupt? ({err})") from err
-        except (OSError, EOFError, zipfile.LargeZipFile) as err:
-            shutil.rmtree(tmp, ignore_errors=True)
-            if isinstance(err, LsnError):
+    try:
+        target = cache_dir() / "bags" / f"{stem}-{key}"
+        if not target.is_dir():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{stem}-", dir=target.parent))
+            try:
+                _extract(zpath, tmp, unpack_bound(st.st_size, MAX_UNZIP_BYTES))
+                tmp.rename(target)
+            except OSError as err:
+                shutil.rmtree(tmp, ignore_errors=True)
+                if not target.is_dir() or isinstance(err, LsnError):  # else another process finished first: use its copy
+                    raise
+            except BaseException:
+                shutil.rmtree(tmp, ignore_errors=True)
                 raise
-            raise DataFileError(f"{zpath}: cannot unzip ({err})") from err
-        try:
-            tmp.rename(target)
-        except OSError:  # another process finished first: use its copy
-            shutil.rmtree(tmp, ignore_errors=True)
-        log.info("unzipped %s into %s", zpath, target)
+            log.info("unzipped %s into %s", zpath, target)
+    except LsnError:
+        raise
+    except OSError as err:
+        raise DataFileError(f"{zpath}: cannot unzip into lsn's cache folder (LSN_CACHE_DIR): {err}") from err
     found = _find_bag(target)
     if found is None:
         raise DataFileError(f"{zpath}: the zip holds no ROS bag (.bag, .db3, .mcap or metadata.yaml)")
     return found
+
+
+def _extract(zpath: Path, folder: Path, bound: int) -> None:
+    """Unpack every member of ``zpath`` into ``folder``, at most ``bound`` bytes in all, counting what is written.
+
+    The zip headers' sizes are checked first; the bytes are counted again while they are written
+    (a member that unpacks to more than its header says is refused too).
+    """
+    try:
+        with zipfile.ZipFile(zpath) as zf:
+            members = zf.infolist()
+            for m in members:
+                parts = Path(m.filename).parts
+                if Path(m.filename).is_absolute() or ".." in parts:
+                    raise DataFileError(f"{zpath}: refusing zip member with unsafe path {m.filename!r}")
+            total = sum(m.file_size for m in members)
+            if total > bound:
+                raise DataFileError(
+                    f"{zpath}: would unpack to {total:,} bytes from {zpath.stat().st_size:,}, more than lsn's bound "
+                    f"of {bound:,} (at most {MAX_RATIO} times the zip); refused"
+                )
+            written = 0
+            for m in members:
+                dest = folder / m.filename
+                if m.is_dir():
+                    dest.mkdir(parents=True, exist_ok=True)
+                    continue
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                with zf.open(m) as src, dest.open("wb") as out:
+                    left = m.file_size
+                    while chunk := src.read(1 << 20):
+                        left -= len(chunk)
+                        written += len(chunk)
+                        if left < 0 or written > bound:
+                            raise DataFileError(f"{zpath}: member {m.filename!r} unpacks to more than its header says; refused")
+                        out.write(chunk)
+    except LsnError:
+        raise
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, ValueError, NotImplementedError,
+            RuntimeError) as err:
+        raise DataFileError(f"{zpath}: not a readable zip file, truncated or corrupt? ({type(err).__name__}: {err})") from err
+    except OSError as err:
+        raise DataFileError(f"{zpath}: cannot unzip ({err})") from err
 
 
 def _find_bag(folder: Path) -> Path | None:

@@ -17,6 +17,7 @@ from lsn.errors import DataFileError, InputError
 from lsn.io.fields import Cloud, cloud_from_fields
 from lsn.io.pcd import read_pcd, write_pcd
 from lsn.io.ply import read_ply, write_ply
+from lsn.limits import MAX_POINTS
 from lsn.npz import read_npz
 
 __all__ = ["Cloud", "load_npz_cloud", "read_cloud", "save_npz_cloud", "write_cloud"]
@@ -246,6 +247,8 @@ def load_npz_cloud(path: PathLike) -> Cloud:
     arrays = read_npz(p, what="npz file")
     if "points" not in arrays:
         raise DataFileError(f"{p}: npz cloud without a 'points' array (has {sorted(arrays)})")
+    if arrays["points"].size // 3 > MAX_POINTS:
+        raise DataFileError(f"{p}: {arrays['points'].size // 3:,} points, more than lsn reads ({MAX_POINTS:,}); refused")
     try:
         pts, cols, labs = _check_cloud_arrays(
             arrays.pop("points"), arrays.pop("colors", None), arrays.pop("labels", None)

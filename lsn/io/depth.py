@@ -86,26 +86,23 @@ def read_depth_image(path: str | os.PathLike[str], scale: float = 0.001) -> np.n
     Raises
     ------
     DataFileError
-        Missing, unreadable or truncated file, or an image with colour channels.
+        Missing, unreadable or truncated file, an image with colour channels, or more than
+        :data:`lsn.limits.MAX_PIXELS` pixels.
     """
-    from PIL import Image, UnidentifiedImageError
+    from lsn.io.images import open_image
 
     p = Path(path)
     if not np.isfinite(scale) or scale <= 0:
         raise InputError(f"scale must be finite and > 0, got {scale}")
-    if not p.is_file():
+    if not p.is_file() and not p.is_dir():
         raise DataFileError(f"{p}: no such file")
-    try:
-        with Image.open(p) as img:
-            if img.mode not in ("I;16", "I;16B", "I;16L", "I", "L", "F"):
-                raise DataFileError(f"{p}: a depth image must have one channel; this one is mode {img.mode}")
+    with open_image(p) as img:
+        if img.mode not in ("I;16", "I;16B", "I;16L", "I", "L", "F"):
+            raise DataFileError(f"{p}: a depth image must have one channel; this one is mode {img.mode}")
+        try:
             raw = np.array(img)
-    except UnidentifiedImageError as err:
-        raise DataFileError(f"{p}: not an image Pillow can read ({err})") from err
-    except (OSError, ValueError, SyntaxError) as err:
-        if isinstance(err, DataFileError):
-            raise
-        raise DataFileError(f"{p}: cannot read the image, truncated or corrupt? ({err})") from err
+        except (OSError, ValueError) as err:
+            raise DataFileError(f"{p}: cannot read the image, truncated or corrupt? ({err})") from err
     depth = raw.astype(np.float64) * scale
     depth[raw == 0] = np.nan
     return depth

@@ -1,23 +1,75 @@
 """Grey-scale images and folders of labelled images (the voxel CNN's Human/NotHuman crops).
 
-Images are read with Pillow (a dependency of matplotlib, so always installed with lsn).
+Images are read with Pillow (a dependency of matplotlib, so always installed with lsn), through
+:func:`open_image`: an image of more than :data:`lsn.limits.MAX_PIXELS` pixels (a decompression
+bomb: a small file that claims huge dimensions) is refused before its pixels are decoded.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Sequence
+import struct
+import warnings
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from lsn.errors import DataFileError, InputError
+from lsn.errors import DataFileError, InputError, LsnError
+from lsn.limits import MAX_PIXELS
 
-__all__ = ["list_labelled_images", "read_gray_image", "read_image_list"]
+__all__ = ["list_labelled_images", "open_image", "read_gray_image", "read_image_list"]
 
 PathLike = str | os.PathLike[str]
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff")
 DEFAULT_CLASSES = ("NotHuman", "Human")
+
+
+@contextlib.contextmanager
+def open_image(path: PathLike, *, max_pixels: int = MAX_PIXELS) -> Iterator[Any]:
+    """A Pillow image of ``path``, its pixels loaded, inside a block; any failure -> :class:`DataFileError`.
+
+    Raises
+    ------
+    DataFileError
+        Missing, a folder, not an image, truncated or corrupt, or more than ``max_pixels`` pixels
+        (checked from the header, before the pixels are decoded). Errors raised inside the block
+        are not converted.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    p = Path(path)
+    if p.is_dir():
+        raise DataFileError(f"{p}: a folder, not an image file")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # lsn's own bound is lower
+            img = Image.open(p)
+        try:
+            w, h = img.size
+            if w * h > max_pixels:
+                raise DataFileError(
+                    f"{p}: image of {w} x {h} pixels, more than lsn reads ({max_pixels:,} pixels); refused "
+                    "(a decompression bomb?)"
+                )
+            img.load()
+        except BaseException:
+            img.close()
+            raise
+    except FileNotFoundError:
+        raise DataFileError(f"{p}: no such image file") from None
+    except LsnError:
+        raise
+    except UnidentifiedImageError as err:
+        raise DataFileError(f"{p}: not an image Pillow can read ({err})") from err
+    except Image.DecompressionBombError as err:
+        raise DataFileError(f"{p}: image too large, refused (a decompression bomb? {err})") from err
+    except (OSError, ValueError, SyntaxError, EOFError, MemoryError, TypeError, IndexError, struct.error) as err:
+        raise DataFileError(f"{p}: cannot read the image, truncated or corrupt? ({type(err).__name__}: {err})") from err
+    with img:
+        yield img
 
 
 def read_gray_image(path: PathLike) -> np.ndarray:
@@ -36,25 +88,18 @@ def read_gray_image(path: PathLike) -> np.ndarray:
     Raises
     ------
     DataFileError
-        Missing, unreadable, truncated or corrupt file.
+        Missing, unreadable, truncated or corrupt file, or more than :data:`lsn.limits.MAX_PIXELS` pixels.
     """
-    from PIL import Image, UnidentifiedImageError
-
     p = Path(path)
-    try:
-        with Image.open(p) as img:
-            img.load()
+    with open_image(p) as img:
+        try:
             if img.mode in ("I;16", "I;16B", "I;16L"):
                 return np.asarray(img, dtype=np.float64) / 65535.0
             if img.mode != "L":
                 img = img.convert("L")
             return np.asarray(img, dtype=np.float64) / 255.0
-    except FileNotFoundError:
-        raise DataFileError(f"{p}: no such image file") from None
-    except UnidentifiedImageError as err:
-        raise DataFileError(f"{p}: not an image Pillow can read ({err})") from err
-    except (OSError, ValueError, SyntaxError) as err:
-        raise DataFileError(f"{p}: cannot read the image, truncated or corrupt? ({err})") from err
+        except (OSError, ValueError) as err:
+            raise DataFileError(f"{p}: cannot convert the image to grey levels ({err})") from err
 
 
 def _check_classes(classes: Sequence[str]) -> None:

@@ -20,6 +20,7 @@ import numpy as np
 
 from lsn.errors import DataFileError
 from lsn.io.fields import Cloud, cloud_from_fields, pack_rgb
+from lsn.limits import MAX_POINTS, unpack_bound
 
 __all__ = ["PcdHeader", "read_pcd", "read_pcd_header", "write_pcd"]
 
@@ -40,6 +41,7 @@ _TYPES = {
 _DATA_KINDS = ("ascii", "binary", "binary_compressed")
 _KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA")
 _MAX_HEADER = 1 << 16
+_MAX_RECORD = 1 << 16  # bytes of one point (PCL's largest descriptors, VFH, take 1,232)
 
 
 @dataclass(frozen=True)
@@ -138,11 +140,22 @@ def _parse_header(raw: bytes, path: Path) -> PcdHeader:
     for name, size, typ in zip(fields, sizes, types, strict=True):
         if (typ, size) not in _TYPES:
             raise DataFileError(f"{path}: corrupt PCD header: field {name!r} has TYPE {typ} SIZE {size}")
+    if any(c < 1 for c in counts):
+        raise DataFileError(f"{path}: corrupt PCD header: COUNT {' '.join(map(str, counts))} (each must be >= 1)")
+    record = sum(s * c for s, c in zip(sizes, counts, strict=True))
+    if record > _MAX_RECORD:
+        raise DataFileError(f"{path}: corrupt PCD header: {record:,} bytes per point (SIZE x COUNT), more than {_MAX_RECORD:,}")
+    named = [f for f in fields if f != "_"]
+    if len(set(named)) != len(named):
+        twice = sorted({f for f in named if named.count(f) > 1})
+        raise DataFileError(f"{path}: corrupt PCD header: field(s) {', '.join(twice)} declared twice")
     (width,) = _ints(entries["WIDTH"][:1] or ["x"], "WIDTH", path)
     (height,) = _ints(entries["HEIGHT"][:1] or ["x"], "HEIGHT", path)
     (points,) = _ints(entries.get("POINTS", [str(width * height)])[:1] or ["x"], "POINTS", path)
     if points != width * height:
         raise DataFileError(f"{path}: corrupt PCD header: POINTS {points} != WIDTH {width} x HEIGHT {height}")
+    if points > MAX_POINTS:
+        raise DataFileError(f"{path}: PCD header claims {points:,} points, more than lsn reads ({MAX_POINTS:,}); refused")
     data = (entries["DATA"] or [""])[0].lower()
     if data not in _DATA_KINDS:
         raise DataFileError(f"{path}: corrupt PCD header: DATA {data!r} is not one of {', '.join(_DATA_KINDS)}")
@@ -277,6 +290,7 @@ def _payload_compressed(raw: bytes, header: PcdHeader, path: Path) -> dict[str, 
         raise DataFileError(
             f"{path}: truncated binary_compressed PCD: {len(raw) - off - 8} bytes of compressed data, header says {csize}"
         )
+    _check_ratio(csize, usize, path)
     try:
         flat = lzf_decompress(memoryview(raw)[off + 8 : off + 8 + csize], usize)
     except ValueError as err:
@@ -292,6 +306,18 @@ def _payload_compressed(raw: bytes, header: PcdHeader, path: Path) -> dict[str, 
             cols[name] = col if count == 1 else col.reshape(header.points, count)
         start += nbytes
     return cols
+
+
+def _check_ratio(csize: int, usize: int, path: Path) -> None:
+    """Refuse a compressed block that claims to unpack to more than :func:`lsn.limits.unpack_bound` allows.
+
+    LZF turns 3 bytes into at most 264, so a real block is never more than 88 times its compressed size.
+    """
+    if usize > unpack_bound(csize):
+        raise DataFileError(
+            f"{path}: corrupt binary_compressed PCD: {csize:,} compressed bytes claim to unpack to {usize:,} "
+            f"(more than LZF can, or than lsn's bound of {unpack_bound(csize):,}); refused"
+        )
 
 
 def _open3d_columns(path: Path, header: PcdHeader) -> dict[str, np.ndarray] | None:
@@ -382,7 +408,8 @@ def read_pcd(
             off = header.data_offset
             if len(raw) >= off + 8:
                 csize, usize = (int(v) for v in np.frombuffer(raw, dtype="<u4", count=2, offset=off))
-                if usize == header.points * header.dtype().itemsize and len(raw) >= off + 8 + csize:
+                if (usize == header.points * header.dtype().itemsize and len(raw) >= off + 8 + csize
+                        and usize <= unpack_bound(csize)):
                     cols = _open3d_columns(p, header)
                     if cols is None:
                         log.debug("%s: Open3D could not read it; using the Python LZF decoder", p)

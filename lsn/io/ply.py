@@ -16,6 +16,7 @@ import numpy as np
 
 from lsn.errors import DataFileError
 from lsn.io.fields import Cloud, cloud_from_fields
+from lsn.limits import MAX_POINTS
 
 __all__ = ["read_ply", "write_ply"]
 
@@ -91,6 +92,11 @@ def _parse_header(
             raise DataFileError(f"{path}: corrupt PLY header line {line!r}")
     if fmt is None:
         raise DataFileError(f"{path}: corrupt PLY header (no format line)")
+    for name, _, props in elements:
+        names = [pname for pname, _, _ in props]
+        twice = sorted({pname for pname in names if names.count(pname) > 1})
+        if twice:
+            raise DataFileError(f"{path}: corrupt PLY header: element {name!r} declares property {', '.join(twice)} twice")
     return fmt, elements, layout, nl + 1
 
 
@@ -115,6 +121,8 @@ def read_ply(path: str | os.PathLike[str], *, organized: bool = False, keep_nan:
         raise DataFileError(f"{p}: PLY file without a vertex element (elements: {names})")
     vi = names.index("vertex")
     _, n, props = elements[vi]
+    if n > MAX_POINTS:
+        raise DataFileError(f"{p}: PLY header claims {n:,} vertices, more than lsn reads ({MAX_POINTS:,}); refused")
     if any(is_list for _, _, is_list in props):
         raise DataFileError(f"{p}: PLY vertex element has list properties; not a point cloud lsn reads")
     before = elements[:vi]

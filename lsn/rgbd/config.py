@@ -20,6 +20,7 @@ clustering, the 0-2 m ROI, base descriptor and 2-NN assembly, without the checks
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from lsn.config import field
@@ -47,6 +48,16 @@ KINECT_V1_DEPTH_STEP = 0.125 / (580.0 * 0.075)
 # points (a quarter of a frame) then never reach the later stages, and a foot is no longer
 # one cluster with the whole floor. A Kinect v1's floor lies within +-2 cm up to 5 m.
 FLOOR_BAND = 0.05
+
+# Bounds on the settings that size the detector's arrays (checked by SurfaceNormalConfig): a
+# pipeline file cannot make one frame allocate gigabytes (a person is 2 m tall; the paper's
+# layers are 25 cm, its voxels 3 cm, its clustering radius 6 cm).
+MAX_LAYERS = 200
+MIN_VOXEL_SIZE = 0.001
+MAX_CLUSTER_RADIUS = 1.0
+MAX_NEIGHBOURS = 200
+MAX_BINS = 1000
+MAX_HYPOTHESES = 20_000
 
 FEATURE_SECTIONS: tuple[str, ...] = ("voxel", "normals", "layering", "clustering", "features")
 INTERCHANGEABLE: tuple[str, ...] = ("method",)
@@ -121,3 +132,27 @@ class SurfaceNormalConfig:
     forest: ForestConfig = field(default_factory=ForestConfig, description="random forest")
     decision: DecisionConfig = field(default_factory=DecisionConfig, description="cluster decision and input checks")
     assembly: AssemblyConfig = field(default_factory=AssemblyConfig, description="bottom-up assembly into people")
+
+    def __post_init__(self) -> None:
+        # the settings that size the arrays of a frame, within bounds (MAX_LAYERS ...)
+        roi, sh = self.roi, self.layering.slice_height
+        if not (math.isfinite(roi.min_height) and math.isfinite(roi.max_height)):
+            raise InputError(f"roi: min_height and max_height must be finite, got {roi.min_height}, {roi.max_height}")
+        layers = (roi.max_height - roi.min_height) / sh
+        if not layers <= MAX_LAYERS:
+            raise InputError(
+                f"roi {roi.min_height:g}..{roi.max_height:g} m in layers of {sh:g} m is {layers:.3g} layers, "
+                f"more than {MAX_LAYERS} (a person is about 2 m tall)"
+            )
+        if not self.voxel.size >= MIN_VOXEL_SIZE:
+            raise InputError(f"voxel.size must be at least {MIN_VOXEL_SIZE} m, got {self.voxel.size}")
+        if not self.clustering.threshold <= MAX_CLUSTER_RADIUS:
+            raise InputError(f"clustering.threshold must be at most {MAX_CLUSTER_RADIUS} m, got {self.clustering.threshold}")
+        if self.normals.k > MAX_NEIGHBOURS or self.assembly.neighbours > MAX_NEIGHBOURS:
+            raise InputError(f"normals.k and assembly.neighbours must be at most {MAX_NEIGHBOURS}")
+        if self.features.bins > MAX_BINS:
+            raise InputError(f"features.bins must be at most {MAX_BINS}, got {self.features.bins}")
+        if self.floor.n_hypotheses > MAX_HYPOTHESES:
+            raise InputError(f"floor.n_hypotheses must be at most {MAX_HYPOTHESES}, got {self.floor.n_hypotheses}")
+        if self.assembly.max_layer_gap > MAX_LAYERS or self.assembly.bridge_layers > MAX_LAYERS:
+            raise InputError(f"assembly.max_layer_gap and bridge_layers must be at most {MAX_LAYERS}")

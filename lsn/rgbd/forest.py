@@ -108,7 +108,7 @@ def load_model(path: str | Path) -> tuple[TreeEnsemble, dict[str, Any]]:
     arrays, meta = load_arrays(path, FORMAT, FORMAT_VERSION, retrain_hint=_RETRAIN)
     try:
         n_features = int(meta["n_features"])
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise ModelFileError(f"{path}: bad metadata ({exc})") from exc
     try:
         ens = TreeEnsemble.from_arrays(arrays, n_features)

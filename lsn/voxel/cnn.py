@@ -42,6 +42,7 @@ import numpy as np
 from lsn import __version__
 from lsn.config import field, from_dict, to_dict
 from lsn.errors import ConfigError, DataFileError, InputError, ModelFileError, NotFittedError, OptionalDependencyError
+from lsn.limits import parse_json, read_text
 from lsn.model_file import check_version
 from lsn.npz import read_npz
 
@@ -86,6 +87,12 @@ def torch_threads(n: int) -> Iterator[None]:
         torch.set_num_threads(before)
 
 
+MAX_INPUT_SIZE = 1024
+MAX_BLOCKS = 8
+MAX_WIDTH = 1024
+MAX_PARAMETERS = 50_000_000  # 200 MB of float32; the presets have 0.03 and 3.2 million
+
+
 @dataclass(frozen=True)
 class CnnConfig:
     """Architecture and input layout of the classifier."""
@@ -103,6 +110,27 @@ class CnnConfig:
     def __post_init__(self) -> None:
         if self.input_size < 8 or self.channels not in (1, 3) or not self.widths:
             raise ConfigError(f"bad CnnConfig: input_size {self.input_size}, channels {self.channels}, widths {self.widths}")
+        # bounds on what the network allocates (a model description must not make lsn allocate gigabytes)
+        if self.input_size > MAX_INPUT_SIZE or len(self.widths) > MAX_BLOCKS or not all(1 <= w <= MAX_WIDTH for w in self.widths):
+            raise ConfigError(
+                f"bad CnnConfig: input_size {self.input_size} (at most {MAX_INPUT_SIZE}), widths {self.widths} "
+                f"(at most {MAX_BLOCKS} blocks of 1..{MAX_WIDTH} filters)"
+            )
+        pools = len(self.widths) - 1 + int(self.pool_last)
+        if self.input_size >> pools < 1:
+            raise ConfigError(f"bad CnnConfig: an input of {self.input_size} px is pooled {pools} times, to nothing")
+        if self.n_parameters() > MAX_PARAMETERS:
+            raise ConfigError(f"bad CnnConfig: {self.n_parameters():,} parameters, more than {MAX_PARAMETERS:,}")
+
+    def n_parameters(self) -> int:
+        """Number of parameters of :func:`build_network` of this config (weights, biases, batch-norm state)."""
+        n, c, side = 0, self.channels, self.input_size
+        for i, width in enumerate(self.widths):
+            n += c * width * 9 + width + 4 * width + 1  # conv weight and bias; batch norm weight, bias, mean, var, count
+            if i < len(self.widths) - 1 or self.pool_last:
+                side //= 2
+            c = width
+        return n + (c * side * side + 1) * len(CLASS_NAMES)
 
 
 @dataclass(frozen=True)
@@ -471,10 +499,8 @@ class VoxelImageClassifier:
         for p in (npz, meta_path):
             if not p.is_file():
                 raise ModelFileError(f"{p}: model file not found (a model is a .npz of tensors and a .json beside it)")
-        try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise ModelFileError(f"{meta_path}: not valid JSON: {exc}") from exc
+        text = read_text(meta_path, what="model description (.json)", error=ModelFileError)
+        meta = parse_json(text, meta_path, what="model description", error=ModelFileError)
         if not isinstance(meta, dict):
             raise ModelFileError(f"{meta_path}: not a model description")
         check_version(meta, meta_path, MODEL_FORMAT, MODEL_FORMAT_VERSION, retrain_hint=_RETRAIN)
@@ -500,6 +526,8 @@ class VoxelImageClassifier:
         state = {}
         for k, ref in expected.items():
             a = arrays[k]
+            if a.dtype.kind not in "biuf":
+                raise ModelFileError(f"{npz}: tensor {k} has dtype {a.dtype}, not a number type")
             if tuple(a.shape) != tuple(ref.shape):
                 raise ModelFileError(f"{npz}: tensor {k} has shape {a.shape}, the architecture needs {tuple(ref.shape)}")
             if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
@@ -509,7 +537,8 @@ class VoxelImageClassifier:
         net.eval()
         model = cls(cnn, train, show_progress=False)
         model.network_ = net
-        model.history_ = list(meta.get("history", []))
+        history = meta.get("history", [])
+        model.history_ = list(history) if isinstance(history, list) else []
         model.metadata_ = meta
         return model
 

@@ -12,6 +12,7 @@ in the floor (world) frame of the sensor poses.
 from __future__ import annotations
 
 import copy
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ from lsn.voxel.merge import MergeConfig, VoxelCloud, merge_clouds
 from lsn.voxel_grid import CleanTable
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "voxel_default.npz"
+MAX_GRID_CELLS = 64_000_000  # voxels of the grid over the volume of interest (the default: 3.9 million)
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,15 @@ class VoxelDetectorConfig:
             raise ConfigError(f"threshold must be in [0, 1], got {self.threshold}")
         if self.threads < 0:
             raise ConfigError(f"threads must be >= 0, got {self.threads}")
+        # the dense arrays a frame may need (the background grid, a candidate's box), within bounds
+        cells = math.prod(self.merge.grid_shape)
+        box = (self.cluster.max_width / self.merge.voxel_size) ** 2 * (self.cluster.max_height / self.merge.voxel_size)
+        if cells > MAX_GRID_CELLS or not box <= MAX_GRID_CELLS:
+            raise ConfigError(
+                f"the voxel grid ({self.merge.grid_shape} voxels of {self.merge.voxel_size:g} m) or a candidate's box "
+                f"({self.cluster.max_width:g} x {self.cluster.max_width:g} x {self.cluster.max_height:g} m) has more than "
+                f"{MAX_GRID_CELLS:,} voxels"
+            )
 
 
 @dataclass(frozen=True)
@@ -291,7 +302,8 @@ class VoxelCnnDetector(BaseEstimator):
     def load(cls, path: str | Path) -> VoxelCnnDetector:
         """A detector from a model written by :meth:`save` or ``lsn train voxel-images``."""
         clf = VoxelImageClassifier.load(path)
-        cfg_data = clf.metadata_.get("extra", {}).get("detector_config")
+        extra = clf.metadata_.get("extra", {})
+        cfg_data = extra.get("detector_config") if isinstance(extra, dict) else None
         try:
             config = from_dict(VoxelDetectorConfig, cfg_data) if cfg_data is not None else VoxelDetectorConfig()
         except (ConfigError, InputError) as exc:

@@ -136,12 +136,87 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args._run(args) or 0)
+    except BrokenPipeError:  # the reader (`lsn info x | head`) stopped listening: stop quietly
+        _quiet_stdout()
+        return 0
     except LsnError as exc:
-        print(f"lsn: error: {exc}", file=sys.stderr)
-        return 1
+        return _error(str(exc))
     except KeyboardInterrupt:
         print("lsn: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a file lsn writes or reads outside its readers: disk full, no permission ...
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return _error(f"{where}{exc.strerror or exc}")
+    except MemoryError:
+        return _error("out of memory")
+    except Exception as exc:  # a bug of lsn: one line (the traceback with -v), never a traceback by default
+        if args.verbose:
+            logging.getLogger("lsn").error("unexpected error", exc_info=True)
+        hint = "" if args.verbose else " (a bug of lsn; -v shows the traceback)"
+        return _error(f"unexpected {type(exc).__name__}: {exc}{hint}")
+
+
+def _error(message: str) -> int:
+    """Print ``lsn: error: MESSAGE`` as one line to stderr; the exit status 1."""
+    line = " ".join(message.split())
+    try:
+        print(f"lsn: error: {line}", file=sys.stderr)
+    except (BrokenPipeError, OSError):
+        pass
+    return 1
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush of a closed pipe prints nothing."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no real stdout (a test's capture): nothing to silence
+        pass
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
+
+
+def non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    return _int_at_least(text, 0)
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text}")
+    return value
+
+
+def int_between(low: int, high: int) -> Callable[[str], int]:
+    """argparse type: an integer in ``low..high``."""
+
+    def parse(text: str) -> int:
+        return _int_at_least(text, low, high)
+
+    parse.__name__ = f"integer {low}..{high}"
+    return parse
+
+
+def _int_at_least(text: str, low: int, high: int | None = None) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < low or (high is not None and value > high):
+        raise argparse.ArgumentTypeError(f"expected an integer {'>= ' + str(low) if high is None else f'in {low}..{high}'}, got {value}")
+    return value
 
 
 if __name__ == "__main__":  # pragma: no cover

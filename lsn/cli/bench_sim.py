@@ -27,6 +27,7 @@ from collections.abc import Callable
 import numpy as np
 import open3d as o3d
 
+from lsn.cli import non_negative_int, positive_int
 from lsn.sim.camera import KINECT_V1, DepthCamera, DepthSensorRig, robot_camera_pose, room_corner_poses
 from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
 from lsn.sim.raycast import RayCaster
@@ -125,8 +126,8 @@ def run(repeat: int = 20, seed: int = 0) -> list[tuple[str, float, float, float]
 def main(argv: list[str] | None = None) -> int:
     """Print the benchmark table."""
     p = argparse.ArgumentParser(prog="python -m lsn.cli.bench_sim", description=__doc__.splitlines()[0])
-    p.add_argument("--repeat", type=int, default=20, help="timed runs per case")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--repeat", type=positive_int, default=20, help="timed runs per case")
+    p.add_argument("--seed", type=non_negative_int, default=0)
     args = p.parse_args(argv)
     print(f"lsn.sim bench: Open3D {o3d.__version__}, numpy {np.__version__}, {platform.processor() or platform.machine()}, "
           f"{len(os.sched_getaffinity(0))} cores, load average {os.getloadavg()[0]:.1f}; {args.repeat} runs (ms)")

@@ -10,7 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
-from lsn.cli import Command
+from lsn.cli import Command, non_negative_int
 from lsn.errors import DataFileError
 
 
@@ -30,11 +30,16 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
 
     plt = pyplot()
 
+    from lsn.cli.output import check_file, check_folder
+
     out_dir = Path(out_dir)
     targets = [out_dir / "demo.png", out_dir / "detections.json"]
     existing = [p for p in targets if p.exists()]
     if existing and not overwrite:
         raise DataFileError(f"{existing[0]} exists; pass --overwrite to replace the demo's output")
+    check_folder(out_dir, overwrite=True)  # a folder that can be written (other files in it stay)
+    for target in targets:
+        check_file(target, overwrite=True)
     out_dir.mkdir(parents=True, exist_ok=True)
 
     frame, description = simulated_frame(seed)  # 640x480 Kinect v1 view of an office with three people
@@ -85,7 +90,7 @@ def run_demo(out_dir: Path, *, seed: int = 0, overwrite: bool = False) -> dict:
 
 def _args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("demo_out"), help="folder for demo.png and detections.json")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated office")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulated office")
     p.add_argument("--overwrite", action="store_true", help="replace an earlier demo's output")
 
 

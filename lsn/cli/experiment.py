@@ -15,8 +15,14 @@ def _experiment_args(p: argparse.ArgumentParser) -> None:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    import sys
+
     from lsn.studies import experiment  # lazy: keeps lsn --help fast
 
+    out = experiment.quick_out(args.name, args.args)
+    if out is not None:
+        print(f"lsn experiment {args.name} --quick: writing {out} (results/{args.name} keeps the full run; "
+              "--out DIR to choose)", file=sys.stderr)
     return experiment.run(args.name, args.args)
 
 

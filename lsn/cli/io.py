@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from lsn.cli import Command
+from lsn.cli import Command, positive_int
 from lsn.errors import DataFileError
 
 _CLOUD_SUFFIXES = (".pcd", ".ply", ".npz")
@@ -117,7 +117,7 @@ def bench_rows(repeat: int = 3) -> list[tuple[str, float, str]]:
 
 
 def _bench_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--repeat", type=int, default=3, help="take the best of this many runs (default 3)")
+    p.add_argument("--repeat", type=positive_int, default=3, help="take the best of this many runs (default 3)")
 
 
 def _bench(args: argparse.Namespace) -> int:

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from lsn.cli import Command
+from lsn.cli import Command, non_negative_int, positive_int
 from lsn.config import load_toml, pipeline_names, pipeline_path, to_dict
 from lsn.errors import InputError
 
@@ -44,7 +44,7 @@ def _detect_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
                    help=f"a preset overriding segmentation/pairing: {_PIPELINE_HELP}")
     p.add_argument("--json", action="store_true", help="one JSON frame per scan: people and legs (README: Output schema)")
-    p.add_argument("--batch", type=int, default=256, help="scans processed at once (default 256)")
+    p.add_argument("--batch", type=positive_int, default=256, help="scans processed at once (default 256)")
 
 
 def _detect(args: argparse.Namespace) -> int:
@@ -89,11 +89,12 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
                    help=f"a preset (features, classifier, ...): {_PIPELINE_HELP}")
     p.add_argument("--out", required=True, help="model file to write (.npz)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the classifier")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="random seed of the classifier")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
 
 
 def _train(args: argparse.Namespace) -> int:
+    from lsn.cli.output import check_file
     from lsn.data import data_dir
     from lsn.io.bag import list_topics
     from lsn.laser.data import (  # lazy: keeps lsn --help fast
@@ -107,8 +108,8 @@ def _train(args: argparse.Namespace) -> int:
     from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
 
     out = Path(args.out)
-    if out.exists() and not args.overwrite:
-        raise InputError(f"{out}: exists; pass --overwrite to replace it")
+    out = out if out.suffix == ".npz" else out.with_name(out.name + ".npz")  # what save_model_file writes
+    check_file(out, overwrite=args.overwrite)  # before the training, not after it
     cfg = _config(args.pipeline) or LaserDetectorConfig()
     root = data_dir().joinpath(*LEG_TRACKER_DIR)
     pos = [Path(p) for p in args.positive] if args.positive is not None else [root / b for b in POSITIVE_BAGS]
@@ -145,8 +146,8 @@ def _bench_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--topic", default="/scan", help="LaserScan topic of BAG (default /scan)")
     p.add_argument("--model", default=None, help="model file (default: the shipped one)")
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML", help=f"a preset: {_PIPELINE_HELP}")
-    p.add_argument("--batch", type=int, default=256, help="scans per detect_batch call (default 256)")
-    p.add_argument("--repeat", type=int, default=5, help="runs per measurement; the fastest counts (default 5)")
+    p.add_argument("--batch", type=positive_int, default=256, help="scans per detect_batch call (default 256)")
+    p.add_argument("--repeat", type=positive_int, default=5, help="runs per measurement; the fastest counts (default 5)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from lsn.cli import Command
+from lsn.cli import Command, non_negative_int, positive_int
 from lsn.config import load_toml, pipeline_names, pipeline_path
 from lsn.errors import DataFileError, InputError
 
@@ -25,18 +25,32 @@ def read_cloud_file(path: Path) -> np.ndarray:
     return read_cloud(path, organized=True).points
 
 
+_MAX_POSE_BYTES = 1 << 16  # a 4x4 pose takes 128 bytes as .npy, a few hundred as text
+
+
 def _read_pose(path: Path) -> np.ndarray:
     import numpy as np  # lazy: keeps lsn --help fast
 
+    from lsn.limits import parse_json, read_text
+
+    if path.is_file() and path.stat().st_size > _MAX_POSE_BYTES:
+        raise DataFileError(f"{path}: {path.stat().st_size:,} bytes; a 4x4 pose file is at most {_MAX_POSE_BYTES:,}")
     try:
         if path.suffix == ".npy":
+            if not path.is_file():
+                raise DataFileError(f"{path}: no such pose file")
             pose = np.load(path, allow_pickle=False)
         elif path.suffix == ".json":
-            pose = np.asarray(json.loads(path.read_text()), dtype=np.float64)
+            pose = parse_json(read_text(path, what="pose file", max_bytes=_MAX_POSE_BYTES), path, what="pose")
+            pose = np.asarray(pose, dtype=np.float64)
         else:
-            pose = np.loadtxt(path, dtype=np.float64)
-    except (OSError, ValueError) as exc:
+            pose = np.loadtxt(read_text(path, what="pose file", max_bytes=_MAX_POSE_BYTES).splitlines(), dtype=np.float64)
+    except (OSError, ValueError, TypeError, EOFError) as exc:
+        if isinstance(exc, DataFileError):
+            raise
         raise DataFileError(f"{path}: cannot read a 4x4 pose ({exc})") from exc
+    if pose.dtype.kind not in "iuf":
+        raise DataFileError(f"{path}: a pose must hold 16 numbers, got dtype {pose.dtype}")
     pose = np.asarray(pose, dtype=np.float64)
     if pose.size != 16:
         raise DataFileError(f"{path}: a pose needs 16 numbers (4x4 sensor-to-floor), got {pose.size}")
@@ -99,9 +113,19 @@ def _detect_arguments(p: argparse.ArgumentParser) -> None:
     _pose_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON frame (README: Output schema)")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="draw a top and a side view")
+    p.add_argument("--overwrite", action="store_true", help="replace --plot if it exists")
+
+
+_PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 
 def _detect_run(args: argparse.Namespace) -> int:
+    if args.plot is not None:
+        from lsn.cli.output import check_file
+
+        if args.plot.suffix.lower() not in _PLOT_SUFFIXES:
+            raise InputError(f"--plot {args.plot}: writes {', '.join(_PLOT_SUFFIXES)} images")
+        check_file(args.plot, overwrite=args.overwrite, option="--plot")
     det = _detector(args)
     cloud = read_cloud_file(args.file)
     people = det.detect(cloud, return_clusters=args.plot is not None, **_pose_kwargs(args))
@@ -130,8 +154,8 @@ def _train_arguments(p: argparse.ArgumentParser) -> None:
     _pipeline_argument(p, "pipeline preset to train for")
     p.add_argument("--training", type=Path, default=None, metavar="TOML", help="TrainingConfig settings (frames, poses, ...)")
     p.add_argument("--seed", type=int, default=None, help="seed of the simulated training set (default 0)")
-    p.add_argument("--negative-frames", type=int, default=None, help="people-free frames of the own furnished rooms (default 240)")
-    p.add_argument("--positive-frames", type=int, default=None, help="people-only frames (default 400)")
+    p.add_argument("--negative-frames", type=non_negative_int, default=None, help="people-free frames of the own furnished rooms (default 240)")
+    p.add_argument("--positive-frames", type=non_negative_int, default=None, help="people-only frames (default 400)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     p.add_argument("--json", action="store_true", help="print the sample counts as JSON")
@@ -142,13 +166,13 @@ def _train_run(args: argparse.Namespace) -> int:
 
     import numpy as np  # lazy: keeps lsn --help fast
 
+    from lsn.cli.output import check_file
     from lsn.rgbd.config import SurfaceNormalConfig
     from lsn.rgbd.detector import DEFAULT_MODEL, SurfaceNormalDetector
     from lsn.studies.rgbd_training import TrainingConfig, training_set
 
     args.out = args.out or DEFAULT_MODEL
-    if args.out.exists() and not args.overwrite:
-        raise InputError(f"{args.out}: exists; pass --overwrite to replace it")
+    check_file(args.out, overwrite=args.overwrite)
     config = _config(args) or SurfaceNormalConfig()
     tcfg = load_toml(TrainingConfig, args.training) if args.training is not None else TrainingConfig()
     over = {"seed": args.seed, "n_negative_frames": args.negative_frames, "n_positive_frames": args.positive_frames}
@@ -174,8 +198,8 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
                     floor_help="auto: find the floor in every frame (the default, as `lsn detect rgbd`); "
                     "once: find it once before timing and keep it (as `lsn track rgbd`); "
                     "known: the simulated frame's camera pose")
-    p.add_argument("--repeat", type=int, default=30, help="timed runs (median reported)")
-    p.add_argument("--warmup", type=int, default=3, help="untimed runs first")
+    p.add_argument("--repeat", type=positive_int, default=30, help="timed runs (median reported)")
+    p.add_argument("--warmup", type=non_negative_int, default=3, help="untimed runs first")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -232,8 +256,8 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     _pipeline_argument(p)
     p.add_argument("--model", type=Path, default=None, metavar="FILE", help="model file (default: the shipped one)")
     p.add_argument("--category", choices=("standing", "sitting", "occluded", "all"), default="all")
-    p.add_argument("--frames", type=int, default=40, help="held-out frames per category")
-    p.add_argument("--side-by-side", type=int, default=0, metavar="N",
+    p.add_argument("--frames", type=positive_int, default=40, help="held-out frames per category")
+    p.add_argument("--side-by-side", type=non_negative_int, default=0, metavar="N",
                    help="also measure the merge rate of the paper's and the chain assembly on N pairs 0.4-0.6 m apart")
     p.add_argument("--seed", type=int, default=1000, help="seed of the held-out frames")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from lsn.cli import Command
+from lsn.cli import Command, non_negative_int, positive_int
 from lsn.config import load_toml
 
 # What --help lists; lsn.sim.sequence.SequenceConfig checks the values (it imports Open3D, which
@@ -20,9 +20,9 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default=None, metavar="KIND", help=f"scene kind: {SCENE_HELP} (default office)")
     p.add_argument("--sensor", default=None, metavar="KIND",
                    help=f"{SENSOR_HELP} (default rgbd; `lsn detect voxel DIR` reads a multi folder)")
-    p.add_argument("--frames", type=int, default=None, help="number of frames (default 10)")
-    p.add_argument("--people", type=int, default=None, help="number of people (default 3)")
-    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+    p.add_argument("--frames", type=positive_int, default=None, help="number of frames (default 10)")
+    p.add_argument("--people", type=non_negative_int, default=None, help="number of people (default 3)")
+    p.add_argument("--seed", type=non_negative_int, default=None, help="random seed (default 0)")
     p.add_argument("--format", choices=("pcd", "ply", "npz"), default=None, help="cloud file format (default pcd)")
     p.add_argument("--config", type=Path, default=None,
                    help="TOML file of SequenceConfig settings (sensor models, rates...); the options above override it")
@@ -30,8 +30,10 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from lsn.cli.output import check_folder
     from lsn.sim.sequence import SequenceConfig, write_sequence  # lazy: keeps lsn --help fast
 
+    check_folder(args.out, overwrite=args.overwrite)  # before simulating
     config = load_toml(SequenceConfig, args.config) if args.config is not None else SequenceConfig()
     overrides = {
         "scene": args.scene, "sensor": args.sensor, "n_frames": args.frames, "n_people": args.people,
@@ -44,8 +46,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _add_bench_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--repeat", type=int, default=20, help="timed runs per case")
-    p.add_argument("--seed", type=int, default=0, help="seed of the benchmark office")
+    p.add_argument("--repeat", type=positive_int, default=20, help="timed runs per case")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the benchmark office")
 
 
 def _run_bench(args: argparse.Namespace) -> int:

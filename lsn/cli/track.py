@@ -13,7 +13,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from lsn.cli import Command
+from lsn.cli import Command, positive_float, positive_int
 from lsn.errors import InputError
 
 # ------------------------------------------------------------------------------------ shared
@@ -26,7 +26,8 @@ def _common_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-static-map", action="store_true", help="no map of static clutter (the travel rule stays)")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.gif|OUT.mp4",
                    help="draw the frames, detections and tracks as an animation (mp4 needs ffmpeg)")
-    p.add_argument("--plot-frames", type=int, default=300, help="frames drawn by --plot, from the start (default 300)")
+    p.add_argument("--overwrite", action="store_true", help="replace --plot (and --out-bag) if they exist")
+    p.add_argument("--plot-frames", type=positive_int, default=300, help="frames drawn by --plot, from the start (default 300)")
 
 
 def _tracking_config(args: argparse.Namespace):  # noqa: ANN202 - a PeopleTrackingConfig
@@ -39,6 +40,18 @@ def _tracking_config(args: argparse.Namespace):  # noqa: ANN202 - a PeopleTracki
     if args.no_static_map:
         cfg = dataclasses.replace(cfg, use_static_map=False)
     return cfg
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """--plot and --out-bag can be written (and do not replace a file without --overwrite), before any tracking."""
+    from lsn.cli.output import check_file
+
+    if args.plot is not None:
+        if args.plot.suffix.lower() not in (".gif", ".mp4"):
+            raise InputError(f"--plot {args.plot}: writes .gif or .mp4")
+        check_file(args.plot, overwrite=args.overwrite, option="--plot")
+    if getattr(args, "out_bag", None) is not None:
+        check_file(args.out_bag, overwrite=args.overwrite, option="--out-bag")
 
 
 def _emit(frames: Iterator, args: argparse.Namespace) -> list:
@@ -87,7 +100,7 @@ def _laser_args(p: argparse.ArgumentParser) -> None:
                    help="leg score at which clusters reach the tracker (default 0.2: weak legs continue tracks)")
     p.add_argument("--out-bag", type=Path, default=None, metavar="OUT.bag",
                    help="write a copy of the bag with the tracks as visualization_msgs/MarkerArray on /people_tracks")
-    p.add_argument("--batch", type=int, default=256, help="scans detected at once (default 256)")
+    p.add_argument("--batch", type=positive_int, default=256, help="scans detected at once (default 256)")
     _common_args(p)
 
 
@@ -108,6 +121,7 @@ def laser_detector(model: str | None, leg_threshold: float | None):  # noqa: ANN
 def _laser(args: argparse.Namespace) -> int:
     from lsn.tracking.recording import laser_tracking_config, track_laser_bag  # lazy: keeps lsn --help fast
 
+    _check_outputs(args)
     if args.static_sensor and args.fixed_frame:
         raise InputError("--static-sensor and --fixed-frame exclude each other: give the one that holds")
     det = laser_detector(args.model, args.leg_threshold)
@@ -136,7 +150,7 @@ def _rgbd_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("source", type=Path, metavar="DIR_OR_BAG",
                    help="a folder of .pcd/.ply clouds (name order) or a bag with sensor_msgs/PointCloud2")
     p.add_argument("--topic", default=None, help="the PointCloud2 topic of a bag (default: its only one)")
-    p.add_argument("--rate", type=float, default=10.0, help="frames per second of a folder of clouds (default 10)")
+    p.add_argument("--rate", type=positive_float, default=10.0, help="frames per second of a folder of clouds (default 10)")
     _pose_arguments(p)
     _common_args(p)
 
@@ -145,6 +159,7 @@ def _rgbd(args: argparse.Namespace) -> int:
     from lsn.cli.rgbd import _detector, _read_pose
     from lsn.tracking.recording import iter_clouds, track_rgbd_clouds  # lazy: keeps lsn --help fast
 
+    _check_outputs(args)
     det = _detector(args)
     pose = _read_pose(args.pose) if args.pose is not None else None
     frames = track_rgbd_clouds(iter_clouds(args.source, args.topic, args.rate), det, pose=pose,
@@ -161,7 +176,7 @@ def _rgbd(args: argparse.Namespace) -> int:
 def _voxel_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("sequence", type=Path, help="a multi-sensor sequence .npz (lsn.io.sequence, e.g. lsn simulate)")
     p.add_argument("--model", type=Path, default=None, help="voxel model (default: the shipped one)")
-    p.add_argument("--rate", type=float, default=10.0, help="frames per second of the sequence (default 10)")
+    p.add_argument("--rate", type=positive_float, default=10.0, help="frames per second of the sequence (default 10)")
     _common_args(p)
 
 
@@ -170,6 +185,7 @@ def _voxel(args: argparse.Namespace) -> int:
     from lsn.tracking.recording import track_voxel_sequence
     from lsn.voxel.detector import VoxelCnnDetector
 
+    _check_outputs(args)
     if not args.rate > 0:
         raise InputError(f"--rate must be > 0, got {args.rate}")
     det = VoxelCnnDetector.load(args.model) if args.model is not None else VoxelCnnDetector.default()
@@ -188,8 +204,8 @@ def _bench_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("bag", nargs="?", default=None,
                    help="a laser bag for the end-to-end rate (default: the shared person-following benchmark bag)")
     p.add_argument("--topic", default="/scan_base2", help="its LaserScan topic (default /scan_base2)")
-    p.add_argument("--people", type=int, default=10, help="people in the tracker-only measurement (default 10)")
-    p.add_argument("--frames", type=int, default=2000, help="frames of the tracker-only measurement (default 2000)")
+    p.add_argument("--people", type=positive_int, default=10, help="people in the tracker-only measurement (default 10)")
+    p.add_argument("--frames", type=positive_int, default=2000, help="frames of the tracker-only measurement (default 2000)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from lsn.cli import Command
+from lsn.cli import Command, int_between, non_negative_int, positive_int
 from lsn.config import pipeline_names, to_dict
 from lsn.errors import DataFileError, InputError
 
@@ -39,10 +39,11 @@ def _add_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("folder", type=Path, help="folder with Human/ and NotHuman/ grey images")
     p.add_argument("--out", type=Path, required=True, help="model path (MODEL.npz and MODEL.json are written)")
     p.add_argument("--preset", default="native", metavar="NAME", help=f"network preset: {PRESET_HELP}")
-    p.add_argument("--epochs", type=int, default=None, help="epochs (default: the preset's)")
-    p.add_argument("--seed", type=int, default=0, help="seed of initialisation, shuffling, augmentation and split")
+    p.add_argument("--epochs", type=positive_int, default=None, help="epochs (default: the preset's)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of initialisation, shuffling, augmentation and split")
     p.add_argument("--list", type=Path, default=None, help="train only on the images of this list file")
-    p.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    p.add_argument("--threads", type=non_negative_int, default=0, help="torch CPU threads (0: torch's default)")
+    p.add_argument("--overwrite", action="store_true", help="replace the model files of --out if they exist")
     p.add_argument("--holdout", type=float, default=0.0,
                    help="hold out this stratified fraction (seeded) for `eval --heldout` (default 0)")
 
@@ -61,10 +62,13 @@ def _split_for(labels: np.ndarray, holdout: float, seed: int) -> tuple[np.ndarra
 
 
 def _run_train(args: argparse.Namespace) -> int:
-    from lsn.voxel.cnn import VoxelImageClassifier
+    from lsn.cli.output import check_file
+    from lsn.voxel.cnn import VoxelImageClassifier, model_paths
     from lsn.voxel.detector import VoxelCnnDetector
     from lsn.voxel.training import read_labelled_images
 
+    for path in model_paths(args.out):  # both files of the model, before the training
+        check_file(path, overwrite=args.overwrite)
     overrides = {"seed": args.seed, "threads": args.threads} | ({"epochs": args.epochs} if args.epochs is not None else {})
     clf = VoxelImageClassifier.from_preset(args.preset, **overrides)  # first: a wrong --preset says so at once
     data = read_labelled_images(args.folder, _names(args.list))
@@ -93,7 +97,7 @@ def _add_eval(p: argparse.ArgumentParser) -> None:
     p.add_argument("--list", type=Path, default=None, help="evaluate only the images of this list file")
     p.add_argument("--heldout", action="store_true",
                    help="evaluate only the images the model held out in training (train --holdout)")
-    p.add_argument("--every", type=int, default=1, help="evaluate every k-th image only (a quick check)")
+    p.add_argument("--every", type=positive_int, default=1, help="evaluate every k-th image only (a quick check)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
@@ -130,10 +134,10 @@ def _run_eval(args: argparse.Namespace) -> int:
 def _add_detect(p: argparse.ArgumentParser) -> None:
     p.add_argument("sequence", type=Path, nargs="?", default=None, metavar="SEQUENCE",
                    help="a .npz multi-sensor sequence, or the folder `lsn simulate --sensor multi` writes")
-    p.add_argument("--simulate", type=int, default=0, metavar="N",
+    p.add_argument("--simulate", type=int_between(0, 50), default=0, metavar="N",
                    help="instead, simulate N frames (lsn.sim) of six ceiling Kinect v2 over a furnished 10 x 10 m lab")
-    p.add_argument("--max-people", type=int, default=4, help="people per simulated frame, 0..this")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulation")
+    p.add_argument("--max-people", type=int_between(0, 20), default=4, help="people per simulated frame, 0..this")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulation")
     p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
                    help=f"detector config: a name in pipelines/ ({', '.join(pipeline_names('voxel_'))}) or a .toml file")
@@ -176,12 +180,12 @@ def _run_detect(args: argparse.Namespace) -> int:
 
 def _add_bench(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", type=Path, default=None, help="model path (default: the shipped one)")
-    p.add_argument("--frames", type=int, default=3, help="distinct simulated frames")
-    p.add_argument("--repeats", type=int, default=10, help="passes over the frames")
-    p.add_argument("--sensors", type=int, default=6, help="ceiling Kinect v2 sensors")
+    p.add_argument("--frames", type=int_between(1, 50), default=3, help="distinct simulated frames")
+    p.add_argument("--repeats", type=positive_int, default=10, help="passes over the frames")
+    p.add_argument("--sensors", type=int_between(1, 16), default=6, help="ceiling Kinect v2 sensors")
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
                    help="detector config, as for `lsn detect voxel` (default: the model's own)")
-    p.add_argument("--threads", type=int, default=None,
+    p.add_argument("--threads", type=non_negative_int, default=None,
                    help="torch threads of the classify stage (default: the detector's, as `lsn detect voxel`: 1; "
                    "0: torch's own)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")

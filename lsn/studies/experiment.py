@@ -1,7 +1,8 @@
 """Running the papers' studies: ``experiments/NAME.py`` scripts and their results folders.
 
 An experiment script defines ``main(argv: list[str] | None) -> int`` (it parses its own
-options, e.g. ``--quick``, ``--jobs``, ``--out``) and may define
+options, e.g. ``--quick``, ``--jobs``, ``--out``; :func:`run` sends a ``--quick`` run without
+``--out`` to :func:`quick_results_root`, never into the committed ``results/``) and may define
 ``plot(results_dir: Path) -> list[Path]``, which redraws its figures from the saved
 tables without recomputing. Scripts are loaded by file path, so nothing is added
 to ``sys.path``.
@@ -10,6 +11,7 @@ to ``sys.path``.
 from __future__ import annotations
 
 import importlib.util
+import logging
 import os
 import sys
 from collections.abc import Sequence
@@ -18,8 +20,11 @@ from types import ModuleType
 from typing import Any
 
 from lsn import __version__
+from lsn.data import cache_dir
 from lsn.errors import ConfigError, DataFileError
 from lsn.io.tables import jsonable, read_csv, write_csv, write_json  # noqa: F401 - the experiments' table helpers
+
+log = logging.getLogger(__name__)
 
 _REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -59,9 +64,31 @@ def load(name: str) -> ModuleType:
     return module
 
 
+def quick_results_root() -> Path:
+    """Where a ``--quick`` run writes when it is given no ``--out``: ``<lsn cache>/results_quick``, never ``results/``."""
+    return cache_dir() / "results_quick"
+
+
+def quick_out(name: str, argv: Sequence[str]) -> Path | None:
+    """The results folder :func:`run` gives a ``--quick`` run of ``name`` without ``--out``; None for any other run.
+
+    The committed ``results/NAME`` hold full runs; a quick preset's tables must not replace them
+    unless ``--out`` asks for it.
+    """
+    args = list(argv)
+    if "--quick" not in args or any(a == "--out" or a.startswith("--out=") for a in args):
+        return None
+    return quick_results_root() / name
+
+
 def run(name: str, argv: Sequence[str] | None = None) -> int:
-    """Run experiment ``name`` with its own command-line arguments."""
-    return int(load(name).main(list(argv or [])) or 0)
+    """Run experiment ``name`` with its own command-line arguments (a ``--quick`` run without ``--out``: see :func:`quick_out`)."""
+    args = list(argv or [])
+    out = quick_out(name, args)
+    if out is not None:
+        log.info("--quick without --out: writing %s (not results/%s)", out, name)
+        args += ["--out", str(out)]
+    return int(load(name).main(args) or 0)
 
 
 def plot(results_dir: str | Path) -> list[Path]:

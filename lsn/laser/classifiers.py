@@ -258,8 +258,22 @@ class LegClassifier:
                         raise ModelFileError(f"adaboost arrays: {key} has the wrong shape")
                 if m == 0 or np.any(arrays["stump_feature"] < 0) or np.any(arrays["stump_feature"] >= n_features):
                     raise ModelFileError("adaboost arrays: a stump uses a feature that does not exist")
+                if arrays["stump_feature"].dtype.kind not in "iu":
+                    raise ModelFileError("adaboost arrays: stump_feature must hold integers")
+                votes = np.concatenate([arrays["stump_left"], arrays["stump_right"]])
+                weights = arrays["stump_weight"]
+                if (not np.all(np.abs(votes) <= 1.0) or not np.all(np.isfinite(weights)) or np.any(weights < 0)
+                        or np.any(np.isnan(arrays["stump_threshold"]))):
+                    raise ModelFileError("adaboost arrays: votes must lie in [-1, 1], weights be finite and >= 0, thresholds numbers")
             else:
-                n_layers = int(arrays["mlp_layers"])
+                if arrays["mlp_layers"].size != 1:
+                    raise ModelFileError("mlp arrays: mlp_layers must be one number")
+                n_layers = int(arrays["mlp_layers"].reshape(-1)[0])
+                if not 1 <= n_layers <= 64:
+                    raise ModelFileError(f"mlp arrays: {n_layers} layers")
+                mlp = [arrays["mlp_mean"], arrays["mlp_scale"]] + [arrays[f"mlp_{w}{i}"] for i in range(n_layers) for w in "wb"]
+                if not all(np.all(np.isfinite(a)) for a in mlp) or np.any(arrays["mlp_scale"] == 0):
+                    raise ModelFileError("mlp arrays: weights must be finite and the scales non-zero")
                 width = n_features
                 if arrays["mlp_mean"].shape != (n_features,) or arrays["mlp_scale"].shape != (n_features,):
                     raise ModelFileError("mlp arrays: the scaler does not match the feature count")
@@ -272,6 +286,10 @@ class LegClassifier:
                     raise ModelFileError("mlp arrays: the last layer must have one output")
         except KeyError as exc:
             raise ModelFileError(f"{kind} model lacks the array {exc}") from exc
+        except (TypeError, ValueError, OverflowError) as exc:  # arrays of the wrong kind (ModelFileError is a ValueError)
+            if isinstance(exc, ModelFileError):
+                raise
+            raise ModelFileError(f"{kind} model arrays are malformed ({exc})") from exc
         clf.arrays_ = arrays
         clf.n_features_ = int(n_features)
         if trees is None:

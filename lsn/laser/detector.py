@@ -98,6 +98,38 @@ def _on_floor(xy: np.ndarray) -> np.ndarray:
     return np.array([xy[0], xy[1], 0.0])
 
 
+MAX_RANGE_MIN = 10.0  # m: no laser scanner starts seeing farther away
+MAX_MEDIAN_RANGE = 1000.0  # m: returns this far are millimetres
+
+
+def check_scan(scan: LaserScan) -> LaserScan:
+    """``scan`` when its range limits and ranges make sense; :class:`InputError` naming the problem otherwise.
+
+    Refused: limits that leave no beam (``range_min >= range_max``, e.g. swapped), a
+    ``range_min`` of more than 10 m or returns whose median is more than 1 km (millimetres, not
+    metres). Such scans would otherwise give no legs without a word.
+    """
+    if not scan.range_min < scan.range_max:
+        raise InputError(
+            f"scan at {scan.stamp:.3f} s: range limits {scan.range_min:g}..{scan.range_max:g} m leave no beam "
+            "(swapped or unset range_min / range_max?)"
+        )
+    if scan.range_min > MAX_RANGE_MIN:
+        raise InputError(
+            f"scan at {scan.stamp:.3f} s: range_min {scan.range_min:g} m; expected metres (millimetres? divide by 1000)"
+        )
+    r = scan.ranges[:: max(1, scan.n_beams // 64)]  # a sample of 64 beams is enough to tell mm from m
+    with np.errstate(invalid="ignore"):
+        returns = np.count_nonzero((r > 0) & (r < np.inf))
+        far = np.count_nonzero((r > MAX_MEDIAN_RANGE) & (r < np.inf))
+    if returns and 2 * far > returns:  # the median return is more than 1 km away
+        r = r[(r > 0) & (r < np.inf)]
+        raise InputError(
+            f"scan at {scan.stamp:.3f} s: ranges around {np.median(r):.0f}; expected metres (millimetres? divide by 1000)"
+        )
+    return scan
+
+
 def scan_features(
     scans: Sequence[LaserScan], seg_config: SegmentationConfig, feat_config: FeatureConfig
 ) -> tuple[Segments, np.ndarray]:
@@ -183,9 +215,14 @@ class LaserLegDetector(BaseEstimator):
         Parameters
         ----------
         scans : sequence of LaserScan, sensor_msgs/msg/LaserScan messages or (ranges, angle_min, angle_increment)
+
+        Raises
+        ------
+        InputError
+            A scan of another type, or whose range limits or ranges make no sense (:func:`check_scan`).
         """
         self._check_fitted()
-        scans = [as_scan(s) for s in scans]
+        scans = [check_scan(as_scan(s)) for s in scans]
         out: list[LaserDetection] = []
         i = 0
         while i < len(scans):
@@ -264,7 +301,11 @@ class LaserLegDetector(BaseEstimator):
             saved = from_dict(LaserDetectorConfig, meta["config"])
         except (ConfigError, KeyError) as exc:
             raise ModelFileError(f"{path}: its config does not load in this lsn version ({exc})") from exc
-        names = tuple(meta.get("feature_names", ()))
+        raw_names = meta.get("feature_names", [])
+        names = tuple(raw_names) if isinstance(raw_names, list) else ()
+        n_features = meta.get("n_features")
+        if not isinstance(n_features, int) or isinstance(n_features, bool) or n_features != len(names):
+            raise ModelFileError(f"{path}: n_features {n_features!r} does not match its {len(names)} feature names")
         if names != saved.features.names:
             raise ModelFileError(f"{path}: feature layout {names} does not match its feature config {saved.features.names}")
         if config is not None:
@@ -280,6 +321,7 @@ class LaserLegDetector(BaseEstimator):
         det = cls(use)
         det.classifier_ = LegClassifier.from_arrays(use.classifier, arrays, int(meta["n_features"]))
         det.feature_names_ = names
-        det.training_info_ = dict(meta.get("training", {}))
+        training = meta.get("training", {})
+        det.training_info_ = dict(training) if isinstance(training, dict) else {}
         det.lsn_version_ = meta.get("lsn_version")
         return det

@@ -69,7 +69,10 @@ def pose_from_plane(
     -------
     ndarray of shape (4, 4)
     """
-    pl = np.asarray(plane, dtype=np.float64).reshape(-1)
+    try:
+        pl = np.asarray(plane, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):  # a string, a ragged list, None
+        raise InputError(f"floor plane must be 4 finite numbers a,b,c,d, got {plane!r}") from None
     if pl.shape != (4,) or not np.isfinite(pl).all():
         raise InputError(f"floor plane must be 4 finite numbers a,b,c,d, got {plane!r}")
     norm = np.linalg.norm(pl[:3])

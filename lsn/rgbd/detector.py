@@ -47,6 +47,7 @@ log = logging.getLogger(__name__)
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "rgbd_default.npz"
 DEFAULT_CONFIG = SurfaceNormalConfig()  # the paper's parameters with lsn's defaults (lsn.rgbd.config)
+MIN_POINTS = 10  # a cloud with fewer finite points is refused (InputError), not searched
 STAGES: tuple[str, ...] = ("pose", "roi", "voxel", "pairs", "layers", "clusters", "normals", "features", "forest", "assembly")
 
 
@@ -203,10 +204,18 @@ class SurfaceNormalDetector(BaseEstimator):
         return self._executor
 
     def _check_units(self, p: np.ndarray) -> None:
+        """Refuse a cloud of fewer than :data:`MIN_POINTS` finite points, or one not in metres (a sample of 4096 points)."""
         step = max(1, len(p) // 4096)
         sample = p[::step]
         with np.errstate(invalid="ignore", over="ignore"):
             sample = sample[np.isfinite(sample[:, 0] + sample[:, 1] + sample[:, 2])]
+            if len(sample) < MIN_POINTS:  # few in the sample: count them all
+                n = int(np.count_nonzero(np.isfinite(p[:, 0] + p[:, 1] + p[:, 2])))
+                if n < MIN_POINTS:
+                    what = "no finite point (empty, or all NaN / inf)" if n == 0 else f"only {n} finite point(s)"
+                    raise InputError(
+                        f"the cloud has {what}: no people and no floor to find in it (need at least {MIN_POINTS})"
+                    )
         if len(sample) and np.median(np.abs(sample).max(axis=1)) > self.config.input.max_coordinate:
             raise InputError(
                 f"cloud coordinates are around {np.median(np.abs(sample).max(axis=1)):.0f}: "
@@ -229,7 +238,9 @@ class SurfaceNormalDetector(BaseEstimator):
             return validate_pose(pose, "pose")
         if floor_plane is not None:
             return pose_from_plane(floor_plane, self.config.floor.forward)
-        plane = estimate_floor(self._as_cloud(cloud), self.config.floor)
+        p = self._as_cloud(cloud)
+        self._check_units(p)  # a cloud in millimetres is that, not "no floor found"
+        plane = estimate_floor(p, self.config.floor)
         return pose_from_plane(plane, self.config.floor.forward)
 
     def segment(
@@ -412,6 +423,13 @@ class SurfaceNormalDetector(BaseEstimator):
         -------
         list of Detection
             Positions and boxes in the cloud's own frame; empty when nothing is in the ROI.
+
+        Raises
+        ------
+        InputError
+            A cloud of fewer than :data:`MIN_POINTS` finite points (empty, all NaN / inf), not in
+            metres (checked before the floor is estimated), of another shape or dtype; not exactly
+            one of ``pose``, ``floor_plane``, ``auto_floor``; a bad pose or plane; no floor found.
         """
         clf = self._require_fitted()
         timings: dict[str, float] = {}
@@ -419,6 +437,8 @@ class SurfaceNormalDetector(BaseEstimator):
         self.timings_, self.cpu_timings_ = timings, cpu
         t0, c0 = time.perf_counter(), time.process_time()
         cloud = as_points(cloud)  # converted once, at the boundary
+        if not auto_floor:  # (resolve_pose checks the cloud before it looks for the floor)
+            self._check_units(self._as_cloud(cloud))
         pose_ = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, auto_floor=auto_floor)
         timings["pose"] = (time.perf_counter() - t0) * 1e3
         cpu["pose"] = (time.process_time() - c0) * 1e3
@@ -565,7 +585,8 @@ class SurfaceNormalDetector(BaseEstimator):
         det = cls(config)
         det.classifier_ = ForestClassifier.from_ensemble(ens, config.forest)
         det.feature_names_ = names
-        det.training_ = dict(meta.get("training", {}))
+        training = meta.get("training", {})
+        det.training_ = dict(training) if isinstance(training, dict) else {}
         return det
 
     @classmethod

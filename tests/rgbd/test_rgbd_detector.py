@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from lsn.errors import InputError
 from lsn.geometry import invert_pose, transform_points
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.floor import plane_of_pose
@@ -63,8 +64,15 @@ def test_return_clusters_gives_points_of_each_person(analytic_detector):
 def test_bad_input_gives_clear_errors_or_nothing(analytic_detector):
     det = analytic_detector
     pose = Camera().pose()
-    assert det.detect(np.zeros((0, 3)), pose=pose) == []
-    assert det.detect(np.full((48, 64, 3), np.nan), pose=pose) == []
+    # no finite point, or fewer than a handful: the documented error, not "0 people"
+    with pytest.raises(InputError, match="no finite point"):
+        det.detect(np.zeros((0, 3)), pose=pose)
+    with pytest.raises(InputError, match="no finite point"):
+        det.detect(np.full((48, 64, 3), np.nan), pose=pose)
+    with pytest.raises(InputError, match="no finite point"):
+        det.detect(np.full((48, 64, 3), np.inf), floor_plane=(0.0, -1.0, 0.0, 1.0))
+    with pytest.raises(InputError, match="only 1 finite point"):
+        det.detect(np.array([[0.0, 0.0, 2.0]]), pose=pose)
     # only a floor: no clusters stand up, nobody
     floor_only, _, p2 = render(AnalyticScene(), Camera(scale=0.25))
     assert det.detect(floor_only, pose=p2) == []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -108,10 +109,21 @@ def _detector(args: argparse.Namespace) -> SurfaceNormalDetector:
 
 
 # ---------------------------------------------------------------- detect
+_CLOUD_SUFFIXES = (".pcd", ".ply", ".npz")
+
+
 def _detect_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", type=Path, metavar="FILE", help="point cloud (.pcd, .ply, .npz) in the sensor frame, metres")
-    _pose_arguments(p)
-    p.add_argument("--json", action="store_true", help="print one JSON frame (README: Output schema)")
+    p.add_argument("file", type=Path, metavar="FILE|DIR|BAG",
+                   help="point cloud (.pcd, .ply, .npz) in the sensor frame, metres; or the frames of one camera in "
+                   "order: a folder of PCD/PLY clouds (name order) or a bag with PointCloud2 (ROS 1 .bag, ROS 2 "
+                   "folder, .db3, .mcap, .zip)")
+    _pose_arguments(p, floor_help="find the floor in the cloud (the default); over a sequence it is fitted on the first "
+                    "frame, checked on each later one and fitted again only when it no longer fits (a frame without a "
+                    "floor keeps the last good one)")
+    p.add_argument("--topic", default=None, help="a bag's PointCloud2 topic (default: its only one)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON frame, one line per frame of a sequence (README: Output schema); a sequence's "
+                   "lines add \"floor\": {\"status\", \"height\"} with the automatic floor (status fit, checked, refit or kept)")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.png", help="draw a top and a side view")
     p.add_argument("--overwrite", action="store_true", help="replace --plot if it exists")
 
@@ -127,6 +139,10 @@ def _detect_run(args: argparse.Namespace) -> int:
             raise InputError(f"--plot {args.plot}: writes {', '.join(_PLOT_SUFFIXES)} images")
         check_file(args.plot, overwrite=args.overwrite, option="--plot")
     det = _detector(args)
+    if _is_sequence(args.file):
+        if args.plot is not None:
+            raise InputError("--plot draws one cloud; give a .pcd/.ply/.npz file, not a folder or bag")
+        return _detect_sequence(args, det)
     cloud = read_cloud_file(args.file)
     people = det.detect(cloud, return_clusters=args.plot is not None, **_pose_kwargs(args))
     if args.json:
@@ -147,6 +163,48 @@ def _detect_run(args: argparse.Namespace) -> int:
             print(f"wrote {args.plot}")
     return 0
 
+
+
+def _is_sequence(path: Path) -> bool:
+    """A folder of clouds or a bag (anything but a single cloud file)."""
+    return path.is_dir() or path.suffix.lower() not in _CLOUD_SUFFIXES
+
+
+def _detect_sequence(args: argparse.Namespace, det: SurfaceNormalDetector) -> int:
+    """People in each frame of a folder or bag, in order, with the floor tracked (:class:`lsn.rgbd.floor.FloorTracker`)."""
+    from lsn.io.detections import frame_json
+    from lsn.tracking.recording import iter_clouds  # lazy: keeps lsn --help fast
+
+    kwargs = _pose_kwargs(args)
+    tracker = det.floor_tracker() if kwargs.pop("auto_floor", False) else None
+    folder = args.file.is_dir() and not (args.file / "metadata.yaml").is_file()
+    n = 0
+    for stamp, name, cloud in iter_clouds(args.file, args.topic):
+        try:
+            people = det.detect(cloud, floor_tracker=tracker, **kwargs)
+        except InputError as exc:
+            if tracker is None or "plane_" in vars(tracker):
+                raise
+            print(f"{name}: skipped, no floor found yet ({exc})", file=sys.stderr)  # the frame, not the sequence
+            continue
+        n += 1
+        floor = {"status": tracker.status_, "height": round(float(tracker.plane_[3]), 4)} if tracker else None
+        if args.json:
+            extras = {"floor": floor} if floor else {}
+            print(json.dumps(frame_json(name, None if folder else stamp, [p.to_json() for p in people], **extras)), flush=True)
+            continue
+        where = name if folder else f"{name} {stamp:.3f} s"
+        said = f" (floor {floor['status']}, {floor['height']:.2f} m below)" if floor else ""
+        print(f"{where}: {len(people)} people{said}", flush=True)
+        for k, p in enumerate(people):
+            x, y, z = p.position
+            print(f"  {k}: position ({x:.2f}, {y:.2f}, {z:.2f}) m, height {p.height:.2f} m, "
+                  f"score {p.score:.2f}, {p.n_clusters} clusters")
+    if tracker is not None and "plane_" not in vars(tracker):
+        raise InputError(f"{args.file}: no floor found in any frame; give --floor-plane or --pose")
+    if tracker is not None and not args.json:
+        print(f"{n} frames; floor fitted {tracker.n_fits_} times, kept the last good one in {tracker.n_kept_}")
+    return 0
 
 # ---------------------------------------------------------------- train
 def _train_arguments(p: argparse.ArgumentParser) -> None:
@@ -194,9 +252,10 @@ def _train_run(args: argparse.Namespace) -> int:
 def _bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, nargs="?", default=None, metavar="FILE",
                    help="cloud to time (default: a fixed simulated 640x480 office frame with three people)")
-    _pose_arguments(p, floor_choices=("auto", "once", "known"),
-                    floor_help="auto: find the floor in every frame (the default, as `lsn detect rgbd`); "
-                    "once: find it once before timing and keep it (as `lsn track rgbd`); "
+    _pose_arguments(p, floor_choices=("auto", "every", "once", "known"),
+                    floor_help="auto: the frames of a static camera, as `lsn detect rgbd DIR_OR_BAG` takes them (the "
+                    "default): the floor fitted on the first frame, then checked on each; every: fitted in every frame "
+                    "(`lsn detect rgbd FILE`, one cloud); once: found once before timing and kept (as `lsn track rgbd`); "
                     "known: the simulated frame's camera pose")
     p.add_argument("--repeat", type=positive_int, default=30, help="timed runs (median reported)")
     p.add_argument("--warmup", type=non_negative_int, default=3, help="untimed runs first")
@@ -209,11 +268,13 @@ def _floor_mode(args: argparse.Namespace) -> str:
         return "given: the simulator's camera pose"
     if args.floor == "once":
         return "estimated once before timing, then kept (as `lsn track rgbd`)"
+    if args.floor == "every":
+        return "every: estimated in every frame (as `lsn detect rgbd FILE` on one cloud)"
     if args.pose is not None:
         return f"given: pose {args.pose}"
     if args.floor_plane is not None:
         return f"given: plane {','.join(f'{v:g}' for v in args.floor_plane)}"
-    return "auto: estimated in every frame (as `lsn detect rgbd`)"
+    return "auto: fitted on the first frame, then checked on each (as `lsn detect rgbd DIR_OR_BAG` on a static camera)"
 
 
 def _bench_run(args: argparse.Namespace) -> int:
@@ -232,9 +293,13 @@ def _bench_run(args: argparse.Namespace) -> int:
         kwargs = {"pose": frame.pose} if args.floor == "known" else _pose_kwargs(args)
     if args.floor == "once":
         kwargs = {"pose": det.resolve_pose(cloud, auto_floor=True)}
+    elif kwargs.get("auto_floor") and args.floor != "every":
+        kwargs = {"floor_tracker": det.floor_tracker()}  # one tracker over the repeated frames
     res = bench(det, cloud, repeat=args.repeat, warmup=args.warmup, **kwargs)
     res["frame"] = desc
     res["pose_from"] = next(iter(kwargs))
+    if "floor_tracker" in kwargs:
+        res["floor_fits"] = kwargs["floor_tracker"].n_fits_
     res["floor"] = _floor_mode(args)
     res["threads"] = det.config.input.threads
     res["pipeline"] = args.pipeline or "the model's own config (as `lsn detect rgbd`)"
@@ -260,7 +325,28 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--side-by-side", type=non_negative_int, default=0, metavar="N",
                    help="also measure the merge rate of the paper's and the chain assembly on N pairs 0.4-0.6 m apart")
     p.add_argument("--seed", type=int, default=1000, help="seed of the held-out frames")
+    p.add_argument("--backgrounds", default=None, metavar="SCENES",
+                   help="instead: composite frames, simulated people in real people-free clouds; comma-separated "
+                   "scenes of the data folder's rgbd/pcl (office, desk) or cloud files, each scored on its own "
+                   "(seeds: --seed + 2000)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _eval_composite(args: argparse.Namespace, det: SurfaceNormalDetector, cats: tuple[str, ...]) -> int:
+    from lsn.studies.rgbd_composite import evaluate_composite, load_backgrounds
+
+    scenes = {name: load_backgrounds([name]) for name in args.backgrounds.split(",") if name}
+    res = evaluate_composite(det, scenes, args.frames, seed=args.seed + 2000, categories=cats)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    for cat in cats:
+        for name, r in res[cat].items():
+            print(f"{cat:<9} {name:<7} detection rate {100 * r['detection_rate']:5.1f} % ({r['detected']}/{r['people']}), "
+                  f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames)")
+    e = res["empty"]
+    print(f"empty backgrounds: {e['false_positives']} false positives in {e['frames']} clouds")
+    return 0
 
 
 def _eval_run(args: argparse.Namespace) -> int:
@@ -268,6 +354,8 @@ def _eval_run(args: argparse.Namespace) -> int:
 
     det = _detector(args)
     cats = CATEGORIES if args.category == "all" else (args.category,)
+    if args.backgrounds:
+        return _eval_composite(args, det, cats)
     res: dict = {}
     for k, cat in enumerate(cats):
         frames = list(held_out_frames(cat, args.frames, seed=args.seed + 100 * k))
@@ -290,6 +378,6 @@ def _eval_run(args: argparse.Namespace) -> int:
 COMMANDS = [
     Command("detect", "rgbd", "find people in an RGB-D point cloud (local surface normals)", _detect_arguments, _detect_run),
     Command("train", "rgbd", "train the RGB-D detector on simulated frames and save the model", _train_arguments, _train_run),
-    Command("eval", "rgbd", "evaluate the RGB-D detector on held-out simulated rooms", _eval_arguments, _eval_run),
+    Command("eval", "rgbd", "evaluate the RGB-D detector on held-out simulated rooms or composite real-background frames", _eval_arguments, _eval_run),
     Command("bench", "rgbd", "time the RGB-D detector (ms per stage, frames/s, peak memory)", _bench_arguments, _bench_run),
 ]

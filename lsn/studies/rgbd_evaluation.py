@@ -29,7 +29,7 @@ from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.sim.camera import DepthCamera, robot_camera_pose
 from lsn.sim.occlusion import cupboard_between
-from lsn.sim.people import make_person, sample_body
+from lsn.sim.people import make_person, place_group, random_pose_kwargs, sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import Scene
 from lsn.studies.rgbd_training import _wall_objects
@@ -182,6 +182,56 @@ def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float
         yield EvalSample(frame, np.array([p.position[:2] for p in scene.people]), np.zeros((0, 2)))
 
 
+def group_frames(n_frames: int, seed: int = 4000, *, sizes: tuple[int, ...] = (2,),
+                 spacing: tuple[float, float] = (0.35, 0.6), arrangement: str = "auto",
+                 min_visible: float = 0.3) -> Iterator[EvalSample]:
+    """Groups of people standing close together (touching shoulders or arms), 1.8-4 m from the camera.
+
+    Each frame holds one group of a size drawn from ``sizes``, placed by :func:`lsn.sim.people.place_group`
+    (neighbours' hip centres ``spacing`` m apart; side by side in a line facing any way, or a circle
+    facing its centre), standing with random arms, in an otherwise empty room; a robot camera
+    1.0-1.5 m high, 5-15 deg down, at any bearing to the line. People hidden behind others (under
+    ``min_visible`` in sight) do not count.
+    """
+    rng = np.random.default_rng(seed)
+    camera = DepthCamera()
+    made = 0
+    while made < n_frames:
+        n = int(rng.choice(sizes))
+        scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([9.0, 8.0, 2.6]))
+        for obj in _wall_objects(9.0, 8.0):
+            scene.add(obj)
+        cam = np.array([0.4, 4.0])
+        r = float(rng.uniform(1.8, 4.0))
+        bearing = float(rng.uniform(-0.3, 0.3))
+        centre = cam + r * np.array([math.cos(bearing), math.sin(bearing)])
+        for pid, (xy, yaw) in enumerate(place_group(rng, n, centre, spacing, arrangement=arrangement)):
+            pose_name = "standing" if rng.random() < 0.7 else "walking"
+            objs, truth = make_person(pid, sample_body(rng), pose_name, xy, yaw, **random_pose_kwargs(pose_name, rng))
+            for o in objs:
+                scene.add(o)
+            scene.people.append(truth)
+        pose = robot_camera_pose(float(cam[0]), float(cam[1]), 0.0, height=float(rng.uniform(1.0, 1.5)),
+                                 tilt=math.radians(float(rng.uniform(5, 15))))
+        frame = camera.render(scene, pose, rng, visibility=True)
+        truths, dont = split_truth(camera, frame, min_visible)
+        if not len(truths):
+            continue
+        made += 1
+        yield EvalSample(frame, truths, dont)
+
+
+def group_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5) -> dict[str, float]:
+    """:func:`evaluate` plus the share of frames in which every person that counts was found (``all_found_rate``)."""
+    tp = fn = fp = all_found = 0
+    for sample in frames:
+        a, b, c = score(detector, sample, radius)
+        tp, fn, fp, all_found = tp + a, fn + b, fp + c, all_found + (b == 0)
+    n = max(len(frames), 1)
+    return {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
+            "false_positives": fp, "fp_per_frame": fp / n, "all_found_rate": all_found / n}
+
+
 def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> dict[str, dict[str, float]]:
     """Per assembly rule: fraction of side-by-side pairs reported as one merged person, and as two people.
 
@@ -219,5 +269,5 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> di
     return out
 
 
-__all__ = ["CATEGORIES", "EvalSample", "evaluate", "held_out_frames", "merge_rates", "score", "side_by_side_frames",
-           "split_truth"]
+__all__ = ["CATEGORIES", "EvalSample", "evaluate", "group_frames", "group_rates", "held_out_frames", "merge_rates", "score",
+           "side_by_side_frames", "split_truth"]

@@ -2,5 +2,6 @@
 
 from lsn.rgbd.config import SurfaceNormalConfig
 from lsn.rgbd.detector import Detection, RGBDFrame, SurfaceNormalDetector
+from lsn.rgbd.floor import FloorTracker
 
-__all__ = ["Detection", "RGBDFrame", "SurfaceNormalConfig", "SurfaceNormalDetector"]
+__all__ = ["Detection", "FloorTracker", "RGBDFrame", "SurfaceNormalConfig", "SurfaceNormalDetector"]

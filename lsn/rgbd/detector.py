@@ -36,7 +36,7 @@ from lsn.rgbd.assembly import assemble
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
 from lsn.rgbd.features import cluster_features, feature_names
-from lsn.rgbd.floor import estimate_floor, pose_from_plane
+from lsn.rgbd.floor import FloorTracker, estimate_floor, pose_from_plane
 from lsn.rgbd.forest import ForestClassifier, TreeEnsemble, load_model, save_model
 from lsn.rgbd.layering import assign_layers
 from lsn.rgbd.normals import estimate_normals
@@ -229,19 +229,26 @@ class SurfaceNormalDetector(BaseEstimator):
         pose: np.ndarray | None = None,
         floor_plane: np.ndarray | Sequence[float] | None = None,
         auto_floor: bool = False,
+        floor_tracker: FloorTracker | None = None,
     ) -> np.ndarray:
-        """The sensor-to-floor pose from exactly one of ``pose``, ``floor_plane``, ``auto_floor``."""
-        given = sum([pose is not None, floor_plane is not None, bool(auto_floor)])
+        """The sensor-to-floor pose from exactly one of ``pose``, ``floor_plane``, ``auto_floor``, ``floor_tracker``."""
+        given = sum([pose is not None, floor_plane is not None, bool(auto_floor), floor_tracker is not None])
         if given != 1:
-            raise InputError("give exactly one of pose=, floor_plane= or auto_floor=True (the sensor pose is needed)")
+            raise InputError(
+                "give exactly one of pose=, floor_plane=, auto_floor=True or floor_tracker= (the sensor pose is needed)"
+            )
         if pose is not None:
             return validate_pose(pose, "pose")
         if floor_plane is not None:
             return pose_from_plane(floor_plane, self.config.floor.forward)
         p = self._as_cloud(cloud)
         self._check_units(p)  # a cloud in millimetres is that, not "no floor found"
-        plane = estimate_floor(p, self.config.floor)
+        plane = floor_tracker.update(p) if floor_tracker is not None else estimate_floor(p, self.config.floor)
         return pose_from_plane(plane, self.config.floor.forward)
+
+    def floor_tracker(self) -> FloorTracker:
+        """A new :class:`~lsn.rgbd.floor.FloorTracker` with this detector's floor settings, for ``detect(..., floor_tracker=)``."""
+        return FloorTracker(self.config.floor)
 
     def segment(
         self,
@@ -402,9 +409,19 @@ class SurfaceNormalDetector(BaseEstimator):
         pose: np.ndarray | None = None,
         floor_plane: np.ndarray | Sequence[float] | None = None,
         auto_floor: bool = False,
+        floor_tracker: FloorTracker | None = None,
         return_clusters: bool = False,
     ) -> list[Detection]:
         """Find the people in one sensor-frame cloud.
+
+        The sensor pose comes from exactly one of ``pose``, ``floor_plane``, ``auto_floor`` and
+        ``floor_tracker``. For the frames of one camera in order, pass the same tracker to every
+        call: the floor is fitted on the first frame, then checked cheaply and fitted again only
+        when it no longer fits, and a frame whose fit fails keeps the last good floor::
+
+            tracker = detector.floor_tracker()        # a FloorTracker(detector.config.floor)
+            for cloud in clouds:
+                people = detector.detect(cloud, floor_tracker=tracker)   # tracker.status_: "checked", ...
 
         Parameters
         ----------
@@ -416,6 +433,8 @@ class SurfaceNormalDetector(BaseEstimator):
             Floor plane ``a, b, c, d`` in the sensor frame, either sign.
         auto_floor : bool
             Estimate the floor from the cloud (:func:`lsn.rgbd.floor.estimate_floor`).
+        floor_tracker : FloorTracker, optional
+            The floor of a sequence (:class:`lsn.rgbd.floor.FloorTracker`), updated with this cloud.
         return_clusters : bool
             Fill :attr:`Detection.clusters` and :attr:`Detection.points`.
 
@@ -429,7 +448,8 @@ class SurfaceNormalDetector(BaseEstimator):
         InputError
             A cloud of fewer than :data:`MIN_POINTS` finite points (empty, all NaN / inf), not in
             metres (checked before the floor is estimated), of another shape or dtype; not exactly
-            one of ``pose``, ``floor_plane``, ``auto_floor``; a bad pose or plane; no floor found.
+            one of ``pose``, ``floor_plane``, ``auto_floor``, ``floor_tracker``; a bad pose or plane; no
+            floor found (with a tracker: in no frame so far).
         """
         clf = self._require_fitted()
         timings: dict[str, float] = {}
@@ -437,9 +457,9 @@ class SurfaceNormalDetector(BaseEstimator):
         self.timings_, self.cpu_timings_ = timings, cpu
         t0, c0 = time.perf_counter(), time.process_time()
         cloud = as_points(cloud)  # converted once, at the boundary
-        if not auto_floor:  # (resolve_pose checks the cloud before it looks for the floor)
+        if not (auto_floor or floor_tracker is not None):  # (resolve_pose checks the cloud before it looks for the floor)
             self._check_units(self._as_cloud(cloud))
-        pose_ = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, auto_floor=auto_floor)
+        pose_ = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, auto_floor=auto_floor, floor_tracker=floor_tracker)
         timings["pose"] = (time.perf_counter() - t0) * 1e3
         cpu["pose"] = (time.process_time() - c0) * 1e3
         self.last_pose_ = pose_

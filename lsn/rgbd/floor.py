@@ -10,7 +10,14 @@ Three ways to get it:
   the sensor frame (either sign of the normal: the side the sensor is on is "up");
 * :func:`estimate_floor` finds the floor plane in a cloud by a RANSAC whose hypotheses are
   restricted to planes roughly perpendicular to the sensor's "down" direction, and picks the
-  *lowest* well-supported one (the floor, not a table top; walls are never hypotheses).
+  *lowest* well-supported one (the floor, not a table top; walls are never hypotheses). A plane
+  whose inliers form a small patch (a head, shoulders, a small table top seen from above) or
+  that lies outside a plausible sensor height is never the floor.
+
+Over a sequence of one camera, :class:`FloorTracker` fits the floor once, checks it cheaply on
+each later frame (a sparse lattice of the frame's points: some must lie on the floor, hardly
+any below it) and fits again only when it no longer fits; a frame whose fit fails (no floor in
+view, a person right under the camera) keeps the last good floor.
 
 The floor frame built from a plane has its origin below the sensor, x along the sensor's
 forward axis projected onto the floor, y to the left, z up (the ROS base-frame convention).
@@ -20,11 +27,12 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from lsn.config import field
-from lsn.errors import InputError
+from lsn.errors import InputError, NotFittedError
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +57,35 @@ class FloorConfig:
     parallel_deg: float = field(10.0, description="planes within this angle of the best-supported one compete for the floor")
     max_range: float = field(6.0, description="points farther than this from the sensor are not used (noisy depth)")
     seed: int = field(0, description="seed of the RANSAC sampling (results are deterministic)")
+    min_height: float = field(0.2, description="the sensor is at least this high above a floor plane (m)")
+    max_height: float = field(4.0, description="the sensor is at most this high above a floor plane (m)")
+    min_extent: float = field(
+        0.4,
+        description="a floor plane's inliers spread at least this far (m, 5-95 % along their narrower in-plane axis): "
+        "a head, shoulders or a small table top seen from above do not; metres on the plane, so the same at any range",
+    )
+    max_below: float = field(
+        0.01,
+        description="fraction of the points that may lie below a floor plane, beyond the depth noise (nothing is seen "
+        "through a floor: a head, a table top or a plane slanting through the room has the floor or more below it)",
+    )
+    depth_noise: float = field(
+        0.003,
+        description="depth noise per squared metre of range (m/m^2; Kinect v1 depth step 2.9 mm at 1 m): across a plane "
+        "it widens the 'below' and the tracker's 'on the floor' bands beyond inlier_distance",
+    )
+    check_points: int = field(3000, description="FloorTracker: points of each later frame (a sparse lattice) that check the floor")
+    check_min_support: float = field(
+        0.01, description="FloorTracker: fraction of the checked points that must lie on the tracked floor"
+    )
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.min_height < self.max_height:
+            raise InputError(f"FloorConfig: need 0 < min_height < max_height, got {self.min_height}, {self.max_height}")
+        if self.min_extent < 0 or self.check_points < 1:
+            raise InputError("FloorConfig: min_extent must be >= 0 and check_points >= 1")
+        if not (0.0 <= self.check_min_support <= 1.0 and 0.0 <= self.max_below <= 1.0):
+            raise InputError("FloorConfig: check_min_support and max_below are fractions in [0, 1]")
 
 
 def pose_from_plane(
@@ -109,7 +146,13 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     the sensor's up direction (RANSAC on a subsample, then a least-squares refit), removes
     its inliers, and finally returns the lowest of those planes (largest sensor height) that
     holds at least ``min_support`` of the points. Walls are never hypotheses; table tops
-    lose to the floor because they are higher.
+    lose to the floor because they are higher. A plane is never the floor (nor the plane that
+    fixes "horizontal") when the sensor is not ``min_height``-``max_height`` above it, when more
+    than ``max_below`` of the points lie below it beyond the depth noise (nothing is seen through
+    a floor: the head and shoulders of a person right under a high camera, a table top or a
+    plane slanting through the room have the floor below them), or when its inliers spread less
+    than ``min_extent`` along their narrower axis on the plane (a small patch near the sensor
+    holds many points but is no floor).
 
     Parameters
     ----------
@@ -138,11 +181,12 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     cos_tilt = np.cos(np.deg2rad(config.max_tilt_deg))
     need = max(config.min_points, int(config.min_support * len(sample)))
     planes: list[tuple[np.ndarray, int]] = []
+    rejected: list[str] = []
     rest = sample
-    for _ in range(config.max_planes):
-        if len(rest) < need:
+    for _ in range(2 * config.max_planes):  # rejected patches do not count towards max_planes
+        if len(planes) == config.max_planes or len(rest) < need:
             break
-        plane = _ransac_horizontal(rest, up, cos_tilt, config, rng)
+        plane = _ransac_horizontal(rest, up, cos_tilt, config, rng, sample)
         if plane is None:
             break
         inl = _distance(rest, plane) < config.inlier_distance
@@ -154,30 +198,194 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
                 break
             plane = fit
             inl = _distance(rest, plane) < config.inlier_distance
-        planes.append((plane, int(inl.sum())))
+        why = _not_a_floor(plane, rest[inl], sample, config)
+        if why:
+            rejected.append(why)
+        else:
+            planes.append((plane, int(inl.sum())))
         rest = rest[~inl]
     if not planes:
+        if rejected:
+            raise InputError(f"no floor found: no plausible floor plane ({'; '.join(rejected)}); give --floor-plane or --pose")
         raise InputError(
             f"no floor found: no plane within {config.max_tilt_deg:g} deg of the sensor's up direction "
             f"holds {need} of {len(sample)} sampled points; give --floor-plane or --pose"
         )
-    # The best-supported plane fixes "horizontal"; the floor is the lowest plane parallel to it
-    # (the one the sensor is highest above). A stray plane through clutter or through the
-    # depth-quantisation steps of a far wall is not parallel and cannot win.
+    # The best-supported plausible plane fixes "horizontal"; the floor is the lowest plane
+    # parallel to it (the one the sensor is highest above). A stray plane through clutter or
+    # through the depth-quantisation steps of a far wall is not parallel and cannot win.
     ref = planes[0][0][:3]
     cos_par = np.cos(np.deg2rad(config.parallel_deg))
-    below = [pl for pl in planes if pl[0][3] > 0 and pl[0][:3] @ ref >= cos_par]
-    if not below:
-        raise InputError(f"no floor found: every near-horizontal plane lies above the sensor ({[pl[0].round(3).tolist() for pl in planes]})")
+    below = [pl for pl in planes if pl[0][:3] @ ref >= cos_par]
     best = max(below, key=lambda pl: pl[0][3])
-    log.debug("floor planes %s; chose %s", [(pl[0].round(3).tolist(), pl[1]) for pl in planes], best[0])
+    log.debug("floor planes %s; rejected %s; chose %s", [(pl[0].round(3).tolist(), pl[1]) for pl in planes], rejected, best[0])
     return best[0]
 
 
+
+FloorStatus = Literal["fit", "checked", "refit", "kept"]
+
+
+class FloorTracker:
+    """The floor of one camera over a sequence: fitted once, checked on each frame, re-fitted when it no longer fits.
+
+    :meth:`update` takes the frames in order. The first frame is fitted (:func:`estimate_floor`).
+    Each later frame is first checked against the tracked plane (:meth:`check`: a sparse lattice
+    of ``check_points`` of its points, a fraction of a millisecond); only when the check fails
+    (the camera moved, or the floor is hidden) is the frame fitted again. When that fit fails
+    too (no plausible floor in view: a person right under the camera, a view of desks only),
+    the last good floor is kept, :attr:`status_` says ``"kept"`` and a warning is logged.
+
+    Parameters
+    ----------
+    config : FloorConfig
+        The fit's and the check's settings (``check_*``).
+
+    Attributes
+    ----------
+    plane_ : ndarray of shape (4,)
+        The tracked floor ``a, b, c, d`` (sensor frame, unit normal up, ``d`` the sensor height).
+    status_ : {"fit", "checked", "refit", "kept"}
+        What the last :meth:`update` did: the first fit, the tracked floor still fits, fitted
+        anew after a failed check, or kept after a failed check and a failed fit.
+    n_frames_, n_fits_, n_kept_ : int
+        Frames seen, fits run (the first included), frames that kept the last good floor.
+
+    Examples
+    --------
+    >>> tracker = FloorTracker(detector.config.floor)       # doctest: +SKIP
+    >>> for cloud in clouds:                                # doctest: +SKIP
+    ...     people = detector.detect(cloud, floor_tracker=tracker)
+    """
+
+    def __init__(self, config: FloorConfig = FloorConfig()) -> None:
+        self.config = config
+
+    def reset(self) -> FloorTracker:
+        """Forget the tracked floor (the next :meth:`update` fits again); returns ``self``."""
+        for name in ("plane_", "status_", "n_frames_", "n_fits_", "n_kept_"):
+            vars(self).pop(name, None)
+        return self
+
+    def check(self, points: np.ndarray) -> bool:
+        """Whether the tracked floor still fits the sensor-frame ``points`` of shape (n, 3) (NaN allowed).
+
+        Of a lattice of about ``check_points`` finite points within ``max_range``, at least
+        ``check_min_support`` must lie within ``inlier_distance + depth_noise * range * height`` of
+        the plane (the depth noise, ``depth_noise * range^2`` along the ray, across the plane) and
+        at most ``max_below`` farther below it (nothing is seen through a floor: a camera
+        raised or tilted sees its floor below the old plane; one lowered sees none on it).
+        """
+        if "plane_" not in vars(self):
+            raise NotFittedError("FloorTracker.check: no floor yet; call update() first")
+        c = self.config
+        p = np.asarray(points).reshape(-1, 3)
+        sub = p[:: max(1, len(p) // c.check_points)]
+        x, y, z = (np.asarray(sub[:, j], dtype=np.float64) for j in range(3))
+        r2 = x * x + y * y + z * z
+        with np.errstate(invalid="ignore"):
+            use = r2 <= c.max_range**2  # NaN fails too
+        n = int(np.count_nonzero(use))
+        if n < c.min_points:
+            return False
+        dist, tol = _signed_distance(x[use], y[use], z[use], r2[use], self.plane_, c)
+        on = int(np.count_nonzero(np.abs(dist) <= tol))
+        below = int(np.count_nonzero(dist < -tol))
+        return on >= c.check_min_support * n and below <= c.max_below * n
+
+    def update(self, points: np.ndarray) -> np.ndarray:
+        """The floor of the next frame of the sequence.
+
+        Parameters
+        ----------
+        points : ndarray of shape (n, 3) or (h, w, 3)
+            Sensor-frame points; NaN / inf allowed.
+
+        Returns
+        -------
+        ndarray of shape (4,)
+            ``a, b, c, d``, unit normal up, ``d`` the sensor height (as :func:`estimate_floor`).
+
+        Raises
+        ------
+        InputError
+            No floor was found in this frame nor in any frame before it.
+        """
+        p = np.asarray(points).reshape(-1, 3)
+        self.n_frames_ = vars(self).get("n_frames_", 0) + 1
+        self.n_fits_ = vars(self).get("n_fits_", 0)
+        self.n_kept_ = vars(self).get("n_kept_", 0)
+        first = "plane_" not in vars(self)
+        if not first and self.check(p):
+            self.status_ = "checked"
+            return self.plane_
+        self.n_fits_ += 1
+        try:
+            plane = estimate_floor(p, self.config)
+        except InputError as exc:
+            if first:
+                raise
+            self.n_kept_ += 1
+            self.status_ = "kept"
+            log.warning("frame %d: the floor no longer fits and none was found (%s); kept the last good floor, %.2f m below",
+                        self.n_frames_, exc, self.plane_[3])
+            return self.plane_
+        self.plane_ = plane
+        self.status_ = "fit" if first else "refit"
+        if not first:
+            log.info("frame %d: the floor no longer fit; fitted anew, %.2f m below the sensor", self.n_frames_, plane[3])
+        return plane
+
+def _not_a_floor(plane: np.ndarray, inliers: np.ndarray, sample: np.ndarray, config: FloorConfig) -> str:
+    """Why the plane ``plane`` with ``inliers`` (k, 3) of the sampled points ``sample`` (n, 3) cannot be the floor ("" when it can)."""
+    if not config.min_height <= plane[3] <= config.max_height:
+        return f"a plane {plane[3]:.2f} m from the sensor, outside {config.min_height:g}-{config.max_height:g} m"
+    below = _below(sample, plane, config)
+    if below > config.max_below * len(sample):
+        return f"a plane {plane[3]:.2f} m from the sensor with {100 * below / len(sample):.0f} % of the points below it"
+    if config.min_extent <= 0:
+        return ""
+    # the inliers' spread on the plane, along the narrower of their two principal axes
+    n = plane[:3]
+    e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    uv = np.stack([inliers @ e1, inliers @ e2], axis=1)
+    uv -= uv.mean(axis=0)
+    _, vecs = np.linalg.eigh(uv.T @ uv)
+    minor = uv @ vecs[:, 0]
+    lo, hi = np.percentile(minor, [5.0, 95.0])
+    if hi - lo < config.min_extent:
+        return f"a patch {hi - lo:.2f} m across {plane[3]:.2f} m from the sensor (min_extent {config.min_extent:g} m)"
+    return ""
+
+
+
+def _signed_distance(x: np.ndarray, y: np.ndarray, z: np.ndarray, r2: np.ndarray, plane: np.ndarray,
+                     config: FloorConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distances of points (columns, ``r2`` their squared ranges) to ``plane`` (+ on the sensor's side) and each one's tolerance.
+
+    The depth noise grows with range^2 along the ray; across the plane that is r^2 |u . n| =
+    r |p . n|, about r times the sensor's height d above the plane.
+    """
+    a, b, c, d = plane
+    return x * a + y * b + z * c + d, config.inlier_distance + config.depth_noise * d * np.sqrt(r2)
+
+
+def _below(p: np.ndarray, plane: np.ndarray, config: FloorConfig) -> int:
+    """How many of the points ``p`` (n, 3) lie below ``plane`` beyond their noise."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    dist, tol = _signed_distance(x, y, z, x * x + y * y + z * z, plane, config)
+    return int(np.count_nonzero(dist < -tol))
+
 def _ransac_horizontal(
-    p: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig, rng: np.random.Generator
+    p: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig, rng: np.random.Generator,
+    everything: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """Best-supported plane among local triplets whose normal is near ``up`` (vectorised).
+
+    With ``everything`` (all sampled points), only hypotheses with at most ``max_below`` of them
+    below the plane compete (None when none is left).
 
     Each triplet is a random point and two of its 16 nearest sampled neighbours: a plane
     holding a few percent of the points is still hit by many hypotheses (a uniform triplet
@@ -216,7 +424,14 @@ def _ransac_horizontal(
     sub = p[: min(len(p), 2000)]
     dist = sub[:, 0, None] * n[:, 0] + sub[:, 1, None] * n[:, 1] + sub[:, 2, None] * n[:, 2] + d  # no BLAS threads
     support = (np.abs(dist) < config.inlier_distance).sum(axis=0)
+    if everything is not None:  # a floor has (almost) nothing below it: a plane slanting through the room does
+        e = everything[: min(len(everything), 2000)]
+        x, y, z = e[:, 0, None], e[:, 1, None], e[:, 2, None]
+        dist_all, tol = _signed_distance(x, y, z, x * x + y * y + z * z, (n[:, 0], n[:, 1], n[:, 2], d), config)
+        support = np.where((dist_all < -tol).sum(axis=0) <= config.max_below * len(e), support, -1)
     best = int(np.argmax(support))
+    if support[best] < 0:
+        return None
     return np.array([n[best, 0], n[best, 1], n[best, 2], d[best]])
 
 

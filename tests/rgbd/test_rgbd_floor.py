@@ -1,12 +1,12 @@
-"""Floor and sensor pose: transforms, planes of either sign, the floor found under a table."""
+"""Floor and sensor pose: transforms, planes of either sign, the floor found under a table, the floor over a sequence."""
 
 import numpy as np
 import pytest
 
-from lsn.errors import InputError
+from lsn.errors import InputError, NotFittedError
 from lsn.geometry import invert_pose, transform_points
-from lsn.rgbd.floor import FloorConfig, estimate_floor, pose_from_plane
-from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, render
+from lsn.rgbd.floor import FloorConfig, FloorTracker, estimate_floor, pose_from_plane
+from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, Cylinder, render
 
 
 def _camera_plane(height: float, pitch_deg: float) -> np.ndarray:
@@ -55,3 +55,91 @@ def test_floor_ignores_walls_and_errors_without_floor():
         estimate_floor(pts, FloorConfig(min_points=50))
     with pytest.raises(InputError):
         estimate_floor(np.full((100, 3), np.nan))
+
+
+# ---------------------------------------------------------------- a high camera over a sequence
+# A camera 2.4 m up, pitched 27 deg down and rolled 11 deg, over a lab with two rows of desks
+# (the issue's fixed camera): people walk in, then two stand right under it.
+LAB = [Box((2.2, -2.5, 0.0), (3.0, -0.5, 0.75)), Box((2.2, 0.5, 0.0), (3.0, 2.5, 0.75)),
+       Box((4.0, -2.5, 0.0), (4.8, -0.5, 0.75)), Box((4.0, 0.5, 0.0), (4.8, 2.5, 0.75)),
+       Box((6.0, -4.0, 0.0), (6.2, 4.0, 2.6))]
+UNDER = [Cylinder(0.6, -0.3, 0.28, 1.9, person_id=0), Cylinder(0.7, 0.3, 0.28, 1.85, person_id=1)]
+
+
+def _lab_frame(people=(), height=2.4, boxes=LAB, roll_deg=11.0):
+    """An organised (240, 320, 3) cloud of the lab, its person ids and the true floor plane (camera frame)."""
+    cloud, pid, pose = render(AnalyticScene(list(boxes), list(people)), Camera(height=height, pitch_deg=27.0, scale=0.5))
+    a = np.deg2rad(roll_deg)
+    rot = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])  # about the optical axis
+    roll = np.eye(4)
+    roll[:3, :3] = rot
+    pose = pose @ invert_pose(roll)
+    return cloud @ rot.T, pid, np.array([*pose[2, :3], pose[2, 3]])
+
+
+def _height_and_angle(plane, truth):
+    return plane[3], np.degrees(np.arccos(np.clip(plane[:3] @ truth[:3], -1.0, 1.0)))
+
+
+def test_the_fit_rejects_the_head_and_shoulders_of_people_right_under_a_high_camera():
+    cloud, pid, truth = _lab_frame(UNDER)
+    assert (pid[int(0.6 * len(pid)):] >= 0).mean() > 0.8  # they cover most of the bottom of the image
+    height, angle = _height_and_angle(estimate_floor(cloud.reshape(-1, 3)), truth)
+    assert height == pytest.approx(2.4, abs=0.02) and angle < 1.0  # not their heads, 0.5 m below the camera
+    # a plane the sensor is not min_height-max_height above is never the floor
+    with pytest.raises(InputError, match="2.40 m from the sensor, outside 0.2-2 m"):
+        estimate_floor(_lab_frame(boxes=[])[0].reshape(-1, 3), FloorConfig(max_height=2.0))
+
+
+def test_the_tracker_keeps_the_floor_under_people_and_without_floor_and_refits_a_moved_camera():
+    wall = [Box((0.8, -4.0, 0.0), (1.0, 4.0, 3.0))]  # a wall right in front: no floor in view
+    frames = [
+        _lab_frame(),
+        _lab_frame([Cylinder(3.5, 0.0, 0.22, 1.8, person_id=0)]),
+        _lab_frame([Cylinder(1.5, 0.0, 0.22, 1.8, person_id=0)]),
+        _lab_frame(UNDER),
+        _lab_frame(boxes=LAB + wall),
+        _lab_frame(),
+        _lab_frame(height=1.5),  # the camera moved down
+        _lab_frame([Cylinder(2.5, 0.0, 0.22, 1.8, person_id=0)], height=1.5),
+        _lab_frame(height=2.0, roll_deg=0.0),  # moved up and turned
+    ]
+    tracker = FloorTracker()
+    seen = []
+    for cloud, _, truth in frames:
+        plane = tracker.update(cloud)
+        seen.append((tracker.status_, *_height_and_angle(plane, truth)))
+    statuses = [s for s, _, _ in seen]
+    assert statuses == ["fit", "checked", "checked", "checked", "kept", "checked", "refit", "checked", "refit"], seen
+    true_heights = [2.4] * 6 + [1.5, 1.5, 2.0]
+    for k, (status, height, angle) in enumerate(seen):
+        assert height == pytest.approx(true_heights[k], abs=0.02), (k, seen)  # the frame without floor: the last good one
+        assert angle < 1.0 or status == "kept", (k, seen)
+    assert (tracker.n_frames_, tracker.n_fits_, tracker.n_kept_) == (9, 4, 1)  # fitted only when the check failed
+
+
+def test_the_check_fails_when_the_camera_moves():
+    cloud, _, truth = _lab_frame()
+    tracker = FloorTracker()
+    tracker.update(cloud)
+    assert tracker.check(cloud)
+    for height in (2.3, 2.5):  # 10 cm lower (nothing on the old floor) and higher (the floor below it)
+        assert not tracker.check(_lab_frame(height=height)[0])
+    assert not tracker.check(_lab_frame(roll_deg=16.0)[0])  # rolled 5 deg more: half the floor below the old plane
+    assert not tracker.check(np.full((10, 10, 3), np.nan))
+    with pytest.raises(NotFittedError):
+        FloorTracker().check(cloud)
+    with pytest.raises(InputError, match="no floor"):  # no floor in the first frame: nothing to keep
+        FloorTracker().update(_lab_frame(boxes=[Box((0.8, -4.0, 0.0), (1.0, 4.0, 3.0))])[0])
+
+
+def test_the_detector_takes_the_tracker(analytic_detector):
+    cloud, _, truth = _lab_frame()
+    tracker = analytic_detector.floor_tracker()
+    assert tracker.config == analytic_detector.config.floor
+    for _ in range(3):
+        analytic_detector.detect(cloud, floor_tracker=tracker)
+        assert analytic_detector.last_pose_[2, 3] == pytest.approx(2.4, abs=0.02)
+    assert (tracker.n_frames_, tracker.n_fits_) == (3, 1)
+    with pytest.raises(InputError, match="exactly one"):
+        analytic_detector.detect(cloud, auto_floor=True, floor_tracker=tracker)

@@ -17,6 +17,7 @@ import numpy as np
 
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import STAGES, SurfaceNormalDetector
+from lsn.rgbd.floor import FloorTracker
 
 
 def simulated_frame(seed: int = 0) -> tuple[RGBDFrame, str]:
@@ -45,6 +46,52 @@ def simulated_frame(seed: int = 0) -> tuple[RGBDFrame, str]:
     return frame, f"simulated office, 3 people, seed {seed}, 640x480 Kinect v1"
 
 
+def composite_frame(path: str, n_people: int = 5, seed: int = 0) -> tuple[RGBDFrame, str]:
+    """A real people-free cloud with ``n_people`` simulated people pasted in (a z-buffer: the nearer depth wins).
+
+    The people (standing or walking, at least 0.7 m apart) stand on free floor the real camera saw
+    (:func:`lsn.sim.composite.free_positions`) and are ray-cast by a simulated Kinect v1 at the
+    cloud's own pose (:func:`lsn.sim.composite.composite`, the floor estimated once).
+
+    Returns
+    -------
+    frame : RGBDFrame
+        With the people's truth (``frame.people``).
+    description : str
+    """
+    from lsn.errors import InputError
+    from lsn.sim.composite import composite, free_positions, load_background
+    from lsn.sim.people import make_person, random_pose_kwargs, sample_body
+    from lsn.sim.scene import Scene
+
+    rng = np.random.default_rng(seed)
+    background = load_background(path)
+    free = free_positions(background)
+    taken: list[np.ndarray] = []
+    for gap in (0.7, 0.6, 0.5):  # as far apart as the free floor allows
+        taken = []
+        for _ in range(200 * n_people):
+            if len(taken) == n_people or len(free) == 0:
+                break
+            xy = free[int(rng.integers(len(free)))]
+            if all(np.linalg.norm(xy - t) >= gap for t in taken):
+                taken.append(xy)
+        if len(taken) == n_people:
+            break
+    if len(taken) < n_people:
+        raise InputError(f"{path}: room for only {len(taken)} of {n_people} people 0.5 m apart on its free floor")
+    scene = Scene(kind=f"composite:{background.name}")
+    for pid, xy in enumerate(taken):
+        pose = str(rng.choice(["standing", "walking"]))
+        objs, truth = make_person(pid, sample_body(rng), pose, xy, float(rng.uniform(-math.pi, math.pi)),
+                                  **random_pose_kwargs(pose, rng))
+        for o in objs:
+            scene.add(o)
+        scene.people.append(truth)
+    frame = composite(background, scene, rng, visibility=False)
+    return frame, f"{background.name} with {n_people} simulated people pasted in, at least {gap:g} m apart (seed {seed})"
+
+
 def bench(
     detector: SurfaceNormalDetector,
     cloud: np.ndarray,
@@ -52,10 +99,14 @@ def bench(
     pose: np.ndarray | None = None,
     auto_floor: bool = False,
     floor_plane: Any = None,
+    floor_tracker: FloorTracker | None = None,
     repeat: int = 30,
     warmup: int = 3,
 ) -> dict[str, Any]:
     """Time ``detector.detect`` on one frame.
+
+    With ``floor_tracker`` the frame is a static camera's sequence, as ``lsn detect rgbd DIR_OR_BAG``
+    takes it: the floor is fitted on the first (warm-up) frame, then checked on each timed one.
 
     Returns
     -------
@@ -64,7 +115,7 @@ def bench(
         time of the process per frame: on a shared machine the wall time also counts waiting), ``peak_traced_mib``,
         ``max_rss_mib``, ``n_people``, ``n_points``, ``repeat``.
     """
-    kwargs = {"pose": pose, "auto_floor": auto_floor, "floor_plane": floor_plane}
+    kwargs = {"pose": pose, "auto_floor": auto_floor, "floor_plane": floor_plane, "floor_tracker": floor_tracker}
     for _ in range(warmup):
         people = detector.detect(cloud, **kwargs)
     totals, cpu, stages, stages_cpu = [], [], {s: [] for s in STAGES}, {s: [] for s in STAGES}

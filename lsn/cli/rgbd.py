@@ -257,6 +257,10 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
                     "default): the floor fitted on the first frame, then checked on each; every: fitted in every frame "
                     "(`lsn detect rgbd FILE`, one cloud); once: found once before timing and kept (as `lsn track rgbd`); "
                     "known: the simulated frame's camera pose")
+    p.add_argument("--people", type=positive_int, default=None, metavar="N",
+                   help="paste N simulated people into FILE, a real people-free cloud (a z-buffer composite at its own "
+                   "camera pose; --floor known: that pose)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the --people composite")
     p.add_argument("--repeat", type=positive_int, default=30, help="timed runs (median reported)")
     p.add_argument("--warmup", type=non_negative_int, default=3, help="untimed runs first")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -265,7 +269,7 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
 def _floor_mode(args: argparse.Namespace) -> str:
     """How the bench gets the sensor pose, in words (the floor line of its output)."""
     if args.floor == "known":
-        return "given: the simulator's camera pose"
+        return "given: the simulator's camera pose" if args.people is None else "given: the composite's camera pose"
     if args.floor == "once":
         return "estimated once before timing, then kept (as `lsn track rgbd`)"
     if args.floor == "every":
@@ -278,11 +282,17 @@ def _floor_mode(args: argparse.Namespace) -> str:
 
 
 def _bench_run(args: argparse.Namespace) -> int:
-    from lsn.cli.bench_rgbd import bench, simulated_frame
+    from lsn.cli.bench_rgbd import bench, composite_frame, simulated_frame
     from lsn.rgbd.detector import STAGES  # lazy: keeps lsn --help fast
 
     det = _detector(args)
-    if args.file is not None:
+    if args.people is not None:
+        if args.file is None:
+            raise InputError("--people pastes people into a real people-free cloud: give its FILE")
+        frame, desc = composite_frame(args.file, args.people, args.seed)
+        cloud = frame.points
+        kwargs = {"pose": frame.pose} if args.floor == "known" else _pose_kwargs(args)
+    elif args.file is not None:
         if args.floor == "known":
             raise InputError("--floor known is the simulated frame's pose; for a FILE give --pose or --floor-plane")
         cloud, desc = read_cloud_file(args.file), str(args.file)

@@ -8,7 +8,7 @@ import pytest
 
 import lsn.cli as cli
 from lsn.config import load_toml
-from lsn.io.cloud import write_cloud
+from lsn.io.cloud import read_cloud, write_cloud
 from lsn.rgbd.config import SurfaceNormalConfig
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.floor import plane_of_pose
@@ -134,3 +134,39 @@ def test_bench_defaults_are_those_of_detect(rgbd_cli, scene_file, analytic_detec
     assert res["floor"].startswith("estimated once") and res["n_people"] == 2
     assert rgbd_cli(["bench", "rgbd", str(path), "--model", str(model), "--floor", "known"]) == 1
     assert "--floor known" in capsys.readouterr().err
+
+
+def test_detect_over_a_folder_and_a_bag_tracks_the_floor(rgbd_cli, scene_file, analytic_detector, tmp_path, capsys):
+    from lsn.io.bag import write_pointclouds
+
+    path, pose, _ = scene_file
+    model = tmp_path / "m.npz"
+    analytic_detector.save(model)
+    cloud = read_cloud(path, organized=True).points
+    wall, _, _ = render(AnalyticScene([Box((1.0, -4.0, 0.0), (1.2, 4.0, 3.0))]), Camera(scale=0.5, pitch_deg=10.0))
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for k, c in enumerate([cloud, cloud, wall, cloud]):  # the third frame sees a wall, no floor
+        write_cloud(folder / f"frame_{k:03d}.pcd", c)
+    assert rgbd_cli(["detect", "rgbd", str(folder), "--model", str(model), "--json"]) == 0
+    lines = [json.loads(s) for s in capsys.readouterr().out.splitlines()]
+    assert [d["frame_id"] for d in lines] == [f"frame_{k:03d}.pcd" for k in range(4)]  # one line per frame, in order
+    assert [d["floor"]["status"] for d in lines] == ["fit", "checked", "kept", "checked"]
+    assert all(d["floor"]["height"] == pytest.approx(pose[2, 3], abs=0.02) for d in lines)
+    assert [len(d["people"]) for d in lines] == [2, 2, 0, 2] and all(d["stamp"] is None for d in lines)
+    # a bag of PointCloud2, its stamps kept; the floor plane given: no "floor" key
+    bag = write_pointclouds(tmp_path / "seq.bag", "/camera/depth/points", [(10.0, cloud), (10.1, cloud)])
+    plane = ",".join(f"{v:.9f}" for v in plane_of_pose(pose))
+    assert rgbd_cli(["detect", "rgbd", str(bag), "--model", str(model), "--json", "--floor-plane", plane]) == 0
+    lines = [json.loads(s) for s in capsys.readouterr().out.splitlines()]
+    assert [d["stamp"] for d in lines] == pytest.approx([10.0, 10.1]) and [len(d["people"]) for d in lines] == [2, 2]
+    assert "floor" not in lines[0]
+    # a sequence that starts without a floor skips those frames (said on stderr), then tracks it
+    (folder / "frame_000.pcd").unlink()
+    write_cloud(folder / "frame_000.pcd", wall)
+    assert rgbd_cli(["detect", "rgbd", str(folder), "--model", str(model)]) == 0
+    out = capsys.readouterr()
+    assert "frame_000.pcd: skipped, no floor found yet" in out.err
+    assert "frame_001.pcd: 2 people (floor fit" in out.out and "4 frames" not in out.out and "3 frames" in out.out
+    assert rgbd_cli(["detect", "rgbd", str(folder), "--model", str(model), "--plot", str(tmp_path / "p.png")]) == 1
+    assert "--plot draws one cloud" in capsys.readouterr().err

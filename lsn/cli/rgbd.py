@@ -330,10 +330,16 @@ def _bench_run(args: argparse.Namespace) -> int:
 def _eval_arguments(p: argparse.ArgumentParser) -> None:
     _pipeline_argument(p)
     p.add_argument("--model", type=Path, default=None, metavar="FILE", help="model file (default: the shipped one)")
-    p.add_argument("--category", choices=("standing", "sitting", "occluded", "all"), default="all")
+    p.add_argument("--category", choices=("standing", "sitting", "occluded", "all", "none"), default="all",
+                   help="held-out category (none: only --side-by-side, --groups, --placements)")
     p.add_argument("--frames", type=positive_int, default=40, help="held-out frames per category")
     p.add_argument("--side-by-side", type=non_negative_int, default=0, metavar="N",
                    help="also measure the merge rate of the paper's and the chain assembly on N pairs 0.4-0.6 m apart")
+    p.add_argument("--groups", type=int, default=0, metavar="N",
+                   help="also N frames each of touching pairs (0.35-0.6 m apart), groups of 5 and groups of 3-6 (seeds --seed + 3000 ..)")
+    p.add_argument("--placements", type=int, default=0, metavar="N",
+                   help="also N frames each of offices and labs with desks, monitors and PC towers seen by a robot, "
+                   "tripod and elevated camera (Kinect v1 or Xtion; seeds --seed + 4000 ..): F1 per placement")
     p.add_argument("--seed", type=int, default=1000, help="seed of the held-out frames")
     p.add_argument("--backgrounds", default=None, metavar="SCENES",
                    help="instead: composite frames, simulated people in real people-free clouds; comma-separated "
@@ -360,10 +366,11 @@ def _eval_composite(args: argparse.Namespace, det: SurfaceNormalDetector, cats: 
 
 
 def _eval_run(args: argparse.Namespace) -> int:
+    from lsn.studies import rgbd_evaluation as ev
     from lsn.studies.rgbd_evaluation import CATEGORIES, evaluate, held_out_frames, merge_rates, side_by_side_frames
 
     det = _detector(args)
-    cats = CATEGORIES if args.category == "all" else (args.category,)
+    cats = CATEGORIES if args.category == "all" else () if args.category == "none" else (args.category,)
     if args.backgrounds:
         return _eval_composite(args, det, cats)
     res: dict = {}
@@ -372,6 +379,14 @@ def _eval_run(args: argparse.Namespace) -> int:
         res[cat] = evaluate(det, frames)
     if args.side_by_side:
         res["side_by_side"] = merge_rates(det, list(side_by_side_frames(args.side_by_side, seed=args.seed + 7)))
+    if args.groups:
+        for k, (name, sizes) in enumerate((("pairs", (2,)), ("groups_of_5", (5,)), ("groups_3_6", (3, 4, 5, 6)))):
+            frames = list(ev.group_frames(args.groups, seed=args.seed + 3000 + 10 * k, sizes=sizes))
+            res[name] = ev.group_rates(det, frames)
+    if args.placements:
+        for k, name in enumerate(ev.PLACEMENTS):
+            frames = list(ev.placement_frames(name, args.placements, seed=args.seed + 4000 + 10 * k))
+            res[f"placement_{name}"] = ev.f1_rates(evaluate(det, frames))
     if args.json:
         print(json.dumps(res))
     else:
@@ -379,6 +394,17 @@ def _eval_run(args: argparse.Namespace) -> int:
             r = res[cat]
             print(f"{cat:<9} detection rate {100 * r['detection_rate']:5.1f} % ({r['detected']}/{r['people']}), "
                   f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames)")
+        for name in ("pairs", "groups_of_5", "groups_3_6"):
+            if name in res:
+                r = res[name]
+                print(f"{name:<11} detection rate {100 * r['detection_rate']:5.1f} % ({r['detected']}/{r['people']}), "
+                      f"all found in {100 * r['all_found_rate']:.0f} % of {r['frames']} frames, "
+                      f"{r['fp_per_frame']:.2f} false positives per frame")
+        for name in ev.PLACEMENTS:
+            r = res.get(f"placement_{name}")
+            if r:
+                print(f"{name:<9} camera: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
+                      f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for rule, r in res.get("side_by_side", {}).items():
             print(f"side by side, {rule} assembly: merged {100 * r['merged_rate']:.0f} %, "
                   f"both found {100 * r['both_found_rate']:.0f} % of {r['frames']} pairs")

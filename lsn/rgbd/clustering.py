@@ -52,6 +52,14 @@ class ClusteringConfig:
         0.0, description="sensor's depth step per squared metre of range (m/m^2; Kinect v1 ~0.0029); 0: a fixed link distance"
     )
     range_link: float = field(1.3, description="a far voxel links up to this many depth steps of its range away")
+    split_width: float = field(
+        0.0, description="clusters wider than this (m, across the line of sight) are cut where two bodies meet; 0: never"
+    )
+    split_max_width: float = field(2.6, description="clusters wider than this (m) are not cut (walls, long furniture)")
+    split_min_part: float = field(0.2, description="a cut leaves parts at least this wide (m)")
+    split_min_notch: float = field(
+        0.05, description="a cut needs the front to recede this much (m) behind both sides, or a gap or step as deep"
+    )
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
@@ -60,6 +68,11 @@ class ClusteringConfig:
             raise InputError(f"ClusteringConfig.min_size must be >= 1, got {self.min_size}")
         if self.range_step < 0 or not self.range_link > 0:
             raise InputError(f"ClusteringConfig: need range_step >= 0 and range_link > 0, got {self.range_step}, {self.range_link}")
+        if self.split_width < 0 or not self.split_min_part > 0 or self.split_max_width < self.split_width:
+            raise InputError(
+                f"ClusteringConfig: need split_width >= 0, split_min_part > 0 and split_max_width >= split_width, got "
+                f"{self.split_width}, {self.split_min_part}, {self.split_max_width}"
+            )
 
 
 def cluster_layers(
@@ -130,6 +143,8 @@ def cluster_layers(
     i, j = i[same], j[same]
     graph = csr_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(m, m))
     _, comp = connected_components(graph, directed=True, connection="weak")  # = undirected components
+    if config.split_width > 0 and origin is not None:
+        comp = split_wide(p, comp, np.asarray(origin, dtype=np.float64), config)
     sizes = np.bincount(comp)
     big = sizes >= config.min_size
     # number the kept components by (layer, first point)
@@ -139,6 +154,97 @@ def cluster_layers(
     new = np.full(len(sizes), -1, dtype=np.int64)
     new[order] = np.arange(len(order))
     return new[comp], len(order)
+
+
+def split_wide(points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config: ClusteringConfig) -> np.ndarray:
+    """Cut the components too wide for one body where two bodies meet (people whose shoulders or arms touch).
+
+    A component counts as too wide when its extent across the line of sight (horizontal, at right
+    angles to the direction from its centroid to the sensor ``origin``) lies between
+    ``config.split_width`` and ``split_max_width``. Seen from above, bodies side by side are a row of
+    arcs bulging towards the sensor: the cut goes through the deepest notch of the front profile
+    (in 2 cm bins across the line of sight, the nearest point of each bin), or across an empty bin
+    or a step in depth (one body behind the other), at least ``split_min_notch`` deep, leaving parts at
+    least ``split_min_part`` wide and ``min_size`` points; each part is cut again while it is too wide.
+    A flat front (a cupboard, a desk, a wall) has no such notch and stays whole.
+
+    Parameters
+    ----------
+    points : ndarray of shape (m, 3)
+    comp : ndarray of shape (m,) int
+        Component of each point (0 .. k-1, every one used).
+    origin : ndarray of shape (3,)
+        The sensor position.
+
+    Returns
+    -------
+    ndarray of shape (m,) int64
+        Components, the cut ones renumbered after the others (``k ..``).
+    """
+    comp = np.asarray(comp, dtype=np.int64)
+    k = int(comp.max()) + 1 if len(comp) else 0
+    sizes = np.bincount(comp, minlength=k)
+    cand = np.flatnonzero(sizes >= 2 * config.min_size)
+    if len(cand) == 0:
+        return comp
+    # width of every component across its line of sight (one sort, reductions per run)
+    mean = np.stack([np.bincount(comp, weights=points[:, j], minlength=k) / np.maximum(sizes, 1) for j in range(2)], axis=1)
+    u = origin[:2] - mean
+    u /= np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-9)[:, None]
+    rel = points[:, :2] - mean[comp]
+    across = rel[:, 0] * -u[comp, 1] + rel[:, 1] * u[comp, 0]
+    order = np.argsort(comp, kind="stable")
+    starts = np.searchsorted(comp[order], np.arange(k))
+    width = np.maximum.reduceat(across[order], starts) - np.minimum.reduceat(across[order], starts)
+    wide = cand[(width[cand] > config.split_width) & (width[cand] <= config.split_max_width)]
+    if len(wide) == 0:
+        return comp
+    out = comp.copy()
+    ends = np.append(starts[1:], len(comp))
+    for c in wide:
+        idx = order[starts[c] : ends[c]]
+        s = across[idx]
+        t = rel[idx, 0] * u[c, 0] + rel[idx, 1] * u[c, 1]  # towards the sensor
+        for part in _cut(s, t, config)[1:]:
+            out[idx[part]] = k
+            k += 1
+    return out
+
+
+def _cut(s: np.ndarray, t: np.ndarray, config: ClusteringConfig, step: float = 0.02) -> list[np.ndarray]:
+    """Indices of the parts of one too-wide component (``s`` across, ``t`` towards the sensor), widest first cut."""
+    lo, hi = float(s.min()), float(s.max())
+    if hi - lo <= config.split_width:
+        return [np.arange(len(s))]
+    nb = int(np.ceil((hi - lo) / step)) + 1
+    b = np.minimum(((s - lo) / step).astype(np.int64), nb - 1)
+    front = np.full(nb, -np.inf)
+    np.maximum.at(front, b, t)
+    count = np.bincount(b, minlength=nb)
+    first, last = int(np.ceil(config.split_min_part / step)), nb - 1 - int(np.ceil(config.split_min_part / step))
+    if last < first:
+        return [np.arange(len(s))]
+    filled = np.where(np.isfinite(front), front, np.nan)
+    # fill empty bins from the left for the running maxima (an empty bin is itself the best cut)
+    left_max = np.fmax.accumulate(filled)
+    right_max = np.fmax.accumulate(filled[::-1])[::-1]
+    f = np.where(np.isfinite(front), front, -1e3)
+    notch = np.minimum(left_max, right_max) - f  # how far the front recedes here behind both sides
+    jump = np.zeros(nb)
+    jump[1:] = np.abs(np.diff(np.nan_to_num(filled, nan=-1e3)))
+    score = np.maximum(notch, jump) - 1e-4 * count  # ties: the sparser bin
+    c = first + int(np.argmax(score[first : last + 1]))
+    if score[c] < config.split_min_notch:
+        return [np.arange(len(s))]  # a flat front (a cupboard, a desk): no two bodies to part
+    cut = lo + c * step
+    left = np.flatnonzero(s < cut)
+    right = np.flatnonzero(s >= cut)
+    if min(len(left), len(right)) < config.min_size:
+        return [np.arange(len(s))]
+    parts = []
+    for side in (left, right):
+        parts += [side[q] for q in _cut(s[side], t[side], config, step)]
+    return parts
 
 
 def _far_pairs_tree(p: np.ndarray, link: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:

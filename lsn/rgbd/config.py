@@ -60,7 +60,9 @@ MAX_BINS = 1000
 MAX_HYPOTHESES = 20_000
 
 FEATURE_SECTIONS: tuple[str, ...] = ("voxel", "normals", "layering", "clustering", "features")
-INTERCHANGEABLE: tuple[str, ...] = ("method",)
+# The cluster split of clustering (split_*) only cuts clusters too wide to be one person part into
+# parts a model already knows: a model trained without it works with it and the other way round.
+INTERCHANGEABLE: tuple[str, ...] = ("method", "split_width", "split_max_width", "split_min_part", "split_min_notch")
 
 
 @dataclass(frozen=True)

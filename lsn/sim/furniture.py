@@ -48,6 +48,7 @@ __all__ = [
     "footprint_overlaps",
     "lamp_post",
     "monitor",
+    "pc_tower",
     "pillar",
     "plant",
     "radiator",
@@ -151,6 +152,22 @@ def monitor(center: np.ndarray | tuple[float, float, float], yaw: float = 0.0, *
     parts = [_box((-0.1, -0.12, 0.0), (0.1, 0.12, 0.015)), _box((-0.06, -0.03, 0.0), (-0.03, 0.03, 0.14)),
              _box((-0.05, -width / 2, 0.10), (-0.02, width / 2, 0.10 + height))]
     return [SceneObject(name, ObjectClass.OTHER, Mesh.concatenate(parts).transformed(g.yaw_transform(yaw, c)))]
+
+
+def pc_tower(center: np.ndarray | tuple[float, float, float], yaw: float = 0.0, *, width: float = 0.19, depth: float = 0.44,
+             height: float = 0.43, name: str = "pc_tower") -> list[SceneObject]:
+    """A desktop PC tower standing at ``center`` (x, y, z of its base: on the floor or on a desk), front to +x (class OTHER).
+
+    On a 0.74 m desk its top is at 1.1-1.2 m, as high as a person's chest: with a monitor beside
+    it, the static false positive of an elevated camera looking over a lab's desks.
+    """
+    _positive(width=width, depth=depth, height=height)
+    c = np.asarray(center, dtype=np.float64)
+    if c.shape != (3,):
+        raise InputError(f"pc_tower center must be (x, y, z), got {center!r}")
+    body = _box((-depth / 2, -width / 2, 0.01), (depth / 2, width / 2, height))
+    feet = _box((-depth / 2 + 0.03, -width / 2 + 0.01, 0.0), (depth / 2 - 0.03, width / 2 - 0.01, 0.01))
+    return [SceneObject(name, ObjectClass.OTHER, Mesh.concatenate([body, feet]).transformed(g.yaw_transform(yaw, c)))]
 
 
 def desk(center: np.ndarray | tuple[float, float], yaw: float = 0.0, *, width: float = 1.6, depth: float = 0.8,

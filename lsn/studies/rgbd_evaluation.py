@@ -25,9 +25,10 @@ import numpy as np
 
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
+from lsn.geometry import CameraIntrinsics
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.camera import KINECT_V1, DepthCamera, DepthCameraConfig, robot_camera_pose
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, place_group, random_pose_kwargs, sample_body
 from lsn.sim.rooms import make_scene
@@ -232,6 +233,120 @@ def group_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], radiu
             "false_positives": fp, "fp_per_frame": fp / n, "all_found_rate": all_found / n}
 
 
+#: Camera placements: height range (m), downward pitch range (deg), largest roll (deg).
+PLACEMENTS: dict[str, tuple[tuple[float, float], tuple[float, float], float]] = {
+    "robot": ((0.6, 1.5), (0.0, 15.0), 2.0),
+    "tripod": ((1.2, 1.9), (0.0, 25.0), 4.0),
+    "elevated": ((2.0, 3.5), (15.0, 45.0), 15.0),
+}
+
+#: Depth sensors of the placement study: the Kinect v1 model, and an Asus Xtion (OpenNI's 570.3 px focal length).
+SENSORS: dict[str, DepthCameraConfig] = {
+    "kinect_v1": KINECT_V1,
+    "xtion": dataclasses.replace(KINECT_V1, intrinsics=CameraIntrinsics(fx=570.3, fy=570.3)),
+}
+
+
+def placement_pose(rng: np.random.Generator, placement: str, position: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Camera -> floor pose of a ``placement`` (:data:`PLACEMENTS`) at floor point ``position`` looking towards ``target``.
+
+    Height, pitch and roll are drawn from the placement's ranges (roll either way).
+    """
+    if placement not in PLACEMENTS:
+        raise InputError(f"placement must be one of {tuple(PLACEMENTS)}, got {placement!r}")
+    (h0, h1), (p0, p1), roll_max = PLACEMENTS[placement]
+    d = np.asarray(target, dtype=np.float64)[:2] - np.asarray(position, dtype=np.float64)[:2]
+    yaw = math.atan2(d[1], d[0]) + float(rng.normal(0, 0.1))
+    pose = robot_camera_pose(float(position[0]), float(position[1]), yaw, height=float(rng.uniform(h0, h1)),
+                             tilt=math.radians(float(rng.uniform(p0, p1))))
+    roll = math.radians(float(rng.uniform(-roll_max, roll_max)))
+    c, s_ = math.cos(roll), math.sin(roll)
+    pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])  # about the optical axis
+    return pose
+
+
+def add_desk_clutter(scene: Scene, rng: np.random.Generator, probability: float = 0.7) -> int:
+    """PC towers (on the desk or beside it) and monitors on the desks and lab benches of ``scene``; returns how many.
+
+    Each desk (class DESK) and bench (a table named ``*/bench``) gets, with ``probability``, a tower on
+    its top at one end (or on the floor beside it, one in three) and, on a bench, one or two monitors:
+    the person-high clutter of the issue's lab (tops at 1.05-1.3 m).
+    """
+    from lsn.sim import furniture
+    from lsn.sim.scene import ObjectClass
+
+    added = 0
+    for obj in list(scene.objects):
+        is_bench = obj.cls == ObjectClass.TABLE and obj.name.endswith("/bench")
+        if obj.cls != ObjectClass.DESK and not is_bench:
+            continue
+        if rng.random() >= probability:
+            continue
+        v = obj.mesh.vertices
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        long_axis = int(np.argmax(hi[:2] - lo[:2]))
+        yaw = float(rng.choice([0.0, math.pi / 2])) + (math.pi / 2 if long_axis == 0 else 0.0)
+        centre = 0.5 * (lo + hi)
+        end = centre.copy()
+        side = float(rng.choice([-1.0, 1.0]))
+        end[long_axis] = (hi if side > 0 else lo)[long_axis] - side * 0.18
+        floor = rng.random() < 1 / 3
+        if floor:
+            end[long_axis] += side * 0.35
+        base = np.array([end[0], end[1], 0.0 if floor else hi[2]])
+        for o in furniture.pc_tower(base, yaw, height=float(rng.uniform(0.36, 0.48)), name=f"{obj.name}/tower"):
+            scene.add(o)
+        added += 1
+        if is_bench:
+            for k in range(int(rng.integers(1, 3))):
+                spot = centre.copy()
+                spot[long_axis] += (k - 0.5) * 0.6 * side
+                mon_yaw = yaw + float(rng.choice([0.0, math.pi]))
+                for o in furniture.monitor(np.array([spot[0], spot[1], hi[2]]), mon_yaw, name=f"{obj.name}/monitor{k}"):
+                    scene.add(o)
+                added += 1
+    return added
+
+
+def placement_frames(placement: str, n_frames: int, seed: int = 5000, *, rooms: tuple[str, ...] = ("office", "laboratory"),
+                     max_people: int = 5, desk_clutter: bool = True, min_visible: float = 0.3) -> Iterator[EvalSample]:
+    """Offices and labs with desks, monitors, PC towers, chairs and shelves seen from a camera ``placement``.
+
+    0-``max_people`` standing or walking people (frames without anyone count for false positives),
+    :func:`add_desk_clutter` on the desks, a Kinect v1 or an Xtion (:data:`SENSORS`, one each frame) in a
+    room corner looking at the room's centre, height, pitch and roll of :data:`PLACEMENTS`.
+    """
+    rng = np.random.default_rng(seed)
+    cameras = {k: DepthCamera(dataclasses.replace(c, colors=False)) for k, c in SENSORS.items()}
+    made = 0
+    while made < n_frames:
+        kind = str(rng.choice(rooms))
+        n = int(rng.integers(0, max_people + 1))
+        poses = [str(rng.choice(["standing", "walking", "walking"])) for _ in range(n)]
+        scene = make_scene(kind if n else f"{kind}_empty", rng, poses=poses or None, ceiling=False)
+        if desk_clutter:
+            add_desk_clutter(scene, rng)
+        lo, hi = np.asarray(scene.bounds_min), np.asarray(scene.bounds_max)
+        target = np.mean([p.position[:2] for p in scene.people], axis=0) if scene.people else 0.5 * (lo + hi)[:2]
+        corners = [np.array([x, y]) for x in (lo[0] + 0.3, hi[0] - 0.3) for y in (lo[1] + 0.3, hi[1] - 0.3)]
+        cam_xy = corners[int(rng.integers(len(corners)))]
+        pose = placement_pose(rng, placement, cam_xy, target)
+        camera = cameras[str(rng.choice(list(cameras)))]
+        frame = camera.render(scene, pose, rng, visibility=True)
+        truths, dont = split_truth(camera, frame, min_visible)
+        made += 1
+        yield EvalSample(frame, truths, dont)
+
+
+def f1_rates(res: dict[str, float]) -> dict[str, float]:
+    """Precision, recall and F1 of :func:`evaluate`'s counts, added to a copy of ``res``."""
+    tp, fn, fp = res["detected"], res["people"] - res["detected"], res["false_positives"]
+    precision = tp / max(tp + fp, 1)
+    recall = tp / max(tp + fn, 1)
+    return {**res, "precision": precision, "recall": recall,
+            "f1": 2 * precision * recall / max(precision + recall, 1e-12)}
+
+
 def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> dict[str, dict[str, float]]:
     """Per assembly rule: fraction of side-by-side pairs reported as one merged person, and as two people.
 
@@ -269,5 +384,6 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> di
     return out
 
 
-__all__ = ["CATEGORIES", "EvalSample", "evaluate", "group_frames", "group_rates", "held_out_frames", "merge_rates", "score",
+__all__ = ["CATEGORIES", "PLACEMENTS", "SENSORS", "EvalSample", "add_desk_clutter", "evaluate", "f1_rates", "group_frames",
+           "group_rates", "held_out_frames", "merge_rates", "placement_frames", "placement_pose", "score",
            "side_by_side_frames", "split_truth"]

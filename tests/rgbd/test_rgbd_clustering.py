@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from lsn.errors import InputError
 from lsn.rgbd.clustering import ClusteringConfig, cluster_layers
 from lsn.voxel_grid import VoxelGrid
 
@@ -77,3 +78,53 @@ def test_far_depth_planes_join_with_range_step(method, distance):
 def test_range_step_needs_the_sensor_origin():
     with pytest.raises(ValueError, match="origin"):
         cluster_layers(np.zeros((2, 3)), np.zeros(2, dtype=int), ClusteringConfig(range_step=0.003))
+
+
+def _torso_arcs(centres_y: list[float], x: float = 3.0, half_width: float = 0.24, depth: float = 0.12) -> np.ndarray:
+    """Top-view fronts of torsos side by side (facing a sensor at the origin along +x), one 25 cm layer, voxel-spaced.
+
+    Each front is a half ellipse bulging towards the sensor; neighbours whose hips are closer than
+    twice ``half_width`` overlap, so the layer's points form one connected component.
+    """
+    pts = []
+    for cy in centres_y:
+        y = np.arange(-half_width, half_width + 1e-9, 0.02)
+        xf = x - depth * np.sqrt(np.clip(1 - (y / half_width) ** 2, 0, 1))
+        for z in np.arange(1.0, 1.25, 0.03):
+            pts.append(np.stack([xf, cy + y, np.full_like(y, z)], axis=1))
+    return np.concatenate(pts)
+
+
+@pytest.mark.parametrize("gap", [0.42, 0.47])
+def test_touching_torsos_are_cut_between_the_bodies(gap):
+    pts = _torso_arcs([-gap / 2, gap / 2])
+    layers = np.zeros(len(pts), dtype=int)
+    origin = np.array([0.0, 0.0, 1.2])
+    one, n_one = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10), origin=origin)
+    assert n_one == 1  # the two fronts touch: one cluster 0.9 m wide
+    cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7)
+    labels, n = cluster_layers(pts, layers, cfg, origin=origin)
+    assert n == 2
+    # every point goes to the body on its side of the midline, but for the 4 cm where the fronts meet
+    side = pts[:, 1] > 0
+    clear = np.abs(pts[:, 1]) > 0.04
+    assert len(set(labels[side & clear])) == 1 and len(set(labels[~side & clear])) == 1
+    assert labels[side & clear][0] != labels[~side & clear][0]
+
+
+def test_three_touching_torsos_are_three_and_narrow_or_very_wide_clusters_stay_whole():
+    origin = np.array([0.0, 0.0, 1.2])
+    layers3 = np.zeros(len(_torso_arcs([-0.45, 0.0, 0.45])), dtype=int)
+    cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7)
+    _, n3 = cluster_layers(_torso_arcs([-0.45, 0.0, 0.45]), layers3, cfg, origin=origin)
+    assert n3 == 3
+    one = _torso_arcs([0.0])  # one body, 0.48 m wide: not cut
+    _, n1 = cluster_layers(one, np.zeros(len(one), dtype=int), cfg, origin=origin)
+    assert n1 == 1
+    # a wall 3 m wide (beyond split_max_width) is not cut into person-wide pieces
+    y = np.arange(-1.5, 1.5, 0.02)
+    wall = np.concatenate([np.stack([np.full_like(y, 4.0), y, np.full_like(y, z)], axis=1) for z in np.arange(1.0, 1.25, 0.03)])
+    _, nw = cluster_layers(wall, np.zeros(len(wall), dtype=int), cfg, origin=origin)
+    assert nw == 1
+    with pytest.raises(InputError, match="split"):
+        ClusteringConfig(split_width=0.9, split_max_width=0.5)

@@ -39,7 +39,7 @@ from lsn.eval.metrics import pr_curve
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.features import FeatureConfig, compute_features
 from lsn.laser.labelling import LabellingConfig, SimulatorMasks, agreement, label_clusters, project
-from lsn.laser.segmentation import SegmentationConfig, segment_scans
+from lsn.laser.segmentation import PAPER_SEGMENTATION, segment_scans
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_run_config
 from lsn.studies.laser_sim import SimRecordingConfig, simulate, truth_labels
 
@@ -81,7 +81,7 @@ def _failures(rec, seg, auto: np.ndarray, truth: np.ndarray) -> dict[str, int]:
 
 def run(out: Path, quick: bool, seed: int, n_seq: int, n_frames: int) -> dict:
     t0 = time.perf_counter()
-    seg_cfg = SegmentationConfig()
+    seg_cfg = PAPER_SEGMENTATION  # the paper's 0.13 m jumps, 3 points
     feat = FeatureConfig(set="leg_tracker")
     base = SimRecordingConfig(n_sequences=n_seq, n_frames=n_frames, camera=True, seed=seed)
     sets = {0.0: simulate(base), 0.2: simulate(dataclasses.replace(base, camera_delay=0.2))}

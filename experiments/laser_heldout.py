@@ -32,7 +32,7 @@ from lsn.eval.metrics import pr_curve
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_negative_bag, load_positive_bag
 from lsn.laser.features import FeatureConfig
-from lsn.laser.segmentation import SegmentationConfig
+from lsn.laser.segmentation import PAPER_SEGMENTATION, SegmentationConfig
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.laser_evaluation import balanced_subset, binary_scores, block_folds, weighted_scores
 
@@ -70,7 +70,7 @@ def _row(name: str, feat: str, split: str, y: np.ndarray, s: np.ndarray, thr: fl
 
 
 def run(out: Path, quick: bool, seed: int, eps: float, feature_sets: list[str]) -> dict:
-    seg = SegmentationConfig()
+    seg = PAPER_SEGMENTATION  # the paper's 0.13 m jumps, 3 points
     n_trees = 5 if quick else 100
     forests = {
         "random_forest": ClassifierConfig(n_estimators=n_trees, min_samples_leaf=1, class_weight="none"),

@@ -36,7 +36,7 @@ from lsn.eval.metrics import pr_curve
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import ClusterSet
 from lsn.laser.features import FeatureConfig, feature_names
-from lsn.laser.segmentation import SegmentationConfig
+from lsn.laser.segmentation import PAPER_SEGMENTATION, SegmentationConfig
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.laser_evaluation import binary_scores
 from lsn.studies.laser_sim import SimRecordingConfig, cluster_sets, simulate
@@ -118,7 +118,7 @@ def realism_rows(data: dict[str, tuple[ClusterSet, ClusterSet]]) -> tuple[list[d
 
 
 def main_run(out: Path, quick: bool, seed: int, sim_cfg: SimRecordingConfig) -> dict:
-    seg = SegmentationConfig()
+    seg = PAPER_SEGMENTATION  # the paper's 0.13 m jumps, 3 points
     t0 = time.perf_counter()
     data = {}
     data["real"] = load_real(seg, quick)

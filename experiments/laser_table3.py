@@ -33,7 +33,7 @@ from lsn.config import to_dict
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_leg_tracker, load_negative_bag, load_positive_bag
 from lsn.laser.features import FeatureConfig
-from lsn.laser.segmentation import SegmentationConfig
+from lsn.laser.segmentation import PAPER_SEGMENTATION
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.laser_evaluation import binary_scores, block_folds
 
@@ -69,7 +69,7 @@ def run(out: Path, quick: bool, seed: int, repeats: int, folds: int, block: int,
         feature_sets: list[str], other_repeats: int, mlp_repeats: int, jobs: int = 1) -> dict:
     from lsn.data import data_path
 
-    seg = SegmentationConfig()
+    seg = PAPER_SEGMENTATION  # the paper's 0.13 m jumps, 3 points
     rng = np.random.default_rng(seed)
     rows, summary = [], []
     t_start = time.perf_counter()

@@ -107,12 +107,20 @@ class LegClassifier:
         if "arrays_" not in self.__dict__:
             raise NotFittedError("LegClassifier is not fitted: call fit() or load a model first")
 
-    def fit(self, X: np.ndarray, y: np.ndarray) -> LegClassifier:
-        """Fit on features ``X`` (n_samples, n_features) and labels ``y`` (n_samples,), 1 = leg, 0 = background."""
+    def fit(self, X: np.ndarray, y: np.ndarray, sample_weight: np.ndarray | None = None) -> LegClassifier:
+        """Fit on features ``X`` (n_samples, n_features) and labels ``y`` (n_samples,), 1 = leg, 0 = background.
+
+        ``sample_weight`` (n_samples,), optional, weighs the samples (forest, tree and AdaBoost; the MLP
+        ignores it), on top of ``class_weight``.
+        """
         X = np.asarray(X, dtype=np.float64)
         y = np.asarray(y).astype(np.int64)
         if X.ndim != 2 or y.shape != (X.shape[0],):
             raise InputError(f"fit needs X of shape (n, d) and y of shape (n,), got {X.shape} and {y.shape}")
+        if sample_weight is not None:
+            sample_weight = np.asarray(sample_weight, dtype=np.float64)
+            if sample_weight.shape != y.shape or not np.all(np.isfinite(sample_weight)) or np.any(sample_weight < 0):
+                raise InputError(f"fit: sample_weight must be {y.shape[0]} finite weights >= 0")
         if X.shape[0] == 0:
             raise InputError("fit needs at least one sample")
         if not np.all(np.isfinite(X)):
@@ -133,7 +141,7 @@ class LegClassifier:
             est = RandomForestClassifier(
                 n_estimators=cfg.n_estimators, max_depth=depth, min_samples_leaf=cfg.min_samples_leaf,
                 max_features=mf, class_weight=cw, random_state=rs, n_jobs=1,
-            ).fit(X, y)
+            ).fit(X, y, sample_weight=sample_weight)
             arrays = TreeEnsemble.from_sklearn(est).arrays()
         elif cfg.kind == "decision_tree":
             from sklearn.tree import DecisionTreeClassifier
@@ -141,7 +149,7 @@ class LegClassifier:
             est = DecisionTreeClassifier(
                 criterion="entropy", max_depth=depth, min_samples_leaf=max(cfg.min_samples_leaf, 2),
                 class_weight=cw, random_state=rs,
-            ).fit(X, y)
+            ).fit(X, y, sample_weight=sample_weight)
             arrays = TreeEnsemble.from_sklearn(est).arrays()
         elif cfg.kind == "adaboost":
             from sklearn.ensemble import AdaBoostClassifier
@@ -149,7 +157,7 @@ class LegClassifier:
 
             est = AdaBoostClassifier(
                 estimator=DecisionTreeClassifier(max_depth=1), n_estimators=cfg.adaboost_stumps, random_state=rs
-            ).fit(X, y)
+            ).fit(X, y, sample_weight=sample_weight)
             feats, thrs, lo, hi = [], [], [], []
             for stump in est.estimators_:
                 t = stump.tree_

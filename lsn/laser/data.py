@@ -6,12 +6,16 @@
   within ``match_radius``); matched clusters are legs, all others background.
 * Negative bags (``negative_2.bag``): every cluster of every scan topic is background.
 
+Either kind can be read with its beams decimated (``decimate=k``: every k-th beam, a scanner
+with a k times coarser step), so that a model learns the same objects at other angular steps.
+
 Sets keep the bag (``group``) and scan of every cluster, so that studies split by bag,
 never by shuffled scans (neighbouring scans are near copies).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
@@ -59,6 +63,10 @@ class ClusterSet:
     feature_names : tuple of str
     stats : dict
         Per source: scans, clusters, legs, positions that matched no cluster.
+    people : ndarray of shape (n_people, 4)
+        Where people stood: source index (as ``group``), scan, x, y (laser frame); for a positive bag the
+        mean of each scan's labelled leg positions (one person walked there), for a simulation the true
+        centres, none for a negative bag.
     """
 
     X: np.ndarray
@@ -69,6 +77,7 @@ class ClusterSet:
     sources: list[str]
     feature_names: tuple[str, ...]
     stats: dict[str, dict[str, int]] = field(default_factory=dict)
+    people: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
     def __len__(self) -> int:
         return int(self.y.shape[0])
@@ -77,7 +86,7 @@ class ClusterSet:
         """The clusters where ``mask`` (bool, shape (n,)) is True."""
         return ClusterSet(
             self.X[mask], self.y[mask], self.group[mask], self.scan[mask], self.centroid[mask],
-            list(self.sources), self.feature_names, dict(self.stats),
+            list(self.sources), self.feature_names, dict(self.stats), self.people,
         )
 
     def of_sources(self, names: Sequence[str]) -> ClusterSet:
@@ -99,14 +108,17 @@ class ClusterSet:
                 raise InputError("cannot concatenate cluster sets with different feature layouts")
         sources: list[str] = []
         groups = []
+        people = []
         stats: dict[str, dict[str, int]] = {}
         for s in sets:
             groups.append(s.group + len(sources))
+            people.append(s.people + np.array([len(sources), 0, 0, 0]))
             sources.extend(s.sources)
             stats.update(s.stats)
         return ClusterSet(
             np.concatenate([s.X for s in sets]), np.concatenate([s.y for s in sets]), np.concatenate(groups),
             np.concatenate([s.scan for s in sets]), np.concatenate([s.centroid for s in sets]), sources, names, stats,
+            np.concatenate(people).reshape(-1, 4),
         )
 
 
@@ -187,23 +199,62 @@ def cluster_set_from_scans(
     if positions is not None:
         log.info("%s: %d of %d leg positions matched a cluster", source, n_pos - unmatched, n_pos)
     keep = y >= 0
+    people = np.zeros((0, 4))
+    if positions is not None:
+        rows = [(0.0, float(i), *np.asarray(p, dtype=np.float64).reshape(-1, 2).mean(axis=0))
+                for i, p in enumerate(positions) if np.asarray(p).size]
+        people = np.array(rows, dtype=np.float64).reshape(-1, 4)
     return ClusterSet(
         X[keep], y[keep], np.zeros(int(keep.sum()), dtype=np.int64), seg.scan[keep], seg.centroids()[keep], [source],
-        feat_config.names, stats,
+        feat_config.names, stats, people,
     )
 
 
-def _cache_key(path: Path, what: dict) -> Path | None:
+def decimate_scans(scans: Sequence[LaserScan], factor: int, offset: int = 0) -> list[LaserScan]:
+    """The scans as a scanner with a ``factor`` times coarser angular step would see them (every ``factor``-th beam
+    from ``offset``).
+
+    Parameters
+    ----------
+    scans : sequence of LaserScan
+    factor : int
+        >= 1 (1: the scans themselves).
+    offset : int
+        First beam kept, in ``0 .. factor - 1``.
+    """
+    if factor < 1 or not 0 <= offset < factor:
+        raise InputError(f"decimate_scans needs factor >= 1 and 0 <= offset < factor, got {factor}, {offset}")
+    if factor == 1:
+        return list(scans)
+    return [
+        dataclasses.replace(
+            s, ranges=s.ranges[offset::factor], angle_min=s.angle_min + offset * s.angle_increment,
+            angle_increment=s.angle_increment * factor,
+            intensities=None if s.intensities is None else s.intensities[offset::factor],
+        )
+        for s in scans
+    ]
+
+
+def _cache_key(path: Path | None, what: dict) -> Path | None:
     """The cache file of a derived cluster set (None when the cache is disabled)."""
     if os.environ.get("LSN_LASER_NO_CACHE") == "1":
         return None
-    st = path.stat()
-    blob = json.dumps({"file": str(path.resolve()), "size": st.st_size, "mtime_ns": st.st_mtime_ns,
-                       "lsn": __version__, **what}, sort_keys=True)
+    source = {}
+    if path is not None:
+        st = path.stat()
+        source = {"file": str(path.resolve()), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    blob = json.dumps({**source, "lsn": __version__, **what}, sort_keys=True)
     return cache_dir() / "laser_clusters" / (hashlib.sha256(blob.encode()).hexdigest()[:24] + ".npz")
 
 
-def _cached(path: Path, what: dict, build: Callable[[], ClusterSet]) -> ClusterSet:
+def cached_cluster_set(what: dict, build: Callable[[], ClusterSet]) -> ClusterSet:
+    """``build()``, memoised on disk in :func:`lsn.data.cache_dir` under the JSON-able key ``what`` (which must
+    name everything the set depends on: simulation configs, seeds, segmentation and feature configs)."""
+    return _cached(None, what, build)
+
+
+def _cached(path: Path | None, what: dict, build: Callable[[], ClusterSet]) -> ClusterSet:
     """``build()``, memoised on disk in :func:`lsn.data.cache_dir` (derived data only; never beside the bags)."""
     key = _cache_key(path, what)
     if key is not None and key.is_file():
@@ -211,7 +262,7 @@ def _cached(path: Path, what: dict, build: Callable[[], ClusterSet]) -> ClusterS
             z = read_npz(key, what="cluster cache file")
             meta = json.loads(z["meta"].tobytes().decode())
             return ClusterSet(z["X"], z["y"], z["group"], z["scan"], z["centroid"], meta["sources"],
-                              tuple(meta["feature_names"]), meta["stats"])
+                              tuple(meta["feature_names"]), meta["stats"], z["people"])
         except (OSError, ValueError, KeyError) as exc:
             log.warning("ignoring unreadable cache file %s (%s)", key, exc)
     cs = build()
@@ -219,10 +270,14 @@ def _cached(path: Path, what: dict, build: Callable[[], ClusterSet]) -> ClusterS
         key.parent.mkdir(parents=True, exist_ok=True)
         meta = {"sources": cs.sources, "feature_names": list(cs.feature_names), "stats": cs.stats}
         tmp = key.with_name(key.name + ".tmp.npz")
-        np.savez(tmp, X=cs.X, y=cs.y, group=cs.group, scan=cs.scan, centroid=cs.centroid,
+        np.savez(tmp, X=cs.X, y=cs.y, group=cs.group, scan=cs.scan, centroid=cs.centroid, people=cs.people,
                  meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
         os.replace(tmp, key)
     return cs
+
+
+def _source_name(name: str, decimate: int) -> str:
+    return name if decimate == 1 else f"{name}@x{decimate}"
 
 
 def load_positive_bag(
@@ -231,25 +286,28 @@ def load_positive_bag(
     feat_config: FeatureConfig,
     match_radius: float = 0.05,
     ignore_radius: float = 0.15,
+    decimate: int = 1,
 ) -> ClusterSet:
     """Clusters of a leg_tracker positive bag (``/training_scan`` + ``/leg_cluster_positions``).
 
-    The result is cached in :func:`lsn.data.cache_dir` keyed by the bag (path, size, time),
-    the configs and the lsn version; ``LSN_LASER_NO_CACHE=1`` disables the cache.
+    With ``decimate=k`` the scans keep every k-th beam (:func:`decimate_scans`) and the source is
+    named ``<bag>@xk``; the labelled positions match the coarser clusters within ``match_radius``
+    times k. The result is cached in :func:`lsn.data.cache_dir` keyed by the bag (path, size,
+    time), the configs and the lsn version; ``LSN_LASER_NO_CACHE=1`` disables the cache.
     """
     path = Path(path)
 
     def build() -> ClusterSet:
         pairs = read_labelled_scans(path, "/training_scan", "/leg_cluster_positions")
         return cluster_set_from_scans(
-            [p[0] for p in pairs], [p[1] for p in pairs], path.name, seg_config, feat_config, match_radius,
-            ignore_radius,
+            decimate_scans([p[0] for p in pairs], decimate), [p[1] for p in pairs], _source_name(path.name, decimate),
+            seg_config, feat_config, match_radius * decimate, ignore_radius,
         )
 
     if not path.is_file():
         return build()  # the reader raises the clear DataFileError
-    what = {"kind": "positive", "stats_version": 2, "seg": to_dict(seg_config), "feat": to_dict(feat_config),
-            "match_radius": match_radius, "ignore_radius": ignore_radius}
+    what = {"kind": "positive", "stats_version": 3, "seg": to_dict(seg_config), "feat": to_dict(feat_config),
+            "match_radius": match_radius, "ignore_radius": ignore_radius, "decimate": decimate}
     return _cached(path, what, build)
 
 
@@ -258,21 +316,24 @@ def load_negative_bag(
     seg_config: SegmentationConfig,
     feat_config: FeatureConfig,
     topics: Sequence[str] = NEGATIVE_TOPICS,
+    decimate: int = 1,
 ) -> ClusterSet:
     """Clusters of a bag with nobody in it: every cluster of every topic is background (one source per topic).
 
-    Cached like :func:`load_positive_bag`.
+    ``decimate`` as in :func:`load_positive_bag`; cached like it.
     """
     path = Path(path)
     sets = []
     for t in topics:
         def build(t: str = t) -> ClusterSet:
-            return cluster_set_from_scans(read_scans(path, t), None, f"{path.name}:{t}", seg_config, feat_config)
+            return cluster_set_from_scans(decimate_scans(read_scans(path, t), decimate), None,
+                                          _source_name(f"{path.name}:{t}", decimate), seg_config, feat_config)
 
         if not path.is_file():
             sets.append(build())
             continue
-        what = {"kind": "negative", "topic": t, "seg": to_dict(seg_config), "feat": to_dict(feat_config)}
+        what = {"kind": "negative", "stats_version": 3, "topic": t, "seg": to_dict(seg_config),
+                "feat": to_dict(feat_config), "decimate": decimate}
         sets.append(_cached(path, what, build))
     return ClusterSet.concatenate(sets)
 

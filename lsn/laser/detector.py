@@ -30,7 +30,14 @@ from lsn.io.detections import DECIMALS, frame_json, person_json, vector_json
 from lsn.io.inputs import as_scan
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier, load_model_file, save_model_file
 from lsn.laser.features import FeatureConfig, compute_features
-from lsn.laser.people import PairingConfig, People, pair_legs_batch
+from lsn.laser.people import (
+    PERSON_FEATURES,
+    PairingConfig,
+    People,
+    pair_legs_batch,
+    people_from_hypotheses,
+    person_candidates,
+)
 from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
 from lsn.scan import LaserScan
 
@@ -38,6 +45,7 @@ log = logging.getLogger(__name__)
 
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "laser_default.npz"
+PERSON_PREFIX = "person_"  # model-file arrays of the person model
 
 @dataclass(frozen=True)
 class LaserDetectorConfig:
@@ -49,6 +57,10 @@ class LaserDetectorConfig:
     features: FeatureConfig = field(default_factory=FeatureConfig, description="which features describe a cluster")
     classifier: ClassifierConfig = field(default_factory=ClassifierConfig, description="the leg classifier")
     pairing: PairingConfig = field(default_factory=PairingConfig, description="how legs become people")
+    person: ClassifierConfig = field(
+        default_factory=lambda: ClassifierConfig(n_estimators=50, max_depth=10, min_samples_leaf=20, class_weight="none"),
+        description="the person model scoring leg pairs and lone legs (lsn.laser.people; unweighted, so that its "
+        "score is a probability)")
 
 
 @dataclass(frozen=True)
@@ -157,6 +169,9 @@ class LaserLegDetector(BaseEstimator):
     ----------
     classifier_ : LegClassifier
         Set by :meth:`fit` or :meth:`load`, its compiled trees built then.
+    person_classifier_ : LegClassifier or None
+        The person model (:data:`lsn.laser.people.PERSON_FEATURES`); None when fitted without person
+        hypotheses, and then legs pair by the rule of :func:`lsn.laser.people.pair_legs_batch`.
     feature_names_ : tuple of str
         The feature layout the classifier was trained on.
     training_info_ : dict
@@ -176,8 +191,17 @@ class LaserLegDetector(BaseEstimator):
         if "classifier_" not in vars(self):
             raise NotFittedError("LaserLegDetector is not fitted: call fit() or LaserLegDetector.load(path)")
 
-    def fit(self, X: np.ndarray, y: np.ndarray, training_info: dict[str, Any] | None = None) -> LaserLegDetector:
-        """Train the leg classifier on cluster features.
+    def fit(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        training_info: dict[str, Any] | None = None,
+        *,
+        sample_weight: np.ndarray | None = None,
+        person_X: np.ndarray | None = None,
+        person_y: np.ndarray | None = None,
+    ) -> LaserLegDetector:
+        """Train the leg classifier on cluster features (and the person model on person hypotheses).
 
         Parameters
         ----------
@@ -187,13 +211,28 @@ class LaserLegDetector(BaseEstimator):
             1 for a leg, 0 for background.
         training_info : dict, optional
             JSON-serialisable description of the training data, kept in saved models.
+        sample_weight : ndarray of shape (n_clusters,), optional
+            Weight of each cluster (e.g. hard negatives counted more).
+        person_X : ndarray of shape (n_hypotheses, len(PERSON_FEATURES)), optional
+            Person hypotheses (:func:`lsn.laser.people.person_candidates`), best made from out-of-fold leg
+            scores; without them the detector pairs legs by rule.
+        person_y : ndarray of shape (n_hypotheses,), optional
+            1 where a hypothesis lies at a person, else 0.
         """
         cfg = self.config
         names = cfg.features.names
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != len(names):
             raise InputError(f"fit: expected features of shape (n, {len(names)}) for set {cfg.features.set!r}, got {X.shape}")
-        self.classifier_ = LegClassifier(cfg.classifier, random_state=self.random_state).fit(X, y)
+        self.classifier_ = LegClassifier(cfg.classifier, random_state=self.random_state).fit(X, y, sample_weight)
+        self.person_classifier_ = None
+        if person_X is not None or person_y is not None:
+            if person_X is None or person_y is None:
+                raise InputError("fit: person_X and person_y go together")
+            person_X = np.asarray(person_X, dtype=np.float64)
+            if person_X.ndim != 2 or person_X.shape[1] != len(PERSON_FEATURES):
+                raise InputError(f"fit: person_X must have shape (n, {len(PERSON_FEATURES)}), got {person_X.shape}")
+            self.person_classifier_ = LegClassifier(cfg.person, random_state=self.random_state).fit(person_X, person_y)
         self.feature_names_ = names
         self.training_info_ = dict(training_info or {})
         self.lsn_version_ = __version__
@@ -241,15 +280,18 @@ class LaserLegDetector(BaseEstimator):
         scores = self.classifier_.decision_scores(X) if seg.n_clusters else np.zeros(0)
         is_leg = scores >= cfg.classifier.threshold
         cent = seg.centroids()
-        occluded = np.zeros(seg.n_clusters, dtype=bool)
-        if cfg.pairing.single_leg == "occluded" and seg.n_clusters:
-            r1 = np.hypot(*seg.points[seg.start].T)
-            rn = np.hypot(*seg.points[seg.start + seg.count - 1].T)
-            with np.errstate(invalid="ignore"):
-                occluded = (np.nan_to_num(seg.prev_range, nan=np.inf) < r1) | (
-                    np.nan_to_num(seg.next_range, nan=np.inf) < rn
-                )
+        occluded = seg.occluded()
         n_clusters = np.bincount(seg.scan, minlength=len(scans))
+        if self.person_classifier_ is not None:
+            # Step 4: person hypotheses (pairs, lone legs) scored by the person model, the best kept.
+            hyp = person_candidates(cent, scores, seg.widths(), occluded, seg.scan, len(scans), cfg.pairing)
+            p_scores = self.person_classifier_.decision_scores(hyp.features) if len(hyp) else np.zeros(0)
+            people, leg_idx, lb = people_from_hypotheses(hyp, p_scores, scores, seg.scan, len(scans), cfg.pairing,
+                                                         cfg.classifier.threshold)
+            return [
+                LaserDetection(scan.stamp, cent[leg_idx[a:b]], scores[leg_idx[a:b]], p, int(k), scan.frame_id)
+                for scan, a, b, p, k in zip(scans, lb[:-1], lb[1:], people, n_clusters)
+            ]
         leg_idx = np.flatnonzero(is_leg)
         leg_scan = seg.scan[leg_idx]
         bounds = np.searchsorted(leg_scan, np.arange(len(scans) + 1))
@@ -274,7 +316,11 @@ class LaserLegDetector(BaseEstimator):
             "n_features": self.classifier_.n_features_,
             "training": self.training_info_,
         }
-        return save_model_file(path, self.classifier_.arrays_, meta)
+        arrays = dict(self.classifier_.arrays_)
+        if self.person_classifier_ is not None:
+            meta["person_features"] = list(PERSON_FEATURES)
+            arrays.update({PERSON_PREFIX + k: v for k, v in self.person_classifier_.arrays_.items()})
+        return save_model_file(path, arrays, meta)
 
     @classmethod
     def default(cls, config: LaserDetectorConfig | None = None) -> LaserLegDetector:
@@ -319,7 +365,15 @@ class LaserLegDetector(BaseEstimator):
                 )
         use = config if config is not None else saved
         det = cls(use)
-        det.classifier_ = LegClassifier.from_arrays(use.classifier, arrays, int(meta["n_features"]))
+        leg_arrays = {k: v for k, v in arrays.items() if not k.startswith(PERSON_PREFIX)}
+        det.classifier_ = LegClassifier.from_arrays(use.classifier, leg_arrays, n_features)
+        det.person_classifier_ = None
+        if "person_features" in meta:
+            if meta["person_features"] != list(PERSON_FEATURES):
+                raise ModelFileError(f"{path}: person features {meta['person_features']} are not this lsn's "
+                                     f"{list(PERSON_FEATURES)}; retrain with `lsn train laser`")
+            person_arrays = {k[len(PERSON_PREFIX):]: v for k, v in arrays.items() if k.startswith(PERSON_PREFIX)}
+            det.person_classifier_ = LegClassifier.from_arrays(saved.person, person_arrays, len(PERSON_FEATURES))
         det.feature_names_ = names
         training = meta.get("training", {})
         det.training_info_ = dict(training) if isinstance(training, dict) else {}

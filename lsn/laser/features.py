@@ -13,6 +13,16 @@ Sets (:data:`FEATURE_SETS`):
 * ``"leg_tracker"`` -- ``"arras"`` plus the leg_tracker additions: distance to the
   sensor and the occluded-left / occluded-right flags.
 * ``"all"`` -- ``"leg_tracker"`` plus the paper's contour and depth.
+* ``"scanner"`` (the default) -- features that do not change with the scanner's beam count or angular
+  step: width, spread (std, mean deviation from the median), the circle's radius, RMS residuals of the
+  line and the circle (not their sums, which grow with the point count), jumps, distance, occlusion
+  flags, the beams' span in metres (``extent``: (last beam - first beam) * step * range), the share of
+  the beams inside that span which returned (``fill``) and the shape: the offset from the chord at
+  ``contour_points - 2`` equal angular fractions of the cluster (``profile_*``, beam order, so range
+  noise cannot reorder it) and its largest offset (``profile_depth``), after averaging each point with
+  its neighbours within ``smooth_width`` metres (fine scanners give many noisy points, coarse ones few).
+  The point count and the per-point boundary statistics of Arras et al. (length, regularity, curvature,
+  angular difference) are left out: they measure the beam density and the range noise, not the object.
 
 Every feature is computed for all clusters of a :class:`~lsn.laser.segmentation.Segments`
 at once (sums by ``np.add.reduceat``; one batched 3x3 solve for the circles).
@@ -44,6 +54,15 @@ ARRAS = (
     "mean_angular_diff",
 )
 LEG_TRACKER_EXTRA = ("distance", "occluded_left", "occluded_right")
+SCANNER_BASE = (
+    "width", "std", "mean_median_dev", "radius", "rms_line", "rms_circle", "jump_prev", "jump_next",
+    "distance", "occluded_left", "occluded_right", "extent", "fill", "profile_depth",
+)
+
+
+def profile_names(n: int) -> tuple[str, ...]:
+    """Names of the ``n - 2`` inner profile samples of the ``"scanner"`` set."""
+    return tuple(f"profile_{i}" for i in range(1, n - 1))
 
 
 def contour_names(n: int) -> tuple[str, ...]:
@@ -61,18 +80,26 @@ def feature_names(set_name: str, contour_points: int = 8) -> tuple[str, ...]:
         return ARRAS + LEG_TRACKER_EXTRA
     if set_name == "all":
         return ARRAS + LEG_TRACKER_EXTRA + contour_names(contour_points) + ("depth",)
+    if set_name == "scanner":
+        return SCANNER_BASE + profile_names(contour_points)
     raise InputError(f"unknown feature set {set_name!r}; known: {', '.join(FEATURE_SETS)}")
 
 
-FEATURE_SETS = ("paper", "arras", "leg_tracker", "all")
+FEATURE_SETS = ("paper", "arras", "leg_tracker", "all", "scanner")
 
 
 @dataclass(frozen=True)
 class FeatureConfig:
     """Which features describe a cluster."""
 
-    set: str = field("leg_tracker", description="feature set: 'paper', 'arras', 'leg_tracker' or 'all'")
-    contour_points: int = field(8, description="samples of the contour vector (paper set)")
+    set: str = field(
+        "scanner", description="feature set: 'scanner' (independent of the beam count), 'paper', 'arras', "
+        "'leg_tracker' or 'all'")
+    contour_points: int = field(8, description="samples of the contour vector (paper set; the scanner set's "
+                                "profile keeps the inner contour_points - 2)")
+    smooth_width: float = field(
+        0.03, description="scanner set: each point is averaged with its neighbours within this width (m, in "
+        "beam spacings at the cluster's range) before the profile is sampled")
     no_neighbour_jump: float = field(
         10.0, description="jump distance (m) used when a cluster has no returning neighbour on that side"
     )
@@ -82,6 +109,10 @@ class FeatureConfig:
             raise InputError(f"FeatureConfig.set: unknown feature set {self.set!r}; known: {', '.join(FEATURE_SETS)}")
         if self.contour_points < 2:
             raise InputError(f"FeatureConfig.contour_points must be >= 2, got {self.contour_points}")
+        if self.set == "scanner" and self.contour_points < 3:
+            raise InputError(f"FeatureConfig.contour_points must be >= 3 for the scanner set, got {self.contour_points}")
+        if not self.smooth_width >= 0:
+            raise InputError(f"FeatureConfig.smooth_width must be >= 0, got {self.smooth_width}")
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -107,6 +138,57 @@ def _pair_sums(values: np.ndarray, seg: Segments, lag: int, ok: np.ndarray) -> n
     w = np.zeros(seg.points.shape[0])
     w[: values.shape[0]] = np.where(ok, values, 0.0)
     return np.add.reduceat(w, seg.start)
+
+
+def _profile(
+    seg: Segments, p1: np.ndarray, pn: np.ndarray, width: np.ndarray, spacing: np.ndarray, config: FeatureConfig
+) -> dict[str, np.ndarray]:
+    """The scanner set's profile: smoothed offsets from the chord at equal fractions of the beam span.
+
+    ``spacing`` (n_clusters,) is the distance between neighbouring beams at each cluster's range (m).
+    Returns ``profile_depth`` and ``profile_1 .. profile_{k-2}``, each of shape (n_clusters,).
+    """
+    pts = seg.points
+    cid = seg.cluster
+    m = seg.n_clusters
+    k = config.contour_points
+    # chord frame: v towards the sensor
+    u = (pn - p1) / np.maximum(width, 1e-12)[:, None]
+    v = np.column_stack([-u[:, 1], u[:, 0]])
+    flip = np.einsum("ij,ij->i", v, -0.5 * (p1 + pn)) < 0
+    v[flip] *= -1.0
+    off = np.einsum("ij,ij->i", pts - p1[cid], v[cid])
+    # moving average over +-h points, h from the smoothing width in beam spacings, clipped to the cluster
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = np.where(spacing > 0, np.floor(0.5 * config.smooth_width / spacing), 0.0)
+    h = np.clip(np.nan_to_num(h), 0, np.maximum((seg.count - 1) // 2, 0)).astype(np.int64)
+    idx = np.arange(pts.shape[0])
+    first = seg.start[cid]
+    last = first + seg.count[cid] - 1
+    lo = np.maximum(idx - h[cid], first)
+    hi = np.minimum(idx + h[cid], last)
+    cs = np.concatenate([[0.0], np.cumsum(off)])
+    smooth = (cs[hi + 1] - cs[lo]) / (hi - lo + 1)
+    out = {"profile_depth": np.maximum.reduceat(np.abs(smooth), seg.start)}
+    # sample at equal fractions of the beam span (beam order is monotonic, whatever the range noise)
+    span = np.maximum(seg.last_beam - seg.first_beam, 1).astype(np.float64)
+    t = (seg.beam - seg.first_beam[cid]) / span[cid]
+    key = 2.0 * cid + t  # increasing through the batch: cluster c spans [2c, 2c + 1]
+    q = np.linspace(0.0, 1.0, k)[1:-1]
+    target = ((2.0 * np.arange(m))[:, None] + q[None, :]).ravel()
+    right = np.searchsorted(key, target, side="left")
+    f_rep = np.repeat(seg.start, k - 2)
+    l_rep = np.repeat(seg.start + seg.count - 1, k - 2)
+    right = np.clip(right, f_rep, l_rep)
+    left = np.maximum(right - 1, f_rep)
+    gap = key[right] - key[left]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(gap > 0, (target - key[left]) / gap, 0.0)
+    w = np.clip(w, 0.0, 1.0)
+    prof = ((1 - w) * smooth[left] + w * smooth[right]).reshape(m, k - 2)
+    for i in range(k - 2):
+        out[f"profile_{i + 1}"] = prof[:, i]
+    return out
 
 
 def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
@@ -168,7 +250,7 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
         out["jump_next"] = np.where(np.isfinite(jn), jn, config.no_neighbour_jump)
 
     # Linearity: sum of squared residuals of the total-least-squares line (smallest eigenvalue of the scatter).
-    if "linearity" in need:
+    if need & {"linearity", "rms_line"}:
         sxx = _sum(d[:, 0] * d[:, 0], seg)
         syy = _sum(d[:, 1] * d[:, 1], seg)
         sxy = _sum(d[:, 0] * d[:, 1], seg)
@@ -176,9 +258,10 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
         det = sxx * syy - sxy * sxy
         disc = np.sqrt(np.maximum(tr * tr / 4.0 - det, 0.0))
         out["linearity"] = np.maximum(tr / 2.0 - disc, 0.0)
+        out["rms_line"] = np.sqrt(out["linearity"] / n)
 
     # Circle fit (Kasa): x^2 + y^2 + a x + b y + c = 0 on centred points; one batched 3x3 solve.
-    if "radius" in need or "circularity" in need:
+    if need & {"radius", "circularity", "rms_circle"}:
         zx, zy = d[:, 0], d[:, 1]
         xx, yy = zx * zx, zy * zy
         z2 = xx + yy
@@ -213,6 +296,7 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
         out["radius"] = radius
         # For a line the "circle" is at infinity; use the line residual there.
         out["circularity"] = np.where(bad, out.get("linearity", circ), circ)
+        out["rms_circle"] = np.sqrt(out["circularity"] / n)
 
     # Boundary: the polyline P1..Pn.
     if need & {"boundary_length", "boundary_regularity", "mean_curvature", "mean_angular_diff"}:
@@ -256,6 +340,14 @@ def compute_features(seg: Segments, config: FeatureConfig) -> np.ndarray:
         with np.errstate(invalid="ignore"):
             out["occluded_right"] = (np.nan_to_num(seg.prev_range, nan=np.inf) < r1).astype(np.float64)
             out["occluded_left"] = (np.nan_to_num(seg.next_range, nan=np.inf) < rn).astype(np.float64)
+
+    # The scanner set: beam span, fill and the smoothed profile at equal angular fractions.
+    if need & {"extent", "fill", "profile_depth"} or any(k.startswith("profile_") for k in need):
+        step = abs(float(seg.angle_increment))
+        span = (seg.last_beam - seg.first_beam).astype(np.float64)
+        out["extent"] = span * step * out["distance"]
+        out["fill"] = n / (span + 1.0)
+        out.update(_profile(seg, p1, pn, width, out["distance"] * step, config))
 
     # The paper's depth and contour, in the chord frame (u along P1->Pn, v towards the sensor).
     if "depth" in need or any(k.startswith("contour_") for k in need):

@@ -1,11 +1,21 @@
 """Jump-distance segmentation of 2D laser scans into clusters.
 
 Consecutive beams whose points lie closer than a threshold belong to one
-cluster; a larger jump, a no-return beam (see :meth:`lsn.scan.LaserScan.valid`)
-or the end of a scan starts a new one. The threshold is fixed, or adaptive: it
-grows with range as the gap between neighbouring beams does (the adaptive
-breakpoint detector of Borges and Aldon, 2004). Clusters with too few points or
-wider than a limit (|P1 Pn|) are dropped.
+cluster; a larger jump, a no-return beam (see :meth:`lsn.scan.LaserScan.valid`;
+ranges below ``no_return_below`` too: scanners' error codes) or the end of a scan
+starts a new one. Three modes:
+
+* ``"scaled"`` (the default; works for any scanner) -- the threshold is the larger of
+  ``jump_distance`` and ``jump_beams`` times the gap between neighbouring beams at that
+  range (r * step), and a cluster must span at least ``min_extent`` metres of beams
+  ((n - 1) * r * step at its centroid's range) besides ``min_points`` points: the same
+  objects become clusters whatever the scanner's angular step (0.25 deg or 1 deg);
+* ``"fixed"`` -- one threshold, ``min_points`` alone (the paper's and leg_tracker's rule,
+  tuned to a 0.35 deg scanner: :data:`PAPER_SEGMENTATION`);
+* ``"adaptive"`` -- the threshold grows with range as the gap between neighbouring beams
+  does (the adaptive breakpoint detector of Borges and Aldon, 2004).
+
+Clusters with too few points or wider than a limit (|P1 Pn|) are dropped.
 
 Everything is vectorised over the beams of a whole batch of scans: a batch of
 scans with the same beam count is segmented by a few numpy calls.
@@ -29,11 +39,25 @@ from lsn.scan import LaserScan
 class SegmentationConfig:
     """How a scan is cut into clusters."""
 
-    mode: Literal["fixed", "adaptive"] = field(
-        "fixed", description="'fixed': one jump-distance threshold; 'adaptive': threshold grows with range"
+    mode: Literal["scaled", "fixed", "adaptive"] = field(
+        "scaled", description="'scaled': jump distance and minimum extent scaled with the angular step and range "
+        "(any scanner); 'fixed': one jump-distance threshold; 'adaptive': threshold grows with range (Borges)"
     )
     jump_distance: float = field(
-        0.13, description="fixed mode: largest gap (m) between neighbouring points of one cluster"
+        0.13, description="fixed mode: largest gap (m) between neighbouring points of one cluster; scaled mode: "
+        "the smallest such limit"
+    )
+    jump_beams: float = field(
+        3.0, description="scaled mode: the gap limit is at least this many beam spacings (r * step) at the "
+        "nearer point's range (a surface seen up to about 70 deg from face-on stays whole)"
+    )
+    min_extent: float = field(
+        0.04, description="scaled mode: clusters whose beams span less (m, (n - 1) * r * step at the centroid) "
+        "are dropped (a third of a leg; chair legs and cables seen by a fine scanner go)"
+    )
+    no_return_below: float = field(
+        0.02, description="ranges shorter than this (m) are no returns whatever the scan's range_min (0, and "
+        "error codes such as Hokuyo's 1-19 mm)"
     )
     adaptive_lambda_deg: float = field(
         10.0, description="adaptive mode: worst incidence angle (deg) of a surface still seen as one cluster"
@@ -46,10 +70,16 @@ class SegmentationConfig:
     max_range: float = field(float("inf"), description="clusters whose centroid is farther (m) are dropped")
 
     def __post_init__(self) -> None:
-        if self.mode not in ("fixed", "adaptive"):
-            raise InputError(f"SegmentationConfig.mode must be 'fixed' or 'adaptive', got {self.mode!r}")
+        if self.mode not in ("scaled", "fixed", "adaptive"):
+            raise InputError(f"SegmentationConfig.mode must be 'scaled', 'fixed' or 'adaptive', got {self.mode!r}")
         if not self.jump_distance > 0:
             raise InputError(f"SegmentationConfig.jump_distance must be > 0, got {self.jump_distance}")
+        if not self.jump_beams >= 0:
+            raise InputError(f"SegmentationConfig.jump_beams must be >= 0, got {self.jump_beams}")
+        if not self.min_extent >= 0:
+            raise InputError(f"SegmentationConfig.min_extent must be >= 0, got {self.min_extent}")
+        if not self.no_return_below >= 0:
+            raise InputError(f"SegmentationConfig.no_return_below must be >= 0, got {self.no_return_below}")
         if not 0 < self.adaptive_lambda_deg < 90:
             raise InputError(f"SegmentationConfig.adaptive_lambda_deg must be in (0, 90), got {self.adaptive_lambda_deg}")
         if self.adaptive_noise < 0:
@@ -60,6 +90,11 @@ class SegmentationConfig:
             raise InputError(f"SegmentationConfig.max_width must be > 0, got {self.max_width}")
         if not self.max_range > 0:
             raise InputError(f"SegmentationConfig.max_range must be > 0, got {self.max_range}")
+
+
+PAPER_SEGMENTATION = SegmentationConfig(mode="fixed", jump_distance=0.13, min_points=3, max_width=1.0)
+"""The paper's and leg_tracker's segmentation (0.13 m jumps, 3 points), tuned to their 0.35 deg scanner: the
+laser studies of the paper use it."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +124,8 @@ class Segments:
         return or lies outside the scan.
     n_scans : int
         Number of scans in the batch.
+    angle_increment : float
+        Angle between beams (rad, as signed in the scans) of the batch's scans.
     """
 
     points: np.ndarray
@@ -104,6 +141,7 @@ class Segments:
     prev_range: np.ndarray
     next_range: np.ndarray
     n_scans: int
+    angle_increment: float = 0.0
 
     @property
     def n_clusters(self) -> int:
@@ -116,6 +154,20 @@ class Segments:
             return np.zeros((0, 2))
         sums = np.add.reduceat(self.points, self.start, axis=0)
         return sums / self.count[:, None]
+
+    def widths(self) -> np.ndarray:
+        """Chord |P1 Pn| of each cluster (m), shape (n_clusters,)."""
+        p1 = self.points[self.start]
+        pn = self.points[self.start + self.count - 1]
+        return np.hypot(pn[:, 0] - p1[:, 0], pn[:, 1] - p1[:, 1])
+
+    def occluded(self) -> np.ndarray:
+        """Whether the beam just before P1 or just after Pn returned from nearer than that end, shape (n_clusters,)."""
+        if self.n_clusters == 0:
+            return np.zeros(0, dtype=bool)
+        r1 = np.hypot(*self.points[self.start].T)
+        rn = np.hypot(*self.points[self.start + self.count - 1].T)
+        return (np.nan_to_num(self.prev_range, nan=np.inf) < r1) | (np.nan_to_num(self.next_range, nan=np.inf) < rn)
 
     def cluster_points(self, k: int) -> np.ndarray:
         """Points of cluster ``k``, shape (count[k], 2)."""
@@ -172,6 +224,9 @@ def segment_arrays(
     """
     ranges = np.asarray(ranges, dtype=np.float64)
     valid = np.asarray(valid, dtype=bool)
+    if config.no_return_below > 0 and valid.shape == ranges.shape:
+        with np.errstate(invalid="ignore"):
+            valid = valid & (ranges >= config.no_return_below)
     if ranges.ndim != 2 or valid.shape != ranges.shape or np.shape(angles) != ranges.shape:
         raise InputError(
             f"segment_arrays needs ranges, valid, angles of one shape (n_scans, n_beams); got "
@@ -194,10 +249,12 @@ def segment_arrays(
     dx = x[1:] - x[:-1]
     dy = y[1:] - y[:-1]
     gap = np.hypot(dx, dy)
+    dphi = abs(float(angle_increment))
     if config.mode == "fixed":
         thr = config.jump_distance
+    elif config.mode == "scaled":
+        thr = np.maximum(np.minimum(r[1:], r[:-1]) * (config.jump_beams * dphi), config.jump_distance)
     else:
-        dphi = abs(float(angle_increment))
         lam = math.radians(config.adaptive_lambda_deg)
         factor = math.sin(dphi) / math.sin(max(lam - dphi, 1e-6))
         thr = np.minimum(r[1:], r[:-1]) * factor + config.adaptive_noise
@@ -207,7 +264,7 @@ def segment_arrays(
     # Step 2: runs of linked valid beams are clusters.
     vi = np.flatnonzero(v)
     if vi.size == 0:
-        return _empty(n_scans)
+        return _empty(n_scans, angle_increment)
     new = np.ones(vi.size, dtype=bool)
     new[1:] = ~link[vi[1:] - 1]
     run_start = np.flatnonzero(new)
@@ -217,10 +274,14 @@ def segment_arrays(
     # Step 3: drop clusters with too few points, too wide a chord, too far a centroid.
     chord = np.hypot(x[last_flat] - x[first_flat], y[last_flat] - y[first_flat])
     keep = (run_count >= config.min_points) & (chord <= config.max_width)
-    if np.isfinite(config.max_range):
+    scaled_extent = config.mode == "scaled" and config.min_extent > 0
+    if np.isfinite(config.max_range) or scaled_extent:
         cx = np.add.reduceat(x[vi], run_start) / run_count
         cy = np.add.reduceat(y[vi], run_start) / run_count
-        keep &= np.hypot(cx, cy) <= config.max_range
+        rc = np.hypot(cx, cy)
+        keep &= rc <= config.max_range
+        if scaled_extent:  # the beams of the cluster span at least min_extent metres at its range
+            keep &= (run_count - 1) * rc * dphi >= config.min_extent
     # Neighbouring returning points of each run (from any run of the same scan).
     scan_of_run = first_flat // n_beams
     run_ids = np.arange(run_start.size)
@@ -263,10 +324,11 @@ def segment_arrays(
         prev_range=prev_range[k],
         next_range=next_range[k],
         n_scans=n_scans,
+        angle_increment=float(angle_increment),
     )
 
 
-def _empty(n_scans: int) -> Segments:
+def _empty(n_scans: int, angle_increment: float = 0.0) -> Segments:
     zi = np.zeros(0, dtype=np.int64)
     return Segments(
         points=np.zeros((0, 2)),
@@ -282,6 +344,7 @@ def _empty(n_scans: int) -> Segments:
         prev_range=np.zeros(0),
         next_range=np.zeros(0),
         n_scans=n_scans,
+        angle_increment=float(angle_increment),
     )
 
 

@@ -158,6 +158,104 @@ BENCHMARK_SCANNER = LaserConfig(
 )
 """The scanner of the shared person-following benchmark bag: 245 beams, -34.5..+51.3 deg, 5.6 m."""
 
+SICK_LMS1XX = LaserConfig(
+    n_beams=541,
+    angle_min=-math.radians(135.0),
+    angle_increment=math.radians(0.5),
+    range_min=0.5,
+    range_max=20.0,
+    noise_sigma=0.012,
+    range_model="nearest",
+    beam_divergence_deg=0.86,
+    n_sub_rays=7,
+    mixed_prob=0.4,
+    no_return_value=0.0,
+    mount_height=0.35,
+)
+"""SICK LMS1xx (LMS111 / LMS151): 270 deg at 0.5 deg (541 beams), 0.5-20 m, 12 mm statistical error,
+15 mrad (0.86 deg) beam divergence; its ROS driver writes 0 for no echo."""
+
+SICK_TIM = LaserConfig(
+    n_beams=811,
+    angle_min=-math.radians(135.0),
+    angle_increment=math.radians(1.0 / 3.0),
+    range_min=0.05,
+    range_max=25.0,
+    noise_sigma=0.02,
+    range_model="nearest",
+    beam_divergence_deg=0.9,
+    n_sub_rays=7,
+    mixed_prob=0.4,
+    no_return_value=float("inf"),
+    mount_height=0.25,
+)
+"""SICK TiM5xx (TiM571): 270 deg at 1/3 deg (811 beams), 0.05-25 m, 20 mm statistical error; no echo is inf."""
+
+HOKUYO_UTM30LX = LaserConfig(
+    n_beams=1081,
+    angle_min=-math.radians(135.0),
+    angle_increment=math.radians(0.25),
+    range_min=0.1,
+    range_max=30.0,
+    noise_sigma=0.01,
+    range_model="nearest",
+    beam_divergence_deg=0.4,
+    n_sub_rays=5,
+    mixed_prob=0.5,
+    no_return_value=0.001,
+    mount_height=0.30,
+)
+"""Hokuyo UTM-30LX: 270 deg at 0.25 deg (1,081 beams), 0.1-30 m, +-30 mm below 10 m (10 mm sigma); the
+scanner's error codes (1-19 mm, here 1 mm) stand in the ranges for no return, below range_min."""
+
+HOKUYO_URG04LX = LaserConfig(
+    n_beams=683,
+    angle_min=-math.radians(120.0),
+    angle_increment=2 * math.pi / 1024,
+    range_min=0.02,
+    range_max=5.6,
+    noise_sigma=0.004,
+    noise_sigma_per_m=0.003,
+    range_model="nearest",
+    beam_divergence_deg=0.7,
+    n_sub_rays=5,
+    mixed_prob=0.5,
+    no_return_value=float("nan"),
+    mount_height=0.20,
+)
+"""Hokuyo URG-04LX: 240 deg at 0.352 deg (683 beams), 0.02-5.6 m, +-10 mm to 1 m then 1 % of the range;
+no return is NaN."""
+
+RPLIDAR_A = LaserConfig(
+    n_beams=360,
+    angle_min=-math.pi,
+    angle_increment=math.radians(1.0),
+    range_min=0.15,
+    range_max=12.0,
+    noise_sigma=0.005,
+    noise_sigma_per_m=0.005,
+    range_model="nearest",
+    beam_divergence_deg=0.6,
+    n_sub_rays=3,
+    mixed_prob=0.3,
+    no_return_value=float("inf"),
+    mount_height=0.20,
+)
+"""Slamtec RPLidar A1/A2-class: 360 deg at 1 deg (360 beams), 0.15-12 m, about 1 % range error; no return is inf."""
+
+SCANNER_PRESETS: dict[str, LaserConfig] = {
+    "leg_tracker": LEG_TRACKER_SCANNER,
+    "leg_tracker_footprint": LEG_TRACKER_SCANNER_FOOTPRINT,
+    "lms200": SICK_LMS200,
+    "benchmark": BENCHMARK_SCANNER,
+    "sick_lms1xx": SICK_LMS1XX,
+    "sick_tim": SICK_TIM,
+    "hokuyo_utm30lx": HOKUYO_UTM30LX,
+    "hokuyo_urg04lx": HOKUYO_URG04LX,
+    "rplidar_a": RPLIDAR_A,
+}
+"""The named scanner presets (what ``lsn simulate`` and the laser studies accept)."""
+
 
 def laser_pose(x: float, y: float, yaw: float, height: float = 0.30) -> np.ndarray:
     """Laser (x forward, y left, z up) -> world pose of a level scanner at (x, y, height) facing ``yaw`` (rad)."""

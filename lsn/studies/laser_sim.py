@@ -25,22 +25,19 @@ from lsn.laser.segmentation import SegmentationConfig, Segments, segment_scans
 from lsn.scan import LaserScan
 from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
 from lsn.sim.geometry import cylinder, oriented_box
-from lsn.sim.laser import (
-    BENCHMARK_SCANNER,
-    LEG_TRACKER_SCANNER,
-    LEG_TRACKER_SCANNER_FOOTPRINT,
-    SICK_LMS200,
-    Laser2D,
-    LaserConfig,
-)
+from lsn.sim.laser import SCANNER_PRESETS, Laser2D, LaserConfig
 from lsn.sim.motion import PeopleTrack, random_path, random_walkers
 from lsn.sim.raycast import RayCaster
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import Mesh, ObjectClass, Scene, SceneObject
 from lsn.sim.sequence import SequenceConfig, World, default_world, sensor_start
 
-SCANNERS = ("leg_tracker", "leg_tracker_footprint", "lms200", "benchmark")
-"""Names of the scanner presets a :class:`SimRecordingConfig` can simulate."""
+SCANNERS = tuple(SCANNER_PRESETS)
+"""Names of the scanner presets a :class:`SimRecordingConfig` can simulate (:data:`lsn.sim.laser.SCANNER_PRESETS`)."""
+
+PEOPLE_SCANNERS = ("leg_tracker", "sick_lms1xx", "sick_tim", "hokuyo_utm30lx", "hokuyo_urg04lx", "rplidar_a")
+"""The scanners people use (and the leg_tracker bags' own): the presets the shipped laser model is trained and
+checked on."""
 
 
 @dataclass(frozen=True)
@@ -56,8 +53,9 @@ class SimRecordingConfig:
     frame_rate: float = field(2.0, description="scans per second (low, so that consecutive scans differ)")
     n_people: int = field(3, description="walking people per sequence (0: empty rooms, all negatives)")
     scanner: str = field(
-        "leg_tracker", description="'leg_tracker' (768 beams, 270 deg), 'leg_tracker_footprint' (its previous "
-        "preset), 'lms200' or 'benchmark'")
+        "leg_tracker", description="a preset of lsn.sim.laser.SCANNER_PRESETS: 'leg_tracker' (768 beams, 270 deg), "
+        "'leg_tracker_footprint' (its previous preset), 'lms200', 'benchmark', 'sick_lms1xx', 'sick_tim', "
+        "'hokuyo_utm30lx', 'hokuyo_urg04lx' or 'rplidar_a'")
     camera: bool = field(False, description="also render the robot's depth camera (for auto-labelling)")
     camera_scale: float = field(0.5, description="camera image size relative to 640x480 (intrinsics scaled)")
     camera_height: float = field(0.6, description="height of the camera above the floor (m)")
@@ -71,6 +69,10 @@ class SimRecordingConfig:
     clutter_per_m2: float = field(
         0.1, description="laser-only clutter at leg height (chair and table legs, poles, posts, boxes, corners; "
         ":func:`add_leg_height_clutter`), items per m^2 of the room's floor; 0: the rooms as lsn.sim furnishes them"
+    )
+    randomise_scanner: bool = field(
+        False, description="draw the scanner's range noise, beam width, mixed-pixel share and dropouts anew per "
+        "sequence around the preset (:func:`randomised_scanner`: domain randomisation for training)"
     )
 
     def __post_init__(self) -> None:
@@ -108,6 +110,9 @@ class SimRecording:
         The camera's pinhole intrinsics.
     laser_pose : ndarray of shape (4, 4) or None
         Laser -> world pose of the (static) scanner.
+    people : list of ndarray of shape (n_people, 3)
+        Per frame, the people in the scene: person id and floor centre x, y in the laser frame (the body's
+        centre below the torso); empty lists for a recording made without them.
     """
 
     name: str
@@ -118,11 +123,11 @@ class SimRecording:
     depths: list[np.ndarray] | None = None
     intrinsics: CameraIntrinsics | None = None
     laser_pose: np.ndarray | None = None
+    people: list[np.ndarray] = dataclasses.field(default_factory=list)
 
 
 def _scanner(name: str) -> LaserConfig:
-    return {"leg_tracker": LEG_TRACKER_SCANNER, "leg_tracker_footprint": LEG_TRACKER_SCANNER_FOOTPRINT,
-            "lms200": SICK_LMS200, "benchmark": BENCHMARK_SCANNER}[name]
+    return SCANNER_PRESETS[name]
 
 
 CLUTTER_KINDS = ("chair", "table", "pole", "post", "box", "corner")
@@ -246,6 +251,20 @@ def _world(room: str, n_people: int, clutter_per_m2: float, rng: np.random.Gener
     return (lambda t: track.scene_at(base, t)), start, yaw
 
 
+def randomised_scanner(base: LaserConfig, rng: np.random.Generator) -> LaserConfig:
+    """``base`` with its imperfections drawn anew: range noise x 0.3-2.5 (and per metre x 0.5-2), beam width
+    x 0.7-1.6, mixed pixels on 10-60 % of the edge beams, 0-1 % random dropouts. The geometry (beams, step,
+    field of view, limits) and the no-return code stay: they are what a scanner is."""
+    return dataclasses.replace(
+        base,
+        noise_sigma=base.noise_sigma * float(rng.uniform(0.3, 2.5)),
+        noise_sigma_per_m=base.noise_sigma_per_m * float(rng.uniform(0.5, 2.0)),
+        beam_divergence_deg=base.beam_divergence_deg * float(rng.uniform(0.7, 1.6)),
+        mixed_prob=float(rng.uniform(0.1, 0.6)),
+        dropout_prob=float(rng.uniform(0.0, 0.01)),
+    )
+
+
 def simulate(config: SimRecordingConfig) -> list[SimRecording]:
     """Render the configured sequences (laser, and the camera when ``config.camera``)."""
     laser = Laser2D(_scanner(config.scanner))
@@ -272,24 +291,29 @@ def simulate(config: SimRecordingConfig) -> list[SimRecording]:
             except InputError:
                 if attempt == 4:
                     raise
+        if config.randomise_scanner:
+            laser = Laser2D(randomised_scanner(_scanner(config.scanner), np.random.default_rng([config.seed, k, 2])))
         lpose = laser.pose_at(float(start[0]), float(start[1]), yaw)
         if config.mount_height_range != (0.0, 0.0):
             lpose[2, 3] = np.random.default_rng([config.seed, k, 1]).uniform(*config.mount_height_range)
         cpose = robot_camera_pose(float(start[0]), float(start[1]), yaw, config.camera_height,
                                   math.radians(config.camera_tilt_deg))
-        scans, pids, masks, depths = [], [], [], []
+        scans, pids, masks, depths, people = [], [], [], [], []
+        to_laser = np.linalg.inv(lpose)
         for i in range(config.n_frames):
             t = i / config.frame_rate
             caster = RayCaster(world(t))
             f = laser.render(caster, lpose, n_rng, stamp=t, visibility=False)
             scans.append(f.scan)
             pids.append(f.person_id)
+            xy = np.array([to_laser[:2, :3] @ p.position + to_laser[:2, 3] for p in f.people]).reshape(-1, 2)
+            people.append(np.column_stack([[p.person_id for p in f.people], xy]).astype(np.float64).reshape(-1, 3))
             if camera is not None:
                 cc = caster if config.camera_delay == 0 else RayCaster(world(t + config.camera_delay))
                 cf = camera.render(cc, cpose, n_rng, stamp=t + config.camera_delay, visibility=False)
                 masks.append(cf.person_id.copy())
                 depths.append(cf.points[..., 2].copy())
-        rec = SimRecording(f"sim_{room}_{k}", scans, np.asarray(pids), laser_pose=lpose.copy())
+        rec = SimRecording(f"sim_{room}_{k}", scans, np.asarray(pids), laser_pose=lpose.copy(), people=people)
         if camera is not None:
             rec.laser_to_camera = np.linalg.inv(cpose) @ lpose
             rec.masks, rec.depths, rec.intrinsics = masks, depths, intr
@@ -328,6 +352,8 @@ def cluster_sets(
         X = compute_features(seg, feat_config)
         y = truth_labels(seg, rec.person_id)
         stats = {rec.name: {"scans": len(rec.scans), "clusters": int(seg.n_clusters), "legs": int(y.sum())}}
+        people = [np.column_stack([np.zeros(len(p)), np.full(len(p), i), p[:, 1:]]) for i, p in enumerate(rec.people)]
         sets.append(ClusterSet(X, y, np.zeros(len(y), dtype=np.int64), seg.scan.copy(), seg.centroids(), [rec.name],
-                               feat_config.names, stats))
+                               feat_config.names, stats, np.concatenate(people).reshape(-1, 4) if people else
+                               np.zeros((0, 4))))
     return ClusterSet.concatenate(sets)

@@ -12,7 +12,7 @@ from lsn.eval.metrics import pr_curve
 from lsn.laser.classifiers import ClassifierConfig
 from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector, scan_features
 from lsn.laser.features import FeatureConfig
-from lsn.laser.segmentation import SegmentationConfig
+from lsn.laser.segmentation import PAPER_SEGMENTATION
 from lsn.scan import LaserScan
 from lsn.sim.analytic_laser import Scene2D, cast
 
@@ -140,7 +140,7 @@ def test_real_bags_held_out_bag_legs(real_file):
     """
     from lsn.laser.data import load_negative_bag, load_positive_bag
 
-    seg, feat = SegmentationConfig(), FeatureConfig(set="leg_tracker")
+    seg, feat = PAPER_SEGMENTATION, FeatureConfig(set="leg_tracker")
     d = ("laser", "leg_tracker")
     train = [load_positive_bag(real_file(*d, f"positive_{i}_extracted.bag"), seg, feat) for i in (1, 2, 3, 4)]
     train.append(load_negative_bag(real_file(*d, "negative_2.bag"), seg, feat, topics=("/left_scan",)))

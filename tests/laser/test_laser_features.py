@@ -17,7 +17,7 @@ def _features_of_points(pts: np.ndarray, set_name: str = "all") -> dict[str, flo
     r = np.hypot(pts[:, 0], pts[:, 1])
     a = np.arctan2(pts[:, 1], pts[:, 0])
     seg = segment_arrays(r[None, :], np.ones((1, len(r)), bool), a[None, :], 0.001,
-                         SegmentationConfig(jump_distance=10.0, max_width=100.0, min_points=1))
+                         SegmentationConfig(mode="fixed", jump_distance=10.0, max_width=100.0, min_points=1))
     assert seg.n_clusters == 1
     cfg = FeatureConfig(set=set_name)
     return dict(zip(cfg.names, compute_features(seg, cfg)[0]))

@@ -28,10 +28,10 @@ from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, 
 from lsn.studies.tracking import (
     TrackingStudyConfig,
     benchmark_bag,
+    detect_sequence,
     detectors,
     evaluate,
     run_sequence,
-    simulate_sequence,
     summarise,
 )
 from lsn.tracking.people import PeopleTrackingConfig
@@ -72,8 +72,8 @@ def run(out: Path, preset: str) -> dict:
             for n in cfg.n_people:
                 seed += 1
                 t1 = time.perf_counter()
-                seq = simulate_sequence(sensor, scenario, n, cfg, seed)
-                row = evaluate(seq, run_sequence(seq, cfg.tracking, dets))
+                seq, detect_s = detect_sequence(sensor, scenario, n, cfg, seed, dets)
+                row = evaluate(seq, run_sequence(seq, cfg.tracking), detect_s)
                 row.update(scenario=scenario, people=n, seed=seed, seconds=time.perf_counter() - t1)
                 rows.append(row)
                 logger.info("%s: MOTA %.3f, %d switches, %d FP, %d misses (%.0f s)", seq.name, row["mota"],

@@ -42,8 +42,15 @@ from lsn.config import field
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
 from lsn.eval.mot import MotFrame, clear_mot, hota
-from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
-from lsn.tracking.recording import LASER_LEG_THRESHOLD
+from lsn.geometry import invert_pose, transform_points
+from lsn.tracking.people import (
+    Measurements,
+    PeopleTracking,
+    PeopleTrackingConfig,
+    laser_measurements,
+    points_measurements,
+)
+from lsn.tracking.recording import LASER_LEG_THRESHOLD, blank_cloud, floor_points
 from lsn.tracking.tracker import Track
 
 __all__ = [
@@ -150,19 +157,81 @@ def _static_objects(base: Any, sensor_xy: np.ndarray) -> np.ndarray:
     return np.array([stand, chair])
 
 
+def _clear_floor(base: Any, keep_clear: Sequence[np.ndarray], clearance: float) -> int:
+    """Remove from ``base`` (in place) every furniture unit whose floor footprint comes within ``clearance`` m of a
+    polyline of ``keep_clear`` (each (k, 2); k = 1: a point); walls, doors, floor and ceiling stay. Returns the units
+    removed.
+
+    A unit is the objects sharing a name before its first ``/`` (a desk with its monitor and chair).
+    """
+    from lsn.sim.furniture import footprint, footprint_overlaps
+    from lsn.sim.scene import ObjectClass
+
+    fixed = (ObjectClass.FLOOR, ObjectClass.CEILING, ObjectClass.WALL, ObjectClass.DOOR_FRAME, ObjectClass.PERSON)
+    units: dict[str, list[Any]] = {}
+    for o in base.objects:
+        if o.cls not in fixed and len(o.mesh.vertices):
+            units.setdefault(o.name.split("/")[0], []).append(o)
+    points = []
+    for line in keep_clear:
+        line = np.asarray(line, dtype=np.float64).reshape(-1, 2)
+        points.append(line[:1])
+        for a, b in zip(line[:-1], line[1:]):
+            n = max(2, int(np.ceil(np.linalg.norm(b - a) / 0.1)) + 1)
+            points.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+    pts = np.concatenate(points) if points else np.zeros((0, 2))
+    gone = set()
+    for name, objs in units.items():
+        low = [o for o in objs if o.mesh.vertices[:, 2].min() < 1.0]  # what stands on the floor
+        if low:
+            lo, hi = footprint(low)
+            if any(footprint_overlaps(q, q, [(lo, hi)], clearance) for q in pts):
+                gone.add(name)
+    base.objects = [o for o in base.objects if o.name.split("/")[0] not in gone or o.cls in fixed]
+    return len(gone)
+
+
+def _crossing(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, n_people: int, seconds: float,
+              avoid: np.ndarray, clearance: float) -> list[Any]:
+    """``n_people`` crossing walkers whose straight paths keep ``clearance`` m from the points ``avoid`` (k, 2)."""
+    from lsn.sim.motion import Walker, crossing_walkers
+
+    out: list[Any] = []
+    for _ in range(50):
+        for w in crossing_walkers(rng, lo + 1.5, hi - 1.5, n_people - len(out),
+                                  time_range=(0.0, max(0.0, seconds - 8.0)), first_id=len(out)):
+            pts = np.concatenate([a + np.linspace(0, 1, 30)[:, None] * (b - a)
+                                  for a, b in zip(w.waypoints[:-1], w.waypoints[1:])])
+            if np.min(np.linalg.norm(pts[:, None, :] - avoid[None], axis=2)) >= clearance:
+                out.append(Walker(len(out), w.shape, w.waypoints, w.speed, w.pose, w.start_time, w.end, w.phase0))
+        if len(out) == n_people:
+            return out
+    raise InputError(f"no crossing paths clear of the static objects for {n_people} walkers")
+
+
 def _world(scenario: str, n_people: int, seconds: float, cfg: TrackingStudyConfig, rng: np.random.Generator
            ) -> tuple[Callable[[float], Any], np.ndarray, np.ndarray, Any]:
-    """(world(t), sensor floor xy, static objects xy, base scene) of one sequence."""
-    from lsn.sim.motion import PeopleTrack, crossing_walkers, random_walkers
+    """(world(t), sensor floor xy, static objects xy, base scene) of one sequence.
+
+    The sensor stands by the middle of the west wall and the static objects in front of it, the furniture
+    cleared from their spots and from the lines of sight between them (a robot stands on free floor, the
+    objects are in view); crossing people walk over floor cleared for them, and keep clear of the static
+    objects, as the walkers of the other scenarios do of all furniture.
+    """
+    from lsn.sim.motion import PeopleTrack, random_walkers
     from lsn.sim.rooms import make_scene
     from lsn.studies.laser_sim import add_leg_height_clutter
 
     base = make_scene("laboratory_empty", rng, size=tuple(cfg.room_size))
     lo, hi = np.asarray(base.bounds_min[:2], float), np.asarray(base.bounds_max[:2], float)
     sensor = np.array([lo[0] + 0.4, 0.5 * (lo[1] + hi[1])])
+    spots = sensor + np.array([[2.5, 1.0], [3.2, -1.2]])  # the coat stand, the chair
+    _clear_floor(base, [sensor[None, :], *[np.stack([sensor, q]) for q in spots]], 0.5)
     if scenario == "crossing":
-        walkers = crossing_walkers(rng, lo + 1.5, hi - 1.5, n_people, time_range=(0.0, max(0.0, seconds - 8.0)))
-    else:
+        walkers = _crossing(rng, lo, hi, n_people, seconds, spots, 0.6)
+        _clear_floor(base, [w.waypoints for w in walkers], 0.4)
+    static_xy = _static_objects(base, sensor)
+    if scenario != "crossing":
         walking = scenario == "walking"
         for n_waypoints in ((12, 9, 6, 4, 3) if walking else (3, 2)):  # furniture may leave no long free path
             try:
@@ -173,17 +242,23 @@ def _world(scenario: str, n_people: int, seconds: float, cfg: TrackingStudyConfi
                 continue
         else:
             raise InputError(f"no free paths for {n_people} walkers in the room")
-    static_xy = _static_objects(base, sensor)
     keep = [w.waypoints for w in walkers] + [sensor[None, :], static_xy]
     add_leg_height_clutter(base, rng, cfg.clutter_per_m2, keep, clearance=0.45)
     track = PeopleTrack(walkers)
     return (lambda t: track.scene_at(base, t)), sensor, static_xy, base
 
 
-def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingStudyConfig, seed: int) -> SequenceTruth:
-    """Render one simulated sequence with its truth (see the module docstring)."""
+def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingStudyConfig, seed: int,
+                      on_frame: Callable[[Any], Any] | None = None) -> SequenceTruth:
+    """Render one simulated sequence with its truth (see the module docstring).
+
+    ``on_frame`` is called on each rendered frame as it comes (LaserFrame, RGBDFrame or
+    MultiDepthFrame of :mod:`lsn.sim.frames`) and what it returns is kept in ``frames``
+    (default: the frame itself), so a long depth sequence need not be held in memory.
+    """
     from lsn.sim.raycast import RayCaster
 
+    keep = on_frame if on_frame is not None else (lambda f: f)
     rng = np.random.default_rng(seed)
     n_rng = rng.spawn(1)[0]
     seconds, rate = cfg.seconds(sensor), cfg.rate(sensor)
@@ -201,19 +276,17 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
 
         laser = Laser2D(LEG_TRACKER_SCANNER)
         pose = laser.pose_at(float(sensor_xy[0]), float(sensor_xy[1]), 0.0)
-        inv = np.linalg.inv(pose)
+        inv = invert_pose(pose)
         for t in stamps:
             f = laser.render(RayCaster(world(t)), pose, n_rng, stamp=t, visibility=False)
-            beams = {p.person_id: int(np.sum(f.person_id == p.person_id)) for p in f.people}
-            near = {p.person_id: np.linalg.norm(p.position[:2] - sensor_xy) <= cfg.laser_range for p in f.people}
-            seen = [p for p in f.people if beams[p.person_id] >= 3 and near[p.person_id]]
-            hidden = [p for p in f.people if not (beams[p.person_id] >= 3 and near[p.person_id])]
-            frames.append(f)
-            ids.append(np.array([p.person_id for p in seen], dtype=np.int64))
-            xys.append(_to(inv, [p.position for p in seen]))
-            dont.append(_to(inv, [p.position for p in hidden]))
+            seen = [int(np.sum(f.person_id == p.person_id)) >= 3
+                    and np.linalg.norm(p.position[:2] - sensor_xy) <= cfg.laser_range for p in f.people]
+            frames.append(keep(f))
+            ids.append(np.array([p.person_id for p, o in zip(f.people, seen) if o], dtype=np.int64))
+            xys.append(_to(inv, [p.position for p, o in zip(f.people, seen) if o]))
+            dont.append(_to(inv, [p.position for p, o in zip(f.people, seen) if not o]))
         return SequenceTruth(f"laser_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont,
-                             _to(inv, [np.r_[s, 0.0] for s in static_xy]))
+                             _to(inv, list(static_xy)))
     if sensor == "rgbd":
         from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
 
@@ -221,12 +294,10 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
         pose = robot_camera_pose(float(sensor_xy[0]), float(sensor_xy[1]), 0.0, 1.1, math.radians(10.0))
         for t in stamps:
             f = camera.render(RayCaster(world(t)), pose, n_rng, stamp=t)
-            ok = [camera.in_sight_fraction(f, p) >= 0.3 and 0.7 <= np.linalg.norm(p.position[:2] - sensor_xy) <= 4.8
-                  for p in f.people]
-            frames.append(f)
-            ids.append(np.array([p.person_id for p, o in zip(f.people, ok) if o], dtype=np.int64))
-            xys.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if o]).reshape(-1, 2))
-            dont.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if not o]).reshape(-1, 2))
+            seen = [camera.in_sight_fraction(f, p) >= 0.3 and 0.7 <= np.linalg.norm(p.position[:2] - sensor_xy) <= 4.8
+                    for p in f.people]
+            _truth_rows(f.people, seen, ids, xys, dont)
+            frames.append(keep(f))
         return SequenceTruth(f"rgbd_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont, static_xy)
     from lsn.sim.camera import KINECT_V2, DepthSensorRig
     from lsn.sim.multi import ceiling_sensor_poses
@@ -235,21 +306,41 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
     for t in stamps:
         f = rig.render(RayCaster(world(t)), n_rng, stamp=t)
         vis = f.visible_fraction
-        ok = [vis.get(p.person_id, 0.0) >= 0.3 for p in f.people]
-        frames.append(f)
-        ids.append(np.array([p.person_id for p, o in zip(f.people, ok) if o], dtype=np.int64))
-        xys.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if o]).reshape(-1, 2))
-        dont.append(np.array([p.position[:2] for p, o in zip(f.people, ok) if not o]).reshape(-1, 2))
+        _truth_rows(f.people, [vis.get(p.person_id, 0.0) >= 0.3 for p in f.people], ids, xys, dont)
+        frames.append(keep(f))
     return SequenceTruth(f"voxel_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont, static_xy)
 
 
+def _truth_rows(people: Sequence[Any], seen: Sequence[bool], ids: list, xys: list, dont: list) -> None:
+    """Append one frame's counted people (ids, floor xy) and the ones there but not seen (floor frame)."""
+    ids.append(np.array([p.person_id for p, o in zip(people, seen) if o], dtype=np.int64))
+    xys.append(np.array([p.position[:2] for p, o in zip(people, seen) if o]).reshape(-1, 2))
+    dont.append(np.array([p.position[:2] for p, o in zip(people, seen) if not o]).reshape(-1, 2))
+
+
 def _to(inv: np.ndarray, positions: Sequence[np.ndarray]) -> np.ndarray:
-    """World floor positions -> the sensor's floor plane (x, y), shape (k, 2)."""
+    """World floor positions (x, y[, z]) -> the sensor's floor plane (x, y), shape (k, 2)."""
     p = np.asarray([np.r_[q[:2], 0.0] for q in positions], dtype=np.float64).reshape(-1, 3)
-    return (p @ inv[:3, :3].T + inv[:3, 3])[:, :2]
+    return transform_points(p, inv)[:, :2]
 
 
 # ----------------------------------------------------------------------------- detection and tracking
+
+
+@dataclass(frozen=True)
+class DetectedFrame:
+    """One frame of a sequence as the study keeps it.
+
+    Attributes
+    ----------
+    shipped_xy : ndarray of shape (k, 2)
+        People found by the detector as shipped (its own threshold), tracker frame.
+    measurements : Measurements
+        What the tracker reads (sensor frame = tracker frame here: the sensors do not move).
+    """
+
+    shipped_xy: np.ndarray
+    measurements: Measurements
 
 
 def detectors(sensor: str) -> tuple[Any, Any]:
@@ -272,43 +363,62 @@ def detectors(sensor: str) -> tuple[Any, Any]:
     return det, det
 
 
-def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig, detectors: tuple[Any, Any] | None = None
-                 ) -> dict[str, Any]:
-    """Detect and track through ``seq``; returns per-frame detections (x, y, score) and tracks, and the time taken."""
-    shipped, reader = detectors if detectors is not None else detectors(seq.sensor)
-    tracker = PeopleTracking(tracking)
-    dets_xy, tracks_out = [], []
-    t_det = t_track = 0.0
-    if seq.sensor == "laser":
-        scans = [f.scan for f in seq.frames]
-        t0 = time.perf_counter()
-        plain = shipped.detect_batch(scans)
-        low = reader.detect_batch(scans)
-        t_det = time.perf_counter() - t0
-        for scan, d0, d in zip(scans, plain, low):
-            dets_xy.append(np.asarray(d0.people.positions).reshape(-1, 2))
-            t0 = time.perf_counter()
-            tracks_out.append(tracker.step_laser(d, scan))
-            t_track += time.perf_counter() - t0
+def laser_frames(scans: Sequence[Any], dets: tuple[Any, Any], tracking: PeopleTrackingConfig) -> list[DetectedFrame]:
+    """The :class:`DetectedFrame` of each scan: the shipped detector's people and the tracker's legs."""
+    shipped, reader = dets
+    plain = shipped.detect_batch(scans)
+    low = plain if reader is shipped else reader.detect_batch(scans)
+    return [DetectedFrame(np.asarray(d0.people.positions, dtype=np.float64).reshape(-1, 2),
+                          laser_measurements(d, s, tracking.lone_leg_noise, tracking.tracker.measurement_noise))
+            for s, d0, d in zip(scans, plain, low)]
+
+
+def depth_frame(frame: Any, sensor: str, det: Any, tracking: PeopleTrackingConfig) -> DetectedFrame:
+    """The :class:`DetectedFrame` of one simulated RGB-D or voxel-rig frame (floor frame)."""
+    if sensor == "rgbd":
+        dets = [] if blank_cloud(frame.points) else det.detect(frame.points, pose=frame.pose)
+        xy = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+        pts = floor_points(frame.points, frame.pose, tracking.point_stride)
     else:
-        for f in seq.frames:
-            t0 = time.perf_counter()
-            if seq.sensor == "rgbd":
-                dets = shipped.detect(f.points, pose=f.pose)
-                xy = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
-                pts = f.points[::tracking.point_stride, ::tracking.point_stride].reshape(-1, 3)
-                pts = pts[np.isfinite(pts).all(axis=1)] @ f.pose[:3, :3].T + f.pose[:3, 3]
-            else:
-                analysis = shipped.analyse(f.points, f.poses)
-                dets = analysis.detections
-                xy = np.array([d.position[:2] for d in dets]).reshape(-1, 2)
-                pts = analysis.cloud.points()[0]
-            t_det += time.perf_counter() - t0
-            dets_xy.append(xy)
-            t0 = time.perf_counter()
-            tracks_out.append(tracker.step_floor(xy, np.array([d.score for d in dets]), f.stamp, pts))
-            t_track += time.perf_counter() - t0
-    return {"detections": dets_xy, "tracks": tracks_out, "detect_seconds": t_det, "track_seconds": t_track}
+        analysis = det.analyse(frame.points, frame.poses)
+        dets = analysis.detections
+        xy = np.array([d.position[:2] for d in dets]).reshape(-1, 2)
+        pts = analysis.cloud.points()[0]
+    m = points_measurements(xy, np.array([d.score for d in dets]), pts, tracking.min_height, tracking.max_height)
+    return DetectedFrame(xy, m)
+
+
+def detect_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingStudyConfig, seed: int,
+                    dets: tuple[Any, Any] | None = None) -> tuple[SequenceTruth, float]:
+    """Simulate a sequence and keep, per frame, only its :class:`DetectedFrame`; returns it and the detection seconds."""
+    dets = dets if dets is not None else detectors(sensor)
+    if sensor == "laser":
+        seq = simulate_sequence(sensor, scenario, n_people, cfg, seed, on_frame=lambda f: f.scan)
+        t0 = time.perf_counter()
+        seq.frames = laser_frames(seq.frames, dets, cfg.tracking)
+        return seq, time.perf_counter() - t0
+    spent = [0.0]
+
+    def on_frame(f: Any) -> DetectedFrame:
+        t0 = time.perf_counter()
+        out = depth_frame(f, sensor, dets[0], cfg.tracking)
+        spent[0] += time.perf_counter() - t0
+        return out
+
+    seq = simulate_sequence(sensor, scenario, n_people, cfg, seed, on_frame=on_frame)
+    return seq, spent[0]
+
+
+def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig) -> dict[str, Any]:
+    """Track through a :func:`detect_sequence` sequence; returns the shipped detections and tracks per frame, and
+    the tracker's time."""
+    tracker = PeopleTracking(tracking)
+    tracks_out = []
+    t0 = time.perf_counter()
+    for stamp, f in zip(seq.stamps, seq.frames):
+        tracks_out.append(tracker.step(f.measurements, stamp))
+    return {"detections": [f.shipped_xy for f in seq.frames], "tracks": tracks_out,
+            "track_seconds": time.perf_counter() - t0}
 
 
 def _without_dont_care(xy: np.ndarray, truth: np.ndarray, dont: np.ndarray) -> np.ndarray:
@@ -323,8 +433,8 @@ def _without_dont_care(xy: np.ndarray, truth: np.ndarray, dont: np.ndarray) -> n
     return np.setdiff1d(keep, drop)
 
 
-def evaluate(seq: SequenceTruth, run: dict[str, Any]) -> dict[str, Any]:
-    """Scores of one tracked sequence (see the module docstring)."""
+def evaluate(seq: SequenceTruth, run: dict[str, Any], detect_seconds: float = float("nan")) -> dict[str, Any]:
+    """Scores of one tracked sequence (see the module docstring); ``detect_seconds``: the detectors' time."""
     before = {"tp": 0, "fp": 0, "fn": 0}
     after = {"tp": 0, "fp": 0, "fn": 0}
     frames = []
@@ -375,7 +485,7 @@ def evaluate(seq: SequenceTruth, run: dict[str, Any]) -> dict[str, Any]:
         "switches_per_person_minute": mot["id_switches"] / person_minutes if person_minutes else float("nan"),
         "tracks_on_static_objects": static_tracks, "track_ids": len(track_positions),
         "track_ms_per_frame": 1e3 * run["track_seconds"] / max(n, 1),
-        "detect_ms_per_frame": 1e3 * run["detect_seconds"] / max(n, 1),
+        "detect_ms_per_frame": 1e3 * detect_seconds / max(n, 1),
     }
 
 

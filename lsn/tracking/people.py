@@ -178,7 +178,7 @@ class PeopleTracking:
             static = hit.reshape(probes.shape[:2]).any(axis=1)
         tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static)
         if smap is not None and m.points is not None:
-            smap.add(m.points @ R.T + t, self.tracker_.confirmed_positions())
+            smap.add(m.points @ R.T + t, stamp, self.tracker_.confirmed_positions())
         return tracks
 
     def step_laser(self, detection: Any, scan: LaserScan | None = None,

@@ -17,10 +17,11 @@ from typing import Any
 import numpy as np
 
 from lsn.errors import DataFileError, InputError
+from lsn.geometry import transform_points
 from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
 from lsn.tracking.tracker import Track
 
-__all__ = ["TrackedFrame", "laser_tracking_config", "track_laser_bag", "track_rgbd_clouds", "track_voxel_sequence"]
+__all__ = ["TrackedFrame", "blank_cloud", "floor_points", "laser_tracking_config", "track_laser_bag", "track_rgbd_clouds", "track_voxel_sequence"]
 
 log = logging.getLogger(__name__)
 
@@ -155,10 +156,23 @@ def iter_clouds(source: str | os.PathLike[str], topic: str | None = None, rate: 
         yield stamp, topic, cloud.points
 
 
-def _floor_points(cloud: np.ndarray, pose: np.ndarray, stride: int) -> np.ndarray:
+def floor_points(cloud: np.ndarray, pose: np.ndarray, stride: int) -> np.ndarray:
+    """The finite points (n, 3) of every ``stride``-th row and column of ``cloud`` (h, w, 3) or (n, 3), floor frame."""
     pts = cloud[::stride, ::stride].reshape(-1, 3) if cloud.ndim == 3 else cloud[::stride * stride]
-    pts = pts[np.isfinite(pts).all(axis=1)]
-    return pts @ pose[:3, :3].T + pose[:3, 3]
+    return transform_points(pts[np.isfinite(pts).all(axis=1)], pose)
+
+
+def blank_cloud(cloud: np.ndarray) -> bool:
+    """Whether ``cloud`` (h, w, 3) or (n, 3) holds too few finite points to detect anything (a blocked camera).
+
+    The RGB-D detector refuses such a cloud (:data:`lsn.rgbd.detector.MIN_POINTS`); while tracking it is a
+    frame in which nobody is seen.
+    """
+    from lsn.rgbd.detector import MIN_POINTS
+
+    p = np.asarray(cloud, dtype=np.float64).reshape(-1, 3)
+    with np.errstate(invalid="ignore", over="ignore"):
+        return int(np.count_nonzero(np.isfinite(p.sum(axis=1)))) < MIN_POINTS
 
 
 def track_rgbd_clouds(
@@ -181,10 +195,10 @@ def track_rgbd_clouds(
     for stamp, _name, cloud in clouds:
         if floor_pose is None:
             floor_pose = detector.resolve_pose(cloud, floor_plane=floor_plane, auto_floor=floor_plane is None)
-        dets = detector.detect(cloud, pose=floor_pose)
+        dets = [] if blank_cloud(cloud) else detector.detect(cloud, pose=floor_pose)
         xy = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
         sc = np.array([d.score for d in dets])
-        tracks = tracking.step_floor(xy, sc, stamp, _floor_points(cloud, floor_pose, cfg.point_stride))
+        tracks = tracking.step_floor(xy, sc, stamp, floor_points(cloud, floor_pose, cfg.point_stride))
         yield TrackedFrame(stamp, "floor", dets, tracks, None, cloud)
 
 

@@ -2,8 +2,8 @@
 
 leg_tracker keeps a local occupancy grid of the scan points that are not on a tracked
 person and starts no track on an occupied cell: a coat stand or a chair's legs look like
-legs in every scan, but they never move, so their cells fill up while the people's cells
-empty again as the people walk on. :class:`StaticMap` is that grid, in the tracker's
+legs in every scan, but they never move, so their cells stay occupied while the cells a
+person walks through empty again. :class:`StaticMap` is that grid, in the tracker's
 fixed frame:
 
 * a fixed camera or scanner: the fixed frame is the sensor's own (or its floor frame),
@@ -11,9 +11,16 @@ fixed frame:
 * a moving robot: the fixed frame is the odometry frame, so what stands still stays in
   its cells while the robot moves.
 
-A cell is *static* once it held points in at least ``min_frames`` frames and was seen
-occupied within the last ``forget_frames`` frames (a chair moved away frees its cells
-again). The grid is hashed, so it needs no bounds: a cell ``(i, j)`` lives at
+A cell is *static* once it has been occupied without a break for ``min_seconds``: every
+frame it holds points counts, a gap of up to ``max_gap`` seconds (someone walking between
+the sensor and a chair) does not break the run, a longer one starts it again (a chair
+moved away frees its cells). Points within ``person_radius`` of a confirmed track are
+never added, so a person who stands still while tracked does not become clutter, and
+the cells a track has just been in start from nothing once it leaves. Only persistent
+occupancy counts, not how often a cell was hit: a busy walkway that people cross
+again and again never becomes static.
+
+The grid is hashed, so it needs no bounds: a cell ``(i, j)`` lives at
 ``hash(i, j) mod table_size``; two far-apart cells may share a slot, which at worst
 marks a free cell static; only occupied cells count, and the default table of 2^20
 slots holds a few thousand of them with rare clashes.
@@ -31,6 +38,7 @@ from lsn.errors import InputError
 __all__ = ["StaticMap", "StaticMapConfig"]
 
 _P1, _P2 = np.int64(73856093), np.int64(19349663)
+_NEVER = -1e18
 
 
 @dataclass(frozen=True)
@@ -38,24 +46,25 @@ class StaticMapConfig:
     """The occupancy map of non-person points."""
 
     cell_size: float = field(0.1, description="side of a grid cell (m)")
-    min_frames: int = field(15, description="frames a cell must hold points before it is static")
-    forget_frames: int = field(300, description="a cell not seen occupied for this many frames is free again")
-    person_radius: float = field(0.45, description="points within this distance (m) of a tracked person are not added")
+    min_seconds: float = field(2.0, description="a cell occupied without a break for this long (s) is static")
+    max_gap: float = field(1.0, description="a cell not seen occupied for longer than this (s) starts its run again "
+                           "(shorter gaps: someone passing in front)")
+    person_radius: float = field(0.45, description="points within this distance (m) of a confirmed track are not added")
     query_radius: float = field(0.15, description="a detection is on static clutter when a static cell lies this close (m)")
     table_bits: int = field(20, description="the hashed grid holds 2**table_bits cells")
 
     def __post_init__(self) -> None:
         if not (self.cell_size > 0 and self.person_radius >= 0 and self.query_radius >= 0):
             raise InputError("StaticMapConfig: cell_size must be > 0, person_radius and query_radius >= 0")
-        if self.min_frames < 1 or self.forget_frames < self.min_frames:
-            raise InputError(f"StaticMapConfig: need 1 <= min_frames <= forget_frames, got {self.min_frames}, "
-                             f"{self.forget_frames}")
+        if not (self.min_seconds >= 0 and self.max_gap >= 0):
+            raise InputError(f"StaticMapConfig: min_seconds and max_gap must be >= 0, got {self.min_seconds}, "
+                             f"{self.max_gap}")
         if not 8 <= self.table_bits <= 26:
             raise InputError(f"StaticMapConfig.table_bits must lie in 8..26, got {self.table_bits}")
 
 
 class StaticMap:
-    """Occupancy counts of non-person points in a fixed frame (see the module docstring).
+    """Runs of occupancy of non-person points in a fixed frame (see the module docstring).
 
     Parameters
     ----------
@@ -65,14 +74,17 @@ class StaticMap:
     ----------
     frame_ : int
         Frames added so far.
+    stamp_ : float or None
+        Stamp of the last frame added.
     """
 
     def __init__(self, config: StaticMapConfig | None = None) -> None:
         self.config = config if config is not None else StaticMapConfig()
         size = 1 << self.config.table_bits
-        self._count = np.zeros(size, dtype=np.int32)
-        self._last = np.full(size, -(1 << 30), dtype=np.int32)
+        self._since = np.full(size, _NEVER)  # start of the current run of occupancy (s)
+        self._last = np.full(size, _NEVER)  # last time the cell held points (s)
         self.frame_ = 0
+        self.stamp_: float | None = None
         r = self.config.query_radius / self.config.cell_size
         k = int(np.ceil(r))
         di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
@@ -86,33 +98,44 @@ class StaticMap:
     def _cells(self, points: np.ndarray) -> np.ndarray:
         return np.floor(points / self.config.cell_size).astype(np.int64)
 
-    def add(self, points: np.ndarray, people: np.ndarray | None = None) -> None:
-        """Add one frame's points, leaving out those near tracked people.
+    def add(self, points: np.ndarray, stamp: float, people: np.ndarray | None = None) -> None:
+        """Add one frame's points, leaving out those near confirmed tracks.
 
         Parameters
         ----------
         points : ndarray of shape (n, 2)
             The frame's points (floor plane, fixed frame); NaN rows are ignored.
+        stamp : float
+            Time of the frame (s); a stamp before the last one counts as the last one.
         people : ndarray of shape (m, 2), optional
-            Positions of tracked people (fixed frame): points within ``person_radius`` are left out.
+            Positions of confirmed tracks (fixed frame): points within ``person_radius`` are left out.
         """
+        if not np.isfinite(stamp):
+            raise InputError(f"StaticMap.add: stamp must be finite, got {stamp}")
+        now = float(stamp) if self.stamp_ is None else max(self.stamp_, float(stamp))
+        self.stamp_ = now
+        self.frame_ += 1
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(axis=1)]
         if people is not None and len(people) and len(pts):
             ppl = np.asarray(people, dtype=np.float64).reshape(-1, 2)
             d2 = ((pts[:, None, :] - ppl[None, :, :]) ** 2).sum(axis=2).min(axis=1)
             pts = pts[d2 > self.config.person_radius**2]
-        frame = self.frame_
-        self.frame_ += 1
         if not len(pts):
             return
         slots = np.unique(self._slots(self._cells(pts)))
-        stale = frame - self._last[slots] > self.config.forget_frames
-        self._count[slots] = np.where(stale, 1, self._count[slots] + 1)
-        self._last[slots] = frame
+        broken = now - self._last[slots] > self.config.max_gap
+        self._since[slots] = np.where(broken, now, self._since[slots])
+        self._last[slots] = now
+
+    def _static_slots(self, slots: np.ndarray) -> np.ndarray:
+        if self.stamp_ is None:
+            return np.zeros(slots.shape, dtype=bool)
+        last = self._last[slots]
+        return (self.stamp_ - last <= self.config.max_gap) & (last - self._since[slots] >= self.config.min_seconds)
 
     def is_static(self, positions: np.ndarray) -> np.ndarray:
-        """Whether a static cell lies within ``query_radius`` of each position.
+        """Whether a static cell lies within ``query_radius`` of each position (as of the last frame added).
 
         Parameters
         ----------
@@ -127,11 +150,8 @@ class StaticMap:
         if not len(pos):
             return np.zeros(0, dtype=bool)
         cells = self._cells(pos)[:, None, :] + self._offsets[None, :, :]
-        slots = self._slots(cells)
-        fresh = self.frame_ - 1 - self._last[slots] <= self.config.forget_frames
-        return ((self._count[slots] >= self.config.min_frames) & fresh).any(axis=1)
+        return self._static_slots(self._slots(cells)).any(axis=1)
 
     def static_cells(self) -> int:
         """Number of slots that are static now (for logs and tests)."""
-        fresh = self.frame_ - 1 - self._last <= self.config.forget_frames
-        return int(np.sum((self._count >= self.config.min_frames) & fresh))
+        return int(np.sum(self._static_slots(np.arange(len(self._last)))))

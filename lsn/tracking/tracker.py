@@ -6,18 +6,27 @@ Each frame (:meth:`Tracker.update`):
    identity for a sensor that does not move);
 2. every track is predicted to the frame's stamp (constant velocity, :mod:`lsn.tracking.kalman`);
 3. association, Hungarian on the negative log-likelihood ``d^2 + ln det S`` (``d`` the
-   Mahalanobis distance), gated by ``d^2`` and by a metric distance, in two rounds as
-   ByteTrack does: first the detections scoring at least ``birth_score``, then the
-   weaker ones for the tracks still unmatched (a weak detection continues a track but
-   never starts one);
-4. matched tracks are updated; a detection matched to nothing starts a tentative track.
-   A detection on static clutter (:class:`~lsn.tracking.static.StaticMap`) takes no part in
-   any of this unless it scores ``static_score``: a track drawn onto clutter starves and dies;
+   Mahalanobis distance), gated by ``d^2`` and by a metric distance that grows while a
+   track coasts, in two rounds as ByteTrack does: first the detections scoring at least
+   ``birth_score``, then the weaker ones for the tracks still unmatched (a weak detection
+   continues a track but never starts one). A detection on static clutter
+   (:class:`~lsn.tracking.static.StaticMap`) may continue a confirmed track -- a person
+   walking past a chair is still there -- but neither starts nor feeds a tentative one;
+4. matched tracks are updated; a strong detection matched to nothing, not on static
+   clutter, starts a tentative track;
 5. life cycle: a tentative track is confirmed, and given the next public id, once it was
    detected in ``confirm_hits`` of its last ``confirm_window`` frames *and* it has moved
-   ``min_travel`` metres (or scores at least ``static_score``): what never moves is not a
-   person (leg_tracker's rule). A tentative track that falls below M of N hits is dropped,
-   a confirmed one after ``max_misses`` frames in a row without a detection.
+   ``min_travel`` metres (what never moves is not a person: leg_tracker's rule) or its
+   smoothed score has stayed at least ``static_score`` for ``score_confirm_time`` seconds.
+   With a static map beside the tracker, that is longer than the map takes to learn what
+   stands still (``StaticMapConfig.min_seconds``), so a still object the detector scores
+   high has become clutter, and starves, before it could be confirmed. A tentative track
+   that falls below M of N hits is dropped. A track without detections coasts on its
+   constant-velocity prediction, its covariance growing; it is reported while its
+   position standard deviation is at most ``report_std`` and deleted once it exceeds
+   ``max_std`` (so how long a track survives a gap depends on how well its motion is
+   known, not on a frame count), or once only static clutter has fed it for
+   ``max_clutter_time`` seconds (a track drawn onto clutter dies).
 
 Tracks live in the fixed frame; each reported :class:`Track` also gives its position in
 the sensor frame of the frame just processed.
@@ -34,6 +43,7 @@ from scipy.optimize import linear_sum_assignment
 
 from lsn.config import field
 from lsn.errors import InputError
+from lsn.geometry import validate_pose
 from lsn.tracking import kalman
 
 __all__ = ["Track", "Tracker", "TrackerConfig", "pose_2d"]
@@ -52,32 +62,44 @@ class TrackerConfig:
     measurement_noise: float = field(0.1, description="standard deviation of a detection's position (m)")
     initial_speed_std: float = field(1.0, description="standard deviation of a new track's unknown velocity (m/s)")
     gate_mahalanobis: float = field(13.8, description="largest squared Mahalanobis distance of a match (chi2, 2 dof, 99.9 %)")
-    gate_distance: float = field(1.0, description="largest distance (m) between a predicted track and its detection")
+    gate_distance: float = field(1.0, description="largest distance (m) between a track just updated and its detection")
+    gate_speed: float = field(1.5, description="the distance gate grows by this (m/s) times the time since the track's "
+                              "last detection")
     min_score: float = field(0.0, description="detections scoring less are ignored")
     birth_score: float = field(0.5, description="detections scoring at least this start tracks and are matched first; "
                                "weaker ones only continue tracks")
     confirm_hits: int = field(3, description="M: detections in the last N frames that confirm a track")
     confirm_window: int = field(5, description="N: the window (frames) of the M-of-N confirmation, at most 16")
     min_travel: float = field(0.5, description="a track is confirmed only after moving this far (m) from where it "
-                              "started (or off static clutter)")
-    static_score: float = field(0.9, description="a track whose smoothed score reaches this is confirmed without moving; "
-                                "a detection this strong starts a track even on static clutter")
-    max_misses: int = field(10, description="a confirmed track is deleted after this many frames in a row without a detection")
-    report_misses: int = field(2, description="confirmed tracks are reported while they have missed at most this many frames")
+                              "started (or after scoring static_score for score_confirm_time)")
+    static_score: float = field(0.9, description="a track whose smoothed score stays at least this for score_confirm_time "
+                                "is confirmed without moving")
+    score_confirm_time: float = field(3.0, description="seconds of static_score that confirm a track that does not move "
+                                      "(longer than the static map's min_seconds)")
+    report_std: float = field(0.3, description="confirmed tracks are reported while their position standard deviation "
+                              "(m, largest axis) is at most this")
+    max_std: float = field(1.5, description="a track is deleted once its position standard deviation exceeds this (m)")
+    max_clutter_time: float = field(2.0, description="a confirmed track that only detections on static clutter fed for "
+                                    "this long (s) is deleted")
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
+    clutter_continues: bool = field(True, description="a detection on static clutter may continue a confirmed track "
+                                    "(off: it feeds no track at all)")
 
     def __post_init__(self) -> None:
         if not (self.process_noise > 0 and self.measurement_noise > 0 and self.initial_speed_std > 0):
             raise InputError("TrackerConfig: process_noise, measurement_noise and initial_speed_std must be > 0")
-        if not (self.gate_mahalanobis > 0 and self.gate_distance > 0):
-            raise InputError("TrackerConfig: gate_mahalanobis and gate_distance must be > 0")
+        if not (self.gate_mahalanobis > 0 and self.gate_distance > 0 and self.gate_speed >= 0):
+            raise InputError("TrackerConfig: gate_mahalanobis and gate_distance must be > 0, gate_speed >= 0")
         if not 1 <= self.confirm_hits <= self.confirm_window <= 16:
             raise InputError(f"TrackerConfig: need 1 <= confirm_hits <= confirm_window <= 16, got "
                              f"{self.confirm_hits}, {self.confirm_window}")
-        if self.max_misses < 0 or not 0 <= self.report_misses <= self.max_misses:
-            raise InputError("TrackerConfig: need 0 <= report_misses <= max_misses")
-        if self.min_travel < 0:
-            raise InputError(f"TrackerConfig.min_travel must be >= 0, got {self.min_travel}")
+        if not 0 < self.report_std <= self.max_std:
+            raise InputError(f"TrackerConfig: need 0 < report_std <= max_std, got {self.report_std}, {self.max_std}")
+        if self.max_std < self.measurement_noise:
+            raise InputError(f"TrackerConfig.max_std ({self.max_std}) must be at least measurement_noise "
+                             f"({self.measurement_noise}): a new track would be deleted at once")
+        if self.min_travel < 0 or self.score_confirm_time < 0 or self.max_clutter_time < 0:
+            raise InputError("TrackerConfig: min_travel, score_confirm_time and max_clutter_time must be >= 0")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -133,7 +155,8 @@ def pose_2d(pose: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     Parameters
     ----------
     pose : ndarray of shape (3,) ``(x, y, yaw)``, (3, 3) homogeneous 2D, or (4, 4) 3D; None: the identity
-        A 4x4 pose keeps its x, y rows and columns (the sensor's floor plane is the fixed frame's).
+        A 4x4 pose (checked by :func:`lsn.geometry.validate_pose`) gives its translation's x, y and
+        the yaw of its x axis seen from above (a scanner tilted a little stays a rotation on the floor).
     """
     if pose is None:
         return np.eye(2), np.zeros(2)
@@ -144,8 +167,21 @@ def pose_2d(pose: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     if p.shape == (3, 3):
         return p[:2, :2].copy(), p[:2, 2].copy()
     if p.shape == (4, 4):
-        return p[:2, :2].copy(), p[:2, 3].copy()
+        p = validate_pose(p, "sensor_pose")
+        yaw = np.arctan2(p[1, 0], p[0, 0])
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.array([[c, -s], [s, c]]), p[:2, 3].copy()
     raise InputError(f"sensor_pose must be (x, y, yaw), a 3x3 or a 4x4 matrix, got shape {p.shape}")
+
+
+def _position_std(P: np.ndarray) -> np.ndarray:
+    """Standard deviation along the worst axis of each track's position, shape (n,)."""
+    a, b, c = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
+    return np.sqrt(0.5 * (a + c) + np.sqrt(0.25 * (a - c) ** 2 + b * b))
+
+
+_STATE = ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_last", "_fed", "_anchor", "_travel", "_score",
+          "_high", "_born")
 
 
 class Tracker:
@@ -179,10 +215,13 @@ class Tracker:
         self._hist = np.zeros(0, dtype=np.int64)  # bit k: detected k frames ago
         self._hits = np.zeros(0, dtype=np.int64)
         self._frames = np.zeros(0, dtype=np.int64)  # frames since birth
-        self._misses = np.zeros(0, dtype=np.int64)
+        self._misses = np.zeros(0, dtype=np.int64)  # frames in a row without a detection
+        self._last = np.zeros(0)  # stamp of the last detection
+        self._fed = np.zeros(0)  # stamp of the last detection not on static clutter
         self._anchor = np.zeros((0, 2))
         self._travel = np.zeros(0)
         self._score = np.zeros(0)
+        self._high = np.zeros(0)  # since when the running score is >= static_score (NaN: it is not)
         self._born = np.zeros(0)
         self._next_id = 1
         self.frames_ = 0
@@ -216,13 +255,13 @@ class Tracker:
         noise : ndarray of shape (k,), optional
             Standard deviation of each detection's position (m); default ``measurement_noise``.
         static : ndarray of shape (k,), bool, optional
-            Detections on static clutter (:meth:`StaticMap.is_static`, fixed frame): unless they score
-            ``static_score`` they neither start nor continue a track.
+            Detections on static clutter (:meth:`StaticMap.is_static`, fixed frame): they may continue a
+            confirmed track but neither start nor feed a tentative one.
 
         Returns
         -------
         list of Track
-            The confirmed tracks that missed at most ``report_misses`` frames, by id.
+            The confirmed tracks whose position standard deviation is at most ``report_std``, by id.
         """
         cfg = self.cfg
         z = np.asarray(detections_xy, dtype=np.float64).reshape(-1, 2)
@@ -238,23 +277,24 @@ class Tracker:
         if not np.isfinite(stamp):
             raise InputError(f"Tracker.update: stamp must be finite, got {stamp}")
         self._R, self._t = pose_2d(sensor_pose)
+        now = float(stamp) if self.last_stamp_ is None else max(self.last_stamp_, float(stamp))
         zf = z @ self._R.T + self._t
         keep = sc >= cfg.min_score
         zf, sc, r, st = zf[keep], sc[keep], r[keep], st[keep]
         # Step 1: predict every track to this stamp.
-        dt = 0.0 if self.last_stamp_ is None else max(0.0, float(stamp) - self.last_stamp_)
+        dt = 0.0 if self.last_stamp_ is None else now - self.last_stamp_
         self._x, self._P = kalman.predict(self._x, self._P, dt, cfg.process_noise)
         # Step 2: associate, strong detections first, then weak ones for the tracks left; a detection on
-        # static clutter feeds no track (unless it scores static_score), so a track pulled onto clutter dies.
+        # static clutter may continue a confirmed track only.
         n = self._x.shape[0]
         det_of = np.full(n, -1, dtype=np.int64)
-        usable = ~st | (sc >= cfg.static_score)
         strong = sc >= cfg.birth_score
         free_tracks = np.arange(n)
-        for pool in (np.flatnonzero(strong & usable), np.flatnonzero(~strong & usable)):
+        coast = (self.last_stamp_ if self.last_stamp_ is not None else now) - self._last  # s without a detection
+        for pool in (np.flatnonzero(strong), np.flatnonzero(~strong)):
             if not len(pool) or not len(free_tracks):
                 continue
-            ti, dj = self._associate(free_tracks, zf[pool], r[pool])
+            ti, dj = self._associate(free_tracks, zf[pool], r[pool], st[pool], coast[free_tracks])
             det_of[ti] = pool[dj]
             free_tracks = np.flatnonzero(det_of < 0)
         matched = det_of >= 0
@@ -265,26 +305,32 @@ class Tracker:
             self._x[mi], self._P[mi] = kalman.update(self._x[mi], self._P[mi], zf[dj], r[dj])
             a = cfg.score_smoothing
             self._score[mi] = (1 - a) * self._score[mi] + a * sc[dj]
+            self._last[mi] = now
+            self._fed[mi[~st[dj]]] = now
         self._hist = ((self._hist << 1) | matched) & 0xFFFF
         self._hits += matched
         self._misses = np.where(matched, 0, self._misses + 1)
         self._frames += 1
-        moved = np.hypot(*(self._x[:, :2] - self._anchor).T) if n else np.zeros(0)
-        self._travel = np.maximum(self._travel, moved)
+        if n:
+            self._travel = np.maximum(self._travel, np.hypot(*(self._x[:, :2] - self._anchor).T))
+            high = self._score >= cfg.static_score
+            self._high = np.where(high, np.where(np.isnan(self._high), now, self._high), np.nan)
         # Step 4: births from the strong detections nobody took (not on static clutter).
         used = np.zeros(len(zf), dtype=bool)
         used[det_of[matched]] = True
-        born = np.flatnonzero(~used & strong & usable)
+        born = np.flatnonzero(~used & strong & ~st)
         if len(born):
-            self._birth(zf[born], sc[born], r[born], float(stamp))
+            self._birth(zf[born], sc[born], r[born], now)
         # Step 5: life cycle.
-        self._life_cycle()
-        self.last_stamp_ = float(stamp) if self.last_stamp_ is None else max(self.last_stamp_, float(stamp))
+        self._life_cycle(now)
+        self.last_stamp_ = now
         self.frames_ += 1
         return self.tracks()
 
-    def _associate(self, tracks: np.ndarray, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Hungarian matching of ``tracks`` (indices) to detections ``z`` (m, 2) within the gates."""
+    def _associate(self, tracks: np.ndarray, z: np.ndarray, r: np.ndarray, static: np.ndarray, coast: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Hungarian matching of ``tracks`` (indices) to detections ``z`` (m, 2) within the gates; ``coast``: the
+        tracks' seconds without a detection before this frame."""
         cfg = self.cfg
         P = self._P[tracks]
         d = z[None, :, :] - self._x[tracks, None, :2]  # (n, m, 2)
@@ -294,7 +340,12 @@ class Tracker:
         sxy = np.broadcast_to(P[:, 0, 1][:, None], sxx.shape)
         det = sxx * syy - sxy * sxy
         m2 = (syy * d[..., 0] ** 2 - 2 * sxy * d[..., 0] * d[..., 1] + sxx * d[..., 1] ** 2) / det
-        ok = (m2 <= cfg.gate_mahalanobis) & ((d**2).sum(axis=2) <= cfg.gate_distance**2)
+        reach = cfg.gate_distance + cfg.gate_speed * coast
+        ok = (m2 <= cfg.gate_mahalanobis) & ((d**2).sum(axis=2) <= (reach**2)[:, None])
+        if cfg.clutter_continues:
+            ok &= ~(static[None, :] & (self._id[tracks] < 0)[:, None])  # clutter feeds no tentative track
+        else:
+            ok &= ~static[None, :]
         if not ok.any():
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         cost = np.where(ok, m2 + np.log(det), _FORBIDDEN)
@@ -306,39 +357,35 @@ class Tracker:
         cfg = self.cfg
         x, P = kalman.initial_state(z, r, cfg.initial_speed_std)
         m = len(z)
-        self._x = np.concatenate([self._x, x])
-        self._P = np.concatenate([self._P, P])
-        self._id = np.concatenate([self._id, np.full(m, -1, dtype=np.int64)])
-        self._hist = np.concatenate([self._hist, np.ones(m, dtype=np.int64)])
-        self._hits = np.concatenate([self._hits, np.ones(m, dtype=np.int64)])
-        self._frames = np.concatenate([self._frames, np.ones(m, dtype=np.int64)])
-        self._misses = np.concatenate([self._misses, np.zeros(m, dtype=np.int64)])
-        self._anchor = np.concatenate([self._anchor, z])
-        self._travel = np.concatenate([self._travel, np.zeros(m)])
-        self._score = np.concatenate([self._score, sc])
-        self._born = np.concatenate([self._born, np.full(m, stamp)])
+        new = {"_x": x, "_P": P, "_id": np.full(m, -1, dtype=np.int64), "_hist": np.ones(m, dtype=np.int64),
+               "_hits": np.ones(m, dtype=np.int64), "_frames": np.ones(m, dtype=np.int64),
+               "_misses": np.zeros(m, dtype=np.int64), "_last": np.full(m, stamp), "_fed": np.full(m, stamp),
+               "_anchor": z, "_travel": np.zeros(m), "_score": sc,
+               "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp)}
+        for name in _STATE:
+            setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
 
-    def _life_cycle(self) -> None:
+    def _life_cycle(self, now: float) -> None:
         cfg = self.cfg
         window = _POPCOUNT[self._hist & ((1 << cfg.confirm_window) - 1)]
         tentative = self._id < 0
-        confirm = tentative & (window >= cfg.confirm_hits) & (
-            (self._travel >= cfg.min_travel) | (self._score >= cfg.static_score))
+        with np.errstate(invalid="ignore"):
+            long_high = now - self._high >= cfg.score_confirm_time  # NaN: False
+        confirm = tentative & (window >= cfg.confirm_hits) & ((self._travel >= cfg.min_travel) | long_high)
         for i in np.flatnonzero(confirm):  # in birth order: ids follow the order tracks appeared
             self._id[i] = self._next_id
             self._next_id += 1
         tentative &= ~confirm
         drop = (tentative & (self._frames >= cfg.confirm_window) & (window < cfg.confirm_hits)) | (
-            self._misses > cfg.max_misses)
+            _position_std(self._P) > cfg.max_std) | (~tentative & (now - self._fed > cfg.max_clutter_time))
         if drop.any():
             keep = ~drop
-            for name in ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_anchor", "_travel", "_score",
-                         "_born"):
+            for name in _STATE:
                 setattr(self, name, getattr(self, name)[keep])
 
     # ------------------------------------------------------------------ reading the state
     def tracks(self, *, include_tentative: bool = False) -> list[Track]:
-        """The tracks after the last frame: confirmed ones that missed at most ``report_misses`` frames, by id.
+        """The tracks after the last frame: confirmed ones whose position std is at most ``report_std``, by id.
 
         With ``include_tentative`` also the tentative ones (id -1) and every confirmed one.
         """
@@ -346,7 +393,7 @@ class Tracker:
         if include_tentative:
             sel = np.arange(len(self._id))
         else:
-            sel = np.flatnonzero((self._id >= 0) & (self._misses <= cfg.report_misses))
+            sel = np.flatnonzero((self._id >= 0) & (_position_std(self._P) <= cfg.report_std))
             sel = sel[np.argsort(self._id[sel], kind="stable")]
         if not len(sel):
             return []

@@ -135,7 +135,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
+        return status
     except BrokenPipeError:  # the reader (`lsn info x | head`) stopped listening: stop quietly
         _quiet_stdout()
         return 0

@@ -31,7 +31,7 @@ DETECTORS = ["rgbd", "laser", pytest.param("voxel", marks=torch_or_skip)]
 # What fit / load leave on each detector besides its parameters.
 FITTED = {
     "rgbd": {"classifier_", "feature_names_", "training_"},
-    "laser": {"classifier_", "feature_names_", "training_info_", "lsn_version_"},
+    "laser": {"classifier_", "person_classifier_", "feature_names_", "training_info_", "lsn_version_"},
     "voxel": {"classifier_"},
 }
 

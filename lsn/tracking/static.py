@@ -21,7 +21,9 @@ occupancy counts, not how often a cell was hit: a busy walkway that people cross
 again and again never becomes static.
 
 The grid is hashed, so it needs no bounds: a cell ``(i, j)`` lives at
-``hash(i, j) mod table_size``; two far-apart cells may share a slot, which at worst
+``hash(i, j) mod table_size`` (splitmix64's finaliser of the packed pair: the classic
+``i * p1 xor j * p2`` puts mirror-image cells such as (-19, 0) and (19, -1) in one slot
+at this table size); two far-apart cells may share a slot, which at worst
 marks a free cell static; only occupied cells count, and the default table of 2^20
 slots holds a few thousand of them with rare clashes.
 """
@@ -37,7 +39,9 @@ from lsn.errors import InputError
 
 __all__ = ["StaticMap", "StaticMapConfig"]
 
-_P1, _P2 = np.int64(73856093), np.int64(19349663)
+_M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S32 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(32)
+_LOW32 = np.uint64(0xFFFFFFFF)
 _NEVER = -1e18
 
 
@@ -92,8 +96,13 @@ class StaticMap:
         self._offsets = np.column_stack([di[near], dj[near]]).astype(np.int64)
 
     def _slots(self, cells: np.ndarray) -> np.ndarray:
-        h = (cells[..., 0] * _P1) ^ (cells[..., 1] * _P2)
-        return (h & ((1 << self.config.table_bits) - 1)).astype(np.int64)
+        c = cells.astype(np.uint64)  # two's complement: -1 -> 2**64 - 1
+        h = (c[..., 0] << _S32) | (c[..., 1] & _LOW32)
+        with np.errstate(over="ignore"):
+            h = (h ^ (h >> _S30)) * _M1
+            h = (h ^ (h >> _S27)) * _M2
+        h = h ^ (h >> _S31)
+        return (h & np.uint64((1 << self.config.table_bits) - 1)).astype(np.int64)
 
     def _cells(self, points: np.ndarray) -> np.ndarray:
         return np.floor(points / self.config.cell_size).astype(np.int64)

@@ -62,19 +62,30 @@ def test_birth_after_m_of_n_frames():
     assert tracker.n_tracks == 0
 
 
-def test_deletion_after_misses_and_report_window():
-    cfg = TrackerConfig(min_travel=0.0, max_misses=5, report_misses=2)
+def test_coasting_is_reported_then_deleted_as_its_uncertainty_grows():
+    cfg = TrackerConfig(min_travel=0.0, report_std=0.2, max_std=0.5)
     tracker = Tracker(cfg)
-    for k in range(5):
+    for k in range(5):  # walking at 1 m/s
         tracks = tracker.update(np.array([[1.0 + 0.1 * k, 0.0]]), None, k / RATE)
     assert [t.id for t in tracks] == [1]
-    reported = [len(tracker.update(np.zeros((0, 2)), None, (5 + k) / RATE)) for k in range(7)]
-    assert reported == [1, 1, 0, 0, 0, 0, 0]  # coasting is reported for report_misses frames
-    assert tracker.n_tracks == 0  # deleted after max_misses frames without a detection
+    reported, alive = [], []
+    for k in range(7):
+        reported.append(len(tracker.update(np.zeros((0, 2)), None, (5 + k) / RATE)))
+        alive.append(tracker.n_tracks)
+    # position std after 5 updates 0.08 m, then 0.13, 0.19, 0.27, 0.36, 0.45, 0.56 m while coasting
+    assert reported == [1, 1, 0, 0, 0, 0, 0]  # reported while its std is <= report_std
+    assert alive == [1, 1, 1, 1, 1, 0, 0]  # deleted once it exceeds max_std
     # a later detection starts a new track with the next id
     for k in range(12, 16):
         tracks = tracker.update(np.array([[3.0, 0.1 * k]]), None, k / RATE)
     assert [t.id for t in tracks] == [2]
+    # the defaults: reported for 0.3 s of coasting, kept for 1.3 s
+    tracker = Tracker(TrackerConfig(min_travel=0.0))
+    for k in range(5):
+        tracker.update(np.array([[1.0 + 0.1 * k, 0.0]]), None, k / RATE)
+    counts = [(len(tracker.update(np.zeros((0, 2)), None, (5 + k) / RATE)), tracker.n_tracks) for k in range(15)]
+    assert [c[0] for c in counts] == [1] * 3 + [0] * 12
+    assert [c[1] for c in counts] == [1] * 13 + [0] * 2
 
 
 def test_a_moving_sensor_with_odometry_keeps_a_still_person_still():
@@ -108,15 +119,28 @@ def test_a_moving_sensor_with_odometry_keeps_a_still_person_still():
 
 
 def test_static_map_marks_what_stays_and_forgets_it():
-    smap = StaticMap(StaticMapConfig(min_frames=10, forget_frames=50))
+    smap = StaticMap(StaticMapConfig(min_seconds=1.0, max_gap=0.5))
     pole = np.array([[2.0, 0.0], [2.02, 0.01], [1.98, -0.01]])
     person = np.array([[0.0, 1.0], [0.05, 1.0]])
-    for _ in range(12):
-        smap.add(np.concatenate([pole, person]), people=np.array([[0.0, 1.0]]))
-    assert smap.is_static(np.array([[2.0, 0.0], [2.1, 0.05], [0.0, 1.0], [5.0, 5.0]])).tolist() == [True, True, False, False]
-    for _ in range(51):
-        smap.add(np.zeros((0, 2)))
-    assert not smap.is_static(np.array([[2.0, 0.0]]))[0]  # not seen for forget_frames: free again
+    walkway = np.array([[-2.0, 0.0]])  # crossed every 0.6 s, never occupied for long
+    probe = np.array([[2.0, 0.0], [2.1, 0.05], [0.0, 1.0], [5.0, 5.0], [-2.0, 0.0]])
+    for k in range(10):  # 0.9 s: not yet static
+        smap.add(np.concatenate([pole, person] + ([walkway] if k % 6 == 0 else [])), k / RATE,
+                 people=np.array([[0.0, 1.0]]))
+    assert smap.is_static(probe).tolist() == [False] * 5
+    for k in range(10, 13):  # someone walks in front of the pole for 0.3 s: the run goes on
+        smap.add(person, k / RATE, people=np.array([[0.0, 1.0]]))
+    for k in range(13, 40):
+        smap.add(np.concatenate([pole, person] + ([walkway] if k % 6 == 0 else [])), k / RATE,
+                 people=np.array([[0.0, 1.0]]))
+    # the pole (and a detection within query_radius of it) is static; the tracked person, empty floor and the
+    # walkway are not
+    assert smap.is_static(probe).tolist() == [True, True, False, False, False]
+    for k in range(40, 46):  # the pole is gone for 0.6 s > max_gap: free again
+        smap.add(np.zeros((0, 2)), k / RATE)
+    assert not smap.is_static(np.array([[2.0, 0.0]]))[0]
+    smap.add(pole, 4.6)  # back: it must stand for min_seconds again
+    assert not smap.is_static(np.array([[2.0, 0.0]]))[0]
 
 
 def test_static_map_keeps_clutter_from_starting_tracks_even_when_it_jitters():

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 from lsn.cli import Command, non_negative_int, positive_int
 from lsn.config import load_toml, pipeline_names, pipeline_path, to_dict
-from lsn.errors import InputError
+from lsn.errors import InputError, OutputError
 
 if TYPE_CHECKING:
     from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
@@ -107,8 +107,10 @@ def _train(args: argparse.Namespace) -> int:
     )
     from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
 
-    out = Path(args.out)
-    out = out if out.suffix == ".npz" else out.with_name(out.name + ".npz")  # what save_model_file writes
+    named = Path(args.out)
+    out = named if named.suffix == ".npz" else named.with_name(named.name + ".npz")  # what save_model_file writes
+    if out != named and (named.exists() or named.is_symlink()):  # `--out existing.png` / `--out folder`: not X.npz beside it
+        raise OutputError(f"--out {named}: exists (a model is written to {out.name}); give a new name ending in .npz")
     check_file(out, overwrite=args.overwrite)  # before the training, not after it
     cfg = _config(args.pipeline) or LaserDetectorConfig()
     root = data_dir().joinpath(*LEG_TRACKER_DIR)

@@ -29,7 +29,7 @@ import numpy as np
 
 from lsn import __version__
 from lsn.config import field, to_dict
-from lsn.errors import InputError
+from lsn.errors import InputError, OutputError
 from lsn.io.bag import write_scans
 from lsn.io.cloud import write_cloud
 from lsn.io.tables import write_json
@@ -209,9 +209,9 @@ def _person_json(p: PersonTruth, visible: list[float]) -> dict:
 
 def _prepare_out(out_dir: Path, overwrite: bool) -> None:
     if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"{out_dir}: exists and is not a folder")
+        raise OutputError(f"{out_dir}: exists and is not a folder")
     if out_dir.is_dir() and any(out_dir.iterdir()) and not overwrite:
-        raise InputError(f"{out_dir}: folder is not empty; choose another or pass overwrite (--overwrite)")
+        raise OutputError(f"{out_dir}: folder is not empty; choose another or pass overwrite (--overwrite)")
     out_dir.mkdir(parents=True, exist_ok=True)
 
 

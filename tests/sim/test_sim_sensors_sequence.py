@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from lsn.cli.sim import COMMANDS
-from lsn.errors import ConfigError, InputError
+from lsn.errors import ConfigError, InputError, OutputError
 from lsn.io.bag import read_scans
 from lsn.io.cloud import read_cloud
-from lsn.sim.sequence import SequenceConfig, render_sequence
+from lsn.sim.sequence import SequenceConfig, render_sequence, write_sequence
 
 
 def simulate(*argv: str) -> int:
@@ -41,9 +41,12 @@ def test_simulate_rgbd_writes_clouds_labels_and_manifest(tmp_path):
     assert f1["n_points"] == int(np.isfinite(cloud.points[..., 2]).sum())
     seen = {p["person_id"] for p in f1["people"] if p["visible_fraction"][0] > 0.05}
     assert seen <= set(np.unique(cloud.labels).tolist())
-    # written into a non-empty folder only on request
-    with pytest.raises(InputError, match="not empty"):
+    # written into a non-empty folder only on request: an OutputError (an LsnError: one line, status 1),
+    # from the command's check before simulating and from write_sequence itself
+    with pytest.raises(OutputError, match="not empty"):
         simulate("--out", str(out), "--frames", "1")
+    with pytest.raises(OutputError, match="not empty"):
+        write_sequence(SequenceConfig(n_frames=1), out)
     assert simulate("--out", str(out), "--frames", "1", "--overwrite") == 0
 
 

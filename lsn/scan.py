@@ -93,3 +93,56 @@ class LaserScan:
         else:
             r[~ok] = np.nan
         return np.column_stack([r * np.cos(a), r * np.sin(a)])
+
+
+def scan_geometry(scans: list[LaserScan] | tuple[LaserScan, ...]) -> dict[str, object]:
+    """What a scanner's scans are: beam counts, field of view, angular step, range limits and no-return shares.
+
+    Parameters
+    ----------
+    scans : sequence of LaserScan (e.g. the first hundred of a topic)
+
+    Returns
+    -------
+    dict
+        ``scans``; ``beams`` (sorted distinct beam counts); ``fov_deg`` ((n_beams - 1) * step of the first
+        scan), ``step_deg``, ``angle_min_deg``, ``angle_max_deg``, ``range_min``, ``range_max`` of the first
+        scan; ``no_return`` (share of all beams without a return) and its parts ``zero``, ``inf``, ``nan``,
+        ``below_min`` (finite, > 0, below range_min: error codes such as Hokuyo's 1 mm), ``above_max``;
+        ``returns_min``, ``returns_median``, ``returns_max`` (m, of the returning beams).
+    """
+    if not scans:
+        raise InputError("scan_geometry needs at least one scan")
+    s0 = scans[0]
+    step = float(np.degrees(s0.angle_increment))
+    r = np.concatenate([s.ranges for s in scans])
+    lo = np.concatenate([np.full(s.n_beams, s.range_min) for s in scans])
+    hi = np.concatenate([np.full(s.n_beams, s.range_max) for s in scans])
+    with np.errstate(invalid="ignore"):
+        zero = r == 0.0
+        inf = np.isinf(r)
+        nan = np.isnan(r)
+        below = np.isfinite(r) & (r > 0.0) & (r < lo)
+        above = np.isfinite(r) & (r > hi)
+    ok = np.concatenate([s.valid() for s in scans])
+    n = max(r.size, 1)
+    rv = r[ok]
+    return {
+        "scans": len(scans),
+        "beams": sorted({s.n_beams for s in scans}),
+        "fov_deg": abs(step) * (s0.n_beams - 1),
+        "step_deg": step,
+        "angle_min_deg": float(np.degrees(s0.angle_min)),
+        "angle_max_deg": float(np.degrees(s0.angle_min + s0.angle_increment * (s0.n_beams - 1))),
+        "range_min": s0.range_min,
+        "range_max": s0.range_max,
+        "no_return": float(np.count_nonzero(~ok) / n),
+        "zero": float(np.count_nonzero(zero) / n),
+        "inf": float(np.count_nonzero(inf) / n),
+        "nan": float(np.count_nonzero(nan) / n),
+        "below_min": float(np.count_nonzero(below) / n),
+        "above_max": float(np.count_nonzero(above) / n),
+        "returns_min": float(rv.min()) if rv.size else float("nan"),
+        "returns_median": float(np.median(rv)) if rv.size else float("nan"),
+        "returns_max": float(rv.max()) if rv.size else float("nan"),
+    }

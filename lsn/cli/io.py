@@ -51,10 +51,37 @@ def describe(path: Path) -> list[str]:
         lines = [f"{path}: ROS bag, {len(topics)} topics"]
         for topic, msgtype in topics.items():
             lines.append(f"  {topic}  {msgtype}  {bag.message_count(path, topic)} messages")
+            if msgtype.replace("/msg/", "/") == "sensor_msgs/LaserScan":
+                lines.append("    " + _scan_geometry_line(path, topic))
         return lines
     raise DataFileError(
         f"{path}: lsn reads bags (.bag, .db3, .mcap, .zip, ROS 2 folders), clouds (.pcd, .ply, .npz) and images"
     )
+
+
+GEOMETRY_SCANS = 100
+"""Scans of a LaserScan topic that ``lsn info`` reads to describe the scanner."""
+
+
+def _scan_geometry_line(path: Path, topic: str) -> str:
+    """The scanner of a LaserScan topic (its first :data:`GEOMETRY_SCANS` scans) in one line."""
+    from itertools import islice
+
+    from lsn.io import bag
+    from lsn.scan import scan_geometry
+
+    scans = list(islice(bag.iter_scans(path, topic), GEOMETRY_SCANS))
+    if not scans:
+        return "scanner: no scan"
+    g = scan_geometry(scans)
+    beams = "/".join(str(b) for b in g["beams"])
+    codes = ", ".join(f"{k.replace('_', ' ')} {100 * g[k]:.1f} %" for k in ("zero", "inf", "nan", "below_min", "above_max")
+                      if g[k])
+    return (f"scanner: {beams} beams, {g['fov_deg']:.1f} deg field of view ({g['angle_min_deg']:.1f}.."
+            f"{g['angle_max_deg']:.1f}), step {g['step_deg']:.3f} deg, ranges {g['range_min']:g}..{g['range_max']:g} m, "
+            f"no return {100 * g['no_return']:.1f} %" + (f" ({codes})" if codes else "")
+            + f", returns {g['returns_min']:.2f}..{g['returns_max']:.2f} m (median {g['returns_median']:.2f}); "
+            f"first {g['scans']} scans")
 
 
 def _info_args(p: argparse.ArgumentParser) -> None:

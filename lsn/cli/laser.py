@@ -85,27 +85,42 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--positive", nargs="*", default=None,
                    help="bags with /training_scan + /leg_cluster_positions (default: the six shared positive bags)")
     p.add_argument("--negative", nargs="*", default=None,
-                   help="bags with nobody in them, all LaserScan topics used (default: the shared negative_2.bag)")
+                   help="bags with nobody in them (default: the shared negative_2.bag)")
+    p.add_argument("--negative-topics", nargs="+", default=None, metavar="TOPIC",
+                   help="LaserScan topics of the negative bags to train on (default: all of them); leave one out to "
+                   "keep it for measuring false people, e.g. --negative-topics /left_scan /right_scan")
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
                    help=f"a preset (features, classifier, ...): {_PIPELINE_HELP}")
+    p.add_argument("--sim-scanners", nargs="*", default=None, metavar="PRESET",
+                   help="simulated scanner presets to train on as well (default: "
+                   "lsn.studies.laser_sim.PEOPLE_SCANNERS; none given: real bags only)")
+    p.add_argument("--sim-only", action="store_true", help="train on the simulated scanners only (no real bag)")
+    p.add_argument("--sim-sequences", type=non_negative_int, default=None,
+                   help="simulated rooms with walking people per scanner (default 6)")
+    p.add_argument("--sim-empty", type=non_negative_int, default=None,
+                   help="simulated furnished rooms with nobody per scanner (default 2)")
+    p.add_argument("--sim-frames", type=positive_int, default=None, help="scans per simulated room (default 30)")
+    p.add_argument("--decimate", type=positive_int, nargs="+", default=None, metavar="K",
+                   help="the real bags are also read with every K-th beam (default 1 2 3: 0.35, 0.70, 1.05 deg)")
     p.add_argument("--out", required=True, help="model file to write (.npz)")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="random seed of the classifier")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="random seed of the simulation and classifiers")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
 
 
 def _train(args: argparse.Namespace) -> int:
+    import dataclasses
+
     from lsn.cli.output import check_file
     from lsn.data import data_dir
     from lsn.io.bag import list_topics
-    from lsn.laser.data import (  # lazy: keeps lsn --help fast
-        LEG_TRACKER_DIR,
-        NEGATIVE_BAGS,
-        POSITIVE_BAGS,
-        ClusterSet,
-        load_negative_bag,
-        load_positive_bag,
+    from lsn.laser.data import LEG_TRACKER_DIR, NEGATIVE_BAGS, POSITIVE_BAGS, ClusterSet  # lazy: keeps lsn --help fast
+    from lsn.laser.detector import LaserDetectorConfig
+    from lsn.studies.laser_training import (
+        LaserTrainingConfig,
+        real_training_data,
+        sim_training_data,
+        train_detector,
     )
-    from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector
 
     named = Path(args.out)
     out = named if named.suffix == ".npz" else named.with_name(named.name + ".npz")  # what save_model_file writes
@@ -113,28 +128,51 @@ def _train(args: argparse.Namespace) -> int:
         raise OutputError(f"--out {named}: exists (a model is written to {out.name}); give a new name ending in .npz")
     check_file(out, overwrite=args.overwrite)  # before the training, not after it
     cfg = _config(args.pipeline) or LaserDetectorConfig()
+    changes: dict = {"seed": args.seed}
+    if args.sim_scanners is not None:
+        changes["sim_scanners"] = tuple(args.sim_scanners)
+    for key, value in (("sim_sequences", args.sim_sequences), ("sim_empty_sequences", args.sim_empty),
+                       ("sim_frames", args.sim_frames), ("decimate", args.decimate)):
+        if value is not None:
+            changes[key] = tuple(value) if isinstance(value, list) else value
+    training = dataclasses.replace(LaserTrainingConfig(), **changes)
+    if args.sim_only and not training.sim_scanners:
+        raise InputError("--sim-only needs simulated scanners (--sim-scanners)")
     root = data_dir().joinpath(*LEG_TRACKER_DIR)
     pos = [Path(p) for p in args.positive] if args.positive is not None else [root / b for b in POSITIVE_BAGS]
     neg = [Path(p) for p in args.negative] if args.negative is not None else [root / b for b in NEGATIVE_BAGS]
-    sets = [load_positive_bag(p, cfg.segmentation, cfg.features) for p in pos]
+    negative = []
     for p in neg:
         topics = [t for t, ty in list_topics(p).items() if ty.replace("/msg/", "/") == "sensor_msgs/LaserScan"]
-        sets.append(load_negative_bag(p, cfg.segmentation, cfg.features, topics=topics))
+        if args.negative_topics is not None:
+            missing = sorted(set(args.negative_topics) - set(topics))
+            if missing:
+                raise InputError(f"--negative-topics: {p.name} has no LaserScan topic {', '.join(missing)} "
+                                 f"(it has {', '.join(topics)})")
+            topics = [t for t in topics if t in args.negative_topics]
+        negative.append((p, topics))
+    sets = [] if args.sim_only else [real_training_data(cfg, training, pos, negative)]
+    sim = sim_training_data(cfg, training)
+    if sim is not None:
+        sets.append(sim)
+    if not sets:
+        raise InputError("nothing to train on: no real bag and no simulated scanner")
     data = ClusterSet.concatenate(sets)
     info = {
-        "positive_bags": [p.name for p in pos],
-        "negative_bags": [p.name for p in neg],
-        "clusters": len(data),
-        "legs": int(data.y.sum()),
-        "per_source": data.stats,
+        "positive_bags": [] if args.sim_only else [p.name for p in pos],
+        "negative_bags": [] if args.sim_only else [p.name for p in neg],
+        "negative_topics": {} if args.sim_only else {p.name: list(t) for p, t in negative},
+        "simulated_scanners": list(training.sim_scanners),
         "seed": args.seed,
         "pipeline": pipeline_path(args.pipeline).name if args.pipeline else None,
         "made_by": "lsn train laser",
     }
-    det = LaserLegDetector(cfg, random_state=args.seed).fit(data.X, data.y, training_info=info)
+    det = train_detector(cfg, training, data, info)
     path = det.save(out)
-    print(f"wrote {path}: {cfg.classifier.kind} on {len(data)} clusters ({int(data.y.sum())} legs), "
-          f"features {cfg.features.set}")
+    t = det.training_info_
+    print(f"wrote {path}: {cfg.classifier.kind} on {t['clusters']} clusters ({t['legs']} legs, "
+          f"{t['hard_negatives']} hard negatives) from {t['recordings']} recordings; person model on "
+          f"{t['person_hypotheses']} hypotheses; scanners: {', '.join(t['scanners'])}; features {cfg.features.set}")
     log.info("config %s", to_dict(cfg))
     return 0
 
@@ -187,6 +225,6 @@ def _bench(args: argparse.Namespace) -> int:
 COMMANDS = [
     Command("detect", "laser", "legs and people in the LaserScans of a bag (one line or JSON object per scan)",
             _detect_args, _detect),
-    Command("train", "laser", "train the laser leg classifier from positive and negative bags", _train_args, _train),
+    Command("train", "laser", "train the laser detector on the real bags (and their beams decimated) and simulated scanners", _train_args, _train),
     Command("bench", "laser", "speed of the laser detector (scans/s, ms per stage)", _bench_args, _bench),
 ]

@@ -145,3 +145,130 @@ def people_counts(
             fp = 0
         counts.add(m.n_true_positives, fp, m.n_false_negatives)
     return counts
+
+
+# ---------------------------------------------------------------------------------------------
+# People figures across scanners (experiments/laser_realscan.py)
+# ---------------------------------------------------------------------------------------------
+
+
+def annotated_span(truths: Sequence[list[tuple[int, np.ndarray]]]) -> tuple[int, int]:
+    """First and one-past-last index of the scans that carry an annotation (0, 0 when none does)."""
+    idx = [i for i, t in enumerate(truths) if t]
+    return (idx[0], idx[-1] + 1) if idx else (0, 0)
+
+
+def benchmark_people(
+    detections: Sequence[Any],
+    truths: Sequence[list[tuple[int, np.ndarray]]],
+    radius: float,
+    min_score: float = 0.0,
+) -> list[dict[str, Any]]:
+    """People precision, recall and F1 on an annotated benchmark recording, within its annotated span.
+
+    Two ways of counting false positives (see :func:`people_counts`): in every scan of the span
+    (``"all"``: a scan of the span without annotation had nobody the annotator followed there) and
+    only in annotated scans (``"annotated"``).
+    """
+    a, b = annotated_span(truths)
+    rows = []
+    for count_fp in ("all", "annotated"):
+        c = people_counts(detections[a:b], truths[a:b], radius, min_score=min_score, count_fp=count_fp)
+        rows.append({"fp_counted_in": count_fp, "radius_m": radius, "scans": b - a, "first_scan": a,
+                     "precision": c.precision, "recall": c.recall, "f1": c.f1, "tp": c.tp, "fp": c.fp, "fn": c.fn,
+                     "fp_per_scan": c.fp_per_frame})
+    return rows
+
+
+def false_people_per_scan(detections: Sequence[Any], min_score: float = 0.0) -> float:
+    """Mean number of people per scan (all false: recordings with nobody in them)."""
+    if not detections:
+        raise InputError("false_people_per_scan needs detections")
+    return float(np.mean([np.count_nonzero(d.people.scores >= min_score) for d in detections]))
+
+
+def sim_people_counts(
+    detections: Sequence[Any],
+    recordings: Sequence[Any],
+    radius: float,
+    max_range: float,
+    min_beams: int = 3,
+    min_score: float = 0.0,
+) -> dict[str, float]:
+    """Recall of the visible people within ``max_range`` of simulated recordings, and false people per scan.
+
+    A person counts as a truth when at least ``min_beams`` beams of the scan hit them and their centre lies
+    within ``max_range`` of the scanner; detections matching a person farther away or one hidden from the
+    scanner count neither way; every other detection is a false person.
+
+    Parameters
+    ----------
+    detections : sequence of LaserDetection, the scans of ``recordings`` in order
+    recordings : sequence of lsn.studies.laser_sim.SimRecording
+    radius : float
+        Match radius (m).
+    max_range : float
+    min_beams : int
+    min_score : float
+    """
+    counts = DetectionCounts()
+    i = 0
+    for rec in recordings:
+        for k, people in enumerate(rec.people):
+            det = detections[i]
+            i += 1
+            pts = det.people.positions[det.people.scores >= min_score]
+            ids = people[:, 0].astype(np.int64)
+            hits = np.array([np.count_nonzero(rec.person_id[k] == j) for j in ids])
+            xy = people[:, 1:3]
+            target = (hits >= min_beams) & (np.hypot(xy[:, 0], xy[:, 1]) <= max_range)
+            m = match_positions(pts, xy, radius)  # every person, so that a detection of an uncounted one is no FP
+            matched_truth = np.zeros(len(xy), dtype=bool)
+            matched_truth[m.pairs[:, 1]] = True
+            tp = int(np.count_nonzero(matched_truth & target))
+            fn = int(np.count_nonzero(~matched_truth & target))
+            counts.add(tp, m.n_false_positives, fn)
+    if i != len(detections):
+        raise InputError(f"sim_people_counts: {len(detections)} detections for {i} simulated scans")
+    return {"recall": counts.recall, "people": counts.tp + counts.fn, "tp": counts.tp,
+            "false_people_per_scan": counts.fp_per_frame, "scans": counts.frames, "fp": counts.fp}
+
+
+def domain_auc(real: np.ndarray, sim: np.ndarray, groups_real: np.ndarray, groups_sim: np.ndarray,
+               seed: int = 0, n_folds: int = 3, max_per_side: int = 20000) -> float:
+    """How well a classifier tells real from simulated clusters by their features: cross-validated ROC AUC.
+
+    0.5: the features of simulated clusters are distributed as the real ones; 1: always told apart.
+    A random forest (50 trees) is trained on folds of whole recordings (``groups_*``: a recording id per
+    row) and scores the recordings left out; each side is subsampled to ``max_per_side`` rows first.
+    """
+    from sklearn.ensemble import RandomForestClassifier
+    from sklearn.metrics import roc_auc_score
+
+    rng = np.random.default_rng(seed)
+    parts = []
+    for X, g, label in ((real, groups_real, 1), (sim, groups_sim, 0)):
+        X = np.asarray(X, dtype=np.float64)
+        if X.shape[0] == 0:
+            raise InputError("domain_auc needs real and simulated rows")
+        keep = rng.permutation(X.shape[0])[:max_per_side]
+        parts.append((X[keep], np.asarray(g)[keep], np.full(keep.size, label)))
+    X = np.concatenate([p[0] for p in parts])
+    y = np.concatenate([p[2] for p in parts])
+    # folds: the recordings of each side dealt at random
+    fold = np.empty(y.size, dtype=np.int64)
+    start = 0
+    for _, g, _label in parts:
+        uniq, inv = np.unique(g, return_inverse=True)
+        f_of = np.empty(uniq.size, dtype=np.int64)
+        f_of[rng.permutation(uniq.size)] = np.arange(uniq.size) % n_folds
+        fold[start:start + len(g)] = f_of[inv]
+        start += len(g)
+    scores = np.zeros(y.size)
+    for f in range(n_folds):
+        test = fold == f
+        if not test.any() or np.unique(y[~test]).size < 2:
+            raise InputError(f"domain_auc: fold {f} leaves one side empty; give more recordings")
+        clf = RandomForestClassifier(50, min_samples_leaf=5, n_jobs=1, random_state=seed).fit(X[~test], y[~test])
+        scores[test] = clf.predict_proba(X[test])[:, 1]
+    return float(roc_auc_score(y, scores))

@@ -168,13 +168,41 @@ def training_data(
     return ClusterSet.concatenate(sets)
 
 
+def scanners_of(data: ClusterSet) -> list[str]:
+    """The scanners ``data`` was recorded with, as the model's metadata lists them: the real bags' scanner at
+    each decimation (``leg_tracker (real, beams x2)``) and every simulated preset (``sick_tim (simulated)``)."""
+    out: dict[str, None] = {}
+    for s in data.sources:
+        head = s.split(":", 1)[0]
+        if head in SCANNERS and ":" in s:
+            out[f"{head} (simulated)"] = None
+        else:
+            k = re.search(r"@x(\d+)$", s)
+            out["leg_tracker (real)" if k is None else f"leg_tracker (real, beams x{k.group(1)})"] = None
+    return sorted(out)
+
+
+FOLD_BLOCK = 100
+"""Scans per block when recordings are too few to fold by recording (:func:`recording_folds`)."""
+
+
 def recording_folds(data: ClusterSet, n_folds: int, seed: int) -> np.ndarray:
-    """Fold (0 .. n_folds - 1) of every cluster: whole recordings dealt at random, a bag's decimated copies with it."""
+    """Fold (0 .. n_folds - 1) of every cluster: whole recordings dealt at random, a bag's decimated copies with it.
+
+    With fewer than ``2 * n_folds`` recordings (a bag or two given to ``lsn train laser``) the units dealt are
+    blocks of :data:`FOLD_BLOCK` consecutive scans of a recording instead (its decimated copies still with it).
+    """
     recs = sorted({recording_of(s) for s in data.sources})
     rng = np.random.default_rng(seed)
-    fold_of_rec = dict(zip(rng.permutation(recs), np.arange(len(recs)) % n_folds))
-    fold_of_source = np.array([fold_of_rec[recording_of(s)] for s in data.sources], dtype=np.int64)
-    return fold_of_source[data.group]
+    rec_of_source = np.array([recs.index(recording_of(s)) for s in data.sources], dtype=np.int64)[data.group]
+    if len(recs) >= 2 * n_folds:
+        unit = rec_of_source
+    else:
+        unit = rec_of_source * 1_000_000 + data.scan // FOLD_BLOCK
+    uniq, inv = np.unique(unit, return_inverse=True)
+    fold_of_unit = np.empty(uniq.size, dtype=np.int64)
+    fold_of_unit[rng.permutation(uniq.size)] = np.arange(uniq.size) % n_folds
+    return fold_of_unit[inv]
 
 
 def person_hypotheses(
@@ -259,8 +287,7 @@ def train_detector(
         "recordings": len({recording_of(s) for s in data.sources}), "hard_negatives": int(hard.sum()),
         "person_hypotheses": int(py.size), "person_hypotheses_at_people": int(py.sum()),
         "person_features": list(PERSON_FEATURES), "training": to_dict(training),
-        "scanners": ["leg_tracker (real)"] + [f"leg_tracker (real, beams x{k})" for k in training.decimate if k > 1]
-        + [f"{s} (simulated)" for s in training.sim_scanners],
+        "scanners": scanners_of(data),
         "per_source": data.stats,
     }
     det = LaserLegDetector(config, random_state=training.seed)

@@ -1,0 +1,275 @@
+"""Every figure of the laser detector across scanners (issue 13): real benchmark, negative bag, simulated presets,
+sim-to-real transfer, speed.
+
+Parts (``--parts``, all by default):
+
+* ``benchmark`` -- people precision, recall, F1 at 0.5 m (and 0.75 m) on ``person_following_outdoor_1``
+  (leg_tracker_benchmarks), within its annotated span (first to last annotated scan). The bag is never
+  used in training or threshold choice. False positives are counted in every scan of the span ("all")
+  and only in annotated scans ("annotated"; only the followed person is annotated).
+* ``negative`` -- false people a scan on the topics of ``negative_2.bag`` the model was *not* trained on
+  (its metadata's ``negative_topics``); a topic it was trained on is reported as not held out.
+* ``sim`` -- for every scanner preset of :data:`lsn.studies.laser_sim.PEOPLE_SCANNERS`, new simulated rooms
+  (seeds never used in training): recall of walking people within 3 m (0.5 m match; people hit by >= 3
+  beams), false people a scan beside them, and false people a scan in furnished empty rooms (chairs,
+  tables, stools, poles, posts, corners).
+* ``transfer`` -- leg F1 (threshold 0.5) on the real positive bags of a leg classifier trained on simulation
+  only (all presets) against one trained on real bags (3 folds by bag, each bag scored by a classifier
+  that did not see it); and the real-vs-simulated AUC of a random forest on the cluster features, for
+  the leg_tracker preset without domain randomisation (fixed noise, height, no clutter) and with it.
+* ``speed`` -- scans per second of ``detect_batch`` (batches of 256) on the shared positive bags' scans.
+
+Writes results/laser_real/ (or --out): figures.json (every figure with its target), benchmark.csv,
+sim.csv, threshold.csv (person-score sweep on the simulated rooms, for choosing ``min_score``),
+config.json, figures.png.
+
+    python experiments/laser_realscan.py                    # the shipped model
+    python experiments/laser_realscan.py --quick            # fewer scans and rooms (the test)
+    python experiments/laser_realscan.py --model m.npz --parts benchmark negative
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsn.config import to_dict
+from lsn.laser.classifiers import LegClassifier
+from lsn.laser.data import LEG_TRACKER_DIR, NEGATIVE_BAGS, NEGATIVE_TOPICS, POSITIVE_BAGS, ClusterSet
+from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector
+from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.studies.laser_evaluation import (
+    benchmark_people,
+    binary_scores,
+    domain_auc,
+    false_people_per_scan,
+    sim_people_counts,
+)
+from lsn.studies.laser_sim import PEOPLE_SCANNERS, SimRecordingConfig, cluster_sets, simulate
+from lsn.studies.laser_training import LaserTrainingConfig, real_training_data, recording_of, sim_training_data
+
+logger = logging.getLogger("laser_realscan")
+
+BAG = ("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
+PARTS = ("benchmark", "negative", "sim", "transfer", "speed")
+EVAL_SEED = 90_000
+"""Seed of the evaluation rooms (training draws its rooms from seeds below 1,000 x (seed + 1))."""
+
+TARGETS = {
+    "benchmark_f1_0.5m": ">= 0.8",
+    "negative_false_people_per_scan": "<= 0.2",
+    "sim_empty_false_people_per_scan": "<= 0.2 for every preset",
+    "sim_recall_3m": ">= 0.85 for every preset",
+    "sim_only_leg_f1_ratio": ">= 0.9",
+    "real_vs_sim_auc": "toward 0.5",
+    "scans_per_s": ">= 2000",
+}
+
+
+def _benchmark(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], list[dict]]:
+    from lsn.data import data_path
+    from lsn.io.bag import read_scans_with_tracks
+
+    pairs = read_scans_with_tracks(data_path(*BAG), "/scan_base2", "/ground_truth_people_tracks")
+    if quick:
+        pairs = pairs[:1500]
+    scans, truths = [p[0] for p in pairs], [p[1] for p in pairs]
+    dets = det.detect_batch(scans)
+    rows = [r | {"min_score": det.config.pairing.min_score} for radius in (0.5, 0.75)
+            for r in benchmark_people(dets, truths, radius)]
+    sweep = []
+    for thr in np.round(np.arange(det.config.pairing.min_score, 1.0, 0.05), 2):
+        for r in benchmark_people(dets, truths, 0.5, min_score=float(thr)):
+            sweep.append(r | {"min_score": float(thr)})
+    main = next(r for r in rows if r["radius_m"] == 0.5 and r["fp_counted_in"] == "all")
+    logger.info("benchmark: %s", {k: round(v, 3) for k, v in main.items() if isinstance(v, float)})
+    return {"benchmark_f1_0.5m": main["f1"], "benchmark_precision_0.5m": main["precision"],
+            "benchmark_recall_0.5m": main["recall"], "benchmark_scans": main["scans"]}, rows, sweep
+
+
+def _negative(det: LaserLegDetector, quick: bool) -> dict:
+    from lsn.data import data_path
+    from lsn.io.bag import read_scans
+
+    trained_on = det.training_info_.get("negative_topics", {})
+    out: dict[str, Any] = {}
+    for bag in NEGATIVE_BAGS:
+        used = trained_on.get(bag, list(NEGATIVE_TOPICS)) if isinstance(trained_on, dict) else list(NEGATIVE_TOPICS)
+        for topic in NEGATIVE_TOPICS:
+            scans = read_scans(data_path(*LEG_TRACKER_DIR, bag), topic)[: 150 if quick else None]
+            fp = false_people_per_scan(det.detect_batch(scans))
+            key = f"{bag}:{topic}"
+            out[key] = {"false_people_per_scan": fp, "scans": len(scans), "held_out": topic not in used}
+            logger.info("negative %s: %.3f false people a scan (held out: %s)", key, fp, topic not in used)
+    held = [v for v in out.values() if v["held_out"]]
+    total = sum(v["false_people_per_scan"] * v["scans"] for v in held)
+    return {"negative_false_people_per_scan": total / sum(v["scans"] for v in held) if held else float("nan"),
+            "negative_topics": out}
+
+
+def _sim(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], list[dict]]:
+    n_seq, n_frames = (2, 10) if quick else (4, 25)
+    rows, sweep_rows = [], []
+    thresholds = np.round(np.arange(0.3, 0.96, 0.05), 2)
+    for i, scanner in enumerate(PEOPLE_SCANNERS):
+        row: dict[str, Any] = {"scanner": scanner}
+        for n_people, tag in ((3, "people"), (0, "empty")):
+            cfg = SimRecordingConfig(n_sequences=n_seq, n_frames=n_frames, n_people=n_people, scanner=scanner,
+                                     clutter_per_m2=0.15, randomise_scanner=True,
+                                     seed=EVAL_SEED + 10 * i + (1 if n_people == 0 else 0))
+            recs = simulate(cfg)
+            dets = det.detect_batch([s for r in recs for s in r.scans])
+            if n_people:
+                c = sim_people_counts(dets, recs, radius=0.5, max_range=3.0)
+                row |= {"recall_3m": c["recall"], "people_3m": c["people"], "false_people_per_scan": c["fp"] / c["scans"]}
+                for thr in thresholds:
+                    ct = sim_people_counts(dets, recs, radius=0.5, max_range=3.0, min_score=float(thr))
+                    sweep_rows.append({"scanner": scanner, "rooms": "people", "min_score": float(thr),
+                                       "recall_3m": ct["recall"], "false_people_per_scan": ct["false_people_per_scan"]})
+            else:
+                row["empty_false_people_per_scan"] = false_people_per_scan(dets)
+                for thr in thresholds:
+                    sweep_rows.append({"scanner": scanner, "rooms": "empty", "min_score": float(thr), "recall_3m": "",
+                                       "false_people_per_scan": false_people_per_scan(dets, float(thr))})
+            row[f"{tag}_scans"] = len(dets)
+        logger.info("sim %s: %s", scanner, {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()})
+        rows.append(row)
+    return {"sim_recall_3m": {r["scanner"]: r["recall_3m"] for r in rows},
+            "sim_people_false_people_per_scan": {r["scanner"]: r["false_people_per_scan"] for r in rows},
+            "sim_empty_false_people_per_scan": {r["scanner"]: r["empty_false_people_per_scan"] for r in rows},
+            "sim_recall_3m_min": min(r["recall_3m"] for r in rows),
+            "sim_empty_false_people_per_scan_max": max(r["empty_false_people_per_scan"] for r in rows)}, rows, sweep_rows
+
+
+def _transfer(det: LaserLegDetector, quick: bool) -> dict:
+    cfg = det.config
+    training = LaserTrainingConfig(decimate=(1,))
+    real = real_training_data(cfg, training)
+    pos_names = set(POSITIVE_BAGS)
+    is_pos = np.array([s in pos_names for s in real.sources])[real.group]
+    pos = real.subset(is_pos)
+    # real-trained: each positive bag scored by a classifier trained on the other bags (3 folds by bag) + negatives
+    bags = sorted(pos_names)
+    fold_of = {b: k % 3 for k, b in enumerate(bags)}
+    real_scores = np.zeros(len(pos))
+    pos_fold = np.array([fold_of[s] for s in pos.sources])[pos.group]
+    neg = real.subset(~is_pos)
+    for f in range(3):
+        train_pos = pos.subset(pos_fold != f)
+        tr = ClusterSet.concatenate([train_pos, neg])
+        clf = LegClassifier(cfg.classifier, random_state=0).fit(tr.X, tr.y)
+        real_scores[pos_fold == f] = clf.decision_scores(pos.X[pos_fold == f])
+    real_f1 = binary_scores(pos.y, real_scores, cfg.classifier.threshold)
+    # simulation only: every preset (the training run's cached rooms)
+    sim = sim_training_data(cfg, LaserTrainingConfig())
+    clf = LegClassifier(cfg.classifier, random_state=0).fit(sim.X, sim.y)
+    sim_f1 = binary_scores(pos.y, clf.decision_scores(pos.X), cfg.classifier.threshold)
+    logger.info("leg F1 on the real bags: real-trained %.3f, simulation-only %.3f", real_f1["f1"], sim_f1["f1"])
+    # real vs simulated, leg_tracker scanner: before (no randomisation, no clutter) and after
+    n_seq = 3 if quick else 6
+    plain = SimRecordingConfig(n_sequences=n_seq, n_frames=30, n_people=3, scanner="leg_tracker",
+                               mount_height_range=(0.0, 0.0), clutter_per_m2=0.0, randomise_scanner=False,
+                               seed=EVAL_SEED + 500)
+    before = cluster_sets(simulate(plain), cfg.segmentation, cfg.features)
+    lt = np.array([s.startswith("leg_tracker:") for s in sim.sources])[sim.group]
+    after = sim.subset(lt)
+    recs = sorted({recording_of(s) for s in real.sources})
+    real_rec = np.array([recs.index(recording_of(s)) for s in real.sources])[real.group]
+    auc: dict[str, float] = {}
+    for name, s in (("before", before), ("after", after)):
+        s_rec = s.group + len(recs)
+        auc[f"all_{name}"] = domain_auc(real.X, s.X, real_rec, s_rec)
+        auc[f"legs_{name}"] = domain_auc(real.X[real.y == 1], s.X[s.y == 1], real_rec[real.y == 1], s_rec[s.y == 1])
+    logger.info("real-vs-simulated AUC: %s", {k: round(v, 3) for k, v in auc.items()})
+    return {"real_trained_leg_f1": real_f1["f1"], "sim_only_leg_f1": sim_f1["f1"],
+            "sim_only_leg_f1_ratio": sim_f1["f1"] / real_f1["f1"] if real_f1["f1"] else float("nan"),
+            "real_trained_leg": real_f1, "sim_only_leg": sim_f1,
+            "real_vs_sim_auc": auc, "transfer_note": "leg classifiers of the model's config without hard-negative "
+            "weights; real-trained: 3 folds by positive bag, the negative bag's topics all in training"}
+
+
+def _speed(det: LaserLegDetector) -> dict:
+    from lsn.data import data_path
+    from lsn.io.bag import read_scans
+
+    scans = [s for b in POSITIVE_BAGS for s in read_scans(data_path(*LEG_TRACKER_DIR, b), "/training_scan")]
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for a in range(0, len(scans), 256):
+            det.detect_batch(scans[a:a + 256])
+        best = min(best, time.perf_counter() - t0)
+    logger.info("speed: %.0f scans/s", len(scans) / best)
+    return {"scans_per_s": len(scans) / best, "speed_scans": len(scans)}
+
+
+def run(out: Path, quick: bool, model: Path, parts: tuple[str, ...]) -> dict:
+    t0 = time.perf_counter()
+    det = LaserLegDetector.load(model)
+    figures: dict[str, Any] = {}
+    out.mkdir(parents=True, exist_ok=True)
+    if "benchmark" in parts:
+        f, rows, sweep = _benchmark(det, quick)
+        figures |= f
+        write_csv(out / "benchmark.csv", rows + sweep)
+    if "negative" in parts:
+        figures |= _negative(det, quick)
+    if "sim" in parts:
+        f, rows, sweep = _sim(det, quick)
+        figures |= f
+        write_csv(out / "sim.csv", rows)
+        write_csv(out / "threshold.csv", sweep)
+    if "transfer" in parts:
+        figures |= _transfer(det, quick)
+    if "speed" in parts:
+        figures |= _speed(det)
+    figures["targets"] = TARGETS
+    write_json(out / "figures.json", figures)
+    info = det.training_info_
+    write_run_config(out, {"quick": quick, "parts": list(parts), "model": str(model.name),
+                           "model_scanners": info.get("scanners"), "model_negative_topics": info.get("negative_topics"),
+                           "detector": to_dict(det.config), "eval_seed": EVAL_SEED,
+                           "seconds": time.perf_counter() - t0})
+    if "sim" in parts:
+        plot(out)
+    return figures
+
+
+def plot(results_dir: Path) -> list[Path]:
+    plt = pyplot()
+    rows = read_csv(Path(results_dir) / "threshold.csv")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for scanner in dict.fromkeys(r["scanner"] for r in rows):
+        for ax, rooms, key in ((axes[0], "people", "recall_3m"), (axes[1], "empty", "false_people_per_scan")):
+            sel = [r for r in rows if r["scanner"] == scanner and r["rooms"] == rooms]
+            ax.plot([float(r["min_score"]) for r in sel], [float(r[key]) for r in sel], ".-", label=scanner)
+    axes[0].axhline(0.85, color="k", lw=0.8, ls="--")
+    axes[1].axhline(0.2, color="k", lw=0.8, ls="--")
+    axes[0].set_ylabel("recall of walking people within 3 m")
+    axes[1].set_ylabel("false people a scan, furnished empty rooms")
+    for ax in axes:
+        ax.set_xlabel("person score threshold (min_score)")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("simulated scanner presets, rooms unseen in training")
+    return [save_figure(fig, Path(results_dir) / "figures.png")]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="fewer scans and simulated rooms")
+    p.add_argument("--out", type=Path, default=None, help="results folder (default results/laser_real)")
+    p.add_argument("--model", type=Path, default=DEFAULT_MODEL, help="laser model file (default: the shipped one)")
+    p.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS), help="which figures (default all)")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
+    run(args.out or results_root() / "laser_real", args.quick, args.model, tuple(args.parts))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -33,6 +33,7 @@ from lsn.io.detections import DECIMALS, person_json, vector_json
 from lsn.io.frames import RGBDFrame  # the labelled frame fit trains on (re-exported by lsn.rgbd)
 from lsn.io.inputs import as_points
 from lsn.rgbd.assembly import assemble
+from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
 from lsn.rgbd.features import cluster_features, feature_names
@@ -410,6 +411,7 @@ class SurfaceNormalDetector(BaseEstimator):
         floor_plane: np.ndarray | Sequence[float] | None = None,
         auto_floor: bool = False,
         floor_tracker: FloorTracker | None = None,
+        background: StaticBackground | None = None,
         return_clusters: bool = False,
     ) -> list[Detection]:
         """Find the people in one sensor-frame cloud.
@@ -435,6 +437,9 @@ class SurfaceNormalDetector(BaseEstimator):
             Estimate the floor from the cloud (:func:`lsn.rgbd.floor.estimate_floor`).
         floor_tracker : FloorTracker, optional
             The floor of a sequence (:class:`lsn.rgbd.floor.FloorTracker`), updated with this cloud.
+        background : StaticBackground, optional
+            What never moved in front of a fixed camera (:class:`lsn.rgbd.background.StaticBackground`),
+            updated with this cloud; detections standing on it are dropped unless their score is high.
         return_clusters : bool
             Fill :attr:`Detection.clusters` and :attr:`Detection.points`.
 
@@ -468,6 +473,8 @@ class SurfaceNormalDetector(BaseEstimator):
         prob = clf.predict_proba(seg.features) if seg.n_clusters else np.zeros(0)
         t1, c1 = time.perf_counter(), time.process_time()
         detections = self._assemble(seg, prob, return_clusters) if seg.n_clusters else []
+        if background is not None:
+            detections = background(cloud, pose_, detections)
         t2, c2 = time.perf_counter(), time.process_time()
         timings.update(forest=(t1 - t) * 1e3, assembly=(t2 - t1) * 1e3, total=(t2 - t0) * 1e3)
         cpu.update(forest=(c1 - c) * 1e3, assembly=(c2 - c1) * 1e3, total=(c2 - c0) * 1e3)

@@ -338,6 +338,74 @@ def placement_frames(placement: str, n_frames: int, seed: int = 5000, *, rooms: 
         yield EvalSample(frame, truths, dont)
 
 
+def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "elevated", room: str | None = None,
+                          n_people: int = 3, dt: float = 0.5, min_visible: float = 0.3) -> list[EvalSample]:
+    """A fixed camera's frames of an office or lab with desks, monitors and PC towers, and people walking through.
+
+    The room is :func:`lsn.sim.rooms.make_scene`'s empty office or laboratory (``room``, default drawn)
+    with :func:`add_desk_clutter`; ``n_people`` walk random free paths (:func:`lsn.sim.motion.random_walkers`),
+    starting in the first 40 % of the sequence and staying at their last waypoint; one camera of
+    ``placement`` (:data:`PLACEMENTS`) in a room corner looking at the room's centre, a Kinect v1 or an
+    Xtion (drawn once), ``dt`` s between frames. The static clutter is the same in every frame: the
+    case of :class:`lsn.rgbd.background.StaticBackground`.
+    """
+    from lsn.sim.motion import PeopleTrack, random_walkers
+
+    rng = np.random.default_rng(seed)
+    kind = room or str(rng.choice(["office", "laboratory"]))
+    base = make_scene(f"{kind}_empty", rng, ceiling=False)
+    add_desk_clutter(base, rng, probability=1.0)
+    lo, hi = np.asarray(base.bounds_min), np.asarray(base.bounds_max)
+    corners = [np.array([x, y]) for x in (lo[0] + 0.3, hi[0] - 0.3) for y in (lo[1] + 0.3, hi[1] - 0.3)]
+    cam_xy = corners[int(rng.integers(len(corners)))]
+    pose = placement_pose(rng, placement, cam_xy, 0.5 * (lo + hi)[:2])
+    # the people walk in front of the camera: a 4 m square 3.3 m ahead of it, inside the room
+    ahead = cam_xy + 3.3 * pose[:2, 2] / max(float(np.linalg.norm(pose[:2, 2])), 1e-9)
+    view = Scene(kind=base.kind, objects=base.objects, bounds_min=np.append(np.maximum(lo[:2], ahead - 2.0), lo[2]),
+                 bounds_max=np.append(np.minimum(hi[:2], ahead + 2.0), hi[2]))
+    walkers: list = []
+    for n_way in (4, 3, 2):
+        try:
+            walkers = random_walkers(rng, view, n_people, n_waypoints=n_way, start_range=(0.0, 0.4 * n_frames * dt),
+                                     end="stay")
+            break
+        except InputError:
+            continue
+    track = PeopleTrack(walkers)
+    name = str(rng.choice(list(SENSORS)))
+    camera = DepthCamera(dataclasses.replace(SENSORS[name], colors=False))
+    out = []
+    for k in range(n_frames):
+        frame = camera.render(track.scene_at(base, k * dt), pose, rng, visibility=True)
+        truths, dont = split_truth(camera, frame, min_visible)
+        out.append(EvalSample(frame, truths, dont))
+    return out
+
+
+def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], background=None,
+                   radius: float = 0.5) -> dict[str, float]:
+    """:func:`f1_rates` of ``detector`` over one fixed camera's ``frames`` in order, the pose known.
+
+    ``background`` (a :class:`lsn.rgbd.background.StaticBackground`, reset first) is passed to every
+    :meth:`~lsn.rgbd.detector.SurfaceNormalDetector.detect`; None scores the frames one by one.
+    """
+    if background is not None:
+        background.reset()
+    tp = fn = fp = 0
+    for sample in frames:
+        dets = detector.detect(sample.frame.points, pose=sample.frame.pose, background=background)
+        pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+        m = match_positions(pos, sample.truths.reshape(-1, 2), radius)
+        rest = pos[m.unmatched_detections]
+        n_fp = len(rest)
+        if len(sample.dont_care) and len(rest):
+            n_fp = match_positions(rest, sample.dont_care.reshape(-1, 2), radius).n_false_positives
+        tp, fn, fp = tp + m.n_true_positives, fn + m.n_false_negatives, fp + n_fp
+    res = {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
+           "false_positives": fp, "fp_per_frame": fp / max(len(frames), 1)}
+    return f1_rates(res)
+
+
 def f1_rates(res: dict[str, float]) -> dict[str, float]:
     """Precision, recall and F1 of :func:`evaluate`'s counts, added to a copy of ``res``."""
     tp, fn, fp = res["detected"], res["people"] - res["detected"], res["false_positives"]
@@ -385,5 +453,5 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> di
 
 
 __all__ = ["CATEGORIES", "PLACEMENTS", "SENSORS", "EvalSample", "add_desk_clutter", "evaluate", "f1_rates", "group_frames",
-           "group_rates", "held_out_frames", "merge_rates", "placement_frames", "placement_pose", "score",
-           "side_by_side_frames", "split_truth"]
+           "fixed_camera_sequence", "group_rates", "held_out_frames", "merge_rates", "placement_frames", "placement_pose", "score",
+           "sequence_rates", "side_by_side_frames", "split_truth"]

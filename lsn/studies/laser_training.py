@@ -205,6 +205,10 @@ def recording_folds(data: ClusterSet, n_folds: int, seed: int) -> np.ndarray:
     return fold_of_unit[inv]
 
 
+PERSON_NEEDS = ("width", "occluded_left", "occluded_right")
+"""Cluster features the person hypotheses are made from."""
+
+
 def person_hypotheses(
     data: ClusterSet, scores: np.ndarray, pairing: PairingConfig, radius: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -217,7 +221,7 @@ def person_hypotheses(
         1 where a person of the scan stands within ``radius``.
     """
     names = data.feature_names
-    for need in ("width", "occluded_left", "occluded_right"):
+    for need in PERSON_NEEDS:
         if need not in names:
             raise InputError(f"person hypotheses need the cluster feature {need!r}; the set has {names}")
     key = data.group.astype(np.int64) * 1_000_000 + data.scan
@@ -277,15 +281,21 @@ def train_detector(
     all_negative = np.array([bool(NEGATIVE_SOURCE.search(s)) for s in data.sources])[data.group]
     hard = all_negative & (data.y == 0) & (oof >= training.hard_negative_score)
     weight = np.where(hard, training.hard_negative_weight, 1.0)
-    # Step 3: person hypotheses from the out-of-fold scores.
-    pX, py = person_hypotheses(data, oof, config.pairing, training.person_radius)
-    if np.unique(py).size < 2:
-        raise InputError("train_detector: the person hypotheses hold no person or nothing else (no people known?)")
+    # Step 3: person hypotheses from the out-of-fold scores (feature sets without a cluster's width and
+    # occlusion pair legs by rule instead).
+    pX = py = None
+    if all(n in data.feature_names for n in PERSON_NEEDS):
+        pX, py = person_hypotheses(data, oof, config.pairing, training.person_radius)
+        if np.unique(py).size < 2:
+            raise InputError("train_detector: the person hypotheses hold no person or nothing else (no people known?)")
+    else:
+        log.info("features %s lack %s: no person model, legs pair by rule", config.features.set, PERSON_NEEDS)
     # Step 4: the final models.
     summary = {
         "clusters": len(data), "legs": int(data.y.sum()), "sources": len(data.sources),
         "recordings": len({recording_of(s) for s in data.sources}), "hard_negatives": int(hard.sum()),
-        "person_hypotheses": int(py.size), "person_hypotheses_at_people": int(py.sum()),
+        "person_hypotheses": 0 if py is None else int(py.size),
+        "person_hypotheses_at_people": 0 if py is None else int(py.sum()),
         "person_features": list(PERSON_FEATURES), "training": to_dict(training),
         "scanners": scanners_of(data),
         "per_source": data.stats,

@@ -46,8 +46,8 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
     pos = real_file("laser", "leg_tracker", "positive_2_extracted.bag")
     neg = real_file("laser", "leg_tracker", "negative_2.bag")
     out = tmp_path / "m.npz"
-    assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg),
-                               "--pipeline", "pipelines/laser_adaboost.toml", "--out", str(out)]) == 0
+    assert _main(monkeypatch, ["train", "laser", "--positive", str(pos), "--negative", str(neg), "--sim-scanners",
+                               "--decimate", "1", "--pipeline", "pipelines/laser_adaboost.toml", "--out", str(out)]) == 0
     assert "adaboost" in capsys.readouterr().out
     det = LaserLegDetector.load(out)
     assert det.config.classifier.kind == "adaboost" and det.training_info_["legs"] > 90

@@ -23,67 +23,116 @@ import logging
 import platform
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from lsn import __version__
 from lsn.config import to_dict
-from lsn.data import data_path
+from lsn.data import cache_dir, data_path
 from lsn.studies.experiment import pyplot, save_figure
 from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 
 logger = logging.getLogger("voxel_real_images")
 
-# Epochs chosen from the CPU cost measured on this machine (2 shared cores): the paper
-# network costs about 25 ms per training image, the native one under 1 ms.
+# Fixed-epoch runs (--patience 0, the cosine schedule): epochs chosen from the CPU cost measured on
+# this machine (2 shared cores): the paper network costs about 46 ms per training image, the native
+# one under 1 ms.
 FULL_EPOCHS = {("indoor", "paper"): 6, ("indoor", "native"): 20, ("all", "paper"): 2, ("all", "native"): 15}
+MAX_EPOCHS = 100  # the paper's epoch count, the bound of a run to convergence
+PATIENCE = 5
+LR_PATIENCE = 2
+
+
+def checkpoint_path(set_name: str, preset: str, seed: int, quick: bool) -> Path:
+    """Where the per-epoch checkpoint of one run lives (``<lsn cache>/voxel_real_images/``)."""
+    return cache_dir() / "voxel_real_images" / f"{set_name}_{preset}_seed{seed}{'_quick' if quick else ''}.pt"
+
+
+def train_one(set_name: str, preset: str, seed: int, quick: bool, threads: int, n_epochs: int, patience: int,
+              use_checkpoint: bool) -> tuple[dict, dict]:
+    """Train and evaluate one (set, preset) run; returns its record and its config."""
+    root = data_path("voxel", "dybedal")
+    names, labels = list_names(root, read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None)
+    if quick:  # a stratified few hundred images
+        keep = split_indices(labels, [0.06, 0.94] if set_name == "indoor" else [0.016, 0.984], seed)[0]
+        names = [names[i] for i in keep]
+    data = read_labelled_images(root, names)
+    train_i, val_i, test_i = split_indices(data.labels, [0.6, 0.3, 0.1], seed)
+    tr, va, te = data.subset(train_i), data.subset(val_i), data.subset(test_i)
+    logger.info("%s: %d images (%d train, %d val, %d test)", set_name, len(data), len(tr), len(va), len(te))
+    stopping = {"schedule": "plateau", "patience": patience, "lr_patience": LR_PATIENCE} if patience else {}
+    model = VoxelImageClassifier.from_preset(preset, epochs=n_epochs, seed=seed, threads=threads, **stopping)
+    ckpt = checkpoint_path(set_name, preset, seed, quick) if use_checkpoint else None
+    model.fit(tr.images, tr.labels, validation=(va.images, va.labels), checkpoint=ckpt)
+    val, test = evaluate(model, va), evaluate(model, te)
+    t0 = time.perf_counter()
+    model.predict(te.images)
+    infer_ms = (time.perf_counter() - t0) / len(te) * 1000
+    rec = {
+        "set": set_name,
+        "preset": preset,
+        "n_images": len(data),
+        "n_train": len(tr),
+        "n_val": len(va),
+        "n_test": len(te),
+        "epochs": len(model.history_),
+        "max_epochs": n_epochs,
+        "patience": patience,
+        "best_epoch": model.best_epoch_,
+        "converged": model.stopped_early_,
+        "train_seconds": model.train_seconds_,
+        "infer_ms_per_image": infer_ms,
+        "validation": val,
+        "test": test,
+        "history": model.history_,
+    }
+    logger.info("%s/%s: %d epochs (best %d, %s), val %.4f test %.4f (%.0f s)", set_name, preset, rec["epochs"],
+                rec["best_epoch"], "stopped early" if rec["converged"] else "epoch budget spent",
+                val["accuracy"], test["accuracy"], model.train_seconds_)
+    return rec, {"cnn": to_dict(model.cnn_), "train": to_dict(model.train_)}
 
 
 def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], threads: int = 1,
-        append: bool = False, epochs: dict | None = None) -> dict:
-    root = data_path("voxel", "dybedal")
+        append: bool = False, epochs: dict | None = None, patience: int = PATIENCE, jobs: int = 1,
+        use_checkpoint: bool = True) -> dict:
     results: dict = {"lsn_version": __version__, "seed": seed, "quick": quick, "runs": []}
     config: dict = {"split": [0.6, 0.3, 0.1], "seed": seed, "quick": quick, "presets": {}}
-    if append and (out / "results.json").is_file():  # add runs to an earlier invocation's
+    if append and (out / "results.json").is_file():  # add runs to (or replace runs of) an earlier invocation's
         results = json.loads((out / "results.json").read_text(encoding="utf-8"))
         config = json.loads((out / "config.json").read_text(encoding="utf-8"))
-    epochs = {**FULL_EPOCHS, **(epochs or {})}
-    for set_name in sets:
-        names, labels = list_names(root, read_name_list(root / "indoor_first_set.txt") if set_name == "indoor" else None)
-        if quick:  # a stratified few hundred images
-            keep = split_indices(labels, [0.06, 0.94] if set_name == "indoor" else [0.016, 0.984], seed)[0]
-            names = [names[i] for i in keep]
-        data = read_labelled_images(root, names)
-        train_i, val_i, test_i = split_indices(data.labels, [0.6, 0.3, 0.1], seed)
-        tr, va, te = data.subset(train_i), data.subset(val_i), data.subset(test_i)
-        logger.info("%s: %d images (%d train, %d val, %d test)", set_name, len(data), len(tr), len(va), len(te))
-        for preset in presets:
-            n_epochs = 1 if quick else epochs[(set_name, preset)]
-            model = VoxelImageClassifier.from_preset(preset, epochs=n_epochs, seed=seed, threads=threads)
-            model.fit(tr.images, tr.labels, validation=(va.images, va.labels))
-            val, test = evaluate(model, va), evaluate(model, te)
-            t0 = time.perf_counter()
-            model.predict(te.images)
-            infer_ms = (time.perf_counter() - t0) / len(te) * 1000
-            run_rec = {
-                "set": set_name,
-                "preset": preset,
-                "n_images": len(data),
-                "n_train": len(tr),
-                "n_val": len(va),
-                "n_test": len(te),
-                "epochs": n_epochs,
-                "train_seconds": model.train_seconds_,
-                "infer_ms_per_image": infer_ms,
-                "validation": val,
-                "test": test,
-                "history": model.history_,
-            }
-            results["runs"].append(run_rec)
-            config["presets"][preset] = {"cnn": to_dict(model.cnn_), "train": to_dict(model.train_)}
-            logger.info("%s/%s: val %.4f test %.4f (%.0f s)", set_name, preset, val["accuracy"], test["accuracy"],
-                        model.train_seconds_)
-            write(out, results, config)  # after every run, so a long study leaves partial results
+        config.setdefault("runs", {})
+    config.setdefault("runs", {})
+    overrides = epochs or {}
+    order = [(s, p) for s in sets for p in presets]
+    tasks = []
+    for set_name, preset in order:
+        if quick:  # three epochs with early stopping after one bad epoch (or one fixed epoch)
+            n_epochs, pat = (3, 1) if patience else (1, 0)
+        elif patience:  # to convergence, bounded by MAX_EPOCHS (or --epochs)
+            n_epochs, pat = overrides.get((set_name, preset), MAX_EPOCHS), patience
+        else:
+            n_epochs, pat = overrides.get((set_name, preset), FULL_EPOCHS[(set_name, preset)]), 0
+        tasks.append((set_name, preset, seed, quick, threads, n_epochs, pat, use_checkpoint))
+
+    def keep(rec: dict, cfg: dict) -> None:
+        key = (rec["set"], rec["preset"])
+        results["runs"] = [r for r in results["runs"] if (r["set"], r["preset"]) != key] + [rec]
+        rank = {k: i for i, k in enumerate([("indoor", "native"), ("indoor", "paper"), ("all", "native"), ("all", "paper")])}
+        results["runs"].sort(key=lambda r: rank.get((r["set"], r["preset"]), 99))
+        config["presets"][rec["preset"]] = {"cnn": cfg["cnn"]}
+        config["runs"][f"{rec['set']}/{rec['preset']}"] = {"train": cfg["train"], "max_epochs": rec["max_epochs"],
+                                                          "patience": rec["patience"]}
+        write(out, results, config)  # after every run, so a long study leaves partial results
+
+    if jobs > 1 and len(tasks) > 1:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+            futures = [pool.submit(train_one, *t) for t in tasks]
+            for fut in as_completed(futures):
+                keep(*fut.result())
+    else:
+        for t in tasks:
+            keep(*train_one(*t))
     config["machine"] = {"python": sys.version.split()[0], "platform": platform.platform()}
     write(out, results, config)
     return results
@@ -143,6 +192,13 @@ def main(argv: list[str] | None = None) -> int:
                     help="override the epochs of one run, e.g. all:paper=1 (repeatable)")
     ap.add_argument("--threads", type=int, default=1,
                     help="torch CPU threads (default 1: on a shared machine more threads thrash)")
+    ap.add_argument("--patience", type=int, default=PATIENCE,
+                    help=f"early stopping: stop after this many epochs without a lower validation loss, keep the "
+                    f"best epoch (lr / 10 after {LR_PATIENCE}; at most {MAX_EPOCHS} epochs or --epochs); "
+                    f"0: the fixed cosine schedules of FULL_EPOCHS")
+    ap.add_argument("--jobs", type=int, default=1, help="runs trained in parallel processes (each --threads)")
+    ap.add_argument("--no-cache", action="store_true",
+                    help="no per-epoch checkpoint (default: <lsn cache>/voxel_real_images/, so a rerun resumes)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     sets = args.sets.split(",")
@@ -158,10 +214,11 @@ def main(argv: list[str] | None = None) -> int:
             overrides[(set_name, preset)] = int(n)
         except ValueError:
             ap.error(f"--epochs {item!r}: expected SET:PRESET=N")
-    res = run(args.out, args.quick, args.seed, sets, presets, args.threads, args.append, overrides)
+    res = run(args.out, args.quick, args.seed, sets, presets, args.threads, args.append, overrides,
+              args.patience, args.jobs, not args.no_cache)
     for r in res["runs"]:
-        print(f"{r['set']:7s} {r['preset']:7s} val {r['validation']['accuracy']:.4f} test {r['test']['accuracy']:.4f} "
-              f"train {r['train_seconds']:.0f} s")
+        print(f"{r['set']:7s} {r['preset']:7s} {r['epochs']} epochs (best {r.get('best_epoch', r['epochs'])}) "
+              f"val {r['validation']['accuracy']:.4f} test {r['test']['accuracy']:.4f} train {r['train_seconds']:.0f} s")
     return 0
 
 

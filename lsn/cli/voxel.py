@@ -46,6 +46,15 @@ def _add_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace the model files of --out if they exist")
     p.add_argument("--holdout", type=float, default=0.0,
                    help="hold out this stratified fraction (seeded) for `eval --heldout` (default 0)")
+    p.add_argument("--validation", type=float, default=0.0,
+                   help="validate on this stratified fraction (seeded) of the training images after every epoch "
+                        "(default 0: none)")
+    p.add_argument("--patience", type=non_negative_int, default=0,
+                   help="early stopping (needs --validation): lr / 10 after 2 epochs without a lower validation "
+                        "loss, stop after this many, keep the best epoch; --epochs is then the bound (default 0: off)")
+    p.add_argument("--checkpoint", type=Path, default=None,
+                   help="write the training state here after every epoch and resume from it when it exists "
+                        "(same images and settings)")
 
 
 def _split_for(labels: np.ndarray, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -65,17 +74,28 @@ def _run_train(args: argparse.Namespace) -> int:
     from lsn.cli.output import check_file
     from lsn.voxel.cnn import VoxelImageClassifier, model_paths
     from lsn.voxel.detector import VoxelCnnDetector
-    from lsn.voxel.training import read_labelled_images
+    from lsn.voxel.training import read_labelled_images, split_indices
 
     for path in model_paths(args.out):  # both files of the model, before the training
         check_file(path, overwrite=args.overwrite)
+    if args.patience and not args.validation:
+        raise InputError("--patience needs --validation (early stopping watches the validation loss)")
+    if not 0.0 <= args.validation < 1.0:
+        raise InputError(f"--validation must be in [0, 1), got {args.validation}")
     overrides = {"seed": args.seed, "threads": args.threads} | ({"epochs": args.epochs} if args.epochs is not None else {})
+    if args.patience:
+        overrides |= {"schedule": "plateau", "patience": args.patience} | ({} if args.epochs else {"epochs": 100})
     clf = VoxelImageClassifier.from_preset(args.preset, **overrides)  # first: a wrong --preset says so at once
     data = read_labelled_images(args.folder, _names(args.list))
     train_i, _ = _split_for(data.labels, args.holdout, args.seed)
-    det = VoxelCnnDetector(classifier=clf)
     tr = data.subset(train_i)
-    det.fit(tr.images, tr.labels)
+    validation = None
+    if args.validation:
+        fit_i, val_i = split_indices(tr.labels, [1.0 - args.validation, args.validation], args.seed)
+        va, tr = tr.subset(val_i), tr.subset(fit_i)
+        validation = (va.images, va.labels)
+    clf.fit(tr.images, tr.labels, validation=validation, checkpoint=args.checkpoint)
+    det = VoxelCnnDetector.from_classifier(clf)
     path = det.classifier_.save(
         args.out,
         extra={
@@ -83,11 +103,15 @@ def _run_train(args: argparse.Namespace) -> int:
             "training_data": {
                 "folder": args.folder.name, "list": args.list.name if args.list else None,
                 "n_images": len(data), "holdout": args.holdout, "split_seed": args.seed, "n_train": len(tr),
+                "validation": args.validation, "epochs_run": len(clf.history_), "best_epoch": clf.best_epoch_,
             },
         },
     )
-    print(f"trained {args.preset} on {len(tr)} images in {det.classifier_.train_seconds_:.1f} s "
-          f"(final train accuracy {det.classifier_.history_[-1]['train_accuracy']:.4f}); wrote {path}")
+    last = clf.history_[-1]
+    val_text = f", validation accuracy {clf.history_[clf.best_epoch_ - 1]['val_accuracy']:.4f} at epoch {clf.best_epoch_}" \
+        if "val_accuracy" in last else ""
+    print(f"trained {args.preset} on {len(tr)} images in {clf.train_seconds_:.1f} s, {len(clf.history_)} epochs "
+          f"(final train accuracy {last['train_accuracy']:.4f}{val_text}); wrote {path}")
     return 0
 
 

@@ -148,6 +148,34 @@ class TrainConfig:
     reflect: bool = field(True, description="random reflection about the vertical axis")
     seed: int = field(0, description="seed of initialisation, shuffling and augmentation")
     threads: int = field(0, description="torch CPU threads (0: leave torch's default)")
+    schedule: Literal["cosine", "plateau"] = field(
+        "cosine",
+        description="'cosine': the learning rate annealed to 0 over `epochs`; 'plateau': divided by 10 "
+        "after `lr_patience` epochs without a lower validation loss (needs validation data)",
+    )
+    lr_patience: int = field(2, description="'plateau' schedule: epochs without a lower validation loss before lr / 10")
+    patience: int = field(
+        0, description="early stopping: stop after this many epochs without a lower validation loss and keep "
+        "the best epoch's weights (0: train all `epochs`; needs validation data)",
+    )
+
+    def __post_init__(self) -> None:
+        if self.epochs < 1 or self.batch_size < 2 or self.patience < 0 or self.lr_patience < 0:
+            raise ConfigError(f"bad TrainConfig: epochs {self.epochs}, batch_size {self.batch_size}, "
+                              f"patience {self.patience}, lr_patience {self.lr_patience}")
+        if self.schedule not in ("cosine", "plateau"):
+            raise ConfigError(f"bad TrainConfig: schedule {self.schedule!r} (known: cosine, plateau)")
+
+    def trajectory_key(self) -> dict[str, Any]:
+        """The settings that decide the weights after each epoch (a checkpoint is resumed only when they agree).
+
+        Not the stopping rule (``patience``; ``epochs`` under the 'plateau' schedule, where it only says where to
+        stop) and not ``threads``, so a stopped run can be continued with a larger budget.
+        """
+        d = to_dict(self)
+        for k in ("patience", "threads") + (("epochs",) if self.schedule == "plateau" else ()):
+            d.pop(k)
+        return d
 
 
 @dataclass(frozen=True)
@@ -373,10 +401,18 @@ class VoxelImageClassifier:
         images: Sequence[np.ndarray],
         labels: Sequence[int] | np.ndarray,
         validation: tuple[Sequence[np.ndarray], Sequence[int] | np.ndarray] | None = None,
+        checkpoint: str | Path | None = None,
     ) -> VoxelImageClassifier:
         """Train on grey ``images`` with ``labels`` (1 = Human, 0 = NotHuman); returns self.
 
-        Deterministic for a given ``train.seed`` on the CPU.
+        Deterministic for a given ``train.seed`` on the CPU. With ``validation`` each epoch records the
+        validation loss and accuracy; ``train.patience`` > 0 stops once the validation loss has not
+        fallen for that many epochs and keeps the weights of the best epoch (``best_epoch_``).
+
+        ``checkpoint``: a file written after every epoch (network, optimiser, schedule, random state,
+        history); a later ``fit`` with the same data and :meth:`TrainConfig.trajectory_key` resumes
+        from it and gives the weights an uninterrupted run gives. A checkpoint of other data or
+        settings is replaced.
         """
         torch = require_torch()
         cnn, tr = self.cnn_, self.train_
@@ -385,6 +421,8 @@ class VoxelImageClassifier:
             raise InputError(f"need one label per image, got {len(y)} labels for {len(images)} images")
         if not np.isin(y, (0, 1)).all():
             raise InputError("labels must be 0 (NotHuman) or 1 (Human)")
+        if validation is None and (tr.patience or tr.schedule == "plateau"):
+            raise InputError("early stopping (patience > 0) and the 'plateau' schedule need validation data")
         canvas, sizes = to_canvas(images)
         val = None
         if validation is not None:
@@ -395,15 +433,34 @@ class VoxelImageClassifier:
         torch.manual_seed(tr.seed)
         rng = np.random.default_rng(tr.seed)
         previous = getattr(self, "network_", None)
-        net = previous if (self.warm_start and previous is not None) else build_network(cnn)
+        warm = self.warm_start and previous is not None
+        net = previous if warm else build_network(cnn)
         opt = torch.optim.SGD(net.parameters(), lr=tr.learning_rate, momentum=tr.momentum, weight_decay=tr.weight_decay)
         steps_per_epoch = math.ceil(len(y) / tr.batch_size)
         total = max(1, tr.epochs * steps_per_epoch)
-        sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda k: 0.5 * (1 + math.cos(math.pi * min(k, total) / total)))
+        if tr.schedule == "cosine":
+            sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda k: 0.5 * (1 + math.cos(math.pi * min(k, total) / total)))
+        else:
+            sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="min", factor=0.1, patience=tr.lr_patience)
         loss_fn = torch.nn.CrossEntropyLoss()
-        history = []
-        t_start = time.perf_counter()
-        for epoch in range(tr.epochs):
+        history: list[dict[str, Any]] = []
+        best: dict[str, Any] | None = None  # epoch, val_loss, state of the best epoch so far
+        ckpt_path = Path(checkpoint) if checkpoint is not None and not warm else None
+        key = _fit_key(cnn, tr, canvas, sizes, y, val) if ckpt_path is not None else ""
+        if ckpt_path is not None and ckpt_path.is_file():
+            state = _read_checkpoint(torch, ckpt_path, key)
+            if state is not None:
+                net.load_state_dict(state["network"])
+                opt.load_state_dict(state["optimizer"])
+                sched.load_state_dict(state["scheduler"])
+                rng.bit_generator.state = json.loads(state["rng"])
+                history = json.loads(state["history"])
+                best = state["best"]
+                logger.info("%s: resuming after epoch %d", ckpt_path, len(history))
+        t_start = time.perf_counter() - sum(h["seconds"] + h.get("val_seconds", 0.0) for h in history)
+        for epoch in range(len(history), tr.epochs):
+            if tr.patience and best is not None and epoch - best["epoch"] >= tr.patience:
+                break  # a resumed run that had stopped already
             t0 = time.perf_counter()
             net.train()
             order = rng.permutation(len(y))
@@ -420,21 +477,44 @@ class VoxelImageClassifier:
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
-                sched.step()
+                if tr.schedule == "cosine":
+                    sched.step()
                 tot_loss += loss.item() * len(idx)
                 correct += int((out.argmax(1) == target).sum())
-            rec = {
+            rec: dict[str, Any] = {
                 "epoch": epoch + 1,
                 "loss": tot_loss / len(y),
                 "train_accuracy": correct / len(y),
+                "lr": opt.param_groups[0]["lr"],
                 "seconds": time.perf_counter() - t0,
             }
             self.network_ = net
             if val is not None:
-                rec["val_accuracy"] = float(np.mean(self._predict_canvas(val[0], val[1]).argmax(1) == val[2]))
+                t1 = time.perf_counter()
+                proba = self._predict_canvas(val[0], val[1])
+                rec["val_loss"] = float(-np.mean(np.log(np.clip(proba[np.arange(len(val[2])), val[2]], 1e-12, None))))
+                rec["val_accuracy"] = float(np.mean(proba.argmax(1) == val[2]))
+                rec["val_seconds"] = time.perf_counter() - t1
+                if tr.schedule == "plateau":
+                    sched.step(rec["val_loss"])
+                if best is None or rec["val_loss"] < best["val_loss"]:
+                    best = {"epoch": epoch + 1, "val_loss": rec["val_loss"],
+                            "state": {k: v.detach().clone() for k, v in net.state_dict().items()}}
             history.append(rec)
             if self.show_progress:
-                logger.info("epoch %d/%d %s", epoch + 1, tr.epochs, {k: round(v, 4) for k, v in rec.items()})
+                logger.info("epoch %d/%d %s", epoch + 1, tr.epochs,
+                            {k: (round(v, 4) if isinstance(v, float) else v) for k, v in rec.items()})
+            if ckpt_path is not None:
+                _write_checkpoint(torch, ckpt_path, {
+                    "key": key, "network": net.state_dict(), "optimizer": opt.state_dict(),
+                    "scheduler": sched.state_dict(), "rng": json.dumps(rng.bit_generator.state),
+                    "history": json.dumps(history), "best": best,
+                })
+        self.best_epoch_ = len(history)
+        if tr.patience and best is not None:
+            net.load_state_dict(best["state"])
+            self.best_epoch_ = int(best["epoch"])
+        self.stopped_early_ = bool(tr.patience and best is not None and len(history) - best["epoch"] >= tr.patience)
         self.network_ = net
         self.history_ = history
         self.train_seconds_ = time.perf_counter() - t_start
@@ -541,6 +621,37 @@ class VoxelImageClassifier:
         model.history_ = list(history) if isinstance(history, list) else []
         model.metadata_ = meta
         return model
+
+
+def _fit_key(cnn: CnnConfig, tr: TrainConfig, canvas: np.ndarray, sizes: np.ndarray, y: np.ndarray,
+             val: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> str:
+    """sha256 naming a training run: lsn version, network, trajectory settings, training and validation data."""
+    h = hashlib.sha256()
+    h.update(json.dumps({"lsn": __version__, "cnn": to_dict(cnn), "train": tr.trajectory_key()}, sort_keys=True).encode())
+    for a in (canvas, sizes, y) + (val or ()):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def _read_checkpoint(torch: Any, path: Path, key: str) -> dict[str, Any] | None:
+    """The state in checkpoint ``path`` when it belongs to the run ``key``, else None (logged)."""
+    try:
+        state = torch.load(path, weights_only=True)  # tensors, numbers, strings: no code runs
+    except Exception as exc:  # a truncated or foreign file: start afresh
+        logger.warning("%s: unreadable checkpoint (%s); training from the start", path, exc)
+        return None
+    if not isinstance(state, dict) or state.get("key") != key:
+        logger.warning("%s: checkpoint of other data or settings; training from the start", path)
+        return None
+    return state
+
+
+def _write_checkpoint(torch: Any, path: Path, state: dict[str, Any]) -> None:
+    """Write ``state`` to ``path`` whole or not at all (a temporary file renamed over it)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(state, tmp)
+    tmp.replace(path)
 
 
 def model_paths(path: str | Path) -> tuple[Path, Path]:

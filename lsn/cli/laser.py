@@ -27,11 +27,20 @@ def _config(pipeline: str | None) -> LaserDetectorConfig | None:
     return load_toml(LaserDetectorConfig, pipeline_path(pipeline, prefix="laser_")) if pipeline else None
 
 
-def _load_detector(model: str | None, pipeline: str | None) -> LaserLegDetector:
+def _load_detector(model: str | None, pipeline: str | None, threshold: float | None = None) -> LaserLegDetector:
+    """The model (default: the shipped one) with the pipeline's settings and, if given, its person threshold."""
+    import dataclasses
+
     from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector  # lazy: keeps lsn --help fast
 
     path = Path(model) if model else DEFAULT_MODEL
-    return LaserLegDetector.load(path, _config(pipeline))
+    det = LaserLegDetector.load(path, _config(pipeline))
+    if threshold is None:
+        return det
+    if not 0.0 <= threshold <= 1.0:
+        raise InputError(f"--threshold must lie in [0, 1] (a person score), got {threshold}")
+    cfg = det.config
+    return LaserLegDetector.load(path, dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, min_score=threshold)))
 
 
 # ------------------------------------------------------------------------------------ detect
@@ -43,6 +52,9 @@ def _detect_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default=None, help="a laser model file (default: the one shipped with lsn)")
     p.add_argument("--pipeline", default=None, metavar="NAME|TOML",
                    help=f"a preset overriding segmentation/pairing: {_PIPELINE_HELP}")
+    p.add_argument("--threshold", type=float, default=None, metavar="SCORE",
+                   help="people whose person score (0-1, in the output) is lower are dropped (default: the model's "
+                   "pairing.min_score, 0.5 for the shipped one; higher: fewer false people, fewer people found)")
     p.add_argument("--json", action="store_true", help="one JSON frame per scan: people and legs (README: Output schema)")
     p.add_argument("--batch", type=positive_int, default=256, help="scans processed at once (default 256)")
 
@@ -52,7 +64,7 @@ def _detect(args: argparse.Namespace) -> int:
 
     if args.batch < 1:
         raise InputError(f"--batch must be >= 1, got {args.batch}")
-    det = _load_detector(args.model, args.pipeline)
+    det = _load_detector(args.model, args.pipeline, args.threshold)
     out = sys.stdout
     buf = []
 

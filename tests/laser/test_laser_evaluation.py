@@ -6,14 +6,22 @@ import numpy as np
 import pytest
 
 from lsn.laser.data import ClusterSet
+from lsn.laser.detector import LaserDetection
+from lsn.laser.people import People
 from lsn.studies.laser_evaluation import (
+    annotated_span,
     balanced_subset,
+    benchmark_people,
     binary_scores,
     block_folds,
+    domain_auc,
+    false_people_per_scan,
     people_counts,
     remove_near_duplicates,
+    sim_people_counts,
     weighted_scores,
 )
+from lsn.studies.laser_sim import SimRecording
 
 
 def _set(n_scans: int = 200, per_scan: int = 5) -> ClusterSet:
@@ -84,3 +92,47 @@ def test_simulated_truth_labels():
     person_id = np.where(hit == 0, 7, -1)[None, :]
     y = truth_labels(seg, person_id)
     assert y.sum() == 1 and y[np.argmin(seg.centroids()[:, 0])] == 1
+
+
+def _det(*people: tuple[float, float, float]) -> LaserDetection:
+    pos = np.array([p[:2] for p in people]).reshape(-1, 2)
+    sc = np.array([p[2] for p in people])
+    return LaserDetection(0.0, np.zeros((0, 2)), np.zeros(0), People(pos, sc, np.full((len(sc), 2), -1)), 0)
+
+
+def test_benchmark_people_counts_only_the_annotated_span():
+    far, near = np.array([1.0, 0.0]), np.array([2.0, 1.0])
+    truths = [[], [(2, far)], [], [(2, near)], []]
+    dets = [_det((5.0, 5.0, 0.9)), _det((1.1, 0.0, 0.9)), _det((3.0, 3.0, 0.6)), _det((9.0, 9.0, 0.9)), _det()]
+    assert annotated_span(truths) == (1, 4) and annotated_span([[], []]) == (0, 0)
+    rows = {r["fp_counted_in"]: r for r in benchmark_people(dets, truths, 0.5)}
+    # span = scans 1..3: one hit, a miss with a false person in scan 3, a false person in the unannotated scan 2
+    assert (rows["all"]["tp"], rows["all"]["fp"], rows["all"]["fn"], rows["all"]["scans"]) == (1, 2, 1, 3)
+    assert (rows["annotated"]["tp"], rows["annotated"]["fp"]) == (1, 1)
+    assert rows["all"]["f1"] == pytest.approx(2 * (1 / 3) * 0.5 / (1 / 3 + 0.5))
+    high = {r["fp_counted_in"]: r for r in benchmark_people(dets, truths, 0.5, min_score=0.7)}
+    assert high["all"]["fp"] == 1  # the 0.6 false person goes
+    assert false_people_per_scan(dets) == pytest.approx(4 / 5) and false_people_per_scan(dets, 0.7) == pytest.approx(3 / 5)
+
+
+def test_sim_people_counts_count_visible_people_within_range_only():
+    # one scan of 10 beams; person 0 at 1 m hit by 4 beams, person 1 at 5 m hit by 4, person 2 at 2 m hit by 1
+    pid = np.full((1, 10), -1)
+    pid[0, :4], pid[0, 4:8], pid[0, 8] = 0, 1, 2
+    people = [np.array([[0, 1.0, 0.0], [1, 5.0, 0.0], [2, 2.0, 0.0]])]
+    rec = SimRecording("r", [None], pid, people=people)
+    # found: person 0, person 1 (too far to count, no FP either), a false person at (0, 3)
+    c = sim_people_counts([_det((1.1, 0.0, 0.9), (5.0, 0.1, 0.8), (0.0, 3.0, 0.7))], [rec], 0.5, 3.0)
+    assert (c["tp"], c["people"], c["fp"], c["scans"]) == (1, 1, 1, 1) and c["recall"] == 1.0
+    c = sim_people_counts([_det((0.0, 3.0, 0.7))], [rec], 0.5, 3.0)
+    assert c["recall"] == 0.0 and c["false_people_per_scan"] == 1.0
+    with pytest.raises(Exception, match="detections"):
+        sim_people_counts([_det(), _det()], [rec], 0.5, 3.0)
+
+
+def test_domain_auc_is_half_for_one_distribution_and_one_for_two():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(600, 3)), rng.normal(size=(600, 3))
+    g = np.arange(600) % 6
+    assert abs(domain_auc(a, b, g, g + 6) - 0.5) < 0.08
+    assert domain_auc(a, b + 3.0, g, g + 6) > 0.99

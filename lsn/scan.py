@@ -57,12 +57,20 @@ class LaserScan:
                 raise InputError(f"LaserScan.intensities shape {inten.shape} != ranges shape {ranges.shape}")
             object.__setattr__(self, "intensities", inten)
         for name in ("angle_min", "angle_increment", "range_min", "range_max", "stamp"):
-            value = float(getattr(self, name))
+            try:
+                value = float(getattr(self, name))
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"LaserScan.{name} must be a number, got {getattr(self, name)!r}") from exc
             if np.isnan(value):
                 raise InputError(f"LaserScan.{name} is NaN")
             object.__setattr__(self, name, value)
-        if not np.isfinite(self.angle_increment) or self.angle_increment == 0.0:
-            raise InputError(f"LaserScan.angle_increment must be finite and non-zero, got {self.angle_increment}")
+        if not np.isfinite(self.angle_increment) or self.angle_increment == 0.0 or abs(self.angle_increment) > 2 * np.pi:
+            raise InputError(
+                f"LaserScan.angle_increment must be finite, non-zero and at most 2 pi, got {self.angle_increment}")
+        if not abs(self.angle_min) <= 2 * np.pi:  # inf or 1e300: every beam's direction would be NaN or noise
+            raise InputError(f"LaserScan.angle_min must be an angle in [-2 pi, 2 pi] (rad), got {self.angle_min}")
+        if not np.isfinite(self.stamp):
+            raise InputError(f"LaserScan.stamp must be finite, got {self.stamp}")
 
     @property
     def n_beams(self) -> int:

@@ -322,13 +322,14 @@ def read_messages(path: PathLike, topic: str) -> Iterator[tuple[float, Any]]:
 
 
 def _scan_from_msg(msg: Any, t_ns: int, bag: Path, stamp: StampSource) -> LaserScan:
-    ranges = np.asarray(msg.ranges, dtype=np.float64)
-    inten = np.asarray(msg.intensities, dtype=np.float64)
-    if inten.shape != ranges.shape:
-        if inten.size:
-            log.warning("%s: scan with %d intensities for %d ranges; intensities dropped", bag, inten.size, ranges.size)
-        inten = None
-    try:
+    try:  # a message built by hand may hold anything: strings, None, a header without a stamp
+        ranges = np.asarray(msg.ranges, dtype=np.float64)
+        inten = np.asarray(msg.intensities, dtype=np.float64)
+        if inten.shape != ranges.shape:
+            if inten.size:
+                log.warning("%s: scan with %d intensities for %d ranges; intensities dropped", bag, inten.size,
+                            ranges.size)
+            inten = None
         return LaserScan(
             ranges=ranges,
             angle_min=float(msg.angle_min),
@@ -339,7 +340,7 @@ def _scan_from_msg(msg: Any, t_ns: int, bag: Path, stamp: StampSource) -> LaserS
             frame_id=str(msg.header.frame_id),
             intensities=inten,
         )
-    except InputError as err:
+    except (InputError, TypeError, ValueError, AttributeError) as err:
         raise DataFileError(f"{bag}: invalid LaserScan recorded at {t_ns * 1e-9:.6f} s ({err})") from err
 
 
@@ -511,6 +512,13 @@ _PC2_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8:
 
 
 def _cloud_from_pc2(msg: Any, bag: Path, organized: bool, keep_nan: bool) -> Cloud:
+    try:  # a message built by hand may hold anything: strings, None, fields that are not PointFields
+        return _cloud_from_pc2_fields(msg, bag, organized, keep_nan)
+    except (TypeError, ValueError, AttributeError) as err:
+        raise DataFileError(f"{bag}: invalid PointCloud2 ({type(err).__name__}: {err})") from err
+
+
+def _cloud_from_pc2_fields(msg: Any, bag: Path, organized: bool, keep_nan: bool) -> Cloud:
     endian = ">" if msg.is_bigendian else "<"
     names, formats, offsets = [], [], []
     for f in msg.fields:

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lsn.errors import DataFileError
+from lsn.errors import DataFileError, InputError
 from lsn.io.fields import Cloud, cloud_from_fields, pack_rgb
-from lsn.limits import MAX_POINTS, unpack_bound
+from lsn.limits import MAX_BYTES, MAX_POINTS, unpack_bound
 
 __all__ = ["PcdHeader", "read_pcd", "read_pcd_header", "write_pcd"]
 
@@ -183,10 +183,20 @@ def lzf_decompress(data: bytes | memoryview, out_size: int) -> bytes:
 
     Raises
     ------
-    ValueError
-        When the stream is corrupt or does not decompress to ``out_size`` bytes.
+    InputError (a ValueError)
+        When the stream is corrupt or does not decompress to ``out_size`` bytes, or ``out_size`` is
+        negative or above :data:`lsn.limits.MAX_BYTES` (checked before anything is allocated).
     """
-    src = bytes(data)
+    out_size = int(out_size)
+    if not 0 <= out_size <= MAX_BYTES:
+        raise InputError(f"LZF: decompressed size {out_size:,} outside [0, {MAX_BYTES:,}] (lsn's bound); refused")
+    try:
+        return _lzf_decompress(bytes(data), out_size)
+    except ValueError as err:
+        raise InputError(f"LZF: {err}") from None
+
+
+def _lzf_decompress(src: bytes, out_size: int) -> bytes:
     out = bytearray(out_size)
     i = o = 0
     n = len(src)

@@ -23,6 +23,7 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import InputError
+from lsn.limits import MAX_PIXELS
 
 POSE_TOLERANCE = 1e-4
 """Largest entry of ``|R R^T - I|`` a pose's rotation ``R`` may have.
@@ -142,6 +143,9 @@ class CameraIntrinsics:
             if not _is_int(value) or value <= 0:
                 raise InputError(f"CameraIntrinsics.{name} must be a positive integer, got {value!r}")
             object.__setattr__(self, name, int(value))
+        if self.width * self.height > MAX_PIXELS:  # the simulator allocates images of this size
+            raise InputError(f"CameraIntrinsics: {self.width} x {self.height} px is more than lsn's bound of "
+                             f"{MAX_PIXELS:,} pixels; refused")
         for name in ("fx", "fy", "cx", "cy"):
             value = getattr(self, name)
             if not _is_real(value) or not math.isfinite(value):

@@ -49,6 +49,9 @@ from lsn.sim.scene import ObjectClass, PersonTruth, Scene, SceneObject
 
 log = logging.getLogger(__name__)
 
+MAX_SIM_PIXELS = 1 << 22
+"""Most pixels of a simulated depth image (4.2 M, 2048 x 2048): a (h, w, 3) float64 buffer stays near 100 MB."""
+
 
 @dataclass(frozen=True)
 class DepthCameraConfig:
@@ -88,6 +91,11 @@ class DepthCameraConfig:
     colors: bool = field(True, description="also render a class-coloured, shaded colour image")
 
     def __post_init__(self) -> None:
+        if not isinstance(self.intrinsics, CameraIntrinsics):
+            raise InputError(f"DepthCameraConfig.intrinsics must be a CameraIntrinsics, got {type(self.intrinsics).__name__}")
+        if self.intrinsics.width * self.intrinsics.height > MAX_SIM_PIXELS:  # every image of a frame is this size
+            raise InputError(f"DepthCameraConfig: {self.intrinsics.width} x {self.intrinsics.height} px is more than "
+                             f"the simulator's bound of {MAX_SIM_PIXELS:,} pixels")
         if not 0.0 <= self.range_min < self.range_max:
             raise InputError(f"DepthCameraConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
         if not self.range_min <= self.falloff_start <= self.range_max:

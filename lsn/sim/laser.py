@@ -46,6 +46,12 @@ from lsn.sim.scene import Scene
 
 log = logging.getLogger(__name__)
 
+MAX_BEAMS = 100_000
+"""Most beams of one simulated scan (a real 2D scanner has a few thousand)."""
+
+MAX_SUB_RAYS = 99
+"""Most rays cast per beam."""
+
 
 @dataclass(frozen=True)
 class LaserConfig:
@@ -85,10 +91,11 @@ class LaserConfig:
     frame_id: str = field("laser", description="frame id of the scans")
 
     def __post_init__(self) -> None:
-        if self.n_beams < 1:
-            raise InputError(f"LaserConfig.n_beams must be >= 1, got {self.n_beams}")
-        if self.n_sub_rays < 1 or self.n_sub_rays % 2 == 0:
-            raise InputError(f"LaserConfig.n_sub_rays must be odd (a centre ray and pairs around it), got {self.n_sub_rays}")
+        if not 1 <= self.n_beams <= MAX_BEAMS:  # every ray of every beam is cast at once
+            raise InputError(f"LaserConfig.n_beams must lie in 1..{MAX_BEAMS}, got {self.n_beams}")
+        if not 1 <= self.n_sub_rays <= MAX_SUB_RAYS or self.n_sub_rays % 2 == 0:
+            raise InputError(f"LaserConfig.n_sub_rays must be odd (a centre ray and pairs around it) and at most "
+                             f"{MAX_SUB_RAYS}, got {self.n_sub_rays}")
         if not 0.0 <= self.range_min < self.range_max:
             raise InputError(f"LaserConfig: need 0 <= range_min < range_max, got {self.range_min}, {self.range_max}")
         if not math.isfinite(self.angle_increment) or self.angle_increment == 0.0:

@@ -121,6 +121,9 @@ def _detect_arguments(p: argparse.ArgumentParser) -> None:
                     "frame, checked on each later one and fitted again only when it no longer fits (a frame without a "
                     "floor keeps the last good one)")
     p.add_argument("--topic", default=None, help="a bag's PointCloud2 topic (default: its only one)")
+    p.add_argument("--keep-static", action="store_true",
+                   help="over a sequence, also report people standing on what never moved (by default a fixed camera's "
+                   "static background, lsn.rgbd.background, drops them after 10 frames unless they score >= 0.9)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON frame, one line per frame of a sequence (README: Output schema); a sequence's "
                    "lines add \"floor\": {\"status\", \"height\"} with the automatic floor (status fit, checked, refit or kept)")
@@ -173,15 +176,17 @@ def _is_sequence(path: Path) -> bool:
 def _detect_sequence(args: argparse.Namespace, det: SurfaceNormalDetector) -> int:
     """People in each frame of a folder or bag, in order, with the floor tracked (:class:`lsn.rgbd.floor.FloorTracker`)."""
     from lsn.io.detections import frame_json
+    from lsn.rgbd.background import StaticBackground
     from lsn.tracking.recording import iter_clouds  # lazy: keeps lsn --help fast
 
     kwargs = _pose_kwargs(args)
     tracker = det.floor_tracker() if kwargs.pop("auto_floor", False) else None
+    background = None if args.keep_static else StaticBackground()
     folder = args.file.is_dir() and not (args.file / "metadata.yaml").is_file()
     n = 0
     for stamp, name, cloud in iter_clouds(args.file, args.topic):
         try:
-            people = det.detect(cloud, floor_tracker=tracker, **kwargs)
+            people = det.detect(cloud, floor_tracker=tracker, background=background, **kwargs)
         except InputError as exc:
             if tracker is None or "plane_" in vars(tracker):
                 raise
@@ -204,6 +209,9 @@ def _detect_sequence(args: argparse.Namespace, det: SurfaceNormalDetector) -> in
         raise InputError(f"{args.file}: no floor found in any frame; give --floor-plane or --pose")
     if tracker is not None and not args.json:
         print(f"{n} frames; floor fitted {tracker.n_fits_} times, kept the last good one in {tracker.n_kept_}")
+    if background is not None and not args.json and "n_frames_" in vars(background):
+        print(f"static background: dropped {background.n_suppressed_} detections on what never moved "
+              f"(restarted {background.n_resets_} times)")
     return 0
 
 # ---------------------------------------------------------------- train
@@ -211,7 +219,7 @@ def _train_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None, help="model file to write (default: the shipped lsn/models/rgbd_default.npz)")
     _pipeline_argument(p, "pipeline preset to train for")
     p.add_argument("--training", type=Path, default=None, metavar="TOML", help="TrainingConfig settings (frames, poses, ...)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the simulated training set (default 0)")
+    p.add_argument("--seed", type=non_negative_int, default=None, help="seed of the simulated training set (default 0)")
     p.add_argument("--negative-frames", type=non_negative_int, default=None, help="people-free frames of the own furnished rooms (default 240)")
     p.add_argument("--positive-frames", type=non_negative_int, default=None, help="people-only frames (default 400)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -335,17 +343,27 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=positive_int, default=40, help="held-out frames per category")
     p.add_argument("--side-by-side", type=non_negative_int, default=0, metavar="N",
                    help="also measure the merge rate of the paper's and the chain assembly on N pairs 0.4-0.6 m apart")
-    p.add_argument("--groups", type=int, default=0, metavar="N",
+    p.add_argument("--groups", type=non_negative_int, default=0, metavar="N",
                    help="also N frames each of touching pairs (0.35-0.6 m apart), groups of 5 and groups of 3-6 (seeds --seed + 3000 ..)")
-    p.add_argument("--placements", type=int, default=0, metavar="N",
+    p.add_argument("--placements", type=non_negative_int, default=0, metavar="N",
                    help="also N frames each of offices and labs with desks, monitors and PC towers seen by a robot, "
                    "tripod and elevated camera (Kinect v1 or Xtion; seeds --seed + 4000 ..): F1 per placement")
-    p.add_argument("--seed", type=int, default=1000, help="seed of the held-out frames")
+    p.add_argument("--seed", type=non_negative_int, default=1000, help="seed of the held-out frames")
     p.add_argument("--backgrounds", default=None, metavar="SCENES",
                    help="instead: composite frames, simulated people in real people-free clouds; comma-separated "
                    "scenes of the data folder's rgbd/pcl (office, desk) or cloud files, each scored on its own "
                    "(seeds: --seed + 2000)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _camera_triple(text: str) -> tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"wants H,PITCH,ROLL numbers, got {text!r}") from exc
+    if len(vals) != 3 or not (0.2 <= vals[0] <= 5.0 and 0.0 <= vals[1] <= 80.0 and abs(vals[2]) <= 45.0):
+        raise argparse.ArgumentTypeError(f"wants height 0.2-5 m, pitch 0-80 deg, roll -45..45 deg, got {text!r}")
+    return vals  # type: ignore[return-value]
 
 
 def _eval_composite(args: argparse.Namespace, det: SurfaceNormalDetector, cats: tuple[str, ...]) -> int:
@@ -387,6 +405,14 @@ def _eval_run(args: argparse.Namespace) -> int:
         for k, name in enumerate(ev.PLACEMENTS):
             frames = list(ev.placement_frames(name, args.placements, seed=args.seed + 4000 + 10 * k))
             res[f"placement_{name}"] = ev.f1_rates(evaluate(det, frames))
+    if args.sequences:
+        from lsn.rgbd.background import StaticBackground
+
+        parts = [ev.sequence_rates(det, ev.fixed_camera_sequence(args.sequence_frames, seed=args.seed + 6000 + k,
+                                                                 camera=args.sequence_camera, n_torso_clutter=4),
+                                   StaticBackground())
+                 for k in range(args.sequences)]
+        res["sequences"] = {key: ev.f1_rates(_sum_rates([p[key] for p in parts])) for key in ("single", "background")}
     if args.json:
         print(json.dumps(res))
     else:
@@ -405,10 +431,21 @@ def _eval_run(args: argparse.Namespace) -> int:
             if r:
                 print(f"{name:<9} camera: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
                       f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
+        for key, r in res.get("sequences", {}).items():
+            how = "frame by frame" if key == "single" else "static background"
+            print(f"sequences, {how:<17}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
+                  f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for rule, r in res.get("side_by_side", {}).items():
             print(f"side by side, {rule} assembly: merged {100 * r['merged_rate']:.0f} %, "
                   f"both found {100 * r['both_found_rate']:.0f} % of {r['frames']} pairs")
     return 0
+
+
+def _sum_rates(parts: list[dict]) -> dict:
+    keys = ("frames", "people", "detected", "false_positives")
+    tot = {k: sum(p[k] for p in parts) for k in keys}
+    return {**tot, "detection_rate": tot["detected"] / max(tot["people"], 1),
+            "fp_per_frame": tot["false_positives"] / max(tot["frames"], 1)}
 
 
 COMMANDS = [

@@ -15,6 +15,7 @@ import numpy as np
 
 from lsn.errors import DataFileError, InputError
 from lsn.io.images import list_labelled_images, read_gray_image
+from lsn.limits import read_text
 from lsn.voxel.cnn import CLASS_NAMES, VoxelImageClassifier, confusion_matrix
 
 
@@ -96,11 +97,7 @@ def read_labelled_images(folder: str | Path, names: Sequence[str] | None = None)
 
 def read_name_list(path: str | Path) -> list[str]:
     """The image names of a list file like ``indoor_first_set.txt`` (one ``Human/x.jpg`` per line)."""
-    path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise DataFileError(f"{path}: cannot read the image list: {exc}") from exc
+    lines = read_text(path, what="image list").splitlines()  # missing, a folder, too large or not UTF-8: DataFileError
     return [ln.strip() for ln in lines if ln.strip() and not ln.startswith("#")]
 
 

@@ -339,14 +339,16 @@ def placement_frames(placement: str, n_frames: int, seed: int = 5000, *, rooms: 
 
 
 def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "elevated", room: str | None = None,
-                          n_people: int = 3, dt: float = 0.5, min_visible: float = 0.3) -> list[EvalSample]:
+                          n_people: int = 3, dt: float = 0.5, camera: tuple[float, float, float] | None = None,
+                          n_torso_clutter: int = 0, min_visible: float = 0.3) -> list[EvalSample]:
     """A fixed camera's frames of an office or lab with desks, monitors and PC towers, and people walking through.
 
     The room is :func:`lsn.sim.rooms.make_scene`'s empty office or laboratory (``room``, default drawn)
     with :func:`add_desk_clutter`; ``n_people`` walk random free paths (:func:`lsn.sim.motion.random_walkers`),
     starting in the first 40 % of the sequence and staying at their last waypoint; one camera of
-    ``placement`` (:data:`PLACEMENTS`) in a room corner looking at the room's centre, a Kinect v1 or an
-    Xtion (drawn once), ``dt`` s between frames. The static clutter is the same in every frame: the
+    ``placement`` (:data:`PLACEMENTS`; or ``camera`` = height m, pitch down deg, roll deg, fixed) in a room
+    corner looking at the room's centre, a Kinect v1 or an Xtion (drawn once), ``dt`` s between frames.
+    ``n_torso_clutter`` more person-sized things stand on free floor in front of the camera (:func:`torso_clutter`). The static clutter is the same in every frame: the
     case of :class:`lsn.rgbd.background.StaticBackground`.
     """
     from lsn.sim.motion import PeopleTrack, random_walkers
@@ -359,10 +361,20 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
     corners = [np.array([x, y]) for x in (lo[0] + 0.3, hi[0] - 0.3) for y in (lo[1] + 0.3, hi[1] - 0.3)]
     cam_xy = corners[int(rng.integers(len(corners)))]
     pose = placement_pose(rng, placement, cam_xy, 0.5 * (lo + hi)[:2])
+    if camera is not None:
+        yaw = math.atan2(*(0.5 * (lo + hi)[:2] - cam_xy)[::-1])
+        pose = robot_camera_pose(float(cam_xy[0]), float(cam_xy[1]), yaw, height=camera[0], tilt=math.radians(camera[1]))
+        r = math.radians(camera[2])
+        pose[:3, :3] = pose[:3, :3] @ np.array([[math.cos(r), -math.sin(r), 0.0], [math.sin(r), math.cos(r), 0.0], [0.0, 0.0, 1.0]])
     # the people walk in front of the camera: a 4 m square 3.3 m ahead of it, inside the room
     ahead = cam_xy + 3.3 * pose[:2, 2] / max(float(np.linalg.norm(pose[:2, 2])), 1e-9)
     view = Scene(kind=base.kind, objects=base.objects, bounds_min=np.append(np.maximum(lo[:2], ahead - 2.0), lo[2]),
                  bounds_max=np.append(np.minimum(hi[:2], ahead + 2.0), hi[2]))
+    for _ in range(n_torso_clutter):
+        xy = _free_spot(rng, view, 0.5)
+        if xy is not None:
+            for o in torso_clutter(rng, xy):
+                base.add(o)
     walkers: list = []
     for n_way in (4, 3, 2):
         try:
@@ -373,37 +385,81 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
             continue
     track = PeopleTrack(walkers)
     name = str(rng.choice(list(SENSORS)))
-    camera = DepthCamera(dataclasses.replace(SENSORS[name], colors=False))
+    sensor = DepthCamera(dataclasses.replace(SENSORS[name], colors=False))
     out = []
     for k in range(n_frames):
-        frame = camera.render(track.scene_at(base, k * dt), pose, rng, visibility=True)
-        truths, dont = split_truth(camera, frame, min_visible)
+        frame = sensor.render(track.scene_at(base, k * dt), pose, rng, visibility=True)
+        truths, dont = split_truth(sensor, frame, min_visible)
         out.append(EvalSample(frame, truths, dont))
     return out
 
 
+def torso_clutter(rng: np.random.Generator, xy: np.ndarray) -> list:
+    """One static thing of a person's size and build at floor ``xy``: a coat stand with a coat, a tall plant,
+    a PC tower on a cabinet with a monitor on it, or a round pillar (the false positives of a fixed camera)."""
+    from lsn.sim import furniture
+
+    kind = str(rng.choice(["coat_stand", "plant", "tower_stack", "pillar"]))
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    if kind == "coat_stand":
+        return furniture.coat_stand(xy, yaw, coat=True, hat=bool(rng.random() < 0.3))
+    if kind == "plant":
+        return furniture.plant(xy, rng, height=float(rng.uniform(1.3, 1.9)))
+    if kind == "pillar":
+        return furniture.pillar(xy, size=float(rng.uniform(0.3, 0.5)), round_=True)
+    cab_h = float(rng.uniform(0.6, 0.8))
+    objs = furniture.cupboard(xy, yaw, width=0.5, depth=0.45, height=cab_h)
+    objs += furniture.pc_tower(np.array([xy[0], xy[1], cab_h]), yaw, height=float(rng.uniform(0.36, 0.48)))
+    return objs
+
+
+def _free_spot(rng: np.random.Generator, scene: Scene, clearance: float) -> np.ndarray | None:
+    from lsn.sim.furniture import footprint_overlaps
+    from lsn.sim.motion import free_floor_obstacles
+
+    rects = free_floor_obstacles(scene)
+    lo, hi = scene.bounds_min[:2] + clearance, scene.bounds_max[:2] - clearance
+    if np.any(hi <= lo):
+        return None
+    for _ in range(50):
+        xy = rng.uniform(lo, hi)
+        if not footprint_overlaps(xy - 0.25, xy + 0.25, rects, clearance):
+            return xy
+    return None
+
+
 def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], background=None,
-                   radius: float = 0.5) -> dict[str, float]:
+                   radius: float = 0.5) -> dict[str, dict[str, float]]:
     """:func:`f1_rates` of ``detector`` over one fixed camera's ``frames`` in order, the pose known.
 
-    ``background`` (a :class:`lsn.rgbd.background.StaticBackground`, reset first) is passed to every
-    :meth:`~lsn.rgbd.detector.SurfaceNormalDetector.detect`; None scores the frames one by one.
+    Returns ``{"single": rates}`` (each frame on its own) and, with ``background`` (a
+    :class:`lsn.rgbd.background.StaticBackground`, reset first), ``{"background": rates}``: the same
+    detections passed through it frame by frame, as ``detect(..., background=)`` does.
     """
     if background is not None:
         background.reset()
-    tp = fn = fp = 0
+    counts = {"single": [0, 0, 0], "background": [0, 0, 0]}
     for sample in frames:
-        dets = detector.detect(sample.frame.points, pose=sample.frame.pose, background=background)
-        pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
-        m = match_positions(pos, sample.truths.reshape(-1, 2), radius)
-        rest = pos[m.unmatched_detections]
-        n_fp = len(rest)
-        if len(sample.dont_care) and len(rest):
-            n_fp = match_positions(rest, sample.dont_care.reshape(-1, 2), radius).n_false_positives
-        tp, fn, fp = tp + m.n_true_positives, fn + m.n_false_negatives, fp + n_fp
-    res = {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
-           "false_positives": fp, "fp_per_frame": fp / max(len(frames), 1)}
-    return f1_rates(res)
+        fr = sample.frame
+        dets = detector.detect(fr.points, pose=fr.pose)
+        runs = {"single": dets}
+        if background is not None:
+            runs["background"] = background(fr.points, fr.pose, dets)
+        for key, ds in runs.items():
+            pos = np.array([d.floor_position[:2] for d in ds]).reshape(-1, 2)
+            m = match_positions(pos, sample.truths.reshape(-1, 2), radius)
+            rest = pos[m.unmatched_detections]
+            n_fp = len(rest)
+            if len(sample.dont_care) and len(rest):
+                n_fp = match_positions(rest, sample.dont_care.reshape(-1, 2), radius).n_false_positives
+            c = counts[key]
+            c[0], c[1], c[2] = c[0] + m.n_true_positives, c[1] + m.n_false_negatives, c[2] + n_fp
+    out = {}
+    for key in (("single", "background") if background is not None else ("single",)):
+        tp, fn, fp = counts[key]
+        out[key] = f1_rates({"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
+                             "false_positives": fp, "fp_per_frame": fp / max(len(frames), 1)})
+    return out
 
 
 def f1_rates(res: dict[str, float]) -> dict[str, float]:
@@ -453,5 +509,5 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> di
 
 
 __all__ = ["CATEGORIES", "PLACEMENTS", "SENSORS", "EvalSample", "add_desk_clutter", "evaluate", "f1_rates", "group_frames",
-           "fixed_camera_sequence", "group_rates", "held_out_frames", "merge_rates", "placement_frames", "placement_pose", "score",
+           "fixed_camera_sequence", "group_rates", "torso_clutter", "held_out_frames", "merge_rates", "placement_frames", "placement_pose", "score",
            "sequence_rates", "side_by_side_frames", "split_truth"]

@@ -348,6 +348,13 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--placements", type=non_negative_int, default=0, metavar="N",
                    help="also N frames each of offices and labs with desks, monitors and PC towers seen by a robot, "
                    "tripod and elevated camera (Kinect v1 or Xtion; seeds --seed + 4000 ..): F1 per placement")
+    p.add_argument("--sequences", type=non_negative_int, default=0, metavar="N",
+                   help="also N fixed-camera sequences (elevated camera, a lab or office with desks, monitors, towers and "
+                   "4 coat stands, plants, pillars or towers on cabinets, 3 people walking in; seeds --seed + 6000 ..): "
+                   "F1 frame by frame and with the static background model (lsn.rgbd.background)")
+    p.add_argument("--sequence-frames", type=positive_int, default=40, metavar="N", help="frames per sequence (0.5 s apart)")
+    p.add_argument("--sequence-camera", type=_camera_triple, default=None, metavar="H,PITCH,ROLL",
+                   help="fix the sequences' camera: height (m), pitch down and roll (deg); default: drawn (elevated placement)")
     p.add_argument("--seed", type=non_negative_int, default=1000, help="seed of the held-out frames")
     p.add_argument("--backgrounds", default=None, metavar="SCENES",
                    help="instead: composite frames, simulated people in real people-free clouds; comma-separated "

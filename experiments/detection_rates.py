@@ -9,11 +9,18 @@ subjects; walking at the entrance), rooms from lsn.sim.rooms that the shipped mo
 (different seeds, room generator). The shipped default model (lsn/models/rgbd_default.npz)
 detects; detections are matched to people by Hungarian assignment within 0.5 m on the floor.
 
-Writes results/detection_rates/ (or --out): table1.csv (per case: frames, people, detection
-rate, false positives per frame, the paper's rate), subjects.csv (per case and subject),
-config.json, table1.png.
+``--background office`` puts the same subjects and cases into the real people-free Kinect cloud
+of that scene (composite frames, :mod:`lsn.sim.composite`: its camera, its free floor, its
+clutter and missing data); ``--sensor realistic`` renders them with a harsher Kinect model
+(literature noise, projector shadows; :data:`lsn.studies.rgbd.SENSORS`). Every miss is put down
+to a cause (:func:`lsn.studies.rgbd.miss_causes`: little in sight, merged with something else,
+rejected by the forest, or lost in the assembly).
 
-    lsn experiment detection_rates [--jobs 2] [--frames 200] [--quick]
+Writes results/detection_rates/ (or --out): table1.csv (per case: frames, people, detection
+rate, false positives per frame, the paper's rate, misses by cause), subjects.csv (per case and
+subject), config.json, table1.png.
+
+    lsn experiment detection_rates [--jobs 2] [--frames 200] [--quick] [--background office] [--sensor realistic]
     lsn plot results/detection_rates
 """
 
@@ -46,6 +53,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--case-frames", nargs="+", default=[], metavar="CASE=N",
                    help="frames per subject for some cases instead of --frames (e.g. occluded=3)")
     p.add_argument("--model", type=str, default="", help="model file (default: the shipped model)")
+    p.add_argument("--background", default="", metavar="SCENE",
+                   help="composite frames: the simulated people in this real people-free Kinect scene (office) "
+                        "instead of simulated rooms")
+    p.add_argument("--sensor", choices=tuple(rgbd.SENSORS), default="kinect_v1",
+                   help="simulated depth sensor: the Kinect v1 model or the realistic one (literature noise, "
+                        "projector shadows)")
     return p.parse_args(argv)
 
 
@@ -62,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         per_case[name] = int(n)
     out = Path(args.out) if args.out else results_root() / "detection_rates"
     t0 = time.perf_counter()
-    jobs = [(case, s, per_case[case], args.seed, max(n_subjects, 10), args.model)
+    jobs = [(case, s, per_case[case], args.seed, max(n_subjects, 10), args.model, 0.5, args.background, args.sensor)
             for case in cases for s in range(n_subjects)]
     with StudyRunner.from_args(args) as runner:
         per = runner.map(rgbd.detection_case, jobs, desc="subjects x cases")
@@ -81,12 +94,14 @@ def main(argv: list[str] | None = None) -> int:
                      "subject_rate_std_pct": float(np.std([100.0 * r["detected"] / r["people"] for r in rr if r["people"]])),
                      "fp_per_frame": sum(r["false_positives"] for r in rr) / max(n, 1),
                      "mean_hidden_pct": 100.0 * float(np.mean(hid)) if hid else float("nan"),
-                     "paper_pct": rgbd.PAPER_TABLE1[case]})
+                     "paper_pct": rgbd.PAPER_TABLE1[case],
+                     **{f"miss_{k}": sum(r[f"miss_{k}"] for r in rr) for k in rgbd.MISS_CAUSES}})
     write_csv(out / "table1.csv", rows)
     bodies = rgbd.subjects(max(n_subjects, 10), args.seed)[:n_subjects]
     write_run_config(out, {"study": "detection_rates", "quick": args.quick, "frames_per_subject": per_case,
                            "subjects": n_subjects, "cases": cases, "seed": args.seed,
                            "model": args.model or "lsn/models/rgbd_default.npz", "match_radius_m": 0.5,
+                           "background": args.background or None, "sensor": args.sensor,
                            "subject_bodies": [{"height": b.height, "build": b.build, "sex": b.sex,
                                                "clothing": b.clothing} for b in bodies],
                            "jobs": args.jobs, "backend": args.backend, "seconds": round(elapsed, 1)})

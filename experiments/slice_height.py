@@ -4,10 +4,15 @@ Simulated frames of furnished people-free rooms (office, laboratory, living room
 entrance) with one standing or walking person 2-4.5 m in front of a still robot camera; for
 the 50 % and 70 % levels a cupboard rising from the floor hides that fraction of the person
 (:func:`lsn.sim.occlusion.occlude_person`; the same rooms, people and poses at every level),
-plus 1 cm Gaussian noise on every point. At every slice height the frames are re-segmented
+plus 1 cm Gaussian noise on every point. ``--setup apart`` (the default) stands the cupboard
+25-60 cm in front of the person, ``--setup contact`` 0-5 cm in front of the body, against it as
+in the paper's Fig. 3, so that tall slices cut clusters holding both. ``--background office``
+renders person and cupboard into the real people-free Kinect cloud of that scene instead of a
+simulated room (:mod:`lsn.sim.composite`). At every slice height the frames are re-segmented
 (the clusters and so the features depend on it) and every cluster is labelled person when at
-least half its points lie on the person (mixed person/cupboard clusters included, as in the
-paper's explanation). Error: 10-fold cross-validation of the random forest, folds grouped by
+least half its points lie on the person (``--labels majority``, the default) or when any point
+does (``--labels any``: the paper's positives are the clusters cut from the person, whatever else
+they hold); mixed person/cupboard clusters are kept and counted (``n_mixed``). Error: 10-fold cross-validation of the random forest, folds grouped by
 frame, negatives drawn down to 2 per positive; the plotted error is the balanced error (mean of
 miss rate and false-alarm rate), the plain error is in the tables too.
 
@@ -15,7 +20,8 @@ Writes results/slice_height/ (or --out): errors.csv (per height and level: mean 
 folds), folds.csv, summary.json (minimum of the average beside the paper's), config.json,
 slice_height.png.
 
-    lsn experiment slice_height [--jobs 2] [--backend dask] [--quick]
+    lsn experiment slice_height [--jobs 2] [--backend dask] [--quick] [--setup contact --labels any]
+                                [--background office] [--out DIR]
     lsn plot results/slice_height
 """
 
@@ -46,7 +52,14 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--folds", type=int, default=None, help="cross-validation folds (full 10, quick 3)")
     p.add_argument("--trees", type=int, default=None, help="trees of the forest (full 60 as shipped, quick 10)")
     p.add_argument("--neg-ratio", type=float, default=2.0, help="negatives kept per positive (0: all)")
-    p.add_argument("--noise", type=float, default=0.01, help="Gaussian noise added to every point (m)")
+    p.add_argument("--noise", type=float, default=0.01, help="Gaussian noise added to every simulated point (m)")
+    p.add_argument("--setup", choices=tuple(rgbd.OCCLUDER_SETUPS), default="apart",
+                   help="cupboard 25-60 cm in front of the person (apart) or 0-5 cm, against the body (contact)")
+    p.add_argument("--labels", choices=rgbd.LABEL_RULES, default="majority",
+                   help="a cluster is a person when half its points are (majority) or any point is (any)")
+    p.add_argument("--background", default="", metavar="SCENE",
+                   help="render person and cupboard into a real people-free Kinect scene (office) instead of "
+                        "simulated rooms")
     return p.parse_args(argv)
 
 
@@ -63,7 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     n_chunks = max(1, -(-frames // chunk))
     t0 = time.perf_counter()
     with StudyRunner.from_args(args) as runner:
-        jobs = [(lv, c, min(chunk, frames - c * chunk), heights, args.seed, args.noise)
+        # no cupboard at level 0: its frames are those of every setup (one cache entry for all)
+        jobs = [(lv, c, min(chunk, frames - c * chunk), heights, args.seed, args.noise,
+                 args.setup if lv > 0 else "apart", args.labels, args.background)
                 for lv in levels for c in range(n_chunks)]
         parts = runner.map(rgbd.slice_features, jobs, desc="segmenting")
         t_seg = time.perf_counter() - t0
@@ -83,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"slice_height": h, "occlusion": lv, "balanced_error_pct": float(be.mean()),
                          "balanced_error_std": float(be.std(ddof=1)) if len(be) > 1 else 0.0,
                          "error_pct": float(e.mean()), "error_std": float(e.std(ddof=1)) if len(e) > 1 else 0.0,
-                         "folds": len(f), "n_clusters": f[0]["n_clusters"], "n_positive": f[0]["n_positive"]})
+                         "folds": len(f), "n_clusters": f[0]["n_clusters"], "n_positive": f[0]["n_positive"],
+                         "n_mixed": f[0]["n_mixed"], "n_mixed_positive": f[0]["n_mixed_positive"]})
     write_csv(out / "errors.csv", rows)
     write_csv(out / "folds.csv", fold_rows)
     summary = summarise(rows)
@@ -91,7 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     write_json(out / "summary.json", summary)
     write_run_config(out, {"study": "slice_height", "quick": quick, "heights": heights, "levels": levels,
                            "frames_per_level": frames, "frames_per_job": chunk, "folds": folds, "trees": trees,
-                           "neg_ratio": args.neg_ratio, "noise_m": args.noise, "seed": args.seed,
+                           "neg_ratio": args.neg_ratio, "noise_m": args.noise, "setup": args.setup,
+                           "occluder": rgbd.OCCLUDER_SETUPS[args.setup], "labels": args.labels,
+                           "background": args.background or None, "seed": args.seed,
                            "jobs": args.jobs, "backend": args.backend,
                            "cache": None if runner.cache is None else str(runner.cache)})
     plot(out)

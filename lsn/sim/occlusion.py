@@ -2,7 +2,8 @@
 
 :func:`occlude_person` puts a box of class ``OCCLUDER`` on the floor between the
 sensor and the person and searches its size so that a chosen fraction of the
-person's visible lines of sight is hidden. For a depth camera the cupboard rises
+person's visible lines of sight is hidden, either standing apart from the body or
+against it (``clearance_from``). For a depth camera the cupboard rises
 from the floor and its height is searched (it hides the body from below, as in
 Fig. 3 of the local-surface-normals paper); for a 2D laser, whose scan plane a
 cupboard either cuts or not, a full-height cupboard is slid in from the side.
@@ -40,6 +41,7 @@ _BOX_TRIANGLES = np.array(
     dtype=np.int32,
 )
 _STRUCTURE = (ObjectClass.FLOOR, ObjectClass.CEILING)
+_SHIN_HEIGHT = 0.3  # clearance_from="body": the feet and shins, which stick out, do not set the gap
 
 
 def _cupboard(centre_xy: np.ndarray, yaw: float, width: float, depth: float, z0: float, z1: float) -> Mesh:
@@ -77,6 +79,7 @@ def occlude_person(
     mode: Literal["auto", "below", "side"] = "auto",
     depth: float = 0.45,
     clearance: tuple[float, float] = (0.25, 0.6),
+    clearance_from: Literal["box", "body"] = "box",
     tolerance: float = 0.03,
 ) -> Scene:
     """A copy of ``scene`` with a cupboard that hides ``fraction`` of person ``person_id`` from the sensor.
@@ -100,7 +103,13 @@ def occlude_person(
     depth : float
         Depth of the cupboard along the line of sight (m).
     clearance : (float, float)
-        Range of the horizontal gap between the cupboard and the person's box (m).
+        Range of the horizontal gap between the cupboard's back face and the person (m), measured
+        as ``clearance_from`` says.
+    clearance_from : {"box", "body"}
+        "box": from the circle around the person's box (half its diagonal from its centre), so the
+        cupboard stands apart from the body by at least ``clearance`` (no cluster holds both);
+        "body": from the body part nearest the sensor above the shins (z >= 0.3 m), so that a
+        clearance of 0-5 cm puts the cupboard against the person as in the paper's Fig. 3.
     tolerance : float
         A warning is logged when the hidden fraction reached differs from ``fraction`` by more.
 
@@ -116,6 +125,8 @@ def occlude_person(
         mode = "side" if isinstance(sensor, Laser2D) else "below"
     if mode not in ("below", "side"):
         raise InputError(f"occlude_person: mode must be 'auto', 'below' or 'side', got {mode!r}")
+    if clearance_from not in ("box", "body"):
+        raise InputError(f"occlude_person: clearance_from must be 'box' or 'body', got {clearance_from!r}")
     sensor_pose = np.asarray(sensor_pose, dtype=np.float64)
     caster = RayCaster(scene)
     lo, hi = caster.person_box(person_id)
@@ -136,11 +147,17 @@ def occlude_person(
     ahead = to_person / dist
     side = np.array([-ahead[1], ahead[0]])
     yaw = math.atan2(ahead[1], ahead[0])
+    if clearance_from == "box":
+        front = dist - radius  # the person's box circle, along the line of sight from the sensor
+    else:
+        v = np.concatenate([o.mesh.vertices for o in scene.objects if o.person_id == person_id])
+        upper = v[v[:, 2] >= _SHIN_HEIGHT]
+        front = float(np.min(((upper if len(upper) else v)[:, :2] - origin[:2]) @ ahead))
     gap = float(rng.uniform(*clearance))
-    near = dist - radius - gap - depth  # near face of the cupboard, from the sensor
+    near = front - gap - depth  # near face of the cupboard, from the sensor
     if near < 0.15:
-        gap = max(dist - radius - depth - 0.15, 0.02)
-        near = dist - radius - gap - depth
+        gap = max(front - depth - 0.15, 0.02)
+        near = front - gap - depth
     if near < 0.05:
         raise InputError(f"occlude_person: person {person_id} is too close to the sensor ({dist:.2f} m) for a cupboard")
     mid = near + depth / 2

@@ -30,13 +30,14 @@ from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.features import FeatureConfig, feature_names
 from lsn.rgbd.forest import ForestConfig
 from lsn.sim import furniture
-from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.camera import KINECT_V1, KINECT_V1_LITERATURE, DepthCamera, DepthCameraConfig, robot_camera_pose
+from lsn.sim.composite import composite, free_positions
 from lsn.sim.motion import PeopleTrack, SensorPath, Stander, Walker, free_floor_obstacles
 from lsn.sim.occlusion import add_person_behind_cupboard, occlude_person
 from lsn.sim.people import BodyShape, make_person, sample_body
 from lsn.sim.raycast import RayCaster, person_sight_counts
 from lsn.sim.rooms import apartment_route, make_apartment, make_scene
-from lsn.sim.scene import Scene
+from lsn.sim.scene import ObjectClass, Scene
 from lsn.studies.rgbd_evaluation import EvalSample, score, split_truth
 from lsn.studies.rgbd_training import TrainingConfig, simulate_frames
 
@@ -119,22 +120,25 @@ def _in_view(xy: np.ndarray, cam_xy: np.ndarray, cam_yaw: float, distance: tuple
     return distance[0] <= r <= distance[1] and abs(math.atan2(math.sin(b), math.cos(b))) <= half_fov
 
 
-def _view_path(rng: np.random.Generator, rects: list, lo: np.ndarray, hi: np.ndarray, cam_xy: np.ndarray,
-               cam_yaw: float, n: int = 10) -> np.ndarray:
-    """Waypoints (k, 2) on free floor inside the camera's view, 1.0-4.6 m away, legs >= 1 m with a free midpoint."""
-    pts: list[np.ndarray] = []
-    for _ in range(60 * n):
-        if len(pts) == n:
-            break
-        p = _spot_in_view(rng, rects, lo, hi, cam_xy, cam_yaw, distance=(1.0, 4.6), fov=math.radians(60), r=0.3)
-        if p is None:
-            break
-        if pts and (np.linalg.norm(p - pts[-1]) < 1.0 or not _clear((p + pts[-1]) / 2, rects, 0.25, lo, hi)):
-            continue
-        pts.append(p)
-    if len(pts) < 2:
-        raise InputError("no free path in the camera's view")
-    return np.array(pts)
+def _view_path(room: _Room, n: int = 10) -> np.ndarray:
+    """Waypoints (k, 2) on free floor inside the camera's view, 1.0-4.6 m away, legs >= 1 m with a free midpoint.
+
+    On a real background's small free floor a path stuck at its first point starts again elsewhere.
+    """
+    for _ in range(1 if room.free is None else 20):
+        pts: list[np.ndarray] = []
+        for _ in range(60 * n):
+            if len(pts) == n:
+                break
+            p = room.free_spot(distance=(1.0, 4.6), fov=math.radians(60), r=0.3)
+            if p is None:
+                break
+            if pts and (np.linalg.norm(p - pts[-1]) < 1.0 or not room.is_free((p + pts[-1]) / 2)):
+                continue
+            pts.append(p)
+        if len(pts) >= 2:
+            return np.array(pts)
+    raise InputError("no free path in the camera's view")
 
 
 def _with(scene: Scene, objects: list, people: list) -> Scene:
@@ -195,50 +199,113 @@ def _unobstructed(scene: Scene, pose: np.ndarray) -> float:
     return float(np.mean(t_p[seen] < t_o[seen])) if seen.any() else 0.0
 
 
+#: Where the slice-height study's cupboard stands: ``apart`` 25-60 cm in front of the circle around
+#: the person's box (no cluster holds both), ``contact`` 0-5 cm in front of the body above the
+#: shins (the paper's Fig. 3: mixed person/cupboard clusters form at large slice heights).
+OCCLUDER_SETUPS: dict[str, dict[str, Any]] = {
+    "apart": {"clearance": (0.25, 0.6), "clearance_from": "box"},
+    "contact": {"clearance": (0.0, 0.05), "clearance_from": "body"},
+}
+#: How a slice-height cluster is labelled: ``majority``, person when at least half its points are;
+#: ``any``, person when any point is (the paper's positives are the clusters its segmentation cut
+#: from the person, whatever else they hold, so a person/cupboard cluster is a person).
+LABEL_RULES: tuple[str, ...] = ("majority", "any")
+
+
+@functools.lru_cache(maxsize=2)
+def _backgrounds(name: str) -> tuple[Any, ...]:
+    """The real people-free clouds of one scene of :data:`lsn.studies.rgbd_composite.SPLITS`, loaded once per process."""
+    from lsn.studies.rgbd_composite import load_backgrounds  # lazy: reads the data folder
+
+    return tuple(load_backgrounds((name,)))
+
+
+def _composite_scene(rng: np.random.Generator, background: Any, distance: tuple[float, float] = (2.0, 4.8)) -> Scene:
+    """One standing or walking person on the real free floor of ``background``, ``distance`` m from its camera."""
+    free = free_positions(background)
+    cam = background.pose[:2, 3]
+    d = np.linalg.norm(free - cam, axis=1)
+    free = free[(d >= distance[0]) & (d <= distance[1])]
+    if not len(free):
+        raise InputError(f"background {background.name}: no free floor {distance} m from the camera")
+    xy = free[int(rng.integers(len(free)))] + rng.uniform(-0.05, 0.05, 2)
+    pose_name = str(rng.choice(["standing", "standing", "walking"]))
+    facing = float(rng.uniform(-math.pi, math.pi))
+    objs, truth = make_person(0, sample_body(rng), pose_name, xy, facing, phase=float(rng.random()), rng=rng)
+    return Scene(kind=f"composite:{background.name}", objects=list(objs), people=[truth])
+
+
 def slice_features(level: float, chunk: int, n_frames: int, heights: tuple[float, ...], seed: int,
-                   noise: float = 0.01) -> dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+                   noise: float = 0.01, setup: str = "apart", labels: str = "majority", background: str = ""
+                   ) -> dict[float, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """Cluster features and labels of ``n_frames`` simulated frames at every slice height, one occlusion level.
 
     Frame ``i`` of chunk ``chunk`` is drawn from seed ``(seed, chunk, i)`` whatever the level, so the
     three levels see the same rooms, people and camera poses; ``level`` > 0 adds a cupboard hiding
-    that fraction of the person (:func:`lsn.sim.occlusion.occlude_person`). Gaussian noise of
-    ``noise`` m is added to every point on top of the Kinect model (the paper added noise too).
-    The room's furniture blocks at most 20 % of the person (the occlusion levels are the
-    cupboard's). A cluster is a person (1) when at least half its points lie on the person,
-    else 0: every cluster is used, mixed person/cupboard clusters included.
+    that fraction of the person (:func:`lsn.sim.occlusion.occlude_person`), placed as
+    :data:`OCCLUDER_SETUPS` ``[setup]`` says. Gaussian noise of ``noise`` m is added to every
+    simulated point on top of the Kinect model (the paper added noise too, of a level it does
+    not give). Without ``background`` the frames are furnished simulated rooms whose furniture
+    blocks at most 20 % of the person (the occlusion levels are the cupboard's); with it (a scene
+    of :data:`lsn.studies.rgbd_composite.SPLITS`, e.g. "office") the person and cupboard are
+    rendered into that real people-free Kinect cloud (:func:`lsn.sim.composite.composite`), the
+    real points keeping their own noise. Clusters are labelled by :data:`LABEL_RULES` ``labels``;
+    every cluster is used, mixed person/cupboard clusters included.
 
     Returns
     -------
-    dict of float to (x, y, group)
-        Per slice height: features (n, f), labels (n,) in {0, 1}, frame number (n,) (the CV groups).
+    dict of float to (x, y, group, mixed)
+        Per slice height: features (n, f), labels (n,) in {0, 1}, frame number (n,) (the CV groups),
+        and whether the cluster holds both person and cupboard points (n,) in {0, 1}.
     """
+    if setup not in OCCLUDER_SETUPS:
+        raise InputError(f"setup must be one of {tuple(OCCLUDER_SETUPS)}, got {setup!r}")
+    if labels not in LABEL_RULES:
+        raise InputError(f"labels must be one of {LABEL_RULES}, got {labels!r}")
     camera = DepthCamera()
     detectors = {h: _detector(h) for h in heights}
     out: dict[float, list] = {h: [] for h in heights}
     kinds = ("office", "laboratory", "living_room", "corridor", "entrance")
+    bgs = _backgrounds(background) if background else ()
     for i in range(n_frames):
+        k = chunk * n_frames + i
         rng = np.random.default_rng([seed, chunk, i])
-        scene, pose = _occlusion_scene(rng, kinds[(chunk * n_frames + i) % len(kinds)])
+        bg = bgs[k % len(bgs)] if bgs else None
+        if bg is None:
+            scene, pose = _occlusion_scene(rng, kinds[k % len(kinds)])
+        else:
+            scene, pose = _composite_scene(rng, bg), bg.pose
         render_rng = np.random.default_rng([seed, chunk, i, int(round(level * 100))])
         if level > 0:
-            scene = occlude_person(scene, 0, pose, level, render_rng)
-        frame = camera.render(scene, pose, render_rng, visibility=False)
-        cloud = frame.points + render_rng.normal(0.0, noise, frame.points.shape).astype(frame.points.dtype)
+            scene = occlude_person(scene, 0, pose, level, render_rng, **OCCLUDER_SETUPS[setup])
+        if bg is None:
+            frame = camera.render(scene, pose, render_rng, visibility=False)
+            cloud = frame.points + render_rng.normal(0.0, noise, frame.points.shape).astype(frame.points.dtype)
+        else:
+            frame = composite(bg, scene, render_rng, camera=camera, visibility=False)
+            simulated = (frame.object_class >= 0)[..., None]
+            cloud = frame.points + simulated * render_rng.normal(0.0, noise, frame.points.shape)
         pid = frame.person_id.reshape(-1)
+        occ = frame.object_class.reshape(-1) == int(ObjectClass.OCCLUDER)
         for h, det in detectors.items():
             seg = det.segment(cloud, frame.pose)
             if seg.n_clusters == 0:
                 continue
             person = pid[seg.index] >= 0
+            cupboard = occ[seg.index]
             cl = seg.labels[seg.voxels.inverse]
             ok = cl >= 0
             tot = np.bincount(cl[ok], minlength=seg.n_clusters)
             pos = np.bincount(cl[ok], weights=person[ok], minlength=seg.n_clusters)
-            y = (pos / np.maximum(tot, 1) >= 0.5).astype(np.int64)
-            out[h].append((seg.features.astype(np.float32), y, np.full(seg.n_clusters, chunk * n_frames + i)))
-    return {h: (np.concatenate([a for a, _, _ in v]) if v else np.zeros((0, 0), np.float32),
-                np.concatenate([b for _, b, _ in v]) if v else np.zeros(0, np.int64),
-                np.concatenate([c for _, _, c in v]) if v else np.zeros(0, np.int64)) for h, v in out.items()}
+            cup = np.bincount(cl[ok], weights=cupboard[ok], minlength=seg.n_clusters)
+            share = pos / np.maximum(tot, 1)
+            y = (share >= 0.5 if labels == "majority" else pos > 0).astype(np.int64)
+            mixed = ((pos > 0) & (cup > 0)).astype(np.int64)
+            out[h].append((seg.features.astype(np.float32), y, np.full(seg.n_clusters, k), mixed))
+    return {h: (np.concatenate([a for a, _, _, _ in v]) if v else np.zeros((0, 0), np.float32),
+                np.concatenate([b for _, b, _, _ in v]) if v else np.zeros(0, np.int64),
+                np.concatenate([c for _, _, c, _ in v]) if v else np.zeros(0, np.int64),
+                np.concatenate([m for _, _, _, m in v]) if v else np.zeros(0, np.int64)) for h, v in out.items()}
 
 
 def _balance(x: np.ndarray, y: np.ndarray, g: np.ndarray, ratio: float, rng: np.random.Generator):
@@ -306,10 +373,12 @@ def slice_cv(level: float, height: float, parts: list, folds: int, seed: int, n_
     x = np.concatenate([p[0] for p in parts if len(p[1])])
     y = np.concatenate([p[1] for p in parts if len(p[1])])
     g = np.concatenate([p[2] for p in parts if len(p[1])])
+    mixed = np.concatenate([p[3] for p in parts if len(p[1])])
     rows = cv_error(x, y, g, folds, seed, n_estimators=n_estimators, neg_ratio=neg_ratio)
     n_pos = int((y == 1).sum())
     for r in rows:
-        r.update({"slice_height": height, "occlusion": level, "n_clusters": int(len(y)), "n_positive": n_pos})
+        r.update({"slice_height": height, "occlusion": level, "n_clusters": int(len(y)), "n_positive": n_pos,
+                  "n_mixed": int(mixed.sum()), "n_mixed_positive": int((mixed & (y == 1)).sum())})
     return rows
 
 
@@ -336,6 +405,8 @@ class _Room:
     facing: float = 0.0
     phase: float = 0.0
     seed: int = 0
+    background: Any = None  # a real people-free cloud (lsn.sim.composite.Background): composite frames
+    free: np.ndarray | None = None  # the background's free floor cells (k, 2), where people may stand
 
     @property
     def lo(self) -> np.ndarray:
@@ -345,12 +416,36 @@ class _Room:
     def hi(self) -> np.ndarray:
         return np.asarray(self.base.bounds_max[:2])
 
+    def free_spot(self, distance: tuple[float, float] = (1.2, 4.5), fov: float = math.radians(50),
+                  r: float = 0.35) -> np.ndarray | None:
+        """A free floor point ``distance`` m from the camera in its field of view (None: none found).
+
+        Simulated rooms: :func:`_spot_in_view`; a real background: one of its free floor cells.
+        """
+        if self.free is None:
+            return _spot_in_view(self.rng, self.rects, self.lo, self.hi, self.cam_xy, self.cam_yaw, distance=distance,
+                                 fov=fov, r=r)
+        d = self.free - self.cam_xy
+        b = np.arctan2(d[:, 1], d[:, 0]) - self.cam_yaw
+        r_ = np.hypot(d[:, 0], d[:, 1])
+        ok = (r_ >= distance[0]) & (r_ <= distance[1]) & (np.abs(np.arctan2(np.sin(b), np.cos(b))) <= fov / 2)
+        cells = self.free[ok]
+        if not len(cells):
+            return None
+        return cells[int(self.rng.integers(len(cells)))] + self.rng.uniform(-0.05, 0.05, 2)
+
+    def is_free(self, xy: np.ndarray, r: float = 0.25) -> bool:
+        """Whether a body ``r`` m wide fits at ``xy`` (a real background: ``xy`` lies on a free floor cell)."""
+        if self.free is None:
+            return _clear(xy, self.rects, r, self.lo, self.hi)
+        return bool(np.min(np.linalg.norm(self.free - np.asarray(xy)[:2], axis=1)) <= 0.1) if len(self.free) else False
+
 
 def _still_spots(room: _Room, n_frames: int, distance: tuple[float, float]) -> Iterator[np.random.Generator]:
     """The still cases' attempts: a new random spot and facing every 5 attempts (or when asked); the spot's generator."""
     for k in range(10 * n_frames):
         if k % 5 == 0 or room.spot is None:
-            room.spot = _spot_in_view(room.rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw, distance=distance)
+            room.spot = room.free_spot(distance)
             room.facing = float(room.rng.uniform(-math.pi, math.pi))
             room.phase = float(room.rng.random())
             room.seed = int(room.rng.integers(1 << 30))
@@ -384,6 +479,9 @@ def _occluded(room: _Room, n_frames: int) -> Iterator[Scene]:
         except InputError:
             room.spot = None
             continue
+        if room.free is not None and not room.is_free(scene.people[-1].position[:2]):
+            room.spot = None  # inside the real furniture: another spot
+            continue
         yield scene
 
 
@@ -391,7 +489,7 @@ def _not_moving(room: _Room, n_frames: int) -> Iterator[Scene]:
     """One spot for all frames (a new one only when asked), the person swaying slightly."""
     for k in range(10 * n_frames):
         if room.spot is None:
-            room.spot = _spot_in_view(room.rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw)
+            room.spot = room.free_spot()
             room.facing = float(room.rng.uniform(-math.pi, math.pi))
         yield PeopleTrack([Stander(0, room.body, room.spot, room.facing, sway=0.3)]).scene_at(room.base, 0.2 * k)
 
@@ -400,7 +498,7 @@ def _walking(room: _Room, n_frames: int) -> Iterator[Scene]:
     """The subject among a group of 1-5 people walking random paths in view."""
     rng = room.rng
     agents = [Walker(k, room.body if k == 0 else sample_body(rng),
-                     _view_path(rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw),
+                     _view_path(room),
                      float(rng.uniform(1.0, 1.6)), "walking", float(rng.uniform(0, 2)) if k else 0.0, "stay",
                      float(rng.random())) for k in range(int(rng.integers(1, 6)))]
     return _tracked(room, agents, n_frames)
@@ -409,7 +507,7 @@ def _walking(room: _Room, n_frames: int) -> Iterator[Scene]:
 def _running(room: _Room, n_frames: int) -> Iterator[Scene]:
     """The subject jogging a random path in view (2.5-3.5 m/s)."""
     rng = room.rng
-    path = _view_path(rng, room.rects, room.lo, room.hi, room.cam_xy, room.cam_yaw, 16)
+    path = _view_path(room, 16)
     return _tracked(room, [Walker(0, room.body, path, float(rng.uniform(2.5, 3.5)), "running", 0.0, "leave",
                                   float(rng.random()))], n_frames)
 
@@ -444,8 +542,72 @@ _CASES: dict[str, _Case] = {
 }
 
 
+#: Depth sensors of the Table 1 / Table 2 runs: the simulator's Kinect v1 (fitted to the real
+#: clouds at 0.5-1.25 m) and a harsher, realistic one: the Kinect v1 noise of Nguyen et al. (2012)
+#: (:data:`lsn.sim.camera.KINECT_V1_LITERATURE`: 1.9 mm at 1 m, 41 mm at 5 m, against 2.3 / 23 mm)
+#: and the hardware's 7.5 cm projector offset, which leaves a shadow without depth beside every
+#: foreground edge.
+SENSORS: dict[str, DepthCameraConfig] = {
+    "kinect_v1": KINECT_V1,
+    "realistic": dataclasses.replace(KINECT_V1_LITERATURE, projector_baseline=0.075),
+}
+#: Why a person that counts was missed (:func:`miss_causes`), in the order they are tested.
+MISS_CAUSES: tuple[str, ...] = ("little_in_sight", "merged", "classifier", "assembly")
+
+
+@functools.lru_cache(maxsize=4)
+def _background_room(name: str) -> tuple[Any, np.ndarray]:
+    """The first real people-free cloud of a background scene and its free floor cells, once per process."""
+    bg = _backgrounds(name)[0]
+    return bg, free_positions(bg)
+
+
+def miss_causes(detector: SurfaceNormalDetector, frame: Any, missed: list[int]) -> list[str]:
+    """Why each of the people ``missed`` (person ids of ``frame``) was not detected: one of :data:`MISS_CAUSES`.
+
+    From the detector's own segmentation and forest of the frame, per person:
+
+    * ``little_in_sight``: fewer clusters that are mostly the person than a person needs
+      (``assembly.min_clusters``), and most of its points are in such clusters or outside the ROI;
+    * ``merged``: at least half of the person's points in the ROI lie in clusters that are mostly
+      something else (furniture, the cupboard, a chair, another person, the real background);
+    * ``classifier``: enough of its own clusters, too few of them called person (probability
+      below the threshold or wider than ``max_cluster_width``);
+    * ``assembly``: enough person clusters, but no detection within the match radius (chains
+      broken across layers, the height or width checks, or the position more than 0.5 m off).
+    """
+    c = detector.config
+    seg = detector.segment(frame.points, frame.pose)
+    pid = np.asarray(frame.person_id).reshape(-1)[seg.index]
+    cl = seg.labels[seg.voxels.inverse]
+    ok = cl >= 0
+    n = max(seg.n_clusters, 1)
+    tot = np.bincount(cl[ok], minlength=n)
+    prob = detector.classifier_.predict_proba(seg.features) if seg.n_clusters else np.zeros(0)
+    called = prob >= c.decision.threshold
+    if c.decision.max_cluster_width > 0 and seg.n_clusters:
+        called &= seg.features[:, detector.feature_names_.index("width")] <= c.decision.max_cluster_width
+    need = c.assembly.min_clusters
+    out = []
+    for person in missed:
+        mine = ok & (pid == person)
+        share = np.bincount(cl[mine], minlength=n) / np.maximum(tot, 1)
+        own = share >= 0.5
+        in_own = int(own[cl[mine]].sum())
+        if mine.sum() and in_own < 0.5 * mine.sum():
+            out.append("merged")
+        elif own.sum() < need:
+            out.append("little_in_sight")
+        elif (own & called[:len(own)]).sum() < need:
+            out.append("classifier")
+        else:
+            out.append("assembly")
+    return out
+
+
 def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects: int = 10,
-                   model: str = "", radius: float = 0.5) -> dict[str, Any]:
+                   model: str = "", radius: float = 0.5, background: str = "", sensor: str = "kinect_v1"
+                   ) -> dict[str, Any]:
     """One subject's ``n_frames`` frames of one Table 1 test case, detected by the shipped model.
 
     Cases (a still robot camera in a room corner, 1.0-1.4 m high):
@@ -458,25 +620,49 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
     * walking: the building entrance, the subject among a group of 1-5 people walking random paths;
     * running: the subject jogging random paths (2.5-3.5 m/s), frames at random times.
 
+    With ``background`` (a scene of :data:`lsn.studies.rgbd_composite.SPLITS`, e.g. "office") the
+    room is that real people-free Kinect cloud instead (its first file): its camera, its free
+    floor cells for every spot and path, the simulated people (chairs, cupboards) rendered into
+    it by a per-pixel z-buffer (:func:`lsn.sim.composite.composite`). ``sensor`` names the
+    simulated depth sensor (:data:`SENSORS`).
+
     A person counts when >= 30 % of the body is in sight, 0.7-4.8 m away; detections within
-    ``radius`` m of a person that does not count are neither hits nor false positives.
+    ``radius`` m of a person that does not count are neither hits nor false positives. Each miss
+    is put down to one of :data:`MISS_CAUSES` (:func:`miss_causes`), counted in ``miss_<cause>``.
     """
     if case not in CASES:
         raise InputError(f"case must be one of {CASES}, got {case!r}")
+    if sensor not in SENSORS:
+        raise InputError(f"sensor must be one of {tuple(SENSORS)}, got {sensor!r}")
     spec = _CASES[case]
     detector = _fitted_detector(model)
     body = subjects(n_subjects, seed)[subject]
     rng = np.random.default_rng([seed, CASES.index(case), subject])
-    env = spec.rooms[subject % len(spec.rooms)]
-    base = make_scene(f"{env}_empty", rng, ceiling=False)
-    pose, cam_xy, cam_yaw = _corner_camera(rng, base)
-    room = _Room(body, rng, base, pose, cam_xy, cam_yaw, free_floor_obstacles(base))
-    camera = DepthCamera()
+    camera = DepthCamera(SENSORS[sensor])
+    if background:
+        bg, free = _background_room(background)
+        env = f"{background}:{bg.name}"
+        pose = bg.pose
+        cam_xy = pose[:2, 3].copy()
+        cam_yaw = math.atan2(pose[1, 2], pose[0, 2])  # the optical axis on the floor
+        lo, hi = free.min(axis=0) - 1.0, free.max(axis=0) + 1.0
+        base = Scene(kind=f"composite:{bg.name}", bounds_min=np.array([*np.minimum(lo, cam_xy - 0.5), 0.0]),
+                     bounds_max=np.array([*np.maximum(hi, cam_xy + 0.5), 2.6]))
+        room = _Room(body, rng, base, pose, cam_xy, cam_yaw, [], background=bg, free=free)
+    else:
+        env = spec.rooms[subject % len(spec.rooms)]
+        base = make_scene(f"{env}_empty", rng, ceiling=False)
+        pose, cam_xy, cam_yaw = _corner_camera(rng, base)
+        room = _Room(body, rng, base, pose, cam_xy, cam_yaw, free_floor_obstacles(base))
     tp = fn = fp = used = 0
+    causes = dict.fromkeys(MISS_CAUSES, 0)
     hidden: list[float] = []
     people_per_frame: list[int] = []
     for scene in spec.scenes(room, n_frames):
-        frame = camera.render(scene, pose, rng, visibility=True)
+        if room.background is None:
+            frame = camera.render(scene, pose, rng, visibility=True)
+        else:
+            frame = composite(room.background, scene, rng, camera=camera, visibility=True)
         if spec.max_visible is not None:
             v = frame.visible_fraction.get(0, 0.0)
             if v > spec.max_visible:  # too little hidden: not this test case; another spot
@@ -489,7 +675,11 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
             continue
         if not len(truths):
             continue
-        a, b, c = score(detector, EvalSample(frame, truths, dont), radius)
+        sample = EvalSample(frame, truths, dont)
+        a, b, c = score(detector, sample, radius)
+        if b:
+            for why in miss_causes(detector, frame, _missed(detector, sample, radius)):
+                causes[why] += 1
         tp, fn, fp, used = tp + a, fn + b, fp + c, used + 1
         people_per_frame.append(len(truths))
         if used == n_frames:
@@ -497,7 +687,20 @@ def detection_case(case: str, subject: int, n_frames: int, seed: int, n_subjects
     return {"case": case, "subject": subject, "environment": env, "frames": used, "people": tp + fn,
             "detected": tp, "missed": fn, "false_positives": fp,
             "mean_hidden": float(np.mean(hidden)) if hidden else float("nan"),
-            "max_people_in_frame": int(max(people_per_frame, default=0))}
+            "max_people_in_frame": int(max(people_per_frame, default=0)),
+            **{f"miss_{k}": v for k, v in causes.items()}}
+
+
+def _missed(detector: SurfaceNormalDetector, sample: EvalSample, radius: float) -> list[int]:
+    """Person ids of the people that count in ``sample`` and that :func:`score` left unmatched."""
+    dets = detector.detect(sample.frame.points, pose=sample.frame.pose)
+    pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+    truths = sample.truths.reshape(-1, 2)
+    ids = []
+    for j in match_positions(pos, truths, radius).unmatched_truths:
+        d = [float(np.linalg.norm(p.position[:2] - truths[j])) for p in sample.frame.people]
+        ids.append(sample.frame.people[int(np.argmin(d))].person_id)
+    return ids
 
 
 # ----------------------------------------------------------------------------- Objective 3: Table 2

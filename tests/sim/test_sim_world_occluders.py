@@ -12,8 +12,10 @@ import pytest
 import lsn.sim.occlusion as occlusion
 import lsn.sim.rooms as rooms
 from lsn.sim.camera import DepthCamera, robot_camera_pose
-from lsn.sim.occlusion import add_person_behind_cupboard, cupboard_between, hidden_fraction
+from lsn.sim.occlusion import add_person_behind_cupboard, cupboard_between, hidden_fraction, occlude_person
+from lsn.sim.people import BodyShape, make_person
 from lsn.sim.scene import ObjectClass as C
+from lsn.sim.scene import Scene
 
 # the __all__ of lsn/sim/rooms.py before it became a package
 OLD_ROOMS_API = (
@@ -58,6 +60,25 @@ def test_an_80_cm_cupboard_hides_the_lower_body_from_a_robot_kinect() -> None:
     without = dataclasses.replace(scene, objects=[o for o in scene.objects if o.cls != C.OCCLUDER])
     hidden = hidden_fraction(without, 0, DepthCamera(), robot_camera_pose(0.5, 3.0, 0.0), occ[0].mesh)
     assert 0.33 < hidden < 0.6
+
+
+@pytest.mark.parametrize("setup", ["apart", "contact"])
+def test_occlude_person_stands_the_cupboard_apart_or_against_the_body(setup: str) -> None:
+    # one person 3 m in front of a robot Kinect at the origin, facing it
+    objs, truth = make_person(0, BodyShape(height=1.75), "standing", (3.0, 0.0), np.pi, phase=0.3)
+    scene = Scene("test", objects=list(objs), people=[truth], bounds_min=np.array([-1.0, -3.0, 0.0]),
+                  bounds_max=np.array([6.0, 3.0, 2.6]))
+    pose = robot_camera_pose(0.0, 0.0, 0.0, height=1.2)
+    kw = {"clearance": (0.0, 0.05), "clearance_from": "body"} if setup == "contact" else {}
+    cupboard = occlude_person(scene, 0, pose, 0.5, np.random.default_rng(1), **kw).objects[-1]
+    body = np.concatenate([o.mesh.vertices for o in objs])
+    front = body[body[:, 2] >= 0.3, 0].min()  # the body's nearest point to the camera above the shins (x)
+    gap = front - cupboard.mesh.vertices[:, 0].max()  # to the cupboard's back face
+    if setup == "contact":
+        assert 0.0 <= gap <= 0.05 + 1e-9
+    else:  # 25-60 cm from the circle around the person's box: well clear of the body
+        assert gap >= 0.25
+    assert hidden_fraction(scene, 0, DepthCamera(), pose, cupboard.mesh) == pytest.approx(0.5, abs=0.03)
 
 
 def _modules_after(statement: str) -> set[str]:

@@ -232,9 +232,52 @@ def _open_reader(path: PathLike) -> Iterator[tuple[Any, Path]]:
             f"{src}: cannot open as a ROS bag, truncated or corrupt? ({type(err).__name__}: {err})"
         ) from err
     try:
+        _bound_ros1_chunks(reader, src)
         yield reader, src
     finally:
         reader.close()
+
+
+def _bound_ros1_chunks(reader: Any, src: Path) -> None:
+    """Make every compressed chunk of a ROS 1 bag unpack to at most :func:`lsn.limits.unpack_bound` of its size.
+
+    rosbags unpacks a bz2 or lz4 chunk in one call, whatever it holds: a 200 kB chunk of
+    bz2-packed zeros would take 4 GiB. The chunks' decompressors are replaced (on this reader
+    only) by bounded ones that stop at the bound with a DataFileError.
+    """
+    import bz2
+
+    import lz4.frame
+    from rosbags.rosbag1 import Reader as Reader1
+
+    kinds = {bz2.decompress: bz2.BZ2Decompressor, lz4.frame.decompress: lz4.frame.LZ4FrameDecompressor}
+    for r in getattr(reader, "readers", ()):
+        if not isinstance(r, Reader1):
+            continue
+        for pos, chunk in list(r.chunks.items()):
+            make = kinds.get(chunk.decompressor)
+            if make is not None:
+                bound = unpack_bound(chunk.datasize)
+                r.chunks[pos] = chunk._replace(decompressor=_bounded_decompressor(make, bound, src, pos))
+
+
+def _bounded_decompressor(make: Any, bound: int, src: Path, pos: int) -> Any:
+    def decompress(data: bytes) -> bytes:
+        parts, size = [], 0
+        while data:  # one stream after another, as bz2.decompress does
+            d = make()
+            part = d.decompress(data, max_length=bound - size + 1)
+            size += len(part)
+            if size > bound:
+                raise DataFileError(f"{src}: the chunk at byte {pos} would unpack to more than {bound:,} bytes "
+                                    f"from {len(data):,} (lsn's bound, {MAX_RATIO} times); refused")
+            if not d.eof:
+                raise DataFileError(f"{src}: the chunk at byte {pos} is truncated or corrupt")
+            parts.append(part)
+            data = d.unused_data
+        return b"".join(parts)
+
+    return decompress
 
 
 def _topics_text(reader: Any) -> str:
@@ -264,6 +307,8 @@ def _iter_raw(reader: Any, bag: Path, conns: list[Any]) -> Iterator[tuple[Any, i
             conn, t_ns, raw = next(gen)
         except StopIteration:
             return
+        except LsnError:
+            raise
         except Exception as err:
             raise DataFileError(
                 f"{bag}: cannot read message {index} (truncated or corrupt bag? {type(err).__name__}: {err})"

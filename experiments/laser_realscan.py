@@ -31,7 +31,9 @@ config.json, figures.png.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -71,7 +73,7 @@ TARGETS = {
 }
 
 
-def _benchmark(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], list[dict]]:
+def _benchmark(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[dict], list[dict]]:
     from lsn.data import data_path
     from lsn.io.bag import read_scans_with_tracks
 
@@ -80,10 +82,9 @@ def _benchmark(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], li
         pairs = pairs[:1500]
     scans, truths = [p[0] for p in pairs], [p[1] for p in pairs]
     dets = det.detect_batch(scans)
-    rows = [r | {"min_score": det.config.pairing.min_score} for radius in (0.5, 0.75)
-            for r in benchmark_people(dets, truths, radius)]
+    rows = [r | {"min_score": thr0} for radius in (0.5, 0.75) for r in benchmark_people(dets, truths, radius, thr0)]
     sweep = []
-    for thr in np.round(np.arange(det.config.pairing.min_score, 1.0, 0.05), 2):
+    for thr in np.round(np.arange(0.2, 1.0, 0.05), 2):
         for r in benchmark_people(dets, truths, 0.5, min_score=float(thr)):
             sweep.append(r | {"min_score": float(thr)})
     main = next(r for r in rows if r["radius_m"] == 0.5 and r["fp_counted_in"] == "all")
@@ -92,7 +93,7 @@ def _benchmark(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], li
             "benchmark_recall_0.5m": main["recall"], "benchmark_scans": main["scans"]}, rows, sweep
 
 
-def _negative(det: LaserLegDetector, quick: bool) -> dict:
+def _negative(det: LaserLegDetector, thr0: float, quick: bool) -> dict:
     from lsn.data import data_path
     from lsn.io.bag import read_scans
 
@@ -102,7 +103,7 @@ def _negative(det: LaserLegDetector, quick: bool) -> dict:
         used = trained_on.get(bag, list(NEGATIVE_TOPICS)) if isinstance(trained_on, dict) else list(NEGATIVE_TOPICS)
         for topic in NEGATIVE_TOPICS:
             scans = read_scans(data_path(*LEG_TRACKER_DIR, bag), topic)[: 150 if quick else None]
-            fp = false_people_per_scan(det.detect_batch(scans))
+            fp = false_people_per_scan(det.detect_batch(scans), thr0)
             key = f"{bag}:{topic}"
             out[key] = {"false_people_per_scan": fp, "scans": len(scans), "held_out": topic not in used}
             logger.info("negative %s: %.3f false people a scan (held out: %s)", key, fp, topic not in used)
@@ -112,10 +113,10 @@ def _negative(det: LaserLegDetector, quick: bool) -> dict:
             "negative_topics": out}
 
 
-def _sim(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], list[dict]]:
+def _sim(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[dict], list[dict]]:
     n_seq, n_frames = (2, 10) if quick else (4, 25)
     rows, sweep_rows = [], []
-    thresholds = np.round(np.arange(0.3, 0.96, 0.05), 2)
+    thresholds = np.round(np.arange(0.2, 0.96, 0.05), 2)
     for i, scanner in enumerate(PEOPLE_SCANNERS):
         row: dict[str, Any] = {"scanner": scanner}
         for n_people, tag in ((3, "people"), (0, "empty")):
@@ -125,14 +126,14 @@ def _sim(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict], list[dic
             recs = simulate(cfg)
             dets = det.detect_batch([s for r in recs for s in r.scans])
             if n_people:
-                c = sim_people_counts(dets, recs, radius=0.5, max_range=3.0)
+                c = sim_people_counts(dets, recs, radius=0.5, max_range=3.0, min_score=thr0)
                 row |= {"recall_3m": c["recall"], "people_3m": c["people"], "false_people_per_scan": c["fp"] / c["scans"]}
                 for thr in thresholds:
                     ct = sim_people_counts(dets, recs, radius=0.5, max_range=3.0, min_score=float(thr))
                     sweep_rows.append({"scanner": scanner, "rooms": "people", "min_score": float(thr),
                                        "recall_3m": ct["recall"], "false_people_per_scan": ct["false_people_per_scan"]})
             else:
-                row["empty_false_people_per_scan"] = false_people_per_scan(dets)
+                row["empty_false_people_per_scan"] = false_people_per_scan(dets, thr0)
                 for thr in thresholds:
                     sweep_rows.append({"scanner": scanner, "rooms": "empty", "min_score": float(thr), "recall_3m": "",
                                        "false_people_per_scan": false_people_per_scan(dets, float(thr))})
@@ -198,29 +199,36 @@ def _speed(det: LaserLegDetector) -> dict:
     from lsn.io.bag import read_scans
 
     scans = [s for b in POSITIVE_BAGS for s in read_scans(data_path(*LEG_TRACKER_DIR, b), "/training_scan")]
-    best = float("inf")
+    best = cpu = float("inf")
     for _ in range(3):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for a in range(0, len(scans), 256):
             det.detect_batch(scans[a:a + 256])
         best = min(best, time.perf_counter() - t0)
-    logger.info("speed: %.0f scans/s", len(scans) / best)
-    return {"scans_per_s": len(scans) / best, "speed_scans": len(scans)}
+        cpu = min(cpu, time.process_time() - c0)
+    logger.info("speed: %.0f scans/s (wall), %.0f scans/s of CPU time", len(scans) / best, len(scans) / cpu)
+    return {"scans_per_s": len(scans) / best, "scans_per_cpu_s": len(scans) / cpu, "speed_scans": len(scans),
+            "load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count()}
 
 
 def run(out: Path, quick: bool, model: Path, parts: tuple[str, ...]) -> dict:
     t0 = time.perf_counter()
     det = LaserLegDetector.load(model)
-    figures: dict[str, Any] = {}
+    thr0 = det.config.pairing.min_score
+    # every person kept (min_score 0), so that one run serves every threshold: a person that suppresses
+    # another outscores it, so thresholding afterwards equals thresholding inside the detector
+    cfg = det.config
+    det0 = LaserLegDetector.load(model, dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, min_score=0.0)))
+    figures: dict[str, Any] = {"min_score": thr0}
     out.mkdir(parents=True, exist_ok=True)
     if "benchmark" in parts:
-        f, rows, sweep = _benchmark(det, quick)
+        f, rows, sweep = _benchmark(det0, thr0, quick)
         figures |= f
         write_csv(out / "benchmark.csv", rows + sweep)
     if "negative" in parts:
-        figures |= _negative(det, quick)
+        figures |= _negative(det0, thr0, quick)
     if "sim" in parts:
-        f, rows, sweep = _sim(det, quick)
+        f, rows, sweep = _sim(det0, thr0, quick)
         figures |= f
         write_csv(out / "sim.csv", rows)
         write_csv(out / "threshold.csv", sweep)

@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import re
 import shutil
 import tempfile
 import zipfile
@@ -34,7 +35,7 @@ import numpy as np
 from lsn.data import cache_dir
 from lsn.errors import DataFileError, InputError, LsnError
 from lsn.io.fields import Cloud, cloud_from_fields
-from lsn.limits import MAX_RATIO, unpack_bound
+from lsn.limits import MAX_JSON_DEPTH, MAX_RATIO, read_text, unpack_bound
 from lsn.scan import LaserScan
 
 __all__ = [
@@ -222,6 +223,8 @@ def _open_reader(path: PathLike) -> Iterator[tuple[Any, Path]]:
 
     src = Path(path).expanduser()  # errors name the file the caller gave, not its unzipped copy
     bag = open_bag_file(src)
+    if bag.is_dir():
+        _check_ros2_metadata(bag / "metadata.yaml", src)
     try:
         reader = AnyReader([bag], default_typestore=get_typestore(Stores.LATEST))
         reader.open()
@@ -236,6 +239,35 @@ def _open_reader(path: PathLike) -> Iterator[tuple[Any, Path]]:
         yield reader, src
     finally:
         reader.close()
+
+
+_YAML_ALIAS = re.compile(r"(?:^|[\s\[{,:-])[&*][A-Za-z0-9_]")
+
+
+def _check_ros2_metadata(meta: Path, src: Path) -> None:
+    """Refuse a ROS 2 ``metadata.yaml`` that would take the YAML parser minutes or gigabytes.
+
+    Its size is bounded (:data:`lsn.limits.MAX_JSON_BYTES`), its nesting too
+    (:data:`lsn.limits.MAX_JSON_DEPTH` brackets or indentation levels: ruamel takes minutes on
+    5,000 nested brackets), and anchors and aliases (``&a`` / ``*a``: a "billion laughs" file
+    expands nine-fold per level) are refused; rosbag2 never writes them.
+    """
+    if not meta.is_file():
+        return
+    text = read_text(meta, what="ROS 2 bag metadata file")  # bounded size, UTF-8
+    depth = deepest = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    indent = max((len(ln) - len(ln.lstrip(" ")) for ln in text.splitlines()), default=0)
+    if deepest > MAX_JSON_DEPTH or indent > 4 * MAX_JSON_DEPTH:
+        raise DataFileError(f"{src}: metadata.yaml is nested too deeply (more than {MAX_JSON_DEPTH} levels); refused")
+    if _YAML_ALIAS.search(text):
+        raise DataFileError(f"{src}: metadata.yaml uses YAML anchors or aliases (&name, *name), which rosbag2 never "
+                            "writes; refused")
 
 
 def _bound_ros1_chunks(reader: Any, src: Path) -> None:

@@ -169,3 +169,33 @@ def test_damaged_bags(tmp_path_factory, valid_bags, data):
         result, _ = clean(read, path)
         if isinstance(result, list) and result and isinstance(result[0], LaserScan):
             assert all(s.ranges.ndim == 1 and np.isfinite(s.stamp) for s in result)
+
+
+# ------------------------------------------------------------------ ROS 2 folders
+
+
+LAUGHS = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{n}: &{n} [{', '.join(['*' + p] * 9)}]\n" for p, n in zip("abcdefgh", "bcdefghi")
+) + "rosbag2_bagfile_information: *i\n"
+
+
+@given(st.sampled_from(["", "null", "[", LAUGHS, "rosbag2_bagfile_information: {version: 99}\n",
+                        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: sqlite3\n  relative_file_paths: "
+                        "[../../x.db3]\n  topics_with_message_count: []\n  duration: {nanoseconds: 0}\n"
+                        "  starting_time: {nanoseconds_since_epoch: 0}\n  message_count: 0\n",
+                        "\x00\xff", "key: " + "[" * 5000 + "]" * 5000]))
+def test_ros2_metadata(tmp_path_factory, text):
+    folder = tmp_path_factory.mktemp("ros2")
+    (folder / "metadata.yaml").write_bytes(text.encode("utf-8", "surrogateescape"))
+    for read in READERS.values():
+        clean(read, folder)
+
+
+def test_a_huge_ros2_metadata_file_is_refused_before_parsing(tmp_path):
+    (tmp_path / "metadata.yaml").write_bytes(b"# " + b"x" * (17 << 20) + b"\n")
+    with pytest.raises(DataFileError, match="metadata.yaml: a ROS 2 bag metadata file of .* more than lsn.s bound"):
+        bag.list_topics(tmp_path)
+    for text, match in ((LAUGHS, "anchors or aliases"), ("key: " + "[" * 5000 + "]" * 5000, "nested too deeply")):
+        (tmp_path / "metadata.yaml").write_text(text)
+        with pytest.raises(DataFileError, match=match):
+            bag.list_topics(tmp_path)

@@ -41,6 +41,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--min-hits", type=int, default=2, help="frames a fused detection needs to count as a person")
     p.add_argument("--camera-height", type=float, default=1.15, help="sensor height on the robot (m)")
     p.add_argument("--model", type=str, default="", help="model file (default: the shipped model)")
+    p.add_argument("--sensor", choices=tuple(rgbd.SENSORS), default="kinect_v1",
+                   help="simulated depth sensor: the Kinect v1 model or the realistic one (literature noise, "
+                        "projector shadows)")
     return p.parse_args(argv)
 
 
@@ -52,7 +55,8 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else results_root() / "search_scenario"
     t0 = time.perf_counter()
     with StudyRunner.from_args(args) as runner:
-        rows = runner.map(rgbd.search_run, [(r, args.seed, step, min_hits, 0.6, args.camera_height, args.model)
+        rows = runner.map(rgbd.search_run, [(r, args.seed, step, min_hits, 0.6, args.camera_height, args.model,
+                                                           args.sensor)
                                             for r in range(runs)], desc="runs")
     elapsed = time.perf_counter() - t0
     for r in rows:
@@ -75,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
                            "min_hits": min_hits, "match_radius_m": 0.6, "fuse_radius_m": 0.5,
                            "camera_height_m": args.camera_height, "sweep_deg": 60, "speed_m_s": 0.5,
                            "seed": args.seed, "model": args.model or "lsn/models/rgbd_default.npz",
+                           "sensor": args.sensor,
                            "jobs": args.jobs, "backend": args.backend})
     plot(out)
     return 0

@@ -52,6 +52,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--folds", type=int, default=None, help="cross-validation folds (full 10, quick 3)")
     p.add_argument("--trees", type=int, default=None, help="trees of the forest (full 60 as shipped, quick 10)")
     p.add_argument("--neg-ratio", type=float, default=2.0, help="negatives kept per positive (0: all)")
+    p.add_argument("--heights", type=float, nargs="+", default=None, metavar="M",
+                   help="slice heights (m; full 0.10-1.00 every 0.05, quick 0.25 1.0)")
     p.add_argument("--noise", type=float, default=0.01, help="Gaussian noise added to every simulated point (m)")
     p.add_argument("--setup", choices=tuple(rgbd.OCCLUDER_SETUPS), default="apart",
                    help="cupboard 25-60 cm in front of the person (apart) or 0-5 cm, against the body (contact)")
@@ -66,7 +68,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     quick = args.quick
-    heights = (0.25, 1.0) if quick else tuple(round(0.10 + 0.05 * k, 2) for k in range(19))
+    heights = (tuple(round(h, 3) for h in args.heights) if args.heights else (0.25, 1.0) if quick
+               else tuple(round(0.10 + 0.05 * k, 2) for k in range(19)))
     frames = args.frames or (6 if quick else 80)
     chunk = args.chunk or (3 if quick else 10)
     folds = args.folds or (3 if quick else 10)

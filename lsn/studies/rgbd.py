@@ -731,7 +731,7 @@ def fuse_detections(points: np.ndarray, radius: float = 0.5) -> tuple[np.ndarray
 
 
 def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, radius: float = 0.6,
-               camera_height: float = 1.15, model: str = "") -> dict[str, Any]:
+               camera_height: float = 1.15, model: str = "", sensor: str = "kinect_v1") -> dict[str, Any]:
     """One run of the search scenario in a simulated apartment (:func:`lsn.sim.rooms.make_apartment`).
 
     Five people (three standing, two sitting); the robot visits the rooms' viewpoints in a random
@@ -740,8 +740,10 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
     are fused in the world frame (:func:`fuse_detections`); a fused detection seen in at least
     ``min_hits`` frames is a found person; found people are matched to the truth by Hungarian
     assignment within ``radius`` m (a person found more than once counts once: extra fused
-    detections near a person are neither TP nor FP).
+    detections near a person are neither TP nor FP). ``sensor`` names the depth sensor (:data:`SENSORS`).
     """
+    if sensor not in SENSORS:
+        raise InputError(f"sensor must be one of {tuple(SENSORS)}, got {sensor!r}")
     detector = _fitted_detector(model)
     rng = np.random.default_rng([seed, run])
     scene, views = make_apartment(rng, n_people=5, n_sitting=2, ceiling=False)
@@ -750,7 +752,7 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
     stops = [int(np.argmin(np.linalg.norm(route - views[r][:2], axis=1))) for r in order]
     path = SensorPath(route, speed=0.5, height=camera_height, look_around=tuple(sorted(set(stops))),
                       start_yaw=float(views[order[0]][2]))
-    camera = DepthCamera()
+    camera = DepthCamera(SENSORS[sensor])
     caster = RayCaster(scene)
     found: list[np.ndarray] = []
     n_frames = 0

@@ -189,3 +189,71 @@ def _chain_links(
     b = up[a]
     mutual = down[b] == a
     return a[mutual], b[mutual]
+
+
+def hidden_sides(
+    points: np.ndarray,
+    labels: np.ndarray,
+    cluster_layers: np.ndarray,
+    clusters: np.ndarray,
+    viewpoint: np.ndarray,
+    forward: np.ndarray,
+    *,
+    others: np.ndarray | None = None,
+    min_depth_step: float = 0.1,
+    tolerance: float = 0.05,
+) -> np.ndarray:
+    """Whether a nearer cluster of the same layer (of ``others``) borders each of ``clusters`` across the line of sight.
+
+    A person half hidden behind a neighbour is seen as a narrow strip: the strip's side ends where
+    the nearer body begins. Seen from above, cluster ``a`` is *bordered* when another cluster of its
+    layer spans bearings (from the sensor) that meet or overlap ``a``'s, to within ``tolerance``
+    metres at ``a``'s range, and its nearest point is at least ``min_depth_step`` nearer than
+    ``a``'s nearest point.
+
+    Parameters
+    ----------
+    points : ndarray of shape (m, 3)
+        Voxel centroids, floor frame.
+    labels : ndarray of shape (m,) int
+        Cluster of each voxel, -1 for none.
+    cluster_layers : ndarray of shape (n_clusters,) int
+    clusters : ndarray of shape (k,) int
+        The clusters to test.
+    viewpoint : ndarray of shape (3,)
+        Sensor position, floor frame.
+    forward : ndarray of shape (3,)
+        Sensor viewing direction, floor frame (its horizontal part is the bearing zero; the camera's
+        field of view is under 180 degrees, so bearings do not wrap).
+    others : ndarray of shape (n_clusters,) bool, optional
+        The clusters that may border (default: all).
+
+    Returns
+    -------
+    ndarray of shape (k,) bool
+    """
+    clusters = np.asarray(clusters, dtype=np.int64)
+    n = len(cluster_layers)
+    if len(clusters) == 0 or n < 2:
+        return np.zeros(len(clusters), dtype=bool)
+    keep = np.flatnonzero(labels >= 0)
+    lab = labels[keep]
+    order = keep[np.argsort(lab, kind="stable")]
+    lab = labels[order]
+    starts = np.searchsorted(lab, np.arange(n))
+    dx = points[order, 0] - viewpoint[0]
+    dy = points[order, 1] - viewpoint[1]
+    f = np.asarray(forward[:2], dtype=np.float64)
+    f = f / max(float(np.hypot(f[0], f[1])), 1e-12)
+    bearing = np.arctan2(f[0] * dy - f[1] * dx, f[0] * dx + f[1] * dy)
+    rng = np.hypot(dx, dy)
+    lo = np.minimum.reduceat(bearing, starts)
+    hi = np.maximum.reduceat(bearing, starts)
+    near = np.minimum.reduceat(rng, starts)
+    tol = tolerance / np.maximum(near[clusters], 1e-3)  # radians at each tested cluster's range
+    touch = (lo[None, :] <= hi[clusters, None] + tol[:, None]) & (hi[None, :] >= lo[clusters, None] - tol[:, None])
+    nearer = near[None, :] <= near[clusters, None] - min_depth_step
+    same = cluster_layers[None, :] == cluster_layers[clusters, None]
+    if others is not None:
+        same &= np.asarray(others, dtype=bool)[None, :]
+    return np.any(touch & nearer & same, axis=1)

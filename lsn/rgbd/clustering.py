@@ -53,13 +53,20 @@ class ClusteringConfig:
     )
     range_link: float = field(1.3, description="a far voxel links up to this many depth steps of its range away")
     split_width: float = field(
-        0.0, description="clusters wider than this (m, across the line of sight) are cut where two bodies meet; 0: never"
+        0.55, description="clusters wider than this (m, across the line of sight) are cut where two bodies meet; 0: never"
     )
     split_max_width: float = field(2.6, description="clusters wider than this (m) are not cut (walls, long furniture)")
     split_min_part: float = field(0.2, description="a cut leaves parts at least this wide (m)")
     split_min_notch: float = field(
         0.05, description="a cut needs the front to recede this much (m) behind both sides, or a gap or step as deep"
     )
+    split_anchors: bool = field(
+        True,
+        description="cut a too-wide cluster between the narrower clusters one or two layers above and below it that lie "
+        "in it at least split_anchor_gap apart across the line of sight (the bodies whose parts it joins); "
+        "the notch cut where there are no two",
+    )
+    split_anchor_gap: float = field(0.25, description="anchors this far apart across the line of sight (m) are two bodies")
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
@@ -144,7 +151,7 @@ def cluster_layers(
     graph = csr_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(m, m))
     _, comp = connected_components(graph, directed=True, connection="weak")  # = undirected components
     if config.split_width > 0 and origin is not None:
-        comp = split_wide(p, comp, np.asarray(origin, dtype=np.float64), config)
+        comp = split_wide(p, comp, np.asarray(origin, dtype=np.float64), config, layers=layers)
     sizes = np.bincount(comp)
     big = sizes >= config.min_size
     # number the kept components by (layer, first point)
@@ -156,7 +163,9 @@ def cluster_layers(
     return new[comp], len(order)
 
 
-def split_wide(points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config: ClusteringConfig) -> np.ndarray:
+def split_wide(
+    points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config: ClusteringConfig, *, layers: np.ndarray | None = None
+) -> np.ndarray:
     """Cut the components too wide for one body where two bodies meet (people whose shoulders or arms touch).
 
     A component counts as too wide when its extent across the line of sight (horizontal, at right
@@ -168,6 +177,15 @@ def split_wide(points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config:
     least ``split_min_part`` wide and ``min_size`` points; each part is cut again while it is too wide.
     A flat front (a cupboard, a desk, a wall) has no such notch and stays whole.
 
+    Before that, with ``config.split_anchors`` and the ``layers``, a too-wide component is cut between
+    its *anchors*: the components of one or two layers above or below it, of ``min_size`` points and
+    at most ``split_width`` wide, whose centroids lie inside it (within its extent across the line of
+    sight, 0.3 m along it). Anchors less than ``split_anchor_gap`` apart across the line of sight
+    (the legs, torso and head of one body) form one group; with two groups or more, every point goes
+    to the group nearest across the line of sight (two people standing shoulder to shoulder whose
+    hips-to-shoulders layers are one cluster, their legs and heads apart). A person's arms held out
+    have the one body above and below them and stay whole.
+
     Parameters
     ----------
     points : ndarray of shape (m, 3)
@@ -175,6 +193,8 @@ def split_wide(points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config:
         Component of each point (0 .. k-1, every one used).
     origin : ndarray of shape (3,)
         The sensor position.
+    layers : ndarray of shape (m,) int, optional
+        Layer of each point (for the anchor cut).
 
     Returns
     -------
@@ -201,14 +221,56 @@ def split_wide(points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config:
         return comp
     out = comp.copy()
     ends = np.append(starts[1:], len(comp))
+    anchors = None
+    if config.split_anchors and layers is not None:
+        comp_layer = np.zeros(k, dtype=np.int64)
+        comp_layer[comp] = layers
+        anchors = np.flatnonzero((sizes >= config.min_size) & (width <= config.split_width))
     for c in wide:
         idx = order[starts[c] : ends[c]]
         s = across[idx]
         t = rel[idx, 0] * u[c, 0] + rel[idx, 1] * u[c, 1]  # towards the sensor
-        for part in _cut(s, t, config)[1:]:
+        parts = None
+        if anchors is not None and len(anchors):
+            parts = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config)
+        if parts is None:
+            parts = _cut(s, t, config)
+        for part in parts[1:]:
             out[idx[part]] = k
             k += 1
     return out
+
+
+def _anchor_cut(
+    s: np.ndarray, mean: np.ndarray, sizes: np.ndarray, anchors: np.ndarray, comp_layer: np.ndarray, c: int,
+    u: np.ndarray, config: ClusteringConfig,
+) -> list[np.ndarray] | None:
+    """Parts of component ``c`` (``s``: its points across the line of sight) by its anchor groups; None: fewer than two."""
+    dl = np.abs(comp_layer[anchors] - comp_layer[c])
+    a = anchors[(dl >= 1) & (dl <= 2)]
+    if len(a) < 2:
+        return None
+    d = mean[a] - mean[c]
+    a_s = d[:, 0] * -u[1] + d[:, 1] * u[0]  # across, as s
+    a_t = d[:, 0] * u[0] + d[:, 1] * u[1]
+    inside = (a_s >= s.min()) & (a_s <= s.max()) & (np.abs(a_t) <= 0.3)
+    a, a_s = a[inside], a_s[inside]
+    if len(a) < 2:
+        return None
+    order = np.argsort(a_s)
+    a, a_s = a[order], a_s[order]
+    group = np.concatenate([[0], np.cumsum(np.diff(a_s) >= config.split_anchor_gap)])
+    n_groups = int(group[-1]) + 1
+    if n_groups < 2:
+        return None
+    w = sizes[a].astype(np.float64)
+    centre = np.bincount(group, weights=w * a_s) / np.bincount(group, weights=w)
+    bounds = (centre[1:] + centre[:-1]) / 2  # cut midway between neighbouring groups
+    part = np.searchsorted(bounds, s)
+    parts = [np.flatnonzero(part == g) for g in range(n_groups)]
+    if min(len(q) for q in parts) < config.min_size:
+        return None
+    return parts
 
 
 def _cut(s: np.ndarray, t: np.ndarray, config: ClusteringConfig, step: float = 0.02) -> list[np.ndarray]:

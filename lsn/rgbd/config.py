@@ -62,7 +62,9 @@ MAX_HYPOTHESES = 20_000
 FEATURE_SECTIONS: tuple[str, ...] = ("voxel", "normals", "layering", "clustering", "features")
 # The cluster split of clustering (split_*) only cuts clusters too wide to be one person part into
 # parts a model already knows: a model trained without it works with it and the other way round.
-INTERCHANGEABLE: tuple[str, ...] = ("method", "split_width", "split_max_width", "split_min_part", "split_min_notch")
+INTERCHANGEABLE: tuple[str, ...] = (
+    "method", "split_width", "split_max_width", "split_min_part", "split_min_notch", "split_anchors", "split_anchor_gap",
+)
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,11 @@ class DecisionConfig:
     )
     min_person_width: float = field(
         0.15, description="a person's widest cluster must be at least this wide (m); thin poles and edges are not people"
+    )
+    width_unless_hidden: bool = field(
+        True,
+        description="min_person_width spares a chain at least half of whose clusters have a nearer person cluster of their "
+        "layer beside them (a person seen as a strip beside the neighbour in front)",
     )
     label_purity: float = field(0.8, description="training: a cluster is positive (negative) when at least this fraction of its points is (is not) a person")
 

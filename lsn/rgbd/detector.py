@@ -32,7 +32,7 @@ from lsn.geometry import invert_pose, transform_points, validate_pose
 from lsn.io.detections import DECIMALS, person_json, vector_json
 from lsn.io.frames import RGBDFrame  # the labelled frame fit trains on (re-exported by lsn.rgbd)
 from lsn.io.inputs import as_points
-from lsn.rgbd.assembly import assemble
+from lsn.rgbd.assembly import assemble, hidden_sides
 from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
@@ -491,7 +491,7 @@ class SurfaceNormalDetector(BaseEstimator):
         cover = self._cover(seg, person, width) if bridge else None
         groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly, cover)
         if c.decision.min_person_width > 0 and groups:
-            groups = [g for g in groups if width[person[g]].max() >= c.decision.min_person_width]
+            groups = self._wide_enough(seg, person, groups, width, is_person)
         if not groups:
             return []
         back = invert_pose(seg.pose)
@@ -539,6 +539,28 @@ class SurfaceNormalDetector(BaseEstimator):
             )
             out.append(det)
         return _suppress_close(out, c.decision.min_separation)
+
+    def _wide_enough(
+        self, seg: Segmentation, person: np.ndarray, groups: list[np.ndarray], width: np.ndarray, is_person: np.ndarray
+    ) -> list[np.ndarray]:
+        """The groups whose widest cluster is at least ``min_person_width`` wide, or (``width_unless_hidden``) half hidden
+        behind person clusters (``is_person``: of every cluster)."""
+        d = self.config.decision
+        narrow = [k for k, g in enumerate(groups) if width[person[g]].max() < d.min_person_width]
+        if not narrow:
+            return groups
+        spared = set()
+        if d.width_unless_hidden:
+            ids = np.concatenate([person[groups[k]] for k in narrow])
+            side = hidden_sides(seg.voxels.centroids, seg.labels, seg.cluster_layers, ids, seg.pose[:3, 3], seg.pose[:3, 2],
+                                others=is_person)
+            at = 0
+            for k in narrow:
+                n = len(groups[k])
+                if 2 * int(np.count_nonzero(side[at : at + n])) >= n:
+                    spared.add(k)
+                at += n
+        return [g for k, g in enumerate(groups) if k not in narrow or k in spared]
 
     def _cover(self, seg: Segmentation, person: np.ndarray, width: np.ndarray) -> np.ndarray:
         """``cover[a, k]``: person cluster ``a``'s floor position lies, in layer ``k``, under a cluster too wide to be a person part.

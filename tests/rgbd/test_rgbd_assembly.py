@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
-from lsn.rgbd.assembly import AssemblyConfig, assemble
+from lsn.rgbd.assembly import AssemblyConfig, assemble, hidden_sides
 
 
 def _chain(x: float, y: float, n: int = 6, sh: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
@@ -81,3 +81,23 @@ def test_bridging_crosses_layers_where_the_body_merged_with_a_neighbour():
     assert assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=2), open_) == []
     with pytest.raises(InputError, match="cover"):
         assemble(c, layers, 0.25, AssemblyConfig(bridge_layers=2), cover[:, :5])
+
+
+def _strip(x: float, y0: float, y1: float, z: float) -> np.ndarray:
+    y = np.arange(y0, y1 + 1e-9, 0.03)
+    return np.stack([np.full_like(y, x), y, np.full_like(y, z)], axis=1)
+
+
+def test_a_strip_beside_a_nearer_person_part_is_hidden_a_lone_pole_is_not():
+    # sensor at the origin looking along +x; cluster 0: a person 2.5 m away; cluster 1: a 9 cm strip of the
+    # person behind it (3 m), its side ending where the nearer body begins; cluster 2: a lone pole at 3 m
+    pts = np.concatenate([_strip(2.5, -0.2, 0.2, 1.1), _strip(3.0, 0.25, 0.34, 1.1), _strip(3.0, -1.5, -1.44, 1.1)])
+    labels = np.repeat([0, 1, 2], [14, 4, 3])
+    layers = np.array([4, 4, 4])
+    origin, forward = np.array([0.0, 0.0, 1.2]), np.array([1.0, 0.0, -0.1])
+    assert hidden_sides(pts, labels, layers, np.array([1, 2, 0]), origin, forward).tolist() == [True, False, False]
+    # only nearer clusters of the given kind count (a desk beside a pole is no person in front)
+    others = np.array([False, True, True])
+    assert hidden_sides(pts, labels, layers, np.array([1]), origin, forward, others=others).tolist() == [False]
+    # nor one of another layer
+    assert hidden_sides(pts, labels, np.array([3, 4, 4]), np.array([1]), origin, forward).tolist() == [False]

@@ -100,7 +100,7 @@ def test_touching_torsos_are_cut_between_the_bodies(gap):
     pts = _torso_arcs([-gap / 2, gap / 2])
     layers = np.zeros(len(pts), dtype=int)
     origin = np.array([0.0, 0.0, 1.2])
-    one, n_one = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10), origin=origin)
+    one, n_one = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.0), origin=origin)
     assert n_one == 1  # the two fronts touch: one cluster 0.9 m wide
     cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7)
     labels, n = cluster_layers(pts, layers, cfg, origin=origin)
@@ -128,3 +128,38 @@ def test_three_touching_torsos_are_three_and_narrow_or_very_wide_clusters_stay_w
     assert nw == 1
     with pytest.raises(InputError, match="split"):
         ClusteringConfig(split_width=0.9, split_max_width=0.5)
+
+
+def _flat_front(y0: float, y1: float, x: float, z0: float, z1: float) -> np.ndarray:
+    """A flat vertical strip facing a sensor at the origin (no notch anywhere), voxel-spaced."""
+    y = np.arange(y0, y1 + 1e-9, 0.02)
+    return np.concatenate([np.stack([np.full_like(y, x), y, np.full_like(y, z)], axis=1) for z in np.arange(z0, z1, 0.03)])
+
+
+def test_a_flat_wide_layer_is_cut_between_the_two_bodies_above_and_below_it():
+    # two bodies 0.45 m apart: legs (layer 0) and heads (layer 2) apart, one flat 0.8 m front in layer 1
+    origin = np.array([0.0, 0.0, 1.2])
+    parts = [_flat_front(-0.36, -0.1, 3.0, 0.05, 0.25), _flat_front(0.1, 0.36, 3.0, 0.05, 0.25),
+             _flat_front(-0.4, 0.4, 3.0, 0.3, 0.5),
+             _flat_front(-0.32, -0.14, 3.0, 0.55, 0.75), _flat_front(0.14, 0.32, 3.0, 0.55, 0.75)]
+    pts = np.concatenate(parts)
+    layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 1, 2, 2], parts)])
+    mid = layers == 1
+    no_anchor = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_anchors=False)
+    labels, _ = cluster_layers(pts, layers, no_anchor, origin=origin)
+    assert len(set(labels[mid])) == 1  # a flat front has no notch to cut at
+    labels, n = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
+    assert n == 6 and len(set(labels[mid])) == 2
+    left, right = set(labels[mid & (pts[:, 1] < -0.02)]), set(labels[mid & (pts[:, 1] > 0.02)])
+    assert len(left) == 1 and len(right) == 1 and left != right  # cut at the midline between the bodies
+
+
+def test_a_wide_layer_over_one_body_stays_whole():
+    # arms held out: a 0.8 m layer with one body (legs 0.2 m apart, one head) above and below
+    origin = np.array([0.0, 0.0, 1.2])
+    parts = [_flat_front(-0.2, -0.08, 3.0, 0.05, 0.25), _flat_front(0.08, 0.2, 3.0, 0.05, 0.25),
+             _flat_front(-0.4, 0.4, 3.0, 0.3, 0.5), _flat_front(-0.1, 0.1, 3.0, 0.55, 0.75)]
+    pts = np.concatenate(parts)
+    layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 1, 2], parts)])
+    labels, n = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
+    assert n == 4 and len(set(labels[layers == 1])) == 1

@@ -123,7 +123,7 @@ def _detect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--topic", default=None, help="a bag's PointCloud2 topic (default: its only one)")
     p.add_argument("--keep-static", action="store_true",
                    help="over a sequence, also report people standing on what never moved (by default a fixed camera's "
-                   "static background, lsn.rgbd.background, drops them after 10 frames unless they score >= 0.9)")
+                   "static background, lsn.rgbd.background, drops them after 10 frames unless they score >= 0.97)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON frame, one line per frame of a sequence (README: Output schema); a sequence's "
                    "lines add \"floor\": {\"status\", \"height\"} with the automatic floor (status fit, checked, refit or kept)")
@@ -419,7 +419,7 @@ def _eval_run(args: argparse.Namespace) -> int:
                                                                  camera=args.sequence_camera, n_torso_clutter=4),
                                    StaticBackground())
                  for k in range(args.sequences)]
-        res["sequences"] = {key: ev.f1_rates(_sum_rates([p[key] for p in parts])) for key in ("single", "background")}
+        res["sequences"] = {key: ev.f1_rates(_sum_rates([p[key] for p in parts])) for key in parts[0]}
     if args.json:
         print(json.dumps(res))
     else:
@@ -439,8 +439,9 @@ def _eval_run(args: argparse.Namespace) -> int:
                 print(f"{name:<9} camera: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
                       f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for key, r in res.get("sequences", {}).items():
-            how = "frame by frame" if key == "single" else "static background"
-            print(f"sequences, {how:<17}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
+            how = ("frame by frame" if key.startswith("single") else "static background") + (
+                ", from frame 10" if key.endswith("_settled") else "")
+            print(f"sequences, {how:<31}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
                   f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for rule, r in res.get("side_by_side", {}).items():
             print(f"side by side, {rule} assembly: merged {100 * r['merged_rate']:.0f} %, "

@@ -67,7 +67,7 @@ class BackgroundConfig:
     height: tuple[float, float] = field((0.2, 2.2), description="heights above the floor of the points that judge a detection (m)")
     radius: float = field(0.3, description="points within this floor distance of a detection's floor position judge it (m)")
     min_static_share: float = field(0.6, description="a detection is static when at least this share of its points is")
-    keep_score: float = field(0.9, description="a static detection with at least this score is kept")
+    keep_score: float = field(0.97, description="a static detection with at least this score is kept")
     move_tolerance: float = field(0.1, description="the model restarts when the camera pose moves farther than this (m)")
     turn_tolerance: float = field(3.0, description="... or turns more than this (deg)")
     max_changed_share: float = field(0.3, description="... or more than this share of the static pixels changes depth at once")

@@ -25,15 +25,22 @@ import numpy as np
 
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
-from lsn.geometry import CameraIntrinsics
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.sim.camera import KINECT_V1, DepthCamera, DepthCameraConfig, robot_camera_pose
+from lsn.sim.camera import DepthCamera, robot_camera_pose
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, place_group, random_pose_kwargs, sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import Scene
-from lsn.studies.rgbd_training import _wall_objects
+from lsn.studies.rgbd_training import (
+    PLACEMENTS,
+    SENSORS,
+    _wall_objects,
+    add_desk_clutter,
+    free_spot,
+    placement_pose,
+    torso_clutter,
+)
 
 CATEGORIES = ("standing", "sitting", "occluded")
 _ROOMS = ("office", "laboratory", "corridor", "living_room", "entrance")
@@ -233,81 +240,6 @@ def group_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], radiu
             "false_positives": fp, "fp_per_frame": fp / n, "all_found_rate": all_found / n}
 
 
-#: Camera placements: height range (m), downward pitch range (deg), largest roll (deg).
-PLACEMENTS: dict[str, tuple[tuple[float, float], tuple[float, float], float]] = {
-    "robot": ((0.6, 1.5), (0.0, 15.0), 2.0),
-    "tripod": ((1.2, 1.9), (0.0, 25.0), 4.0),
-    "elevated": ((2.0, 3.5), (15.0, 45.0), 15.0),
-}
-
-#: Depth sensors of the placement study: the Kinect v1 model, and an Asus Xtion (OpenNI's 570.3 px focal length).
-SENSORS: dict[str, DepthCameraConfig] = {
-    "kinect_v1": KINECT_V1,
-    "xtion": dataclasses.replace(KINECT_V1, intrinsics=CameraIntrinsics(fx=570.3, fy=570.3)),
-}
-
-
-def placement_pose(rng: np.random.Generator, placement: str, position: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Camera -> floor pose of a ``placement`` (:data:`PLACEMENTS`) at floor point ``position`` looking towards ``target``.
-
-    Height, pitch and roll are drawn from the placement's ranges (roll either way).
-    """
-    if placement not in PLACEMENTS:
-        raise InputError(f"placement must be one of {tuple(PLACEMENTS)}, got {placement!r}")
-    (h0, h1), (p0, p1), roll_max = PLACEMENTS[placement]
-    d = np.asarray(target, dtype=np.float64)[:2] - np.asarray(position, dtype=np.float64)[:2]
-    yaw = math.atan2(d[1], d[0]) + float(rng.normal(0, 0.1))
-    pose = robot_camera_pose(float(position[0]), float(position[1]), yaw, height=float(rng.uniform(h0, h1)),
-                             tilt=math.radians(float(rng.uniform(p0, p1))))
-    roll = math.radians(float(rng.uniform(-roll_max, roll_max)))
-    c, s_ = math.cos(roll), math.sin(roll)
-    pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])  # about the optical axis
-    return pose
-
-
-def add_desk_clutter(scene: Scene, rng: np.random.Generator, probability: float = 0.7) -> int:
-    """PC towers (on the desk or beside it) and monitors on the desks and lab benches of ``scene``; returns how many.
-
-    Each desk (class DESK) and bench (a table named ``*/bench``) gets, with ``probability``, a tower on
-    its top at one end (or on the floor beside it, one in three) and, on a bench, one or two monitors:
-    the person-high clutter of the issue's lab (tops at 1.05-1.3 m).
-    """
-    from lsn.sim import furniture
-    from lsn.sim.scene import ObjectClass
-
-    added = 0
-    for obj in list(scene.objects):
-        is_bench = obj.cls == ObjectClass.TABLE and obj.name.endswith("/bench")
-        if obj.cls != ObjectClass.DESK and not is_bench:
-            continue
-        if rng.random() >= probability:
-            continue
-        v = obj.mesh.vertices
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        long_axis = int(np.argmax(hi[:2] - lo[:2]))
-        yaw = float(rng.choice([0.0, math.pi / 2])) + (math.pi / 2 if long_axis == 0 else 0.0)
-        centre = 0.5 * (lo + hi)
-        end = centre.copy()
-        side = float(rng.choice([-1.0, 1.0]))
-        end[long_axis] = (hi if side > 0 else lo)[long_axis] - side * 0.18
-        floor = rng.random() < 1 / 3
-        if floor:
-            end[long_axis] += side * 0.35
-        base = np.array([end[0], end[1], 0.0 if floor else hi[2]])
-        for o in furniture.pc_tower(base, yaw, height=float(rng.uniform(0.36, 0.48)), name=f"{obj.name}/tower"):
-            scene.add(o)
-        added += 1
-        if is_bench:
-            for k in range(int(rng.integers(1, 3))):
-                spot = centre.copy()
-                spot[long_axis] += (k - 0.5) * 0.6 * side
-                mon_yaw = yaw + float(rng.choice([0.0, math.pi]))
-                for o in furniture.monitor(np.array([spot[0], spot[1], hi[2]]), mon_yaw, name=f"{obj.name}/monitor{k}"):
-                    scene.add(o)
-                added += 1
-    return added
-
-
 def placement_frames(placement: str, n_frames: int, seed: int = 5000, *, rooms: tuple[str, ...] = ("office", "laboratory"),
                      max_people: int = 5, desk_clutter: bool = True, min_visible: float = 0.3) -> Iterator[EvalSample]:
     """Offices and labs with desks, monitors, PC towers, chairs and shelves seen from a camera ``placement``.
@@ -371,7 +303,7 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
     view = Scene(kind=base.kind, objects=base.objects, bounds_min=np.append(np.maximum(lo[:2], ahead - 2.0), lo[2]),
                  bounds_max=np.append(np.minimum(hi[:2], ahead + 2.0), hi[2]))
     for _ in range(n_torso_clutter):
-        xy = _free_spot(rng, view, 0.5)
+        xy = free_spot(rng, view, 0.5)
         if xy is not None:
             for o in torso_clutter(rng, xy):
                 base.add(o)
@@ -394,52 +326,22 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
     return out
 
 
-def torso_clutter(rng: np.random.Generator, xy: np.ndarray) -> list:
-    """One static thing of a person's size and build at floor ``xy``: a coat stand with a coat, a tall plant,
-    a PC tower on a cabinet with a monitor on it, or a round pillar (the false positives of a fixed camera)."""
-    from lsn.sim import furniture
-
-    kind = str(rng.choice(["coat_stand", "plant", "tower_stack", "pillar"]))
-    yaw = float(rng.uniform(-math.pi, math.pi))
-    if kind == "coat_stand":
-        return furniture.coat_stand(xy, yaw, coat=True, hat=bool(rng.random() < 0.3))
-    if kind == "plant":
-        return furniture.plant(xy, rng, height=float(rng.uniform(1.3, 1.9)))
-    if kind == "pillar":
-        return furniture.pillar(xy, size=float(rng.uniform(0.3, 0.5)), round_=True)
-    cab_h = float(rng.uniform(0.6, 0.8))
-    objs = furniture.cupboard(xy, yaw, width=0.5, depth=0.45, height=cab_h)
-    objs += furniture.pc_tower(np.array([xy[0], xy[1], cab_h]), yaw, height=float(rng.uniform(0.36, 0.48)))
-    return objs
-
-
-def _free_spot(rng: np.random.Generator, scene: Scene, clearance: float) -> np.ndarray | None:
-    from lsn.sim.furniture import footprint_overlaps
-    from lsn.sim.motion import free_floor_obstacles
-
-    rects = free_floor_obstacles(scene)
-    lo, hi = scene.bounds_min[:2] + clearance, scene.bounds_max[:2] - clearance
-    if np.any(hi <= lo):
-        return None
-    for _ in range(50):
-        xy = rng.uniform(lo, hi)
-        if not footprint_overlaps(xy - 0.25, xy + 0.25, rects, clearance):
-            return xy
-    return None
-
-
 def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], background=None,
                    radius: float = 0.5) -> dict[str, dict[str, float]]:
     """:func:`f1_rates` of ``detector`` over one fixed camera's ``frames`` in order, the pose known.
 
-    Returns ``{"single": rates}`` (each frame on its own) and, with ``background`` (a
-    :class:`lsn.rgbd.background.StaticBackground`, reset first), ``{"background": rates}``: the same
-    detections passed through it frame by frame, as ``detect(..., background=)`` does.
+    Returns ``"single"`` (each frame on its own) and, with ``background`` (a
+    :class:`lsn.rgbd.background.StaticBackground`, reset first), ``"background"``: the same detections
+    passed through it frame by frame, as ``detect(..., background=)`` does; ``"single_settled"`` and
+    ``"background_settled"`` score only the frames from the model's ``min_frames`` on (no surface is
+    static before).
     """
     if background is not None:
         background.reset()
-    counts = {"single": [0, 0, 0], "background": [0, 0, 0]}
-    for sample in frames:
+    settle = background.config.min_frames if background is not None else 0
+    keys = ("single", "background") if background is not None else ("single",)
+    counts = {f"{k}{s}": [0, 0, 0, 0] for k in keys for s in ("", "_settled")}
+    for n, sample in enumerate(frames):
         fr = sample.frame
         dets = detector.detect(fr.points, pose=fr.pose)
         runs = {"single": dets}
@@ -452,13 +354,13 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
             n_fp = len(rest)
             if len(sample.dont_care) and len(rest):
                 n_fp = match_positions(rest, sample.dont_care.reshape(-1, 2), radius).n_false_positives
-            c = counts[key]
-            c[0], c[1], c[2] = c[0] + m.n_true_positives, c[1] + m.n_false_negatives, c[2] + n_fp
+            for name in (key, f"{key}_settled") if n >= settle else (key,):
+                c = counts[name]
+                c[0], c[1], c[2], c[3] = c[0] + m.n_true_positives, c[1] + m.n_false_negatives, c[2] + n_fp, c[3] + 1
     out = {}
-    for key in (("single", "background") if background is not None else ("single",)):
-        tp, fn, fp = counts[key]
-        out[key] = f1_rates({"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
-                             "false_positives": fp, "fp_per_frame": fp / max(len(frames), 1)})
+    for key, (tp, fn, fp, nf) in counts.items():
+        out[key] = f1_rates({"frames": nf, "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
+                             "false_positives": fp, "fp_per_frame": fp / max(nf, 1)})
     return out
 
 

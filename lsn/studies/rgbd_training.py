@@ -22,6 +22,7 @@ Every frame draws its room size, furniture, people, camera height and tilt from 
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Iterator
@@ -31,10 +32,13 @@ import numpy as np
 
 from lsn.config import field
 from lsn.errors import InputError
+from lsn.geometry import CameraIntrinsics
 from lsn.io.frames import RGBDFrame
 from lsn.sim import furniture
-from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.camera import KINECT_V1, DepthCamera, DepthCameraConfig, robot_camera_pose
+from lsn.sim.furniture import footprint_overlaps
 from lsn.sim.geometry import box
+from lsn.sim.motion import free_floor_obstacles
 from lsn.sim.people import make_person, sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import ObjectClass, Scene, SceneObject
@@ -50,6 +54,9 @@ class TrainingConfig:
     n_room_negative_frames: int = field(200, description="frames of people-free lsn.sim.rooms rooms (office, lab, ...)")
     n_positive_frames: int = field(400, description="frames of empty rooms holding only people")
     n_mixed_frames: int = field(0, description="frames of lsn.sim.rooms rooms with people (clusters labelled by purity)")
+    n_placement_frames: int = field(0, description="frames of offices and labs with desk clutter seen from the robot, tripod "
+                                    "and elevated placements (Kinect v1 or Xtion): every other one people-free with "
+                                    "torso-like clutter, the others with 1-4 people (labelled by purity)")
     max_people: int = field(3, description="most people in a positive frame")
     poses: tuple[str, ...] = field(
         ("standing", "standing", "walking", "walking", "running", "sitting", "sitting", "bending", "crouching", "carrying"),
@@ -68,7 +75,8 @@ class TrainingConfig:
     @property
     def n_frames(self) -> int:
         """All frames."""
-        return self.n_negative_frames + self.n_room_negative_frames + self.n_positive_frames + self.n_mixed_frames
+        return (self.n_negative_frames + self.n_room_negative_frames + self.n_positive_frames + self.n_mixed_frames
+                + self.n_placement_frames)
 
 
 def _wall_objects(w: float, d: float) -> list:
@@ -140,11 +148,155 @@ def _free(xy: np.ndarray, taken: list[tuple[np.ndarray, np.ndarray]], margin: fl
     return all(np.any(a_hi < t_lo) or np.any(a_lo > t_hi) for t_lo, t_hi in taken)
 
 
+#: Camera placements: height range (m), downward pitch range (deg), largest roll (deg).
+PLACEMENTS: dict[str, tuple[tuple[float, float], tuple[float, float], float]] = {
+    "robot": ((0.6, 1.5), (0.0, 15.0), 2.0),
+    "tripod": ((1.2, 1.9), (0.0, 25.0), 4.0),
+    "elevated": ((2.0, 3.5), (15.0, 45.0), 15.0),
+}
+
+#: Depth sensors of the placement study: the Kinect v1 model, and an Asus Xtion (OpenNI's 570.3 px focal length).
+SENSORS: dict[str, DepthCameraConfig] = {
+    "kinect_v1": KINECT_V1,
+    "xtion": dataclasses.replace(KINECT_V1, intrinsics=CameraIntrinsics(fx=570.3, fy=570.3)),
+}
+
+
+def placement_pose(rng: np.random.Generator, placement: str, position: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Camera -> floor pose of a ``placement`` (:data:`PLACEMENTS`) at floor point ``position`` looking towards ``target``.
+
+    Height, pitch and roll are drawn from the placement's ranges (roll either way).
+    """
+    if placement not in PLACEMENTS:
+        raise InputError(f"placement must be one of {tuple(PLACEMENTS)}, got {placement!r}")
+    (h0, h1), (p0, p1), roll_max = PLACEMENTS[placement]
+    d = np.asarray(target, dtype=np.float64)[:2] - np.asarray(position, dtype=np.float64)[:2]
+    yaw = math.atan2(d[1], d[0]) + float(rng.normal(0, 0.1))
+    pose = robot_camera_pose(float(position[0]), float(position[1]), yaw, height=float(rng.uniform(h0, h1)),
+                             tilt=math.radians(float(rng.uniform(p0, p1))))
+    roll = math.radians(float(rng.uniform(-roll_max, roll_max)))
+    c, s_ = math.cos(roll), math.sin(roll)
+    pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])  # about the optical axis
+    return pose
+
+
+def add_desk_clutter(scene: Scene, rng: np.random.Generator, probability: float = 0.7) -> int:
+    """PC towers (on the desk or beside it) and monitors on the desks and lab benches of ``scene``; returns how many.
+
+    Each desk (class DESK) and bench (a table named ``*/bench``) gets, with ``probability``, a tower on
+    its top at one end (or on the floor beside it, one in three) and, on a bench, one or two monitors:
+    the person-high clutter of the issue's lab (tops at 1.05-1.3 m).
+    """
+    added = 0
+    for obj in list(scene.objects):
+        is_bench = obj.cls == ObjectClass.TABLE and obj.name.endswith("/bench")
+        if obj.cls != ObjectClass.DESK and not is_bench:
+            continue
+        if rng.random() >= probability:
+            continue
+        v = obj.mesh.vertices
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        long_axis = int(np.argmax(hi[:2] - lo[:2]))
+        yaw = float(rng.choice([0.0, math.pi / 2])) + (math.pi / 2 if long_axis == 0 else 0.0)
+        centre = 0.5 * (lo + hi)
+        end = centre.copy()
+        side = float(rng.choice([-1.0, 1.0]))
+        end[long_axis] = (hi if side > 0 else lo)[long_axis] - side * 0.18
+        floor = rng.random() < 1 / 3
+        if floor:
+            end[long_axis] += side * 0.35
+        base = np.array([end[0], end[1], 0.0 if floor else hi[2]])
+        for o in furniture.pc_tower(base, yaw, height=float(rng.uniform(0.36, 0.48)), name=f"{obj.name}/tower"):
+            scene.add(o)
+        added += 1
+        if is_bench:
+            for k in range(int(rng.integers(1, 3))):
+                spot = centre.copy()
+                spot[long_axis] += (k - 0.5) * 0.6 * side
+                mon_yaw = yaw + float(rng.choice([0.0, math.pi]))
+                for o in furniture.monitor(np.array([spot[0], spot[1], hi[2]]), mon_yaw, name=f"{obj.name}/monitor{k}"):
+                    scene.add(o)
+                added += 1
+    return added
+
+
+def torso_clutter(rng: np.random.Generator, xy: np.ndarray) -> list:
+    """One static thing of a person's size and build at floor ``xy``: a coat stand with a coat, a tall plant,
+    a PC tower on a cabinet, or a round pillar (the false positives of a fixed camera)."""
+    kind = str(rng.choice(["coat_stand", "plant", "tower_stack", "pillar"]))
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    if kind == "coat_stand":
+        return furniture.coat_stand(xy, yaw, coat=True, hat=bool(rng.random() < 0.3))
+    if kind == "plant":
+        return furniture.plant(xy, rng, height=float(rng.uniform(1.3, 1.9)))
+    if kind == "pillar":
+        return furniture.pillar(xy, size=float(rng.uniform(0.3, 0.5)), round_=True)
+    cab_h = float(rng.uniform(0.6, 0.8))
+    objs = furniture.cupboard(xy, yaw, width=0.5, depth=0.45, height=cab_h)
+    objs += furniture.pc_tower(np.array([xy[0], xy[1], cab_h]), yaw, height=float(rng.uniform(0.36, 0.48)))
+    return objs
+
+
+def free_spot(rng: np.random.Generator, scene: Scene, clearance: float) -> np.ndarray | None:
+    """A floor point inside ``scene``'s bounds with ``clearance`` m around a 0.5 m square free of furniture (None: none found)."""
+    rects = free_floor_obstacles(scene)
+    lo, hi = scene.bounds_min[:2] + clearance, scene.bounds_max[:2] - clearance
+    if np.any(hi <= lo):
+        return None
+    for _ in range(50):
+        xy = rng.uniform(lo, hi)
+        if not footprint_overlaps(xy - 0.25, xy + 0.25, rects, clearance):
+            return xy
+    return None
+
+
+def placement_training_frames(n: int, rng: np.random.Generator) -> Iterator[tuple[str, RGBDFrame]]:
+    """Offices and labs with desks, monitors and PC towers seen from the camera placements, with their kind.
+
+    Frame ``k`` uses placement ``k mod 3`` (:data:`PLACEMENTS`: robot, tripod, elevated) in a room corner
+    looking at the room's centre, a Kinect v1 or an Xtion (:data:`SENSORS`). Even frames are people-free
+    (kind "negative") with :func:`add_desk_clutter` and up to 3 :func:`torso_clutter` things; odd ones hold
+    1-4 standing, walking or sitting people among the desk clutter (kind "mixed": clusters labelled by purity).
+    """
+    cameras = {k: DepthCamera(dataclasses.replace(c, colors=False)) for k, c in SENSORS.items()}
+    names = list(PLACEMENTS)
+    k = 0
+    while k < n:
+        people = k % 2 == 1
+        kind = str(rng.choice(["office", "laboratory"]))
+        if people:
+            poses = [str(rng.choice(["standing", "walking", "walking", "sitting"])) for _ in range(int(rng.integers(1, 5)))]
+            try:
+                scene = make_scene(kind, rng, poses=poses, ceiling=False)
+            except InputError:  # no seat for a sitter
+                scene = make_scene(kind, rng, poses=["walking" if p == "sitting" else p for p in poses], ceiling=False)
+        else:
+            scene = make_scene(f"{kind}_empty", rng, ceiling=False)
+        add_desk_clutter(scene, rng)
+        if not people:
+            for _ in range(int(rng.integers(0, 4))):
+                xy = free_spot(rng, scene, 0.3)
+                if xy is not None:
+                    for o in torso_clutter(rng, xy):
+                        scene.add(o)
+        lo, hi = np.asarray(scene.bounds_min), np.asarray(scene.bounds_max)
+        target = np.mean([p.position[:2] for p in scene.people], axis=0) if scene.people else 0.5 * (lo + hi)[:2]
+        corners = [np.array([x, y]) for x in (lo[0] + 0.3, hi[0] - 0.3) for y in (lo[1] + 0.3, hi[1] - 0.3)]
+        pose = placement_pose(rng, names[k % len(names)], corners[int(rng.integers(len(corners)))], target)
+        camera = cameras[str(rng.choice(list(cameras)))]
+        frame = camera.render(scene, pose, rng, visibility=False)
+        if np.count_nonzero(np.isfinite(frame.points[..., 2])) < 5000:
+            continue  # looking into a wall from a corner, all nearer than the minimum range: draw again
+        k += 1
+        yield ("mixed" if people else "negative"), frame
+
+
 def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple[str, RGBDFrame]]:
     """The training frames, each with its kind: "negative", "positive" or "mixed".
 
-    First ``n_room_negative_frames`` of people-free :func:`lsn.sim.rooms.make_scene` rooms and
-    ``n_mixed_frames`` of such rooms with people, then ``n_negative_frames`` people-free
+    First ``n_room_negative_frames`` of people-free :func:`lsn.sim.rooms.make_scene` rooms,
+    ``n_mixed_frames`` of such rooms with people and ``n_placement_frames`` of
+    :func:`placement_training_frames` (their own random stream, seeded by ``seed``), then ``n_negative_frames`` people-free
     furnished rooms and ``n_positive_frames`` people-only rooms.
 
     Yields
@@ -158,6 +310,8 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple
     camera = DepthCamera()
     yield from _room_frames(config, rng, camera, config.n_room_negative_frames, people=False)
     yield from _room_frames(config, rng, camera, config.n_mixed_frames, people=True)
+    if config.n_placement_frames:  # its own generator: the frames before and after do not change with it
+        yield from placement_training_frames(config.n_placement_frames, np.random.default_rng([config.seed, 12]))
     for k in range(config.n_negative_frames + config.n_positive_frames):
         negative = k < config.n_negative_frames
         w, d = float(rng.uniform(4.5, 8.0)), float(rng.uniform(4.0, 8.0))

@@ -91,7 +91,7 @@ def test_filter_drops_a_static_candidate_unless_it_scores_high(walk_in):
     bg = StaticBackground()
     for cloud in walk_in:
         bg.update(cloud, POSE)
-    cands = [Candidate(np.array([*TOWER_XY, 1.0]), 0.8), Candidate(np.array([*TOWER_XY, 1.0]), 0.95),
+    cands = [Candidate(np.array([*TOWER_XY, 1.0]), 0.8), Candidate(np.array([*TOWER_XY, 1.0]), 0.98),
              Candidate(np.array([*WALK_END, 0.9]), 0.7)]
     kept = bg.filter(cands)
     assert kept == cands[1:]

@@ -45,6 +45,10 @@ _LOW32 = np.uint64(0xFFFFFFFF)
 _NEVER = -1e18
 
 
+MAX_QUERY_CELLS = 50
+"""Most cells a query radius may span (the offset table has about (2 x 50 + 1)**2 entries)."""
+
+
 @dataclass(frozen=True)
 class StaticMapConfig:
     """The occupancy map of non-person points."""
@@ -63,6 +67,10 @@ class StaticMapConfig:
         if not (self.min_seconds >= 0 and self.max_gap >= 0):
             raise InputError(f"StaticMapConfig: min_seconds and max_gap must be >= 0, got {self.min_seconds}, "
                              f"{self.max_gap}")
+        if not (1e-3 <= self.cell_size < np.inf and self.query_radius <= MAX_QUERY_CELLS * self.cell_size):
+            # a query radius of 1e6 m (or a cell of 1e-300 m) made an offset table of 2.8 PiB
+            raise InputError(f"StaticMapConfig: need a finite cell_size >= 0.001 m and a query_radius of at most "
+                             f"{MAX_QUERY_CELLS} cells, got {self.cell_size} and {self.query_radius}")
         if not 8 <= self.table_bits <= 26:
             raise InputError(f"StaticMapConfig.table_bits must lie in 8..26, got {self.table_bits}")
 

@@ -86,8 +86,10 @@ class TrackerConfig:
                                     "(off: it feeds no track at all)")
 
     def __post_init__(self) -> None:
-        if not (self.process_noise > 0 and self.measurement_noise > 0 and self.initial_speed_std > 0):
-            raise InputError("TrackerConfig: process_noise, measurement_noise and initial_speed_std must be > 0")
+        if not all(0 < v <= 1e3 for v in (self.process_noise, self.measurement_noise, self.initial_speed_std)):
+            # 1e308 overflowed the covariances into inf and the assignment into "cost matrix is infeasible"
+            raise InputError("TrackerConfig: process_noise, measurement_noise and initial_speed_std must lie in "
+                             f"(0, 1000], got {self.process_noise}, {self.measurement_noise}, {self.initial_speed_std}")
         if not (self.gate_mahalanobis > 0 and self.gate_distance > 0 and self.gate_speed >= 0):
             raise InputError("TrackerConfig: gate_mahalanobis and gate_distance must be > 0, gate_speed >= 0")
         if not 1 <= self.confirm_hits <= self.confirm_window <= 16:

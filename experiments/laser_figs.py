@@ -188,12 +188,13 @@ def plot(results_dir: Path) -> list[Path]:
     paths = []
     for fig_name, (title, paper_f1) in titles.items():
         fig, ax = plt.subplots(figsize=(6.5, 5))
-        for model in dict.fromkeys(r["model"] for r in curves if r["figure"] == fig_name):
+        for i, model in enumerate(dict.fromkeys(r["model"] for r in curves if r["figure"] == fig_name)):
             for ratio, ls in (("ours", "-"), ("paper", "--")):
                 sel = [r for r in curves if r["figure"] == fig_name and r["model"] == model and r["class_ratio"] == ratio]
-                label = f"{model}, {'our' if ratio == 'ours' else 'the paper'}'s class ratio (max F1 " \
+                label = f"{model}, {'our' if ratio == 'ours' else 'the paper’s'} class ratio (max F1 " \
                         f"{best[(fig_name, model, ratio)]:.3f})"
-                ax.plot([float(r["recall"]) for r in sel], [float(r["precision"]) for r in sel], ls, label=label)
+                ax.plot([float(r["recall"]) for r in sel], [float(r["precision"]) for r in sel], ls, color=f"C{i}",
+                        label=label)
         f = np.linspace(0.05, 1, 200)  # the paper's max F1 as an iso-F1 line: p = F r / (2 r - F)
         r_iso = f[2 * f - paper_f1 > 0]
         ax.plot(r_iso, paper_f1 * r_iso / (2 * r_iso - paper_f1), "k:", lw=1,
@@ -203,7 +204,7 @@ def plot(results_dir: Path) -> list[Path]:
         ax.set_ylabel("precision")
         ax.set_xlim(0, 1)
         ax.set_ylim(0, 1.02)
-        ax.legend(fontsize=6.5, loc="lower left")
+        ax.legend(fontsize=6.5, loc="best")
         paths.append(save_figure(fig, results_dir / f"{fig_name}.png", dpi=110))
     return paths
 

@@ -23,6 +23,13 @@ def test_default_model_ships_and_says_what_it_was_trained_on():
     assert info["negative_bags"] == ["negative_2.bag"]
     assert info["made_by"] == "lsn train laser" and info["pipeline"] == "laser_default.toml"
     assert det.feature_names_ == det.config.features.names
+    # trained for every scanner preset, real and decimated, and says so; the rear topic of the negative bag is
+    # kept out of training (it measures false people)
+    assert set(info["scanners"]) >= {"leg_tracker (real)", "leg_tracker (real, beams x2)", "leg_tracker (real, beams x3)",
+                                     "sick_lms1xx (simulated)", "sick_tim (simulated)", "hokuyo_utm30lx (simulated)",
+                                     "hokuyo_urg04lx (simulated)", "rplidar_a (simulated)"}
+    assert info["negative_topics"] == {"negative_2.bag": ["/left_scan", "/right_scan"]}
+    assert det.person_classifier_ is not None and det.config.segmentation.mode == "scaled"
 
 
 @pytest.mark.real_data

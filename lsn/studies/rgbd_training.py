@@ -39,11 +39,15 @@ from lsn.sim.camera import KINECT_V1, DepthCamera, DepthCameraConfig, robot_came
 from lsn.sim.furniture import footprint_overlaps
 from lsn.sim.geometry import box
 from lsn.sim.motion import free_floor_obstacles
-from lsn.sim.people import make_person, sample_body
+from lsn.sim.people import POSES, make_person, sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import ObjectClass, Scene, SceneObject
 
 log = logging.getLogger(__name__)
+
+
+MAX_TRAINING_FRAMES = 100_000
+"""Most simulated frames of one kind in a training set (the default set has 840 in all)."""
 
 
 @dataclass(frozen=True)
@@ -69,8 +73,23 @@ class TrainingConfig:
     seed: int = field(0, description="seed of everything drawn")
 
     def __post_init__(self) -> None:
+        counts = ("n_negative_frames", "n_room_negative_frames", "n_positive_frames", "n_mixed_frames", "n_placement_frames")
+        for name in counts:  # every frame is rendered and kept: a count sizes the run and its memory
+            if not 0 <= getattr(self, name) <= MAX_TRAINING_FRAMES:
+                raise InputError(f"TrainingConfig.{name} must lie in 0..{MAX_TRAINING_FRAMES}, got {getattr(self, name)}")
         if self.n_negative_frames + self.n_room_negative_frames < 1 or self.n_positive_frames < 1:
             raise InputError("TrainingConfig: need at least one negative and one positive frame")
+        if not 1 <= self.max_people <= 20:
+            raise InputError(f"TrainingConfig.max_people must lie in 1..20, got {self.max_people}")
+        if not self.poses or set(self.poses) - set(POSES):
+            raise InputError(f"TrainingConfig.poses must be poses of {', '.join(POSES)}, got {list(self.poses)}")
+        for name, low, high in (("camera_height", 0.1, 5.0), ("camera_tilt_deg", -90.0, 90.0),
+                                ("person_distance", 0.1, 20.0), ("n_furniture", 0, 50)):
+            lo, hi = getattr(self, name)
+            if not low <= lo <= hi <= high:
+                raise InputError(f"TrainingConfig.{name} must be a range ({low} <= low <= high <= {high}), got {lo}, {hi}")
+        if self.seed < 0:
+            raise InputError(f"TrainingConfig.seed must be >= 0, got {self.seed}")
 
     @property
     def n_frames(self) -> int:

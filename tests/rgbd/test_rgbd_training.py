@@ -31,3 +31,20 @@ def test_frames_of_each_kind_and_their_samples():
     x2, y2, _ = training_set(SurfaceNormalDetector(), cfg)
     np.testing.assert_array_equal(y, y2)
     np.testing.assert_allclose(x, x2)
+
+
+def test_placement_frames_cover_the_three_placements_and_both_sensors():
+    from lsn.studies.rgbd_training import SENSORS, placement_training_frames
+
+    frames = list(placement_training_frames(6, np.random.default_rng(4)))
+    kinds = [kind for kind, _ in frames]
+    assert kinds == ["negative", "mixed"] * 3  # every other frame holds people
+    heights = [f.pose[2, 3] for _, f in frames]
+    # frame k uses placement k mod 3: robot 0.6-1.5 m, tripod 1.2-1.9 m, elevated 2-3.5 m
+    assert all(0.6 <= h <= 1.5 for h in heights[0::3]) and all(1.2 <= h <= 1.9 for h in heights[1::3])
+    assert all(2.0 <= h <= 3.5 for h in heights[2::3])
+    for kind, f in frames:
+        assert ((f.person_id >= 0).any()) == (kind == "mixed")
+        assert f.intrinsics in {c.intrinsics for c in SENSORS.values()}
+    cfg = TrainingConfig(n_negative_frames=0, n_room_negative_frames=1, n_positive_frames=1, n_placement_frames=2, seed=5)
+    assert [k for k, _ in simulate_frames(cfg)] == ["negative", "negative", "mixed", "positive"]

@@ -59,11 +59,14 @@ MAX_NEIGHBOURS = 200
 MAX_BINS = 1000
 MAX_HYPOTHESES = 20_000
 
-FEATURE_SECTIONS: tuple[str, ...] = ("voxel", "normals", "layering", "clustering", "features")
+# The input's pixel stride is one of them: every second row and column leaves half the points in a far
+# voxel, and the shipped model (trained on full frames) then found 2-4 people in the people-free office1.
+FEATURE_SECTIONS: tuple[str, ...] = ("input", "voxel", "normals", "layering", "clustering", "features")
 # The cluster split of clustering (split_*) only cuts clusters too wide to be one person part into
 # parts a model already knows: a model trained without it works with it and the other way round.
 INTERCHANGEABLE: tuple[str, ...] = (
-    "method", "split_width", "split_max_width", "split_min_part", "split_min_notch", "split_anchors", "split_anchor_gap",
+    "max_coordinate", "threads", "method",
+    "split_width", "split_max_width", "split_min_part", "split_min_notch", "split_anchors", "split_anchor_gap",
 )
 
 

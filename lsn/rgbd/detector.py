@@ -621,11 +621,12 @@ class SurfaceNormalDetector(BaseEstimator):
         if config is None:
             config = saved
         else:
-            diff = [s for s in FEATURE_SECTIONS if _comparable(getattr(config, s)) != _comparable(getattr(saved, s))]
+            diff = _differences(config, saved)
             if diff:
                 raise ModelFileError(
-                    f"{path}: the model was trained with other {', '.join(diff)} settings than the pipeline; "
-                    "use the model's pipeline or retrain"
+                    f"{path}: the model was trained with other settings than the pipeline: {'; '.join(diff)}; use a "
+                    "model trained with this pipeline (`lsn train rgbd --pipeline PIPELINE --out FILE`, then --model FILE) "
+                    "or the model's own settings"
                 )
             config = replace(config, forest=saved.forest)
         names = feature_names(config.features)
@@ -657,6 +658,16 @@ def _suppress_close(detections: list[Detection], distance: float) -> list[Detect
         if all(np.linalg.norm(xy - detections[q].floor_position[:2]) >= distance for q in kept):
             kept.append(k)
     return [detections[k] for k in sorted(kept)]
+
+
+def _differences(config: SurfaceNormalConfig, saved: SurfaceNormalConfig) -> list[str]:
+    """The settings of the feature sections on which ``config`` and a model's ``saved`` config disagree, in words."""
+    out = []
+    for name in FEATURE_SECTIONS:
+        mine, theirs = _comparable(getattr(config, name)), _comparable(getattr(saved, name))
+        out += [f"{name}.{k} = {mine.get(k)!r} (the model: {theirs.get(k)!r})" for k in sorted(set(mine) | set(theirs))
+                if mine.get(k) != theirs.get(k)]
+    return out
 
 
 def _comparable(section: Any) -> dict[str, Any]:

@@ -100,3 +100,19 @@ def test_every_laser_pipeline_loads_and_unknown_keys_are_refused(tmp_path):
         load_toml(LaserDetectorConfig, bad)
     # the shipped model was made with the default pipeline
     assert LaserLegDetector.load(DEFAULT_MODEL).config == load_toml(LaserDetectorConfig, files[[f.stem for f in files].index("laser_default")])
+
+
+@pytest.mark.real_data
+def test_detect_threshold_keeps_people_at_or_above_it(real_file, monkeypatch, capsys):
+    bag = str(real_file("laser", "leg_tracker", "positive_2_extracted.bag"))
+
+    def scores(*extra: str) -> list[float]:
+        assert _main(monkeypatch, ["detect", "laser", bag, "--topic", "/training_scan", "--json", *extra]) == 0
+        return [p["score"] for line in capsys.readouterr().out.splitlines() for p in json.loads(line)["people"]]
+
+    default, low, high = scores(), scores("--threshold", "0.2"), scores("--threshold", "0.8")
+    assert min(default) >= 0.5 and min(low) >= 0.2 and min(high) >= 0.8  # the shipped model's 0.5 by default
+    assert len(high) < len(default) < len(low)
+    assert sorted(s for s in low if s >= 0.5) == sorted(default)  # the same people, only the cut moves
+    assert _main(monkeypatch, ["detect", "laser", bag, "--topic", "/training_scan", "--threshold", "1.5"]) == 1
+    assert "--threshold" in capsys.readouterr().err

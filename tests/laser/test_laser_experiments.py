@@ -85,3 +85,20 @@ def test_autolabel_quick(tmp_path):
     assert int(tr["auto labels"]["train_clusters"]) == int(tr["true labels (same clusters)"]["train_clusters"])
     assert int(tr["auto labels"]["train_clusters"]) < int(tr["true labels (all clusters)"]["train_clusters"])
     assert all(0.0 < float(r["max_f1"]) <= 1.0 for r in tr.values())
+
+
+def test_realscan_quick(real_data, tmp_path):
+    import json
+
+    _run("laser_realscan", tmp_path, "--parts", "benchmark", "negative")
+    fig = json.loads((tmp_path / "figures.json").read_text())
+    # the shipped model never saw /rear_scan: that topic alone makes the false-people figure
+    held = {k: v["held_out"] for k, v in fig["negative_topics"].items()}
+    assert held == {"negative_2.bag:/left_scan": False, "negative_2.bag:/right_scan": False,
+                    "negative_2.bag:/rear_scan": True}
+    assert fig["negative_false_people_per_scan"] == fig["negative_topics"]["negative_2.bag:/rear_scan"]["false_people_per_scan"]
+    rows = read_csv(tmp_path / "benchmark.csv")
+    # a higher person threshold never finds more of the followed person
+    sweep = [r for r in rows if r["radius_m"] == "0.5" and r["fp_counted_in"] == "all"]
+    recalls = [float(r["recall"]) for r in sorted(sweep, key=lambda r: float(r["min_score"]))]
+    assert all(a >= b - 1e-12 for a, b in zip(recalls, recalls[1:])) and 0.3 < fig["benchmark_recall_0.5m"] <= 1.0

@@ -435,6 +435,9 @@ def training_set(
 
         frames = tqdm(frames, total=config.n_frames, desc="simulating")
     for kind, fr in frames:
+        if np.count_nonzero(np.isfinite(fr.points[..., 2])) < 10:
+            counts["empty_frames_skipped"] = counts.get("empty_frames_skipped", 0) + 1  # the camera saw nothing
+            continue
         seg = detector.segment(fr.points, fr.pose)
         y = detector.cluster_labels(seg, fr.person_id)
         counts[f"{kind}_frames"] += 1

@@ -30,7 +30,7 @@ from lsn import __version__
 from lsn.config import to_dict
 from lsn.data import cache_dir, data_path
 from lsn.studies.experiment import pyplot, save_figure
-from lsn.voxel.cnn import PRESETS, VoxelImageClassifier
+from lsn.voxel.cnn import PRESETS, VoxelImageClassifier, checkpoint_history
 from lsn.voxel.training import evaluate, list_names, read_labelled_images, read_name_list, split_indices
 
 logger = logging.getLogger("voxel_real_images")
@@ -65,9 +65,9 @@ def train_one(set_name: str, preset: str, seed: int, quick: bool, threads: int, 
     model = VoxelImageClassifier.from_preset(preset, epochs=n_epochs, seed=seed, threads=threads, **stopping)
     ckpt = checkpoint_path(set_name, preset, seed, quick) if use_checkpoint else None
     model.fit(tr.images, tr.labels, validation=(va.images, va.labels), checkpoint=ckpt)
-    val, test = evaluate(model, va), evaluate(model, te)
+    val = evaluate(model, va)
     t0 = time.perf_counter()
-    model.predict(te.images)
+    test = evaluate(model, te)
     infer_ms = (time.perf_counter() - t0) / len(te) * 1000
     rec = {
         "set": set_name,
@@ -123,6 +123,11 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
         config["presets"][rec["preset"]] = {"cnn": cfg["cnn"]}
         config["runs"][f"{rec['set']}/{rec['preset']}"] = {"train": cfg["train"], "max_epochs": rec["max_epochs"],
                                                           "patience": rec["patience"]}
+        progress = out / "progress.json"
+        if progress.is_file():  # this run is finished: no longer "in progress"
+            prog = json.loads(progress.read_text(encoding="utf-8"))
+            prog["runs"] = [r for r in prog["runs"] if (r["set"], r["preset"]) != key]
+            progress.write_text(json.dumps(prog, indent=1) + "\n", encoding="utf-8")
         write(out, results, config)  # after every run, so a long study leaves partial results
 
     if jobs > 1 and len(tasks) > 1:
@@ -136,6 +141,23 @@ def run(out: Path, quick: bool, seed: int, sets: list[str], presets: list[str], 
     config["machine"] = {"python": sys.version.split()[0], "platform": platform.platform()}
     write(out, results, config)
     return results
+
+
+def write_progress(out: Path, sets: list[str], presets: list[str], seed: int, quick: bool) -> dict:
+    """progress.json: the per-epoch history in the checkpoints of the runs (a run still going or interrupted)."""
+    runs = []
+    for set_name in sets:
+        for preset in presets:
+            path = checkpoint_path(set_name, preset, seed, quick)
+            if path.is_file():
+                hist = checkpoint_history(path)
+                runs.append({"set": set_name, "preset": preset, "checkpoint": str(path), "epochs_done": len(hist),
+                             "history": hist})
+    progress = {"lsn_version": __version__, "seed": seed, "note": "runs in progress: not converged, not evaluated "
+                "on the test images", "runs": runs}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "progress.json").write_text(json.dumps(progress, indent=1) + "\n", encoding="utf-8")
+    return progress
 
 
 def write(out: Path, results: dict, config: dict) -> None:
@@ -165,13 +187,20 @@ def write(out: Path, results: dict, config: dict) -> None:
 def plot(results_dir: Path) -> list[Path]:
     """Redraw val_accuracy.png from results.json (``lsn plot results/voxel_real_images``)."""
     out = Path(results_dir)
-    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    path = out / "results.json"
+    results = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {"runs": []}
     plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for r in results["runs"]:
         ep = [h["epoch"] for h in r["history"]]
         ax.plot(ep, [100 * h["val_accuracy"] for h in r["history"]], marker="o", label=f"{r['set']} / {r['preset']}")
+    progress = out / "progress.json"
+    if progress.is_file():  # runs still going (or interrupted): their epochs so far, dashed
+        for r in json.loads(progress.read_text(encoding="utf-8"))["runs"]:
+            ep = [h["epoch"] for h in r["history"]]
+            ax.plot(ep, [100 * h["val_accuracy"] for h in r["history"]], ls="--", marker=".",
+                    label=f"{r['set']} / {r['preset']}, to convergence: {r['epochs_done']} epochs so far")
     ax.axhline(95.75, color="grey", ls="--", lw=1, label="paper, indoor (95.75 %)")
     ax.set_xlabel("epoch")
     ax.set_ylabel("validation accuracy (%)")
@@ -197,6 +226,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"best epoch (lr / 10 after {LR_PATIENCE}; at most {MAX_EPOCHS} epochs or --epochs); "
                     f"0: the fixed cosine schedules of FULL_EPOCHS")
     ap.add_argument("--jobs", type=int, default=1, help="runs trained in parallel processes (each --threads)")
+    ap.add_argument("--progress", action="store_true",
+                    help="train nothing: write progress.json (and the figure) from the checkpoints of the runs")
     ap.add_argument("--no-cache", action="store_true",
                     help="no per-epoch checkpoint (default: <lsn cache>/voxel_real_images/, so a rerun resumes)")
     args = ap.parse_args(argv)
@@ -214,6 +245,13 @@ def main(argv: list[str] | None = None) -> int:
             overrides[(set_name, preset)] = int(n)
         except ValueError:
             ap.error(f"--epochs {item!r}: expected SET:PRESET=N")
+    if args.progress:
+        prog = write_progress(args.out, sets, presets, args.seed, args.quick)
+        plot(args.out)
+        for r in prog["runs"]:
+            last = r["history"][-1]
+            print(f"{r['set']:7s} {r['preset']:7s} {r['epochs_done']} epochs, last val {last['val_accuracy']:.4f}")
+        return 0
     res = run(args.out, args.quick, args.seed, sets, presets, args.threads, args.append, overrides,
               args.patience, args.jobs, not args.no_cache)
     for r in res["runs"]:

@@ -646,6 +646,23 @@ def _read_checkpoint(torch: Any, path: Path, key: str) -> dict[str, Any] | None:
     return state
 
 
+def checkpoint_history(path: str | Path) -> list[dict[str, Any]]:
+    """The per-epoch history (as in ``history_``) stored in a training checkpoint of :meth:`VoxelImageClassifier.fit`.
+
+    For watching a long run or reporting how far an interrupted one got; raises
+    :class:`DataFileError` when ``path`` is not such a checkpoint.
+    """
+    torch = require_torch()
+    try:
+        state = torch.load(Path(path), weights_only=True)
+        history = json.loads(state["history"])
+    except Exception as exc:  # missing, truncated, foreign
+        raise DataFileError(f"{path}: not a voxel CNN training checkpoint ({exc})") from exc
+    if not isinstance(history, list):
+        raise DataFileError(f"{path}: not a voxel CNN training checkpoint (history is not a list)")
+    return history
+
+
 def _write_checkpoint(torch: Any, path: Path, state: dict[str, Any]) -> None:
     """Write ``state`` to ``path`` whole or not at all (a temporary file renamed over it)."""
     path.parent.mkdir(parents=True, exist_ok=True)

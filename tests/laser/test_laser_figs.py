@@ -51,7 +51,7 @@ def test_laser_figs_quick(real_data, tmp_path):
         ours, paper = (next(r for r in rows if (r["figure"], r["model"], r["class_ratio"]) == (fig, model, k))
                        for k in ("ours", "paper"))
         # fewer background clusters per leg (the paper's 10.85 against 40-60 here) can only raise precision
-        assert float(paper["background_per_leg"]) == pytest.approx(7554 / 696)
+        assert float(paper["background_per_leg"]) == pytest.approx(7554 / 696, rel=1e-4)  # the CSV keeps 6 digits
         assert float(ours["background_per_leg"]) > 20
         assert float(paper["max_f1"]) >= float(ours["max_f1"])
         assert float(paper["leg_recall_at_0.5"]) == pytest.approx(float(ours["leg_recall_at_0.5"]))

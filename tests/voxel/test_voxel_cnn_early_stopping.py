@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lsn.errors import ConfigError, InputError
-from lsn.voxel.cnn import CnnConfig, TrainConfig, VoxelImageClassifier
+from lsn.errors import ConfigError, DataFileError, InputError
+from lsn.voxel.cnn import CnnConfig, TrainConfig, VoxelImageClassifier, checkpoint_history
 
 torch = pytest.importorskip("torch")  # CI installs the cnn extra (.ci/setup), so this always runs there
 
@@ -81,3 +81,15 @@ def test_early_stopping_needs_validation_and_sane_settings():
         TrainConfig(patience=-1)
     with pytest.raises(ConfigError):
         TrainConfig(schedule="step")
+
+
+def test_checkpoint_history_reports_how_far_a_run_got(tmp_path):
+    X, y = _images(32, 0)
+    V, vy = _images(16, 1)
+    model = _clf(epochs=2).fit(X, y, (V, vy), checkpoint=tmp_path / "c.pt")
+    hist = checkpoint_history(tmp_path / "c.pt")
+    assert [h["epoch"] for h in hist] == [1, 2]
+    assert [h["val_accuracy"] for h in hist] == [h["val_accuracy"] for h in model.history_]
+    (tmp_path / "x.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(DataFileError, match="not a voxel CNN training checkpoint"):
+        checkpoint_history(tmp_path / "x.pt")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -85,12 +86,18 @@ def test_train_and_eval_commands_round_trip(real_file, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_real_images_experiment_quick(real_file, tmp_path):
+    env = {**os.environ, "LSN_CACHE_DIR": str(tmp_path / "cache")}  # the per-epoch checkpoints
     out = subprocess.run([sys.executable, str(experiment.experiments_dir() / "voxel_real_images.py"), "--quick",
-                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=900, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads((tmp_path / "results.json").read_text())
     assert [(r["set"], r["preset"]) for r in res["runs"]] == [
         ("indoor", "native"), ("indoor", "paper"), ("all", "native"), ("all", "paper")]
     for r in res["runs"]:
         assert np.sum(r["validation"]["confusion_matrix"]) == r["n_val"] > 50
+        # early stopping (quick: at most 3 epochs, patience 1) keeps the best epoch's weights: the
+        # validation accuracy reported is that epoch's
+        assert 1 <= r["best_epoch"] <= r["epochs"] <= 3
+        assert r["validation"]["accuracy"] == pytest.approx(r["history"][r["best_epoch"] - 1]["val_accuracy"])
+        assert (tmp_path / "cache" / "voxel_real_images" / f"{r['set']}_{r['preset']}_seed0_quick.pt").is_file()
     assert (tmp_path / "summary.csv").is_file() and (tmp_path / "val_accuracy.png").is_file()

@@ -14,6 +14,7 @@ Conventions (see ``../shared/STYLE.md``):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import tomllib
 import types
 import typing
@@ -62,6 +63,12 @@ def _plain(value: Any) -> Any:
     return value
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """The resolved field types of a config class (resolving them compiles every annotation: done once per class)."""
+    return typing.get_type_hints(cls)
+
+
 def from_dict(cls: type[T], data: dict[str, Any], *, where: str = "") -> T:
     """Build the config dataclass ``cls`` from ``data``, recursively for nested configs.
 
@@ -73,7 +80,7 @@ def from_dict(cls: type[T], data: dict[str, Any], *, where: str = "") -> T:
     """
     if not isinstance(data, dict):
         raise ConfigError(f"{where or cls.__name__}: expected a table of settings, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - names)
     if unknown:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import bz2
 import struct
+from functools import partial
 
 import lz4.frame
 import numpy as np
@@ -138,14 +139,14 @@ def valid_bags(tmp_path_factory, scan_bag) -> dict[str, bytes]:
 
 
 READERS = {
-    "list_topics": lambda p: bag.list_topics(p),
-    "message_count": lambda p: bag.message_count(p, "/scan"),
-    "read_scans": lambda p: bag.read_scans(p, "/scan"),
-    "read_scans_record": lambda p: bag.read_scans(p, "/scan", stamp="record"),
-    "read_pointclouds": lambda p: bag.read_pointclouds(p, "/points", organized=True),
-    "read_pose_arrays": lambda p: bag.read_pose_arrays(p, "/scan"),
-    "read_person_tracks": lambda p: bag.read_person_tracks(p, "/scan"),
-    "read_transforms": lambda p: read_transforms(p),
+    "list_topics": bag.list_topics,
+    "message_count": partial(bag.message_count, topic="/scan"),
+    "read_scans": partial(bag.read_scans, topic="/scan"),
+    "read_scans_record": partial(bag.read_scans, topic="/scan", stamp="record"),
+    "read_pointclouds": partial(bag.read_pointclouds, topic="/points", organized=True),
+    "read_pose_arrays": partial(bag.read_pose_arrays, topic="/scan"),
+    "read_person_tracks": partial(bag.read_person_tracks, topic="/scan"),
+    "read_transforms": read_transforms,
 }
 
 

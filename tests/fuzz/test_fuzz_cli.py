@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzz_support import CASES
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -30,6 +31,8 @@ def run(argv: list[str], capsys) -> tuple[int, str, str]:
     except SystemExit as exc:  # argparse: usage errors
         status = exc.code if isinstance(exc.code, int) else 2
     out, err = capsys.readouterr()
+    words = [str(a) for a in argv if not str(a).startswith("-")][:2]
+    CASES["lsn " + " ".join(words) if words else "lsn", {0: "result", 2: "usage error"}.get(status, "LsnError")] += 1
     assert "Traceback" not in err and "Traceback" not in out, err
     if status not in (0, 2):
         lines = [ln for ln in err.splitlines() if ln.strip()]
@@ -93,6 +96,9 @@ def test_train_voxel_images_does_not_replace_a_model(tmp_path, capsys):
         ["detect", "laser", "x.bag", "--batch", "0"], ["simulate", "--out", "x", "--frames", "0"],
         ["detect", "voxel", "--simulate", "10000000"], ["detect", "rgbd", "c.pcd", "--floor-plane", "a,b,c,d"],
         ["bench", "rgbd", "--warmup", "-3"], ["demo", "--seed", "-1"],
+        ["eval", "rgbd", "--groups", "-1"], ["eval", "rgbd", "--placements", "-2"], ["eval", "rgbd", "--seed", "-1"],
+        ["train", "rgbd", "--seed", "-5", "--out", "m.npz"], ["track", "rgbd", "x", "--rate", "nan"],
+        ["track", "rgbd", "x", "--rate", "inf"], ["detect", "voxel", "--max-people", "21"],
     ],
 )
 def test_bad_numbers_are_usage_errors(capsys, argv):
@@ -159,3 +165,25 @@ def test_a_quick_study_never_writes_into_results(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "results").exists()
     assert json.loads((experiment.quick_results_root() / "tiny" / "table.json").read_text()) == {"quick": True}
     assert experiment.quick_out("tiny", ["--quick", "--out", "x"]) is None and experiment.quick_out("tiny", []) is None
+
+
+def test_settings_and_list_files_that_are_not_what_they_say(files, tmp_path, capsys):
+    # each refused in one line before any work: a binary list, a config sizing huge images, a folder
+    (tmp_path / "bin.txt").write_bytes(b"\xff\xfe\x00 not text")
+    (tmp_path / "Human").mkdir()
+    (tmp_path / "NotHuman").mkdir()
+    (tmp_path / "huge.toml").write_text("[camera.intrinsics]\nwidth = 100000\nheight = 100000\n")
+    (tmp_path / "deep.toml").write_text("x = " + "[" * 3000 + "]" * 3000 + "\n")
+    cases = [
+        (["train", "voxel-images", tmp_path, "--out", tmp_path / "m", "--list", tmp_path / "bin.txt"], "UTF-8"),
+        (["eval", "voxel-images", tmp_path, "--list", tmp_path / "bin.txt"], "UTF-8"),
+        (["simulate", "--out", tmp_path / "s", "--config", tmp_path / "huge.toml"], "bound"),
+        (["simulate", "--out", tmp_path / "s", "--config", tmp_path / "deep.toml"], "TOML"),
+        (["simulate", "--out", tmp_path / "s", "--config", tmp_path], "a folder"),
+        (["track", "voxel", tmp_path / "none.npz", "--tracking", tmp_path / "bin.txt"], ""),
+        (["train", "rgbd", "--out", tmp_path / "m.npz", "--training", tmp_path / "huge.toml"], "unknown key"),
+    ]
+    for argv, match in cases:
+        status, _, err = run(argv, capsys)
+        assert status == 1 and match in err, (argv, err)
+    assert not (tmp_path / "s").exists() and not (tmp_path / "m.npz").exists()

@@ -179,8 +179,9 @@ def _toml(value) -> str:
     return str(value)
 
 
-EXTREMES = st.sampled_from([-1e6, 1e6, 0, -1, 1e-300, 1e300, 10**15, -(10**15), 0.0, float("inf"), float("-inf"),
-                            float("nan"), "x", True, [1, 2], [10**9, 10**9, 10**9], []])
+EXTREME_VALUES = [-1e6, 1e6, 0, -1, 1e-300, 1e300, 10**15, -(10**15), 0.0, float("inf"), float("-inf"), float("nan"),
+                  "x", True, [1, 2], [10**9, 10**9, 10**9], []]
+EXTREMES = st.sampled_from(EXTREME_VALUES)
 
 
 def _leaves(tree: dict, prefix: tuple = ()) -> list[tuple]:

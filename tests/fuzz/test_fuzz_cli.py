@@ -24,6 +24,20 @@ from lsn import cli
 from lsn.io.cloud import write_cloud
 
 
+def _command(argv: list) -> str:
+    """``lsn VERB [TARGET]`` of an argument list, for the case counts; ``lsn (random arguments)`` otherwise."""
+    targets = {c.verb: set() for c in cli._commands()}
+    for c in cli._commands():
+        if c.target is not None:
+            targets[c.verb].add(c.target)
+    words = [str(a) for a in argv]
+    if not words or words[0] not in targets:
+        return "lsn (random arguments)"
+    if targets[words[0]]:
+        return f"lsn {words[0]} {words[1]}" if len(words) > 1 and words[1] in targets[words[0]] else "lsn (random arguments)"
+    return f"lsn {words[0]}"
+
+
 def run(argv: list[str], capsys) -> tuple[int, str, str]:
     """(status, stdout, stderr) of ``lsn ARGV`` in this process; a traceback fails the test."""
     try:
@@ -31,8 +45,7 @@ def run(argv: list[str], capsys) -> tuple[int, str, str]:
     except SystemExit as exc:  # argparse: usage errors
         status = exc.code if isinstance(exc.code, int) else 2
     out, err = capsys.readouterr()
-    words = [str(a) for a in argv if not str(a).startswith("-")][:2]
-    CASES["lsn " + " ".join(words) if words else "lsn", {0: "result", 2: "usage error"}.get(status, "LsnError")] += 1
+    CASES[_command(argv), {0: "result", 2: "usage error"}.get(status, "LsnError")] += 1
     assert "Traceback" not in err and "Traceback" not in out, err
     if status not in (0, 2):
         lines = [ln for ln in err.splitlines() if ln.strip()]

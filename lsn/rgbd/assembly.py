@@ -236,11 +236,20 @@ def hidden_sides(
     n = len(cluster_layers)
     if len(clusters) == 0 or n < 2:
         return np.zeros(len(clusters), dtype=bool)
-    keep = np.flatnonzero(labels >= 0)
-    lab = labels[keep]
-    order = keep[np.argsort(lab, kind="stable")]
-    lab = labels[order]
-    starts = np.searchsorted(lab, np.arange(n))
+    # only the tested clusters and the possible borderers of their layers: their voxels, grouped by cluster
+    wanted = np.zeros(int(cluster_layers.max()) + 1, dtype=bool)
+    wanted[cluster_layers[clusters]] = True
+    use = wanted[cluster_layers]
+    if others is not None:
+        use &= np.asarray(others, dtype=bool)
+    use[clusters] = True
+    ids = np.flatnonzero(use)
+    remap = np.full(n + 1, -1, dtype=np.int64)  # label -1 -> the last entry, -1
+    remap[ids] = np.arange(len(ids))
+    lab = remap[labels]
+    keep = np.flatnonzero(lab >= 0)
+    order = keep[np.argsort(lab[keep], kind="stable")]
+    starts = np.searchsorted(lab[order], np.arange(len(ids)))
     dx = points[order, 0] - viewpoint[0]
     dy = points[order, 1] - viewpoint[1]
     f = np.asarray(forward[:2], dtype=np.float64)
@@ -250,10 +259,11 @@ def hidden_sides(
     lo = np.minimum.reduceat(bearing, starts)
     hi = np.maximum.reduceat(bearing, starts)
     near = np.minimum.reduceat(rng, starts)
-    tol = tolerance / np.maximum(near[clusters], 1e-3)  # radians at each tested cluster's range
-    touch = (lo[None, :] <= hi[clusters, None] + tol[:, None]) & (hi[None, :] >= lo[clusters, None] - tol[:, None])
-    nearer = near[None, :] <= near[clusters, None] - min_depth_step
-    same = cluster_layers[None, :] == cluster_layers[clusters, None]
+    t = remap[clusters]
+    tol = tolerance / np.maximum(near[t], 1e-3)  # radians at each tested cluster's range
+    touch = (lo[None, :] <= hi[t, None] + tol[:, None]) & (hi[None, :] >= lo[t, None] - tol[:, None])
+    nearer = near[None, :] <= near[t, None] - min_depth_step
+    ok = cluster_layers[ids][None, :] == cluster_layers[clusters, None]
     if others is not None:
-        same &= np.asarray(others, dtype=bool)[None, :]
-    return np.any(touch & nearer & same, axis=1)
+        ok &= np.asarray(others, dtype=bool)[ids][None, :]
+    return np.any(touch & nearer & ok, axis=1)

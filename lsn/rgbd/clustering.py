@@ -148,7 +148,11 @@ def cluster_layers(
             i, j = np.concatenate([i, fi]), np.concatenate([j, fj])
     same = layers[i] == layers[j]
     i, j = i[same], j[same]
-    graph = csr_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(m, m))
+    # the link graph in CSR form directly (rows by a stable sort of i: the pairs come in a few sorted runs);
+    # no duplicate summing or index sorting, which connected_components does not need
+    indptr = np.zeros(m + 1, dtype=np.int64)
+    np.cumsum(np.bincount(i, minlength=m), out=indptr[1:])
+    graph = csr_matrix((np.ones(len(i)), j[np.argsort(i, kind="stable")], indptr), shape=(m, m))
     _, comp = connected_components(graph, directed=True, connection="weak")  # = undirected components
     if config.split_width > 0 and origin is not None:
         comp = split_wide(p, comp, np.asarray(origin, dtype=np.float64), config, layers=layers)
@@ -280,9 +284,11 @@ def _cut(s: np.ndarray, t: np.ndarray, config: ClusteringConfig, step: float = 0
         return [np.arange(len(s))]
     nb = int(np.ceil((hi - lo) / step)) + 1
     b = np.minimum(((s - lo) / step).astype(np.int64), nb - 1)
-    front = np.full(nb, -np.inf)
-    np.maximum.at(front, b, t)
     count = np.bincount(b, minlength=nb)
+    front = np.full(nb, -np.inf)  # nearest point of each bin: a sort and a reduceat, not the slow maximum.at
+    by_bin = np.argsort(b, kind="stable")
+    used = np.flatnonzero(count)
+    front[used] = np.maximum.reduceat(t[by_bin], np.cumsum(count)[used] - count[used])
     first, last = int(np.ceil(config.split_min_part / step)), nb - 1 - int(np.ceil(config.split_min_part / step))
     if last < first:
         return [np.arange(len(s))]

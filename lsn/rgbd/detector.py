@@ -499,7 +499,7 @@ class SurfaceNormalDetector(BaseEstimator):
         person_of_cluster = np.full(seg.n_clusters + 1, -1, dtype=np.int64)
         for k, g in enumerate(groups):
             person_of_cluster[person[g]] = k
-        point_person = person_of_cluster[seg.labels[seg.voxels.inverse]]  # label -1 -> last entry, -1
+        point_person = person_of_cluster[seg.labels][seg.voxels.inverse]  # label -1 -> last entry, -1; one point gather
         sel = np.flatnonzero(point_person >= 0)
         order = sel[np.argsort(point_person[sel], kind="stable")]
         bounds = np.searchsorted(point_person[order], np.arange(len(groups) + 1))

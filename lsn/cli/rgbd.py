@@ -441,7 +441,7 @@ def _eval_run(args: argparse.Namespace) -> int:
         for key, r in res.get("sequences", {}).items():
             how = ("frame by frame" if key.startswith("single") else "static background") + (
                 ", from frame 10" if key.endswith("_settled") else "")
-            print(f"sequences, {how:<31}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
+            print(f"sequences, {how:<32}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
                   f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for rule, r in res.get("side_by_side", {}).items():
             print(f"side by side, {rule} assembly: merged {100 * r['merged_rate']:.0f} %, "

@@ -25,8 +25,11 @@ Each frame (:meth:`Tracker.update`):
    constant-velocity prediction, its covariance growing; it is reported while its
    position standard deviation is at most ``report_std`` and deleted once it exceeds
    ``max_std`` (so how long a track survives a gap depends on how well its motion is
-   known, not on a frame count), or once only static clutter has fed it for
-   ``max_clutter_time`` seconds (a track drawn onto clutter dies).
+   known, not on a frame count), or once no strong detection off static clutter has fed
+   it for ``max_weak_time`` seconds: weak detections and clutter continue a track through
+   a hard stretch but cannot keep it alive, so a track drawn onto a wall or onto clutter
+   that the static map never learnt (its points lie next to the track, so they are left
+   out of the map) dies.
 
 Tracks live in the fixed frame; each reported :class:`Track` also gives its position in
 the sensor frame of the frame just processed.
@@ -79,8 +82,8 @@ class TrackerConfig:
     report_std: float = field(0.3, description="confirmed tracks are reported while their position standard deviation "
                               "(m, largest axis) is at most this")
     max_std: float = field(1.5, description="a track is deleted once its position standard deviation exceeds this (m)")
-    max_clutter_time: float = field(2.0, description="a confirmed track that only detections on static clutter fed for "
-                                    "this long (s) is deleted")
+    max_weak_time: float = field(2.0, description="a confirmed track that no detection scoring birth_score off static "
+                                 "clutter fed for this long (s) is deleted")
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
     clutter_continues: bool = field(True, description="a detection on static clutter may continue a confirmed track "
                                     "(off: it feeds no track at all)")
@@ -100,8 +103,8 @@ class TrackerConfig:
         if self.max_std < self.measurement_noise:
             raise InputError(f"TrackerConfig.max_std ({self.max_std}) must be at least measurement_noise "
                              f"({self.measurement_noise}): a new track would be deleted at once")
-        if self.min_travel < 0 or self.score_confirm_time < 0 or self.max_clutter_time < 0:
-            raise InputError("TrackerConfig: min_travel, score_confirm_time and max_clutter_time must be >= 0")
+        if self.min_travel < 0 or self.score_confirm_time < 0 or self.max_weak_time < 0:
+            raise InputError("TrackerConfig: min_travel, score_confirm_time and max_weak_time must be >= 0")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -219,7 +222,7 @@ class Tracker:
         self._frames = np.zeros(0, dtype=np.int64)  # frames since birth
         self._misses = np.zeros(0, dtype=np.int64)  # frames in a row without a detection
         self._last = np.zeros(0)  # stamp of the last detection
-        self._fed = np.zeros(0)  # stamp of the last detection not on static clutter
+        self._fed = np.zeros(0)  # stamp of the last strong detection not on static clutter
         self._anchor = np.zeros((0, 2))
         self._travel = np.zeros(0)
         self._score = np.zeros(0)
@@ -308,7 +311,7 @@ class Tracker:
             a = cfg.score_smoothing
             self._score[mi] = (1 - a) * self._score[mi] + a * sc[dj]
             self._last[mi] = now
-            self._fed[mi[~st[dj]]] = now
+            self._fed[mi[~st[dj] & (sc[dj] >= cfg.birth_score)]] = now
         self._hist = ((self._hist << 1) | matched) & 0xFFFF
         self._hits += matched
         self._misses = np.where(matched, 0, self._misses + 1)
@@ -379,7 +382,7 @@ class Tracker:
             self._next_id += 1
         tentative &= ~confirm
         drop = (tentative & (self._frames >= cfg.confirm_window) & (window < cfg.confirm_hits)) | (
-            _position_std(self._P) > cfg.max_std) | (~tentative & (now - self._fed > cfg.max_clutter_time))
+            _position_std(self._P) > cfg.max_std) | (~tentative & (now - self._fed > cfg.max_weak_time))
         if drop.any():
             keep = ~drop
             for name in _STATE:

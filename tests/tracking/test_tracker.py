@@ -170,3 +170,22 @@ def test_bad_input_is_refused():
         tracker.update(np.zeros((1, 2)), None, 0.0, sensor_pose=np.eye(2))
     with pytest.raises(InputError, match="confirm_hits"):
         TrackerConfig(confirm_hits=6, confirm_window=5)
+
+
+def test_weak_detections_alone_do_not_keep_a_track_alive():
+    # a person walks east at 1 m/s, detected strongly, and vanishes at 2 s where a weak, still detection (a wall
+    # corner the detector scores 0.3) goes on: the track takes it but dies max_weak_time later
+    def run(cfg):
+        tracker = Tracker(cfg)
+        alive = []
+        for k in range(60):
+            t = k / RATE
+            xy, sc = (np.array([[1.0 + t, 0.0]]), np.array([0.8])) if t < 2.0 else (np.array([[3.0, 0.0]]), np.array([0.3]))
+            tracks = tracker.update(xy, sc, t)
+            alive.append(bool(tracks))
+        return alive
+    alive = run(TrackerConfig(max_weak_time=1.5))
+    assert alive.index(True) == 6  # confirmed once it has travelled 0.5 m
+    assert all(alive[6:35])  # continued by the weak detection after 2 s
+    assert not any(alive[35:])  # deleted 1.5 s after the last strong detection (1.9 s), and never reborn
+    assert all(run(TrackerConfig(max_weak_time=10.0))[6:])  # with a long allowance the weak detection keeps it

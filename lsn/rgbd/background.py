@@ -8,8 +8,9 @@ wall behind them) before, while behind a monitor it never saw anything.
 
 :class:`StaticBackground` keeps, per pixel of the organised cloud (every ``pixel_stride``-th row
 and column; for an unorganised cloud, per point index while the point count stays the same), the
-*farthest surface seen there consistently*: its mean depth and in how many frames it was seen
-(within ``tolerance`` = ``tol_const + tol_quad * depth^2``, the depth noise). A reading nearer
+*farthest surface seen there consistently*: its mean depth (the range of the point, its distance
+from the sensor) and in how many frames it was seen (within ``tolerance`` =
+``tol_const + tol_quad * depth^2``, the depth noise). A reading nearer
 than it is foreground and leaves it alone; a reading farther replaces it (what was there has
 moved: it starts counting again); a missing reading counts neither way. A pixel is *static*
 while its reading matches a surface seen in at least ``min_frames`` frames.
@@ -96,7 +97,7 @@ class StaticBackground:
     Attributes
     ----------
     depth_ : ndarray of shape (n_pixels,) float
-        Depth of the farthest surface seen consistently at each pixel (NaN: none yet).
+        Range (m, distance from the sensor) of the farthest surface seen consistently at each pixel (NaN: none yet).
     count_ : ndarray of shape (n_pixels,) int
         Frames it was seen in (capped at ``max_count``).
     pose_ : ndarray of shape (4, 4)
@@ -180,10 +181,15 @@ class StaticBackground:
         self.count_[farther] = 1
         self.n_frames_ += 1
         # this frame's points above the floor, and which of them are on static surfaces
-        f = p @ pose[:3, :3].T + pose[:3, 3]
+        # (column by column: a (n, 3) @ (3, 3) product goes through BLAS, 30 ms on a busy machine)
+        r, t = pose[:3, :3], pose[:3, 3]
+        x, y, z = p[:, 0], p[:, 1], p[:, 2]
         with np.errstate(invalid="ignore"):
-            band = seen & (f[:, 2] >= c.height[0]) & (f[:, 2] <= c.height[1])
-        self._floor = f[band, :2]
+            height = r[2, 0] * x + r[2, 1] * y + r[2, 2] * z + t[2]
+            band = np.flatnonzero(seen & (height >= c.height[0]) & (height <= c.height[1]))
+        xb, yb, zb = x[band], y[band], z[band]
+        self._floor = np.stack([r[0, 0] * xb + r[0, 1] * yb + r[0, 2] * zb + t[0],
+                                r[1, 0] * xb + r[1, 1] * yb + r[1, 2] * zb + t[1]], axis=1)
         self._static = (same & (self.count_ >= c.min_frames))[band]
         return self
 
@@ -198,10 +204,12 @@ class StaticBackground:
         xy = np.asarray(floor_xy, dtype=np.float64).reshape(-1, 2)
         out = np.zeros(len(xy), dtype=bool)
         c = self.config
+        fx = self._floor[:, 0]
         for a, q in enumerate(xy):
-            near = np.einsum("ij,ij->i", self._floor - q, self._floor - q) <= c.radius**2
-            n = int(np.count_nonzero(near))
-            out[a] = n > 0 and np.count_nonzero(self._static[near]) >= c.min_static_share * n
+            strip = np.flatnonzero(np.abs(fx - q[0]) <= c.radius)  # a cheap strip first, then the disc
+            d = self._floor[strip] - q
+            near = strip[np.einsum("ij,ij->i", d, d) <= c.radius**2]
+            out[a] = len(near) > 0 and np.count_nonzero(self._static[near]) >= c.min_static_share * len(near)
         return out
 
     def filter(self, detections: Sequence[D]) -> list[D]:

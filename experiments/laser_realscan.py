@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import logging
 import os
 import time
@@ -88,9 +89,12 @@ def _benchmark(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, l
         for r in benchmark_people(dets, truths, 0.5, min_score=float(thr)):
             sweep.append(r | {"min_score": float(thr)})
     main = next(r for r in rows if r["radius_m"] == 0.5 and r["fp_counted_in"] == "all")
+    annot = next(r for r in rows if r["radius_m"] == 0.5 and r["fp_counted_in"] == "annotated")
     logger.info("benchmark: %s", {k: round(v, 3) for k, v in main.items() if isinstance(v, float)})
     return {"benchmark_f1_0.5m": main["f1"], "benchmark_precision_0.5m": main["precision"],
-            "benchmark_recall_0.5m": main["recall"], "benchmark_scans": main["scans"]}, rows, sweep
+            "benchmark_recall_0.5m": main["recall"], "benchmark_scans": main["scans"],
+            "benchmark_f1_0.5m_fp_in_annotated_scans": annot["f1"],
+            "benchmark_precision_0.5m_fp_in_annotated_scans": annot["precision"]}, rows, sweep
 
 
 def _negative(det: LaserLegDetector, thr0: float, quick: bool) -> dict:
@@ -158,7 +162,7 @@ def _transfer(det: LaserLegDetector, quick: bool) -> dict:
     bags = sorted(pos_names)
     fold_of = {b: k % 3 for k, b in enumerate(bags)}
     real_scores = np.zeros(len(pos))
-    pos_fold = np.array([fold_of[s] for s in pos.sources])[pos.group]
+    pos_fold = np.array([fold_of.get(s, -1) for s in pos.sources])[pos.group]
     neg = real.subset(~is_pos)
     for f in range(3):
         train_pos = pos.subset(pos_fold != f)
@@ -221,7 +225,14 @@ def run(out: Path, quick: bool, model: Path, parts: tuple[str, ...]) -> dict:
     # another outscores it, so thresholding afterwards equals thresholding inside the detector
     cfg = det.config
     det0 = LaserLegDetector.load(model, dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, min_score=0.0)))
-    figures: dict[str, Any] = {"min_score": thr0}
+    # a run of some parts updates their figures in an existing figures.json of the same model
+    old = out / "figures.json"
+    figures: dict[str, Any] = {}
+    if set(parts) != set(PARTS) and old.is_file():
+        figures = json.loads(old.read_text())
+        if figures.get("model") != model.name:
+            figures = {}
+    figures |= {"model": model.name, "min_score": thr0}
     out.mkdir(parents=True, exist_ok=True)
     if "benchmark" in parts:
         f, rows, sweep = _benchmark(det0, thr0, quick)

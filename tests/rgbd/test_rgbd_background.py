@@ -152,3 +152,17 @@ def test_not_updated_and_bad_settings_are_refused():
         BackgroundConfig(min_static_share=1.5)
     with pytest.raises(InputError, match="min_frames"):
         BackgroundConfig(min_frames=0)
+
+
+def test_detect_with_a_background_drops_people_who_never_moved(analytic_frames, analytic_detector):
+    frame = analytic_frames[0]  # three people (cylinders) standing still in every frame
+    plain = analytic_detector.detect(frame.points, pose=frame.pose)
+    assert len(plain) >= 2
+    bg = StaticBackground()
+    runs = [analytic_detector.detect(frame.points, pose=frame.pose, background=bg) for _ in range(12)]
+    assert bg.n_frames_ == 12
+    # before min_frames = 10 nothing is static: every person reported
+    assert all(len(r) == len(plain) for r in runs[:9])
+    # from then on the same cloud is all static: only a person scoring >= keep_score stays
+    assert [d.score for d in runs[-1]] == [d.score for d in plain if d.score >= bg.config.keep_score]
+    assert bg.n_suppressed_ >= len(plain) - len(runs[-1])

@@ -53,7 +53,7 @@ class ClusteringConfig:
     )
     range_link: float = field(1.3, description="a far voxel links up to this many depth steps of its range away")
     split_width: float = field(
-        0.55, description="clusters wider than this (m, across the line of sight) are cut where two bodies meet; 0: never"
+        0.45, description="clusters wider than this (m, across the line of sight) are cut where two bodies meet; 0: never"
     )
     split_max_width: float = field(2.6, description="clusters wider than this (m) are not cut (walls, long furniture)")
     split_min_part: float = field(0.2, description="a cut leaves parts at least this wide (m)")
@@ -67,6 +67,11 @@ class ClusteringConfig:
         "the notch cut where there are no two",
     )
     split_anchor_gap: float = field(0.25, description="anchors this far apart across the line of sight (m) are two bodies")
+    split_notch: bool = field(
+        False,
+        description="cut a too-wide cluster without two anchor groups at the deepest notch of its front (cuts chairs and "
+        "desks of a real office into person-like parts: off)",
+    )
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
@@ -174,7 +179,8 @@ def split_wide(
 
     A component counts as too wide when its extent across the line of sight (horizontal, at right
     angles to the direction from its centroid to the sensor ``origin``) lies between
-    ``config.split_width`` and ``split_max_width``. Seen from above, bodies side by side are a row of
+    ``config.split_width`` and ``split_max_width``. With ``config.split_notch`` (off by default: it also cut the
+    chairs and desks of a real office into person-like parts), seen from above, bodies side by side are a row of
     arcs bulging towards the sensor: the cut goes through the deepest notch of the front profile
     (in 2 cm bins across the line of sight, the nearest point of each bin), or across an empty bin
     or a step in depth (one body behind the other), at least ``split_min_notch`` deep, leaving parts at
@@ -238,6 +244,8 @@ def split_wide(
         if anchors is not None and len(anchors):
             parts = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config)
         if parts is None:
+            if not config.split_notch:
+                continue
             parts = _cut(s, t, config)
         for part in parts[1:]:
             out[idx[part]] = k

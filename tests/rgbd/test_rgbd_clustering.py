@@ -102,7 +102,7 @@ def test_touching_torsos_are_cut_between_the_bodies(gap):
     origin = np.array([0.0, 0.0, 1.2])
     one, n_one = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.0), origin=origin)
     assert n_one == 1  # the two fronts touch: one cluster 0.9 m wide
-    cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7)
+    cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7, split_notch=True)
     labels, n = cluster_layers(pts, layers, cfg, origin=origin)
     assert n == 2
     # every point goes to the body on its side of the midline, but for the 4 cm where the fronts meet
@@ -115,7 +115,7 @@ def test_touching_torsos_are_cut_between_the_bodies(gap):
 def test_three_touching_torsos_are_three_and_narrow_or_very_wide_clusters_stay_whole():
     origin = np.array([0.0, 0.0, 1.2])
     layers3 = np.zeros(len(_torso_arcs([-0.45, 0.0, 0.45])), dtype=int)
-    cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7)
+    cfg = ClusteringConfig(0.06, min_size=10, split_width=0.7, split_notch=True)
     _, n3 = cluster_layers(_torso_arcs([-0.45, 0.0, 0.45]), layers3, cfg, origin=origin)
     assert n3 == 3
     one = _torso_arcs([0.0])  # one body, 0.48 m wide: not cut

@@ -24,8 +24,9 @@ is, and is kept only with a high score.
 
 The model belongs to one camera pose: when the pose it is given moves by more than
 ``move_tolerance`` m or ``turn_tolerance`` deg, or when more than ``max_changed_share`` of the
-static pixels change depth at once (the camera turned about the vertical, which leaves its floor
-plane as it was), it starts again, so a moving camera gets no suppression until it has stood
+static pixels see farther than their surface at once (the camera turned about the vertical, which
+leaves its floor plane as it was; a person close in front of the camera only hides surfaces and
+does not count), it starts again, so a moving camera gets no suppression until it has stood
 still for ``min_frames`` frames.
 
 Examples
@@ -71,7 +72,7 @@ class BackgroundConfig:
     keep_score: float = field(0.97, description="a static detection with at least this score is kept")
     move_tolerance: float = field(0.1, description="the model restarts when the camera pose moves farther than this (m)")
     turn_tolerance: float = field(3.0, description="... or turns more than this (deg)")
-    max_changed_share: float = field(0.3, description="... or more than this share of the static pixels changes depth at once")
+    max_changed_share: float = field(0.3, description="... or more than this share of the static pixels sees farther at once")
 
     def __post_init__(self) -> None:
         if self.pixel_stride < 1 or self.min_frames < 1 or self.max_count < self.min_frames:
@@ -170,9 +171,10 @@ class StaticBackground:
         established = self.count_ >= c.min_frames
         n_est = int(np.count_nonzero(established & seen))
         if self.n_frames_ >= c.min_frames and n_est:
-            changed = float(np.count_nonzero(established & seen & ~same)) / n_est
+            # only readings beyond the surface count: a person close to the camera hides surfaces, a turn removes them
+            changed = float(np.count_nonzero(established & farther)) / n_est
             if changed > c.max_changed_share:
-                self._restart(f"{100 * changed:.0f} % of the static pixels changed depth: the view changed")
+                self._restart(f"{100 * changed:.0f} % of the static pixels now see farther: the view changed")
                 return self.update(cloud, pose)
         k = np.minimum(self.count_[same], c.max_count - 1)
         self.depth_[same] += diff[same] / (k + 1)

@@ -129,8 +129,11 @@ def test_the_model_restarts_when_the_camera_moves_or_turns(walk_in):
     seen_at = POSE @ np.linalg.inv(turn)  # where the tower appears in the pose the model was given
     tower_now = (seen_at @ np.array([*TOWER_XY, 0.0, 1.0]))[:2]
     assert not bg.is_static(tower_now[None])[0]
-    # everything nearer at once (another view): the static pixels all changed, the model starts again
+    # everything nearer at once (someone right in front of the lens) hides the surfaces: no restart
     bg.update(walk_in[12] * 0.5, POSE)
+    assert bg.n_resets_ == 0 and bg.n_frames_ == 14
+    # everything farther at once (another view): the static surfaces are gone, the model starts again
+    bg.update(walk_in[12] * 1.5, POSE)
     assert bg.n_resets_ == 1 and bg.n_frames_ == 1
 
 

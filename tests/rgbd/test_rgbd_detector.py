@@ -122,7 +122,8 @@ def test_detections_closer_than_min_separation_are_one_person():
 def test_two_people_whose_torsos_touch_are_both_found_by_bridging():
     # two simulated people 0.55 m apart, 2.6 m in front of the camera: at arm and hip height
     # their surfaces touch and a layer or two hold one cluster over 0.8 m wide, which cuts both
-    # chains; bridging those layers finds both people where they stand
+    # chains; bridging those layers finds both people where they stand (without the cut of too-wide
+    # clusters, which parts them by itself: tests/rgbd/test_rgbd_assembly_touching.py)
     import math
 
     from lsn.sim import geometry as g
@@ -145,7 +146,8 @@ def test_two_people_whose_torsos_touch_are_both_found_by_bridging():
     found = {}
     for bridge in (0, 1):
         det = SurfaceNormalDetector.default()
-        det.config = dataclasses.replace(det.config, assembly=dataclasses.replace(det.config.assembly, bridge_layers=bridge))
+        det.config = dataclasses.replace(det.config, assembly=dataclasses.replace(det.config.assembly, bridge_layers=bridge),
+                                         clustering=dataclasses.replace(det.config.clustering, split_width=0.0))
         found[bridge] = sorted(d.floor_position[:2].tolist() for d in det.detect(frame.points, pose=frame.pose))
     assert found[0] == []
     assert len(found[1]) == 2

@@ -13,7 +13,11 @@ side-by-side-safe "chain" assembly (horizontal links up to 0.55 m, at most one s
 whose clusters are at most 0.8 m wide (a layer cluster holding two people side by side stays
 out of both chains: merged pairs 27 % -> 3 %; a sitter merged with the chair back is ~0.7 m),
 and whose links may cross one extra layer lying under such a too-wide cluster (two people whose
-torsos touch: each chain bridges the layers they share; held-out standing +1.6 points).
+torsos touch: each chain bridges the layers they share; held-out standing +1.6 points). Clusters
+wider than 0.45 m are cut between the narrower clusters one or two layers above and below them
+(two people shoulder to shoulder: their legs and heads apart, hips to shoulders one cluster), and a
+narrow chain half hidden beside a nearer person cluster is spared the person-width check (a person
+behind another seen as a strip); simulated touching pairs both found 80 -> 93 % (issue 12).
 ``pipelines/rgbd_paper.toml`` restores the paper's k-nearest-neighbour normals, radius
 clustering, the 0-2 m ROI, base descriptor and 2-NN assembly, without the checks.
 """

@@ -17,7 +17,7 @@ torsos touch: each chain bridges the layers they share; held-out standing +1.6 p
 wider than 0.45 m are cut between the narrower clusters one or two layers above and below them
 (two people shoulder to shoulder: their legs and heads apart, hips to shoulders one cluster), and a
 narrow chain half hidden beside a nearer person cluster is spared the person-width check (a person
-behind another seen as a strip); simulated touching pairs both found 80 -> 93 % (issue 12).
+behind another seen as a strip); simulated touching pairs both found 82 -> 93 %, groups of 3-6 92 -> 95 % of the people (issue 12, `lsn eval rgbd --category none --groups 60`).
 ``pipelines/rgbd_paper.toml`` restores the paper's k-nearest-neighbour normals, radius
 clustering, the 0-2 m ROI, base descriptor and 2-NN assembly, without the checks.
 """

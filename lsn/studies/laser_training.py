@@ -182,7 +182,7 @@ def scanners_of(data: ClusterSet) -> list[str]:
     return sorted(out)
 
 
-FOLD_BLOCK = 100
+FOLD_BLOCK = 20
 """Scans per block when recordings are too few to fold by recording (:func:`recording_folds`)."""
 
 
@@ -190,18 +190,25 @@ def recording_folds(data: ClusterSet, n_folds: int, seed: int) -> np.ndarray:
     """Fold (0 .. n_folds - 1) of every cluster: whole recordings dealt at random, a bag's decimated copies with it.
 
     With fewer than ``2 * n_folds`` recordings (a bag or two given to ``lsn train laser``) the units dealt are
-    blocks of :data:`FOLD_BLOCK` consecutive scans of a recording instead (its decimated copies still with it).
+    blocks of :data:`FOLD_BLOCK` consecutive scans of a recording instead (its decimated copies still with it),
+    the blocks holding legs and the others dealt separately so that every fold has both.
     """
     recs = sorted({recording_of(s) for s in data.sources})
     rng = np.random.default_rng(seed)
     rec_of_source = np.array([recs.index(recording_of(s)) for s in data.sources], dtype=np.int64)[data.group]
     if len(recs) >= 2 * n_folds:
-        unit = rec_of_source
-    else:
-        unit = rec_of_source * 1_000_000 + data.scan // FOLD_BLOCK
-    uniq, inv = np.unique(unit, return_inverse=True)
+        uniq, inv = np.unique(rec_of_source, return_inverse=True)
+        fold_of_unit = np.empty(uniq.size, dtype=np.int64)
+        fold_of_unit[rng.permutation(uniq.size)] = np.arange(uniq.size) % n_folds
+        return fold_of_unit[inv]
+    # few recordings: blocks of scans, those holding legs and the others dealt separately (every fold gets both)
+    uniq, inv = np.unique(rec_of_source * 1_000_000 + data.scan // FOLD_BLOCK, return_inverse=True)
+    has_leg = np.zeros(uniq.size, dtype=bool)
+    np.logical_or.at(has_leg, inv, data.y == 1)
     fold_of_unit = np.empty(uniq.size, dtype=np.int64)
-    fold_of_unit[rng.permutation(uniq.size)] = np.arange(uniq.size) % n_folds
+    for flag in (True, False):
+        idx = np.flatnonzero(has_leg == flag)
+        fold_of_unit[rng.permutation(idx)] = np.arange(idx.size) % n_folds
     return fold_of_unit[inv]
 
 

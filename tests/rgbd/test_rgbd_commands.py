@@ -71,10 +71,11 @@ def test_bench_on_a_file(rgbd_cli, scene_file, analytic_detector, tmp_path, caps
 @pytest.mark.parametrize("preset", PIPELINES, ids=[p.stem for p in PIPELINES])
 def test_every_preset_loads_and_runs(preset, analytic_detector, analytic_frames, scene_file, tmp_path):
     config = load_toml(SurfaceNormalConfig, preset)
-    if config.features == analytic_detector.config.features:
+    same = config.features == analytic_detector.config.features
+    if same and config.input.pixel_stride == analytic_detector.config.input.pixel_stride:
         analytic_detector.save(tmp_path / "m.npz")  # the same descriptor: the model loads into the preset
         det = SurfaceNormalDetector.load(tmp_path / "m.npz", config)
-    else:  # another descriptor (the paper's): train for it
+    else:  # another descriptor (the paper's) or pixel stride (the fast preset's): train for it
         det = SurfaceNormalDetector(config).fit(analytic_frames)
     path, pose, _ = scene_file
     from lsn.io.cloud import read_cloud

@@ -26,7 +26,7 @@ import numpy as np
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
 from lsn.rgbd.config import SurfaceNormalConfig
-from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.detector import MIN_POINTS, SurfaceNormalDetector
 from lsn.rgbd.features import FeatureConfig, feature_names
 from lsn.rgbd.forest import ForestConfig
 from lsn.sim import furniture
@@ -761,6 +761,8 @@ def search_run(run: int, seed: int, frame_step: float = 0.6, min_hits: int = 2, 
         pose = robot_camera_pose(float(x), float(y), float(yaw), height=camera_height, tilt=math.radians(10))
         frame = camera.render(caster, pose, rng, visibility=False, reuse_static=False)
         n_frames += 1
+        if np.count_nonzero(np.isfinite(frame.points).all(axis=-1)) < MIN_POINTS:
+            continue  # nothing in range (a wall right in front, all of it lost to noise and shadows): no detection
         for d in detector.detect(frame.points, pose=frame.pose):
             found.append(d.floor_position[:2])
     centres, counts = fuse_detections(np.array(found).reshape(-1, 2), 0.5)

@@ -151,7 +151,7 @@ def write_progress(out: Path, sets: list[str], presets: list[str], seed: int, qu
             path = checkpoint_path(set_name, preset, seed, quick)
             if path.is_file():
                 hist = checkpoint_history(path)
-                runs.append({"set": set_name, "preset": preset, "checkpoint": str(path), "epochs_done": len(hist),
+                runs.append({"set": set_name, "preset": preset, "checkpoint": f"<lsn cache>/voxel_real_images/{path.name}", "epochs_done": len(hist),
                              "history": hist})
     progress = {"lsn_version": __version__, "seed": seed, "note": "runs in progress: not converged, not evaluated "
                 "on the test images", "runs": runs}

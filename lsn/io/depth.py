@@ -12,6 +12,7 @@ import numpy as np
 
 from lsn.errors import DataFileError, InputError
 from lsn.geometry import KINECT_V1, CameraIntrinsics
+from lsn.io.images import open_image
 
 __all__ = ["depth_to_cloud", "read_depth_image"]
 
@@ -89,7 +90,6 @@ def read_depth_image(path: str | os.PathLike[str], scale: float = 0.001) -> np.n
         Missing, unreadable or truncated file, an image with colour channels, or more than
         :data:`lsn.limits.MAX_PIXELS` pixels.
     """
-    from lsn.io.images import open_image
 
     p = Path(path)
     if not np.isfinite(scale) or scale <= 0:

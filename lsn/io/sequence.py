@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from lsn.errors import DataFileError
+from lsn.io.cloud import read_cloud
 from lsn.npz import read_npz
 
 
@@ -94,7 +95,6 @@ def read_sequence_folder(folder: str | Path) -> DepthSequence:
     DataFileError
         No manifest, not a multi-sensor sequence, sensors that move or differ in size, or a bad cloud file.
     """
-    from lsn.io.cloud import read_cloud
 
     folder = Path(folder)
     manifest_path = folder / "manifest.json"

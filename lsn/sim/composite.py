@@ -37,7 +37,9 @@ import numpy as np
 
 from lsn.errors import InputError
 from lsn.geometry import KINECT_V1, CameraIntrinsics, transform_points, validate_pose
+from lsn.io.cloud import read_cloud
 from lsn.io.frames import RGBDFrame
+from lsn.rgbd.floor import FloorConfig, estimate_floor, pose_from_plane
 from lsn.sim.camera import DepthCamera
 from lsn.sim.scene import Scene
 
@@ -104,8 +106,6 @@ def load_background(path: str | Path, *, name: str | None = None, plane: np.ndar
     InputError
         The cloud is not organised like a 640x480 Kinect image.
     """
-    from lsn.io.cloud import read_cloud
-    from lsn.rgbd.floor import FloorConfig, estimate_floor, pose_from_plane
 
     path = Path(path)
     points = np.asarray(read_cloud(path, organized=True).points, dtype=np.float64)

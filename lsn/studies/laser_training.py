@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from lsn.config import field, to_dict
+from lsn.data import data_path
 from lsn.errors import InputError
 from lsn.laser.classifiers import LegClassifier
 from lsn.laser.data import (
@@ -111,7 +112,6 @@ def real_training_data(
 
     ``negative`` lists (bag, LaserScan topics) pairs.
     """
-    from lsn.data import data_path
 
     pos = [Path(p) for p in positive] if positive is not None else [data_path(*LEG_TRACKER_DIR, b) for b in POSITIVE_BAGS]
     neg = ([(Path(p), tuple(t)) for p, t in negative] if negative is not None

@@ -28,13 +28,16 @@ from pathlib import Path
 
 import numpy as np
 
+from lsn.data import data_path
 from lsn.errors import InputError
+from lsn.io.frames import RGBDFrame
+from lsn.sim import furniture
 from lsn.sim.camera import DepthCamera
 from lsn.sim.composite import Background, composite, free_positions, load_background
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, random_pose_kwargs, sample_body
 from lsn.sim.scene import Scene
-from lsn.studies.rgbd_evaluation import CATEGORIES, EvalSample, split_truth
+from lsn.studies.rgbd_evaluation import CATEGORIES, EvalSample, evaluate, split_truth
 
 log = logging.getLogger(__name__)
 
@@ -50,7 +53,6 @@ def background_files(names: Sequence[str] = ("office", "desk"), folder: str | Pa
 
     ``folder`` defaults to ``rgbd/pcl`` of the data folder (:func:`lsn.data.data_dir`).
     """
-    from lsn.data import data_path
 
     base = Path(folder) if folder is not None else data_path("rgbd", "pcl")
     out: list[Path] = []
@@ -89,7 +91,6 @@ def composite_scene(background: Background, category: str, rng: np.random.Genera
     """
     if category not in CATEGORIES:
         raise InputError(f"category must be one of {CATEGORIES}, got {category!r}")
-    from lsn.sim import furniture
 
     free = free_positions(background) if free is None else free
     if len(free) == 0:
@@ -162,7 +163,6 @@ def composite_frames(backgrounds: Sequence[Background], category: str, n_frames:
 
 def empty_frames(backgrounds: Sequence[Background]) -> list[EvalSample]:
     """The backgrounds themselves, nobody in them: every detection is a false positive."""
-    from lsn.io.frames import RGBDFrame
 
     out = []
     for b in backgrounds:
@@ -190,7 +190,6 @@ def evaluate_composite(detector, scenes: dict[str, Sequence[Background]], n_fram
         ``{category: {scene: rates, ..., "all": rates}}`` (rates as :func:`lsn.studies.rgbd_evaluation.evaluate`),
         and ``"empty"``: the backgrounds with nobody added, every detection a false positive.
     """
-    from lsn.studies.rgbd_evaluation import evaluate
 
     out: dict = {"backgrounds": {name: [b.name for b in bgs] for name, bgs in scenes.items()}}
     for k, cat in enumerate(categories):

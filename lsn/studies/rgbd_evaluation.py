@@ -28,6 +28,7 @@ from lsn.eval.matching import match_positions
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.motion import PeopleTrack, random_walkers
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, place_group, random_pose_kwargs, sample_body
 from lsn.sim.rooms import make_scene
@@ -283,7 +284,6 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
     ``n_torso_clutter`` more person-sized things stand on free floor in front of the camera (:func:`torso_clutter`). The static clutter is the same in every frame: the
     case of :class:`lsn.rgbd.background.StaticBackground`.
     """
-    from lsn.sim.motion import PeopleTrack, random_walkers
 
     rng = np.random.default_rng(seed)
     kind = room or str(rng.choice(["office", "laboratory"]))

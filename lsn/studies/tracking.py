@@ -39,10 +39,24 @@ from typing import Any
 import numpy as np
 
 from lsn.config import field
+from lsn.data import data_path
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
 from lsn.eval.mot import MotFrame, clear_mot, hota
 from lsn.geometry import invert_pose, transform_points
+from lsn.io.bag import read_scans_with_tracks
+from lsn.laser.detector import LaserLegDetector
+from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthSensorRig, robot_camera_pose
+from lsn.sim.furniture import footprint, footprint_overlaps
+from lsn.sim.geometry import cylinder
+from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
+from lsn.sim.motion import PeopleTrack, Walker, crossing_walkers, random_walkers
+from lsn.sim.multi import ceiling_sensor_poses
+from lsn.sim.raycast import RayCaster
+from lsn.sim.rooms import make_scene
+from lsn.sim.scene import ObjectClass, SceneObject
+from lsn.studies.laser_sim import add_leg_height_clutter
 from lsn.tracking.people import (
     Measurements,
     PeopleTracking,
@@ -52,6 +66,7 @@ from lsn.tracking.people import (
 )
 from lsn.tracking.recording import LASER_LEG_THRESHOLD, blank_cloud, floor_points
 from lsn.tracking.tracker import Track
+from lsn.voxel.detector import VoxelCnnDetector
 
 __all__ = [
     "SCENARIOS",
@@ -144,8 +159,6 @@ class SequenceTruth:
 
 def _static_objects(base: Any, sensor_xy: np.ndarray) -> np.ndarray:
     """A coat stand and a chair's four legs in front of the sensor (added to ``base``); their floor positions."""
-    from lsn.sim.geometry import cylinder
-    from lsn.sim.scene import ObjectClass, SceneObject
 
     stand = sensor_xy + [2.5, 1.0]
     chair = sensor_xy + [3.2, -1.2]
@@ -164,8 +177,6 @@ def _clear_floor(base: Any, keep_clear: Sequence[np.ndarray], clearance: float) 
 
     A unit is the objects sharing a name before its first ``/`` (a desk with its monitor and chair).
     """
-    from lsn.sim.furniture import footprint, footprint_overlaps
-    from lsn.sim.scene import ObjectClass
 
     fixed = (ObjectClass.FLOOR, ObjectClass.CEILING, ObjectClass.WALL, ObjectClass.DOOR_FRAME, ObjectClass.PERSON)
     units: dict[str, list[Any]] = {}
@@ -194,7 +205,6 @@ def _clear_floor(base: Any, keep_clear: Sequence[np.ndarray], clearance: float) 
 def _crossing(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, n_people: int, seconds: float,
               avoid: np.ndarray, clearance: float) -> list[Any]:
     """``n_people`` crossing walkers whose straight paths keep ``clearance`` m from the points ``avoid`` (k, 2)."""
-    from lsn.sim.motion import Walker, crossing_walkers
 
     out: list[Any] = []
     for _ in range(50):
@@ -218,9 +228,6 @@ def _world(scenario: str, n_people: int, seconds: float, cfg: TrackingStudyConfi
     objects are in view); crossing people walk over floor cleared for them, and keep clear of the static
     objects, as the walkers of the other scenarios do of all furniture.
     """
-    from lsn.sim.motion import PeopleTrack, random_walkers
-    from lsn.sim.rooms import make_scene
-    from lsn.studies.laser_sim import add_leg_height_clutter
 
     base = make_scene("laboratory_empty", rng, size=tuple(cfg.room_size))
     lo, hi = np.asarray(base.bounds_min[:2], float), np.asarray(base.bounds_max[:2], float)
@@ -256,7 +263,6 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
     MultiDepthFrame of :mod:`lsn.sim.frames`) and what it returns is kept in ``frames``
     (default: the frame itself), so a long depth sequence need not be held in memory.
     """
-    from lsn.sim.raycast import RayCaster
 
     keep = on_frame if on_frame is not None else (lambda f: f)
     rng = np.random.default_rng(seed)
@@ -272,7 +278,6 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
     stamps = list(np.arange(int(round(seconds * rate))) / rate)
     frames, ids, xys, dont = [], [], [], []
     if sensor == "laser":
-        from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
 
         laser = Laser2D(LEG_TRACKER_SCANNER)
         pose = laser.pose_at(float(sensor_xy[0]), float(sensor_xy[1]), 0.0)
@@ -288,7 +293,6 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
         return SequenceTruth(f"laser_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont,
                              _to(inv, list(static_xy)))
     if sensor == "rgbd":
-        from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
 
         camera = DepthCamera(KINECT_V1)
         pose = robot_camera_pose(float(sensor_xy[0]), float(sensor_xy[1]), 0.0, 1.1, math.radians(10.0))
@@ -299,8 +303,6 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
             _truth_rows(f.people, seen, ids, xys, dont)
             frames.append(keep(f))
         return SequenceTruth(f"rgbd_{scenario}_{n_people}", sensor, stamps, frames, ids, xys, dont, static_xy)
-    from lsn.sim.camera import KINECT_V2, DepthSensorRig
-    from lsn.sim.multi import ceiling_sensor_poses
 
     rig = DepthSensorRig(ceiling_sensor_poses(base.bounds_min, base.bounds_max, cfg.voxel_sensors), KINECT_V2)
     for t in stamps:
@@ -346,18 +348,15 @@ class DetectedFrame:
 def detectors(sensor: str) -> tuple[Any, Any]:
     """(the detector as shipped, the detector the tracker reads) for ``sensor``."""
     if sensor == "laser":
-        from lsn.laser.detector import LaserLegDetector
 
         base = LaserLegDetector.default()
         low = dataclasses.replace(base.config, classifier=dataclasses.replace(base.config.classifier,
                                                                               threshold=LASER_LEG_THRESHOLD))
         return base, LaserLegDetector.default(low)
     if sensor == "rgbd":
-        from lsn.rgbd.detector import SurfaceNormalDetector
 
         det = SurfaceNormalDetector.default()
         return det, det
-    from lsn.voxel.detector import VoxelCnnDetector
 
     det = VoxelCnnDetector.default()
     return det, det
@@ -521,8 +520,6 @@ def benchmark_bag(configs: dict[str, PeopleTrackingConfig], max_scans: int | Non
     scan k belongs to scan k (:func:`lsn.io.bag.read_scans_with_tracks`). The bag has no odometry
     (its topics: the scan, the ground truth, markers), so the tracker's frame is the laser's.
     """
-    from lsn.data import data_path
-    from lsn.io.bag import read_scans_with_tracks
 
     pairs = read_scans_with_tracks(data_path(*BENCH_BAG), "/scan_base2", "/ground_truth_people_tracks")
     if max_scans is not None:

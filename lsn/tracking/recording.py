@@ -18,6 +18,10 @@ import numpy as np
 
 from lsn.errors import DataFileError, InputError
 from lsn.geometry import transform_points
+from lsn.io.bag import iter_pointclouds, iter_scans, list_topics
+from lsn.io.cloud import read_cloud
+from lsn.io.tf import read_transforms
+from lsn.rgbd.detector import MIN_POINTS
 from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
 from lsn.tracking.tracker import Track
 
@@ -97,13 +101,11 @@ def track_laser_bag(
     batch : int
         Scans detected at once.
     """
-    from lsn.io.bag import iter_scans
 
     if batch < 1:
         raise InputError(f"batch must be >= 1, got {batch}")
     tf = None
     if fixed_frame is not None:
-        from lsn.io.tf import read_transforms
 
         tf = read_transforms(path)
     tracking = PeopleTracking(config)
@@ -138,14 +140,12 @@ def iter_clouds(source: str | os.PathLike[str], topic: str | None = None, rate: 
     """(stamp, name, cloud) of a folder of PCD/PLY files in name order (stamps ``k / rate``) or of a bag's PointCloud2."""
     src = Path(source)
     if src.is_dir() and not (src / "metadata.yaml").is_file():
-        from lsn.io.cloud import read_cloud
 
         if not rate > 0:
             raise InputError(f"rate must be > 0, got {rate}")
         for k, f in enumerate(_cloud_files(src)):
             yield k / rate, f.name, read_cloud(f, organized=True).points
         return
-    from lsn.io.bag import iter_pointclouds, list_topics
 
     if topic is None:
         clouds = [t for t, ty in list_topics(src).items() if ty.endswith("PointCloud2")]
@@ -168,7 +168,6 @@ def blank_cloud(cloud: np.ndarray) -> bool:
     The RGB-D detector refuses such a cloud (:data:`lsn.rgbd.detector.MIN_POINTS`); while tracking it is a
     frame in which nobody is seen.
     """
-    from lsn.rgbd.detector import MIN_POINTS
 
     p = np.asarray(cloud, dtype=np.float64).reshape(-1, 3)
     with np.errstate(invalid="ignore", over="ignore"):

@@ -37,12 +37,12 @@ from pathlib import Path
 import numpy as np
 
 from lsn.config import to_dict
-from lsn.data import data_path
 from lsn.laser.classifiers import ClassifierConfig, LegClassifier
-from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, cached_cluster_set, load_negative_bag, load_positive_bag
+from lsn.laser.data import ClusterSet, cached_cluster_set
 from lsn.laser.features import FeatureConfig, feature_names
 from lsn.laser.segmentation import PAPER_SEGMENTATION, SegmentationConfig
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
+from lsn.studies.laser_evaluation import real_train_test_clusters
 from lsn.studies.laser_sim import SimRecordingConfig, cluster_sets, simulate
 
 logger = logging.getLogger("laser_figs")
@@ -107,21 +107,6 @@ def scores_at(y: np.ndarray, scores: np.ndarray, threshold: float, neg_weight: f
             "weighted_f1": (n_leg * f_leg + n_bg * f_bg) / (n_leg + n_bg)}
 
 
-def load_real(seg: SegmentationConfig, quick: bool) -> tuple[ClusterSet, ClusterSet]:
-    """The real training and test clusters (all features), split by recording."""
-    feat = FeatureConfig(set="all")
-    neg = data_path(*LEG_TRACKER_DIR, "negative_2.bag")
-
-    def pos(i: int) -> ClusterSet:
-        return load_positive_bag(data_path(*LEG_TRACKER_DIR, f"positive_{i}_extracted.bag"), seg, feat)
-
-    if quick:
-        return (ClusterSet.concatenate([pos(2), load_negative_bag(neg, seg, feat, topics=("/left_scan",))]),
-                ClusterSet.concatenate([pos(1), load_negative_bag(neg, seg, feat, topics=("/rear_scan",))]))
-    return (ClusterSet.concatenate([pos(i) for i in (1, 2, 3, 4)] + [load_negative_bag(neg, seg, feat, ("/left_scan", "/right_scan"))]),
-            ClusterSet.concatenate([pos(6), pos(7), load_negative_bag(neg, seg, feat, ("/rear_scan",))]))
-
-
 def load_sim_train(seg: SegmentationConfig, cfg: SimRecordingConfig) -> ClusterSet:
     """Clusters of the simulated recordings (all features, true labels), cached on disk."""
     feat = FeatureConfig(set="all")
@@ -136,7 +121,7 @@ def _columns(cs: ClusterSet, set_name: str) -> np.ndarray:
 def run(out: Path, quick: bool, seed: int, sim_cfg: SimRecordingConfig) -> dict:
     seg = PAPER_SEGMENTATION  # the paper's 0.13 m jumps, 3 points
     t0 = time.perf_counter()
-    train, test = load_real(seg, quick)
+    train, test = real_train_test_clusters(seg, quick)
     sim = load_sim_train(seg, sim_cfg)
     n_leg, n_bg = int(test.y.sum()), int((test.y == 0).sum())
     ratios = {"ours": 1.0, "paper": min(1.0, PAPER_RATIO * n_leg / n_bg)}

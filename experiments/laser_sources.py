@@ -38,7 +38,7 @@ from lsn.laser.data import ClusterSet
 from lsn.laser.features import FeatureConfig, feature_names
 from lsn.laser.segmentation import PAPER_SEGMENTATION, SegmentationConfig
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
-from lsn.studies.laser_evaluation import binary_scores
+from lsn.studies.laser_evaluation import binary_scores, real_train_test_clusters
 from lsn.studies.laser_sim import SimRecordingConfig, cluster_sets, simulate
 
 logger = logging.getLogger("laser_sources")
@@ -58,23 +58,6 @@ def models(quick: bool) -> dict[str, tuple[str, ClassifierConfig]]:
 def _columns(cs: ClusterSet, set_name: str) -> np.ndarray:
     names = feature_names(set_name)
     return cs.X[:, [cs.feature_names.index(n) for n in names]]
-
-
-def load_real(seg: SegmentationConfig, quick: bool) -> tuple[ClusterSet, ClusterSet]:
-    from lsn.data import data_path
-    from lsn.laser.data import LEG_TRACKER_DIR, load_negative_bag, load_positive_bag
-
-    feat = FeatureConfig(set="all")
-    neg = data_path(*LEG_TRACKER_DIR, "negative_2.bag")
-
-    def pos(i: int) -> ClusterSet:
-        return load_positive_bag(data_path(*LEG_TRACKER_DIR, f"positive_{i}_extracted.bag"), seg, feat)
-
-    if quick:
-        return (ClusterSet.concatenate([pos(2), load_negative_bag(neg, seg, feat, topics=("/left_scan",))]),
-                ClusterSet.concatenate([pos(1), load_negative_bag(neg, seg, feat, topics=("/rear_scan",))]))
-    return (ClusterSet.concatenate([pos(i) for i in (1, 2, 3, 4)] + [load_negative_bag(neg, seg, feat, ("/left_scan", "/right_scan"))]),
-            ClusterSet.concatenate([pos(6), pos(7), load_negative_bag(neg, seg, feat, ("/rear_scan",))]))
 
 
 def load_sim(seg: SegmentationConfig, cfg: SimRecordingConfig) -> tuple[ClusterSet, ClusterSet]:
@@ -121,7 +104,7 @@ def main_run(out: Path, quick: bool, seed: int, sim_cfg: SimRecordingConfig) -> 
     seg = PAPER_SEGMENTATION  # the paper's 0.13 m jumps, 3 points
     t0 = time.perf_counter()
     data = {}
-    data["real"] = load_real(seg, quick)
+    data["real"] = real_train_test_clusters(seg, quick)
     data["sim"] = load_sim(seg, sim_cfg)
     for k, (tr, te) in data.items():
         logger.info("%s: train %d clusters (%d legs), test %d (%d legs)", k, len(tr), tr.y.sum(), len(te), te.y.sum())

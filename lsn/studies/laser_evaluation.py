@@ -7,10 +7,13 @@ from typing import Any
 
 import numpy as np
 
+from lsn.data import data_path
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
 from lsn.eval.metrics import DetectionCounts, pr_curve
-from lsn.laser.data import ClusterSet
+from lsn.laser.data import LEG_TRACKER_DIR, ClusterSet, load_negative_bag, load_positive_bag
+from lsn.laser.features import FeatureConfig
+from lsn.laser.segmentation import SegmentationConfig
 
 
 def block_folds(cs: ClusterSet, n_folds: int, block: int, rng: np.random.Generator) -> np.ndarray:
@@ -272,3 +275,22 @@ def domain_auc(real: np.ndarray, sim: np.ndarray, groups_real: np.ndarray, group
         clf = RandomForestClassifier(50, min_samples_leaf=5, n_jobs=1, random_state=seed).fit(X[~test], y[~test])
         scores[test] = clf.predict_proba(X[test])[:, 1]
     return float(roc_auc_score(y, scores))
+
+
+def real_train_test_clusters(seg: SegmentationConfig, quick: bool = False) -> tuple[ClusterSet, ClusterSet]:
+    """The real leg_tracker clusters (all features) split by recording, as the laser source studies use them.
+
+    Training: positive bags 1-4 and the negative bag's left and right scanners; test: positive bags 6
+    and 7 and its rear scanner (``quick``: bag 2 + left scans against bag 1 + rear scans).
+    """
+    feat = FeatureConfig(set="all")
+    neg = data_path(*LEG_TRACKER_DIR, "negative_2.bag")
+
+    def pos(i: int) -> ClusterSet:
+        return load_positive_bag(data_path(*LEG_TRACKER_DIR, f"positive_{i}_extracted.bag"), seg, feat)
+
+    if quick:
+        return (ClusterSet.concatenate([pos(2), load_negative_bag(neg, seg, feat, topics=("/left_scan",))]),
+                ClusterSet.concatenate([pos(1), load_negative_bag(neg, seg, feat, topics=("/rear_scan",))]))
+    return (ClusterSet.concatenate([pos(i) for i in (1, 2, 3, 4)] + [load_negative_bag(neg, seg, feat, ("/left_scan", "/right_scan"))]),
+            ClusterSet.concatenate([pos(6), pos(7), load_negative_bag(neg, seg, feat, ("/rear_scan",))]))

@@ -93,8 +93,11 @@ class TrackerConfig:
             # 1e308 overflowed the covariances into inf and the assignment into "cost matrix is infeasible"
             raise InputError("TrackerConfig: process_noise, measurement_noise and initial_speed_std must lie in "
                              f"(0, 1000], got {self.process_noise}, {self.measurement_noise}, {self.initial_speed_std}")
-        if not (self.gate_mahalanobis > 0 and self.gate_distance > 0 and self.gate_speed >= 0):
-            raise InputError("TrackerConfig: gate_mahalanobis and gate_distance must be > 0, gate_speed >= 0")
+        if not (0 < self.gate_mahalanobis <= 1e6 and 0 < self.gate_distance <= 1e3 and 0 <= self.gate_speed <= 1e3):
+            # an infinite gate made NaN distances (0 * inf) in the assignment
+            raise InputError("TrackerConfig: need finite gates, 0 < gate_mahalanobis <= 1e6, 0 < gate_distance <= 1000 m, "
+                             f"0 <= gate_speed <= 1000 m/s, got {self.gate_mahalanobis}, {self.gate_distance}, "
+                             f"{self.gate_speed}")
         if not 1 <= self.confirm_hits <= self.confirm_window <= 16:
             raise InputError(f"TrackerConfig: need 1 <= confirm_hits <= confirm_window <= 16, got "
                              f"{self.confirm_hits}, {self.confirm_window}")

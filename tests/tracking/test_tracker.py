@@ -189,3 +189,10 @@ def test_weak_detections_alone_do_not_keep_a_track_alive():
     assert all(alive[6:35])  # continued by the weak detection after 2 s
     assert not any(alive[35:])  # deleted 1.5 s after the last strong detection (1.9 s), and never reborn
     assert all(run(TrackerConfig(max_weak_time=10.0))[6:])  # with a long allowance the weak detection keeps it
+
+
+@pytest.mark.parametrize("gate", [{"gate_speed": float("inf")}, {"gate_distance": float("inf")},
+                                  {"gate_mahalanobis": float("nan")}, {"gate_speed": -1.0}])
+def test_gates_must_be_finite(gate):
+    with pytest.raises(InputError, match="finite gates"):
+        TrackerConfig(**gate)

@@ -225,6 +225,8 @@ def _open_reader(path: PathLike) -> Iterator[tuple[Any, Path]]:
     bag = open_bag_file(src)
     if bag.is_dir():
         _check_ros2_metadata(bag / "metadata.yaml", src)
+        _check_ros2_file_compression(bag, src)
+    _bound_ros2_decompression()
     try:
         reader = AnyReader([bag], default_typestore=get_typestore(Stores.LATEST))
         reader.open()
@@ -270,6 +272,78 @@ def _check_ros2_metadata(meta: Path, src: Path) -> None:
                             "writes; refused")
 
 
+_COMPRESSION_MODE = re.compile(r"^\s*compression_mode:\s*['\"]?([A-Za-z]*)", re.M)
+
+
+def _check_ros2_file_compression(bag: Path, src: Path) -> None:
+    """Refuse a file-compressed ROS 2 bag whose storage files would unpack past :func:`lsn.limits.unpack_bound`.
+
+    rosbags unpacks every ``.zstd`` storage file of such a bag into a temporary folder on open, whatever
+    it holds; here each is first streamed through the decompressor, counting, nothing kept.
+    """
+    meta = bag / "metadata.yaml"
+    m = _COMPRESSION_MODE.search(read_text(meta, what="ROS 2 bag metadata file")) if meta.is_file() else None
+    if not m or m.group(1).lower() != "file":
+        return
+    zstd = _zstd()
+    for path in sorted(bag.glob("*.zstd")):
+        bound, size = unpack_bound(path.stat().st_size), 0
+        try:
+            with path.open("rb") as raw, zstd.open(raw, "rb") as f:
+                while block := f.read(1 << 20):
+                    size += len(block)
+                    if size > bound:
+                        raise DataFileError(f"{src}: {path.name} would unpack to more than {bound:,} bytes from "
+                                            f"{path.stat().st_size:,} (lsn's bound, {MAX_RATIO} times); refused")
+        except LsnError:
+            raise
+        except Exception as err:  # a damaged zstd stream
+            raise DataFileError(f"{src}: {path.name} is not a readable zstd file ({type(err).__name__}: {err})") from err
+
+
+def _zstd() -> Any:
+    try:
+        from compression import zstd  # Python >= 3.14
+    except ImportError:
+        from backports import zstd  # what rosbags uses before 3.14
+    return zstd
+
+
+def _bound_ros2_decompression() -> None:
+    """Bound what rosbags unpacks from one ROS 2 message or MCAP chunk (zstd, lz4) to :func:`lsn.limits.unpack_bound`.
+
+    rosbags unpacks a message of a message-compressed bag and an MCAP chunk in one call, whatever it
+    holds: a few kB can claim gigabytes. Its module-level decompressors are replaced, once, by bounded
+    ones that stop at the bound with a DataFileError and otherwise return the same bytes.
+    """
+    import lz4.frame
+    from rosbags.rosbag2 import reader as ros2_reader
+    from rosbags.rosbag2 import storage_mcap
+
+    if getattr(ros2_reader, "_lsn_bounded", False):
+        return
+    zstd = _zstd()
+    where = Path("ROS 2 bag")
+
+    class _BoundedZstd:
+        open = staticmethod(zstd.open)
+
+        @staticmethod
+        def decompress(data: bytes) -> bytes:
+            return _bounded_decompressor(zstd.ZstdDecompressor, unpack_bound(len(data)), where, -1)(data)
+
+    def chunk(make: Any) -> Any:
+        def decompress(data: bytes, size: int) -> bytes:
+            bound = min(unpack_bound(len(data)), int(size) + 1)  # rosbags then checks the declared size
+            return _bounded_decompressor(make, bound, where, -1)(data)
+
+        return decompress
+
+    ros2_reader.zstd = _BoundedZstd  # the name rosbags' ROS 2 reader calls (message mode)
+    storage_mcap.DECOMPRESSORS.update({"zstd": chunk(zstd.ZstdDecompressor), "lz4": chunk(lz4.frame.LZ4FrameDecompressor)})
+    ros2_reader._lsn_bounded = True
+
+
 def _bound_ros1_chunks(reader: Any, src: Path) -> None:
     """Make every compressed chunk of a ROS 1 bag unpack to at most :func:`lsn.limits.unpack_bound` of its size.
 
@@ -294,6 +368,8 @@ def _bound_ros1_chunks(reader: Any, src: Path) -> None:
 
 
 def _bounded_decompressor(make: Any, bound: int, src: Path, pos: int) -> Any:
+    what = f"the chunk at byte {pos}" if pos >= 0 else "a compressed message or chunk"
+
     def decompress(data: bytes) -> bytes:
         parts, size = [], 0
         while data:  # one stream after another, as bz2.decompress does
@@ -301,10 +377,10 @@ def _bounded_decompressor(make: Any, bound: int, src: Path, pos: int) -> Any:
             part = d.decompress(data, max_length=bound - size + 1)
             size += len(part)
             if size > bound:
-                raise DataFileError(f"{src}: the chunk at byte {pos} would unpack to more than {bound:,} bytes "
+                raise DataFileError(f"{src}: {what} would unpack to more than {bound:,} bytes "
                                     f"from {len(data):,} (lsn's bound, {MAX_RATIO} times); refused")
             if not d.eof:
-                raise DataFileError(f"{src}: the chunk at byte {pos} is truncated or corrupt")
+                raise DataFileError(f"{src}: {what} is truncated or corrupt")
             parts.append(part)
             data = d.unused_data
         return b"".join(parts)

@@ -462,3 +462,39 @@ def _raw_messages(path: Path):
 
     with Reader(path) as r:
         yield from r.messages()
+
+
+@pytest.mark.parametrize("mode", ["message", "file"])
+def test_a_zstd_bomb_in_a_compressed_ros2_bag_is_refused_and_honest_ones_read(tmp_path, mode):
+    # rosbags unpacks a zstd message (message mode) or storage file (file mode, into a temporary
+    # folder) whatever it holds; 80 MiB of zeros pack into a few kB, past lsn's 100x / 64 MiB bound
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    Msg, Header, Time = (ts.types[t] for t in (bag.LASER_SCAN, "std_msgs/msg/Header", "builtin_interfaces/msg/Time"))
+    want = _scans()
+
+    def write(folder, bomb: bool):
+        w = Writer(folder, version=9)
+        w.set_compression(getattr(CompressionMode, mode.upper()), CompressionFormat.ZSTD)  # before opening
+        with w:
+            conn = w.add_connection("/scan", bag.LASER_SCAN, typestore=ts)
+            for s in want:
+                ns = int(round(s.stamp * 1e9))
+                msg = Msg(header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=s.frame_id),
+                          angle_min=s.angle_min, angle_max=0.0, angle_increment=s.angle_increment,
+                          time_increment=0.0, scan_time=0.0, range_min=s.range_min, range_max=s.range_max,
+                          ranges=s.ranges.astype(np.float32),
+                          intensities=(s.intensities if s.intensities is not None else np.zeros(0)).astype(np.float32))
+                w.write(conn, ns, ts.serialize_cdr(msg, bag.LASER_SCAN))
+            if bomb:
+                w.write(conn, 10**10, bytes(80 << 20))
+        return folder
+
+    honest = write(tmp_path / "honest", bomb=False)
+    _assert_same_scans(bag.read_scans(honest, "/scan"), want)
+    bomb = write(tmp_path / "bomb", bomb=True)
+    assert sum(f.stat().st_size for f in bomb.iterdir()) < 2_000_000
+    with pytest.raises(DataFileError, match="would unpack to more than"):
+        bag.read_scans(bomb, "/scan")

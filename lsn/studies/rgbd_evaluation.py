@@ -36,11 +36,11 @@ from lsn.sim.scene import Scene
 from lsn.studies.rgbd_training import (
     PLACEMENTS,
     SENSORS,
-    _wall_objects,
     add_desk_clutter,
     free_spot,
     placement_pose,
     torso_clutter,
+    walled_room,
 )
 
 CATEGORIES = ("standing", "sitting", "occluded")
@@ -165,9 +165,7 @@ def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float
     rng = np.random.default_rng(seed)
     camera = DepthCamera()
     for _ in range(n_frames):
-        scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([8.0, 6.0, 2.6]))
-        for obj in _wall_objects(8.0, 6.0):
-            scene.add(obj)
+        scene = walled_room(8.0, 6.0)
         cam = np.array([0.4, 3.0])
         r = float(rng.uniform(1.5, 4.0))
         bearing = float(rng.uniform(-0.3, 0.3))
@@ -207,9 +205,7 @@ def group_frames(n_frames: int, seed: int = 4000, *, sizes: tuple[int, ...] = (2
     made = 0
     while made < n_frames:
         n = int(rng.choice(sizes))
-        scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([9.0, 8.0, 2.6]))
-        for obj in _wall_objects(9.0, 8.0):
-            scene.add(obj)
+        scene = walled_room(9.0, 8.0)
         cam = np.array([0.4, 4.0])
         r = float(rng.uniform(1.8, 4.0))
         bearing = float(rng.uniform(-0.3, 0.3))

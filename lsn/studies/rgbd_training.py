@@ -110,6 +110,14 @@ def _wall_objects(w: float, d: float) -> list:
     return [SceneObject(name, cls, mesh) for name, cls, mesh in parts]
 
 
+def walled_room(w: float, d: float) -> Scene:
+    """An empty ``w`` x ``d`` m room, 2.6 m high: its floor and four walls, nothing else."""
+    scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([w, d, 2.6]))
+    for obj in _wall_objects(w, d):
+        scene.add(obj)
+    return scene
+
+
 def _furniture(rng: np.random.Generator, centre: tuple[float, float], yaw: float) -> list:
     kind = rng.choice(
         ["table", "desk", "chair", "office_chair", "sofa", "shelf", "cupboard", "boxes", "bin", "plant",
@@ -334,9 +342,7 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple
     for k in range(config.n_negative_frames + config.n_positive_frames):
         negative = k < config.n_negative_frames
         w, d = float(rng.uniform(4.5, 8.0)), float(rng.uniform(4.0, 8.0))
-        scene = Scene(kind="room", bounds_min=np.zeros(3), bounds_max=np.array([w, d, 2.6]))
-        for obj in _wall_objects(w, d):
-            scene.add(obj)
+        scene = walled_room(w, d)
         pose, yaw, cam_xy = _camera(rng, config, w, d)
         taken: list[tuple[np.ndarray, np.ndarray]] = [(np.array(cam_xy) - 0.5, np.array(cam_xy) + 0.5)]
         if negative:

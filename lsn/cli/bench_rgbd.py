@@ -85,9 +85,7 @@ def composite_frame(path: str, n_people: int = 5, seed: int = 0) -> tuple[RGBDFr
         pose = str(rng.choice(["standing", "walking"]))
         objs, truth = make_person(pid, sample_body(rng), pose, xy, float(rng.uniform(-math.pi, math.pi)),
                                   **random_pose_kwargs(pose, rng))
-        for o in objs:
-            scene.add(o)
-        scene.people.append(truth)
+        scene.add_person(objs, truth)
     frame = composite(background, scene, rng, visibility=False)
     return frame, f"{background.name} with {n_people} simulated people pasted in, at least {gap:g} m apart (seed {seed})"
 

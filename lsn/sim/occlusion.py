@@ -288,7 +288,6 @@ def add_person_behind_cupboard(
             continue
         if np.linalg.norm(s - 0.5 * (lo + hi)) < 0.5:
             continue
-        scene.objects += objs + occ
-        scene.people.append(truth)
+        scene.add_person(objs + occ, truth)
         return truth
     raise InputError(f"add_person_behind_cupboard: no free floor {distance} m from the sensor within the field of view")

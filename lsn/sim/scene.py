@@ -133,6 +133,11 @@ class Scene:
         """Add one object."""
         self.objects.append(obj)
 
+    def add_person(self, objects: list[SceneObject], truth: PersonTruth) -> None:
+        """Add a person: the meshes :func:`lsn.sim.people.make_person` made (and any carried along) and its truth."""
+        self.objects.extend(objects)
+        self.people.append(truth)
+
     def person(self, person_id: int) -> PersonTruth:
         """The ground truth of person ``person_id``."""
         for p in self.people:

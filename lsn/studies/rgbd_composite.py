@@ -120,9 +120,7 @@ def composite_scene(background: Background, category: str, rng: np.random.Genera
             if category == "occluded":
                 kw.pop("arms", None)
             objs, truth = make_person(pid, body, pose, xy, facing, **kw)
-        for o in objs:
-            scene.add(o)
-        scene.people.append(truth)
+        scene.add_person(objs, truth)
         if category == "occluded":
             try:
                 for o in cupboard_between(truth, cam, height=0.8):

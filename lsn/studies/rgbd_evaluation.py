@@ -180,9 +180,7 @@ def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float
         for pid, side in enumerate((-0.5, 0.5)):
             objs, truth = make_person(pid, sample_body(rng), pose_name, centre + side * g * across, facing,
                                       phase=(phase + 0.5 * pid) % 1.0, rng=rng)
-            for o in objs:
-                scene.add(o)
-            scene.people.append(truth)
+            scene.add_person(objs, truth)
         pose = robot_camera_pose(float(cam[0]), float(cam[1]), 0.0, height=float(rng.uniform(1.0, 1.4)),
                                  tilt=math.radians(float(rng.uniform(5, 15))))
         frame = camera.render(scene, pose, rng, visibility=False)
@@ -213,9 +211,7 @@ def group_frames(n_frames: int, seed: int = 4000, *, sizes: tuple[int, ...] = (2
         for pid, (xy, yaw) in enumerate(place_group(rng, n, centre, spacing, arrangement=arrangement)):
             pose_name = "standing" if rng.random() < 0.7 else "walking"
             objs, truth = make_person(pid, sample_body(rng), pose_name, xy, yaw, **random_pose_kwargs(pose_name, rng))
-            for o in objs:
-                scene.add(o)
-            scene.people.append(truth)
+            scene.add_person(objs, truth)
         pose = robot_camera_pose(float(cam[0]), float(cam[1]), 0.0, height=float(rng.uniform(1.0, 1.5)),
                                  tilt=math.radians(float(rng.uniform(5, 15))))
         frame = camera.render(scene, pose, rng, visibility=True)

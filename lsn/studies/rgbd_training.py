@@ -389,9 +389,7 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple
                         pid, body, pose_name, c, facing, phase=float(rng.random()), rng=rng, **kwargs
                     )
                     objs += person_objs
-                    for o in objs:
-                        scene.add(o)
-                    scene.people.append(truth)
+                    scene.add_person(objs, truth)
                     taken.append((truth.box_min[:2], truth.box_max[:2]))
                     break
         yield ("negative" if negative else "positive"), camera.render(scene, pose, rng, visibility=False)

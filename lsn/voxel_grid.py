@@ -191,6 +191,48 @@ def neighbour_pairs(centroids: np.ndarray, cells: np.ndarray, table: CleanTable 
     return NeighbourPairs(i, j, d, d2)
 
 
+# the 98 cell offsets at Chebyshev distance 2: the shell of the 5x5x5 block around a voxel
+SHELL_OFFSETS: tuple[tuple[int, int, int], ...] = tuple(
+    (i, j, k) for i in range(-2, 3) for j in range(-2, 3) for k in range(-2, 3) if max(abs(i), abs(j), abs(k)) == 2
+)
+
+
+def shell_pairs(centroids: np.ndarray, cells: np.ndarray, select: np.ndarray, table: CleanTable | None = None) -> NeighbourPairs:
+    """Pairs of a selected voxel and a voxel in the 98 cells two cells away (the shell of its 5x5x5 block).
+
+    With :func:`neighbour_pairs` (the 26 cells one away) this is every voxel of the 5x5x5 block around
+    each selected voxel. A pair of two selected voxels comes once; ``i`` is always a selected voxel.
+
+    Parameters
+    ----------
+    centroids : ndarray of shape (m, 3)
+    cells : ndarray of shape (m, 3) int64
+        Distinct integer cells of the voxels.
+    select : ndarray of shape (m,) bool
+        The voxels whose shell is looked up.
+    """
+    sel = np.flatnonzero(select)
+    none = np.zeros(0, dtype=np.int64)
+    if len(sel) == 0:
+        return NeighbourPairs(none, none.copy(), np.zeros((0, 3)), np.zeros(0))
+    index = CellIndex(cells, pad=2, table=table if table is not None else CleanTable())
+    try:  # every (selected voxel, offset) key at once: one lookup, not 98 small ones
+        shell = np.array(SHELL_OFFSETS, dtype=np.int64) @ index.stride
+        found = index.find((index.keys[sel][:, None] + shell[None, :]).ravel())
+    finally:
+        index.release()
+    hit = np.flatnonzero(found >= 0)
+    i, j = sel[hit // len(SHELL_OFFSETS)], found[hit].astype(np.int64)
+    keep = ~select[j] | (i < j)  # a pair of two selected voxels is found from both sides: once
+    i, j = i[keep], j[keep]
+    d = np.empty((len(i), 3), order="F")
+    for k in range(3):
+        c = np.ascontiguousarray(centroids[:, k])
+        d[:, k] = np.take(c, j) - np.take(c, i)
+    d2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+    return NeighbourPairs(i, j, d, d2)
+
+
 class VoxelGrid:
     """Voxel-grid subsampling with a lookup table reused between calls.
 
@@ -207,6 +249,10 @@ class VoxelGrid:
     def pairs(self, voxels: Voxels) -> NeighbourPairs:
         """:func:`neighbour_pairs` of ``voxels``, reusing this grid's lookup table."""
         return neighbour_pairs(voxels.centroids, voxels.cells, self._clean)
+
+    def shell_pairs(self, voxels: Voxels, select: np.ndarray) -> NeighbourPairs:
+        """:func:`shell_pairs` of ``voxels``, reusing this grid's lookup table."""
+        return shell_pairs(voxels.centroids, voxels.cells, select, self._clean)
 
     def __call__(self, points: np.ndarray) -> Voxels:
         """Subsample ``points`` of shape (n, 3) (finite float64) into voxel centroids."""

@@ -19,9 +19,11 @@ range where that exceeds ``threshold`` (a pair links within the larger of its tw
 ``"grid"`` method then also looks up the 5x5x5 shell around those far voxels, ``"radius"``
 queries a KD-tree over them. Measured on held-out simulated rooms (a Kinect v1,
 ``range_step = lsn.rgbd.config.KINECT_V1_DEPTH_STEP``): a person at 4.6 m becomes 7 clusters
-over 7 layers instead of 22, and false positives fell from 0.15 to 0.10 a frame, but the
-detection rates did not rise and the office frame's clustering took 30 ms more (two thirds
-of its voxels are walls beyond 4 m), so the shipped detector leaves it off.
+over 7 layers instead of 22. On its own it did not raise the detection rates: the far slivers,
+joined, are still flat sensor-facing planes to the normals. With the far normals of
+:mod:`lsn.rgbd.normals` (the same ``range_step``) it does, and the shipped detector uses both
+(``lsn.rgbd.config``); the 5x5x5 shell pairs are computed once for both
+(:func:`lsn.voxel_grid.shell_pairs`).
 
 Components come from ``scipy.sparse.csgraph.connected_components``.
 """
@@ -39,7 +41,7 @@ from scipy.spatial import cKDTree
 from lsn.config import field
 from lsn.errors import InputError
 from lsn.rgbd.sorting import stable_argsort
-from lsn.voxel_grid import CellIndex, NeighbourPairs
+from lsn.voxel_grid import NeighbourPairs, shell_pairs
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,7 @@ def cluster_layers(
     pairs: NeighbourPairs | None = None,
     origin: np.ndarray | None = None,
     cells: np.ndarray | None = None,
+    shell: NeighbourPairs | None = None,
 ) -> tuple[np.ndarray, int]:
     """Cluster the points of each layer separately.
 
@@ -109,7 +112,11 @@ def cluster_layers(
     origin : ndarray of shape (3,), optional
         Sensor position in the frame of ``points``; required when ``config.range_step > 0``.
     cells : ndarray of shape (m, 3) int64, optional
-        Integer voxel cells (:class:`lsn.voxel_grid.Voxels`); required by ``range_step > 0`` with ``method="grid"``.
+        Integer voxel cells (:class:`lsn.voxel_grid.Voxels`); required by ``range_step > 0`` with ``method="grid"``
+        unless ``shell`` is given.
+    shell : NeighbourPairs, optional
+        :func:`lsn.voxel_grid.shell_pairs` of (at least) the far voxels (``range_step > 0``, ``method="grid"``),
+        when the caller has them already (the detector shares them with the normals).
 
     Returns
     -------
@@ -141,19 +148,20 @@ def cluster_layers(
     else:
         if pairs is None:
             raise InputError("clustering method 'grid' needs the voxel neighbour pairs")
-        if link is None:
-            close = pairs.d2 <= config.threshold * config.threshold
-            close &= layers[pairs.i] == layers[pairs.j]  # the layer test below, on the same pass
-        else:
-            lim = np.maximum(link[pairs.i], link[pairs.j])
-            close = pairs.d2 <= lim * lim
+        close = pairs.d2 <= config.threshold * config.threshold
+        if link is not None:  # (link >= threshold: only the longer pairs need the far voxels' links)
+            longer = np.flatnonzero(~close)
+            lim = np.maximum(link[pairs.i[longer]], link[pairs.j[longer]])
+            close[longer[pairs.d2[longer] <= lim * lim]] = True
+        close &= layers[pairs.i] == layers[pairs.j]  # the layer test, on the same pass
         i, j = pairs.i[close], pairs.j[close]
         if link is not None:
-            if cells is None:
+            if shell is None and cells is None:
                 raise InputError("cluster_layers: range_step > 0 with method 'grid' needs the voxel cells")
-            fi, fj = _far_pairs_grid(p, np.asarray(cells, dtype=np.int64), link, config.threshold)
-            i, j = np.concatenate([i, fi]), np.concatenate([j, fj])
-    if config.method == "radius" or link is not None:
+            fi, fj = _far_pairs_grid(p, cells, link, config.threshold, shell)
+            same = layers[fi] == layers[fj]
+            i, j = np.concatenate([i, fi[same]]), np.concatenate([j, fj[same]])
+    if config.method == "radius":
         same = layers[i] == layers[j]
         i, j = i[same], j[same]
     # the link graph in CSR form directly (rows by a stable sort of i: the pairs come in a few sorted runs);
@@ -358,30 +366,21 @@ def _within_link(p: np.ndarray, i: np.ndarray, j: np.ndarray, link: np.ndarray) 
     return i[ok], j[ok]
 
 
-# the 98 cell offsets at Chebyshev distance 2: the shell of the 5x5x5 block around a voxel
-_SHELL = tuple((i, j, k) for i in range(-2, 3) for j in range(-2, 3) for k in range(-2, 3) if max(abs(i), abs(j), abs(k)) == 2)
-
-
-def _far_pairs_grid(p: np.ndarray, cells: np.ndarray, link: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+def _far_pairs_grid(
+    p: np.ndarray, cells: np.ndarray | None, link: np.ndarray, threshold: float, shell: NeighbourPairs | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Pairs of a far voxel (``link > threshold``) and a voxel two cells away within the link.
 
-    Looks up the 98 cells of the 5x5x5 shell around each far voxel only; with the 26-neighbour
-    pairs this covers links up to two cells (6 cm of 3 cm voxels beyond the 26 neighbours; a
-    Kinect v1's depth planes are 6 cm apart at 4.6 m, 7 cm at 5 m).
+    The 98 cells of the 5x5x5 shell around each far voxel (:func:`lsn.voxel_grid.shell_pairs`, or the
+    given ``shell`` pairs of a superset of the far voxels); with the 26-neighbour pairs this covers
+    links up to two cells (6 cm of 3 cm voxels beyond the 26 neighbours; a Kinect v1's depth planes
+    are 6 cm apart at 4.6 m, 7 cm at 5 m).
     """
-    none = np.zeros(0, dtype=np.int64)
-    far = np.flatnonzero(link > threshold)
-    if len(far) == 0:
-        return none, none
-    index = CellIndex(cells, pad=2)
     is_far = link > threshold
-    keys = index.keys[far]
-    ii, jj = [], []
-    for off in _SHELL:
-        found = index.find(keys + index.offset_key(off))
-        hit = found >= 0
-        src, dst = far[hit], found[hit].astype(np.int64)
-        keep = ~is_far[dst] | (src < dst)  # a far-far pair is found from both sides: once
-        ii.append(src[keep])
-        jj.append(dst[keep])
-    return _within_link(p, np.concatenate(ii), np.concatenate(jj), link)
+    if shell is None:
+        shell = shell_pairs(p, np.asarray(cells, dtype=np.int64), is_far)
+    # within the larger link of the two ends; a superset's pairs of two near voxels are left out, as the
+    # 26-neighbour grid leaves out every pair two cells apart
+    lim = np.maximum(link[shell.i], link[shell.j])
+    ok = (shell.d2 <= lim * lim) & (is_far[shell.i] | is_far[shell.j])
+    return shell.i[ok], shell.j[ok]

@@ -23,6 +23,12 @@ wider than 0.45 m are cut between the narrower clusters one or two layers above 
 (two people shoulder to shoulder: their legs and heads apart, hips to shoulders one cluster), and a
 narrow chain half hidden beside a nearer person cluster is spared the person-width check (a person
 behind another seen as a strip); simulated touching pairs both found 82 -> 93 %, groups of 3-6 92 -> 95 % of the people (issue 12, `lsn eval rgbd --category none --groups 60`).
+Beyond about 4 m a Kinect's depth planes lie farther apart than the 26-neighbourhood reaches, so
+the voxels whose depth step exceeds 4.6 cm (``KINECT_V1_DEPTH_STEP``, 4.0-5 m) take their normals
+over their 5x5x5 block and link up to 1.3 depth steps in the clustering (``range_step`` of the
+normals and the clustering): a person there was a stack of sensor-facing slivers the forest scored
+0.2-0.5 (a lone person 4.6 m from a level camera found 2 of 12 times, now 11 of 12; composite
+real-office standing 79.6 -> 98.1 %, held-out sitting 83.5 -> 86.8 %; issue 12).
 ``pipelines/rgbd_paper.toml`` restores the paper's k-nearest-neighbour normals, radius
 clustering, the 0-2 m ROI, base descriptor and 2-NN assembly, without the checks.
 """
@@ -145,10 +151,13 @@ class SurfaceNormalConfig:
         description="region of interest (from 5 cm up: the floor itself is left out)",
     )
     voxel: VoxelConfig = field(default_factory=VoxelConfig, description="voxel-grid subsampling")
-    normals: NormalsConfig = field(default_factory=lambda: NormalsConfig(method="grid"), description="local surface normals")
+    normals: NormalsConfig = field(
+        default_factory=lambda: NormalsConfig(method="grid", range_step=KINECT_V1_DEPTH_STEP), description="local surface normals"
+    )
     layering: LayeringConfig = field(default_factory=LayeringConfig, description="top-down layering")
     clustering: ClusteringConfig = field(
-        default_factory=lambda: ClusteringConfig(method="grid"), description="Euclidean clustering per layer"
+        default_factory=lambda: ClusteringConfig(method="grid", range_step=KINECT_V1_DEPTH_STEP),
+        description="Euclidean clustering per layer",
     )
     features: FeatureConfig = field(default_factory=lambda: FeatureConfig(extra=True), description="cluster descriptor")
     forest: ForestConfig = field(default_factory=ForestConfig, description="random forest")

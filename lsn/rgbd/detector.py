@@ -43,7 +43,7 @@ from lsn.rgbd.layering import assign_layers
 from lsn.rgbd.normals import estimate_normals
 from lsn.rgbd.roi import crop
 from lsn.rgbd.sorting import stable_argsort
-from lsn.voxel_grid import VoxelGrid, Voxels
+from lsn.voxel_grid import NeighbourPairs, VoxelGrid, Voxels
 
 log = logging.getLogger(__name__)
 
@@ -311,15 +311,18 @@ class SurfaceNormalDetector(BaseEstimator):
         viewpoint = pose[:3, 3]
         grid = "grid" in (c.normals.method, c.clustering.method)
         pairs = voxel_grid.pairs(vox) if grid else None  # 26-neighbour voxel pairs, shared
+        shell = self._shell_pairs(vox, viewpoint) if grid else None  # and the far voxels' 5x5x5 blocks, shared
         lap("pairs")
         # (with threads, the normals are computed beside steps 4, 5 and the first half of 6, which do not need them;
         # "normals" is then the time still waited for them afterwards)
-        job = pool.submit(estimate_normals, vox.centroids, viewpoint, c.normals, pairs=pairs) if pool else None
+        job = pool.submit(estimate_normals, vox.centroids, viewpoint, c.normals, pairs=pairs, shell=shell,
+                          cells=vox.cells) if pool else None
         # 4. horizontal layers
         layers = assign_layers(vox.centroids[:, 2], c.roi.min_height, c.roi.max_height, c.layering)
         lap("layers")
         # 5. Euclidean clusters inside each layer
-        labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs, origin=viewpoint, cells=vox.cells)
+        labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs, origin=viewpoint, cells=vox.cells,
+                                            shell=shell)
         lap("clusters")
         # 6. HLSN descriptor per cluster: the part without the normals (and the clusters' centres)
         # first, while the normals may still be running, then their histograms
@@ -334,11 +337,27 @@ class SurfaceNormalDetector(BaseEstimator):
                 centres[:, j] = np.bincount(lab, weights=w, minlength=n_clusters) / cnt
             clayers[lab] = layers[keep]
         lap("features")
-        normals = job.result() if job else estimate_normals(vox.centroids, viewpoint, c.normals, pairs=pairs)
+        normals = job.result() if job else estimate_normals(vox.centroids, viewpoint, c.normals, pairs=pairs, shell=shell,
+                                                            cells=vox.cells)
         lap("normals")
         feats = shapes.features(normals)
         lap("features")
         return Segmentation(pose, kept, index, vox, normals, layers, labels, n_clusters, feats, centres, clayers, p)
+
+    def _shell_pairs(self, vox: Voxels, viewpoint: np.ndarray) -> NeighbourPairs | None:
+        """The 5x5x5-block pairs of the voxels far enough for the depth-step rules of the normals or the clustering
+        (``range_step > 0``; :func:`lsn.voxel_grid.shell_pairs`), or None when neither rule is on or no voxel is far."""
+        n, cl = self.config.normals, self.config.clustering
+        if not (n.range_step > 0 and n.method == "grid") and not (cl.range_step > 0 and cl.method == "grid"):
+            return None
+        p = vox.centroids
+        r2 = sum((p[:, j] - float(viewpoint[j])) ** 2 for j in range(3))
+        far = np.zeros(len(p), dtype=bool)
+        if n.range_step > 0 and n.method == "grid":
+            far |= n.range_step * r2 > n.far_step
+        if cl.range_step > 0 and cl.method == "grid":
+            far |= cl.range_link * cl.range_step * r2 > cl.threshold
+        return self._voxel_grid().shell_pairs(vox, far) if far.any() else None
 
     # ------------------------------------------------------------------ training
     def cluster_labels(self, seg: Segmentation, point_labels: np.ndarray) -> np.ndarray:

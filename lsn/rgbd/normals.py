@@ -13,6 +13,14 @@ Three neighbourhoods (``NormalsConfig.method``):
   neighbours within about 1.5 cells, which is what k ~ 9-10 nearest neighbours cover on a
   surface; it is the fast choice.
 
+Far from a structured-light sensor (a Kinect v1 or Asus Xtion) the surface is a stack of flat depth
+planes, 2.9 mm x r^2 apart (5 cm at 4.2 m, 6 cm at 4.6 m): beyond about 4 m the 3x3x3 block of a
+voxel holds only its own plane, and every normal there faces the sensor whatever the surface's
+true slope (a person looks like a cupboard door). ``range_step`` (the sensor's depth step per
+squared metre of range; 0: off) widens the neighbourhood of a voxel whose depth step exceeds
+``far_step`` to every voxel within ``far_radius`` in its 5x5x5 block, which spans the neighbouring
+planes and so recovers the slope; the nearer voxels keep their normals exactly.
+
 The eigenvector is found in closed form for all points at once (trigonometric eigenvalues
 of a symmetric 3x3 matrix, then the widest cross product of two rows of ``C - lambda I``),
 which is far faster than a batched ``numpy.linalg.eigh``.
@@ -28,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from lsn.config import field
 from lsn.errors import InputError
-from lsn.voxel_grid import NeighbourPairs
+from lsn.voxel_grid import NeighbourPairs, shell_pairs
 
 
 @dataclass(frozen=True)
@@ -38,10 +46,20 @@ class NormalsConfig:
     method: Literal["knn", "open3d", "grid"] = field("knn", description="neighbourhood: k nearest (scipy), Open3D kNN, or 3x3x3 voxel block")
     k: int = field(10, description="neighbours of the plane fit (knn, open3d), the point included")
     min_neighbours: int = field(3, description="grid: fewer occupied neighbours than this gives the normal (0, 0, 0)")
+    range_step: float = field(
+        0.0, description="grid: sensor's depth step per squared metre of range (m/m^2; Kinect v1 ~0.0029); 0: off"
+    )
+    far_step: float = field(0.046, description="grid: voxels whose depth step exceeds this (m) fit over their 5x5x5 block")
+    far_radius: float = field(0.075, description="grid: the 5x5x5 block's voxels within this distance (m) count")
 
     def __post_init__(self) -> None:
         if self.k < 3:
             raise InputError(f"NormalsConfig.k must be >= 3, got {self.k}")
+        if self.range_step < 0 or not self.far_step > 0 or not self.far_radius > 0:
+            raise InputError(
+                f"NormalsConfig: need range_step >= 0, far_step > 0 and far_radius > 0, got {self.range_step}, "
+                f"{self.far_step}, {self.far_radius}"
+            )
 
 
 def estimate_normals(
@@ -50,6 +68,8 @@ def estimate_normals(
     config: NormalsConfig = NormalsConfig(),
     *,
     pairs: NeighbourPairs | None = None,
+    shell: NeighbourPairs | None = None,
+    cells: np.ndarray | None = None,
 ) -> np.ndarray:
     """Unit normals of ``points``, turned towards ``viewpoint``.
 
@@ -62,6 +82,11 @@ def estimate_normals(
     pairs : NeighbourPairs, optional
         The 26-neighbour voxel pairs (:func:`lsn.voxel_grid.neighbour_pairs`); required by
         ``method="grid"``.
+    shell : NeighbourPairs, optional
+        :func:`lsn.voxel_grid.shell_pairs` of (at least) the far voxels, for ``method="grid"`` with
+        ``range_step > 0`` (computed here from ``cells`` when not given).
+    cells : ndarray of shape (m, 3) int64, optional
+        The voxels' integer cells (:class:`lsn.voxel_grid.Voxels`), for ``range_step > 0`` without ``shell``.
 
     Returns
     -------
@@ -81,7 +106,17 @@ def estimate_normals(
     else:
         if pairs is None:
             raise InputError("normals method 'grid' needs the voxel neighbour pairs")
-        normals, count = _pair_normals(m, pairs)
+        far = None
+        if config.range_step > 0:
+            r2 = sum((p[:, j] - float(viewpoint[j])) ** 2 for j in range(3))
+            far = config.range_step * r2 > config.far_step
+            if not far.any():
+                far = None
+            elif shell is None:
+                if cells is None:
+                    raise InputError("normals: range_step > 0 needs the voxel cells or their shell pairs")
+                shell = shell_pairs(p, np.asarray(cells, dtype=np.int64), far)
+        normals, count = _pair_normals(m, pairs, None if far is None else (shell, far, config.far_radius))
         normals[count < config.min_neighbours] = 0.0
     # orient towards the sensor
     vp = np.asarray(viewpoint, dtype=np.float64)
@@ -108,30 +143,51 @@ def _knn_normals(p: np.ndarray, nb: np.ndarray) -> np.ndarray:
     return smallest_eigenvectors(a11, a22, a33, a12, a13, a23)
 
 
-def _pair_normals(m: int, pairs: NeighbourPairs) -> tuple[np.ndarray, np.ndarray]:
+def _pair_normals(
+    m: int, pairs: NeighbourPairs, far: tuple[NeighbourPairs, np.ndarray, float] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """PCA normals over each voxel and its occupied 26 neighbours, accumulated over pairs.
 
     A pair (i, j) with displacement d = p_j - p_i adds +d to i's first moment and -d to j's,
     and d d^T to both second moments (about the point itself: no cancellation).
+
+    ``far = (shell, is_far, radius)`` adds the shell pairs within ``radius`` to the moments of
+    their far ends only (``is_far``), so that a near voxel's neighbourhood stays its 26 cells.
     """
     i, j = pairs.i, pairs.j
-    count = 1.0 + np.bincount(i, minlength=m) + np.bincount(j, minlength=m)
-    inv = 1.0 / count
     dx, dy, dz = pairs.d[:, 0], pairs.d[:, 1], pairs.d[:, 2]
+    count = 1.0 + np.bincount(i, minlength=m) + np.bincount(j, minlength=m)
+    extra = None
+    if far is not None:  # the shell pairs, on their own (small) arrays: i always far, j where it is far too
+        shell, is_far, radius = far
+        near = np.flatnonzero(shell.d2 <= radius * radius)
+        si, sj = shell.i[near], shell.j[near]
+        both = np.flatnonzero(is_far[sj])
+        sd = shell.d[near]
+        extra = (si, sj[both], sd[:, 0], sd[:, 1], sd[:, 2], both)
+        count += np.bincount(si, minlength=m) + np.bincount(extra[1], minlength=m)
+    inv = 1.0 / count
 
-    def first(w: np.ndarray) -> np.ndarray:
-        return (np.bincount(i, weights=w, minlength=m) - np.bincount(j, weights=w, minlength=m)) * inv
+    def moment(w: np.ndarray, sign: float, ws: np.ndarray | None) -> np.ndarray:
+        out = np.bincount(i, weights=w, minlength=m) + sign * np.bincount(j, weights=w, minlength=m)
+        if extra is not None:
+            out += np.bincount(extra[0], weights=ws, minlength=m) + sign * np.bincount(extra[1], weights=ws[extra[5]], minlength=m)
+        return out * inv
 
-    def second(w: np.ndarray) -> np.ndarray:
-        return (np.bincount(i, weights=w, minlength=m) + np.bincount(j, weights=w, minlength=m)) * inv
+    def first(k: int) -> np.ndarray:
+        return moment((dx, dy, dz)[k], -1.0, None if extra is None else extra[2 + k])
 
-    sx, sy, sz = first(dx), first(dy), first(dz)
-    a11 = second(dx * dx) - sx * sx
-    a22 = second(dy * dy) - sy * sy
-    a33 = second(dz * dz) - sz * sz
-    a12 = second(dx * dy) - sx * sy
-    a13 = second(dx * dz) - sx * sz
-    a23 = second(dy * dz) - sy * sz
+    def second(a: int, b: int) -> np.ndarray:
+        d, e = (dx, dy, dz), (None,) * 3 if extra is None else extra[2:5]
+        return moment(d[a] * d[b], 1.0, None if extra is None else e[a] * e[b])
+
+    sx, sy, sz = first(0), first(1), first(2)
+    a11 = second(0, 0) - sx * sx
+    a22 = second(1, 1) - sy * sy
+    a33 = second(2, 2) - sz * sz
+    a12 = second(0, 1) - sx * sy
+    a13 = second(0, 2) - sx * sz
+    a23 = second(1, 2) - sy * sz
     return smallest_eigenvectors(a11, a22, a33, a12, a13, a23), count
 
 

@@ -133,6 +133,26 @@ def load_arrays(
         recorded SHA-256 (tampered or corrupt).
     """
     path = Path(path)
+    contents, meta = _read(path, retrain_hint)
+    check_version(meta, path, format, format_version, retrain_hint=retrain_hint)
+    arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
+    odd = sorted(k for k, v in arrays.items() if v.dtype.kind not in "biuf")
+    if odd:
+        raise ModelFileError(f"{path}: array(s) {', '.join(odd)} are not numeric; not an lsn model file")
+    expected = meta.get("sha256")
+    if not isinstance(expected, dict) or set(expected) != set(arrays):
+        raise ModelFileError(f"{path}: the arrays do not match the list recorded in the metadata")
+    got = array_digests(arrays)
+    bad = sorted(k for k in arrays if got[k] != expected[k])  # (a non-string digest never equals)
+    if bad:
+        raise ModelFileError(
+            f"{path}: array(s) {', '.join(bad)} do not match their recorded checksum SHA-256 (corrupt or edited)"
+        )
+    return arrays, meta
+
+
+def _read(path: Path, retrain_hint: str = "") -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The archive's arrays (``a_*``) and its metadata, bounded; no format or version check yet."""
     if path.is_dir():
         raise ModelFileError(f"{path}: a folder, not a model file")
     if not path.is_file():
@@ -152,21 +172,40 @@ def load_arrays(
     meta = parse_json(raw.tobytes(), path, what="metadata", error=ModelFileError)
     if not isinstance(meta, dict):
         raise ModelFileError(f"{path}: metadata is not a JSON object")
-    check_version(meta, path, format, format_version, retrain_hint=retrain_hint)
+    return contents, meta
+
+
+def describe_model(path: str | Path) -> list[str]:
+    """Lines describing an lsn model file (``lsn info``): format, versions, detector, size, training.
+
+    Reads it as :func:`load_arrays` does (bounded, never unpickles) but checks neither the format
+    nor the lsn version, so that a file another lsn wrote can be described; the last line says
+    whether this lsn reads it. The checksums are checked.
+    """
+    path = Path(path)
+    contents, meta = _read(path)
     arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
-    odd = sorted(k for k, v in arrays.items() if v.dtype.kind not in "biuf")
-    if odd:
-        raise ModelFileError(f"{path}: array(s) {', '.join(odd)} are not numeric; not an lsn model file")
     expected = meta.get("sha256")
-    if not isinstance(expected, dict) or set(expected) != set(arrays):
-        raise ModelFileError(f"{path}: the arrays do not match the list recorded in the metadata")
-    got = array_digests(arrays)
-    bad = sorted(k for k in arrays if got[k] != expected[k])  # (a non-string digest never equals)
-    if bad:
-        raise ModelFileError(
-            f"{path}: array(s) {', '.join(bad)} do not match their recorded checksum SHA-256 (corrupt or edited)"
-        )
-    return arrays, meta
+    ok = isinstance(expected, dict) and set(expected) == set(arrays) and all(
+        array_digests(arrays)[k] == expected[k] for k in arrays
+    )
+    n_bytes = sum(int(v.nbytes) for v in arrays.values())
+    lines = [
+        f"{path}: lsn model file, format {meta.get('format')!r} version {meta.get('format_version')}, written by lsn "
+        f"{meta.get('lsn_version')} (this lsn {__version__})",
+        f"  detector: {meta.get('detector', '?')}; {len(arrays)} arrays, {n_bytes / 1e6:.2f} MB; checksums "
+        + ("match" if ok else "DO NOT match (corrupt or edited)"),
+    ]
+    size = [f"{k} {meta[k]}" for k in ("n_trees", "n_features") if k in meta]
+    if size:
+        lines.append("  " + ", ".join(size))
+    training = meta.get("training")
+    if isinstance(training, dict) and training:
+        shown = {k: v for k, v in training.items() if isinstance(v, (int, float, str, bool))}
+        lines.append("  training: " + ", ".join(f"{k} {v}" for k, v in sorted(shown.items())[:12]))
+    same_minor = _minor(meta.get("lsn_version")) == _minor(__version__)
+    lines.append("  this lsn " + ("reads it" if same_minor and ok else "does not read it (retrain it with this lsn)"))
+    return lines
 
 
 def check_version(

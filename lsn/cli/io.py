@@ -25,6 +25,10 @@ def describe(path: Path) -> list[str]:
 
     from lsn.io import bag, cloud, images
 
+    if path.suffix.lower() == ".npz" and _is_model_file(path):
+        from lsn.model_file import describe_model
+
+        return describe_model(path)
     if path.suffix.lower() in _CLOUD_SUFFIXES:
         c = cloud.read_cloud(path, organized=True)
         n_valid = int(c.valid().sum())
@@ -59,6 +63,17 @@ def describe(path: Path) -> list[str]:
     )
 
 
+def _is_model_file(path: Path) -> bool:
+    """Whether an ``.npz`` holds an lsn model's metadata member (by its name; nothing is unpacked)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            return any(n in ("meta_json.npy", "metadata.npy") for n in z.namelist()[:10_000])
+    except (OSError, zipfile.BadZipFile):
+        return False  # the cloud reader says what is wrong with it
+
+
 GEOMETRY_SCANS = 100
 """Scans of a LaserScan topic that ``lsn info`` reads to describe the scanner."""
 
@@ -85,7 +100,7 @@ def _scan_geometry_line(path: Path, topic: str) -> str:
 
 
 def _info_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", type=Path, help="bags, clouds or images")
+    p.add_argument("files", nargs="+", type=Path, help="bags, clouds, images or model files (.npz)")
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -154,6 +169,6 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = [
-    Command("info", None, "describe a bag (topics, types, counts), a point cloud or an image", _info_args, _info),
+    Command("info", None, "describe a bag (topics, types, counts), a point cloud, an image or an lsn model file", _info_args, _info),
     Command("bench", "io", "time lsn.io on the shared recordings (bags, clouds, images)", _bench_args, _bench),
 ]

@@ -133,3 +133,34 @@ def test_check_version_is_the_rule():
         check_version(meta, "m.npz", "f", 3, retrain_hint="do this")
     with pytest.raises(ModelFileError, match="written by lsn None"):
         check_version({"format": "f", "format_version": 2}, "m.npz", "f", 2)
+
+
+def test_lsn_info_describes_a_model_file_and_says_when_it_is_edited_or_of_another_version(tmp_path, capsys):
+    from lsn.cli import main
+    from lsn.model_file import describe_model
+
+    arrays = {"w": np.arange(6, dtype=np.float64)}
+    path = save_arrays(tmp_path / "m", arrays, {"detector": "Toy", "n_trees": 3, "training": {"seed": 7}}, "fmt-a", 4)
+    lines = describe_model(path)
+    assert "format 'fmt-a' version 4" in lines[0] and f"written by lsn {__version__}" in lines[0]
+    assert "detector: Toy" in lines[1] and "checksums match" in lines[1]
+    assert "n_trees 3" in lines[2] and "seed 7" in lines[3] and lines[-1].endswith("reads it")
+    # an array edited after writing, and a file of another lsn minor version
+    with np.load(path, allow_pickle=False) as z:
+        contents = {k: z[k] for k in z.files}
+    contents["a_w"] = contents["a_w"] + 1
+    np.savez(tmp_path / "edited.npz", **contents)
+    edited = describe_model(tmp_path / "edited.npz")
+    assert "DO NOT match" in edited[1] and "does not read it" in edited[-1]
+    meta = json.loads(contents["meta_json"].tobytes())
+    meta["lsn_version"] = "9.9.0"
+    contents["a_w"] = arrays["w"]
+    contents["meta_json"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    np.savez(tmp_path / "other.npz", **contents)
+    other = describe_model(tmp_path / "other.npz")
+    assert "written by lsn 9.9.0" in other[0] and "does not read it" in other[-1]
+    # through the command, beside a cloud .npz, which stays a cloud
+    np.savez(tmp_path / "cloud.npz", points=np.zeros((4, 3)))
+    assert main(["info", str(path), str(tmp_path / "cloud.npz")]) == 0
+    out = capsys.readouterr().out
+    assert "lsn model file" in out and "point cloud" in out

@@ -118,3 +118,28 @@ def test_clustering_with_shared_shell_pairs_equals_its_own():
                             shell=shell_pairs(vox.centroids, vox.cells, everyone))
     assert own[1] == shared[1] >= 2
     np.testing.assert_array_equal(own[0], shared[0])
+
+
+def test_the_shipped_detector_finds_a_person_46_m_from_a_level_camera():
+    """The case the far rules are for: a simulated person alone 4.6 m in front of a level Kinect v1,
+    1.2 m high (with the 3x3x3 normals the shipped detector of before found 2 of 12 such frames)."""
+    from lsn.rgbd.detector import SurfaceNormalDetector
+    from lsn.sim.camera import DepthCamera, robot_camera_pose
+    from lsn.sim.people import make_person, random_pose_kwargs, sample_body
+    from lsn.sim.scene import Scene
+
+    det = SurfaceNormalDetector.default()
+    assert det.config.normals.range_step == det.config.clustering.range_step == KINECT_V1_DEPTH_STEP
+    camera = DepthCamera()
+    found = 0
+    for seed in range(100, 108):
+        rng = np.random.default_rng(seed)
+        scene = Scene(kind="far person")
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        objs, truth = make_person(0, sample_body(rng), "standing", (4.6, 0.0), yaw, **random_pose_kwargs("standing", rng))
+        scene.add_person(objs, truth)
+        frame = camera.render(scene, robot_camera_pose(0.0, 0.0, 0.0, height=1.2, tilt=0.0), rng, visibility=False)
+        people = det.detect(frame.points, pose=frame.pose)
+        assert len(people) <= 1  # never two people of one body
+        found += any(np.linalg.norm(p.floor_position[:2] - [4.6, 0.0]) < 0.3 for p in people)
+    assert found >= 7

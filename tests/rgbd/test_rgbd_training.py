@@ -7,7 +7,7 @@ from lsn.studies.rgbd_training import TrainingConfig, simulate_frames, training_
 
 
 def test_frames_of_each_kind_and_their_samples():
-    cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, seed=3)
+    cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, n_placement_frames=0, seed=3)
     frames = list(simulate_frames(cfg))
     kinds = [kind for kind, _ in frames]
     assert kinds.count("negative") == 2 and kinds.count("positive") == 2

@@ -42,7 +42,7 @@ def test_a_hand_built_frame_needs_only_points_and_pose():
 
 
 def test_the_simulated_frame_trains_the_detector_as_the_training_study_counts_it():
-    cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, seed=3)
+    cfg = TrainingConfig(n_negative_frames=1, n_room_negative_frames=1, n_positive_frames=2, n_placement_frames=0, seed=3)
     frames = [frame for _, frame in simulate_frames(cfg)]
     assert all(type(f) is lsn.rgbd.RGBDFrame for f in frames)
     det = SurfaceNormalDetector().fit(frames)

@@ -139,16 +139,24 @@ def load_arrays(
     odd = sorted(k for k, v in arrays.items() if v.dtype.kind not in "biuf")
     if odd:
         raise ModelFileError(f"{path}: array(s) {', '.join(odd)} are not numeric; not an lsn model file")
-    expected = meta.get("sha256")
-    if not isinstance(expected, dict) or set(expected) != set(arrays):
+    bad = _mismatched(arrays, meta)
+    if bad is None:
         raise ModelFileError(f"{path}: the arrays do not match the list recorded in the metadata")
-    got = array_digests(arrays)
-    bad = sorted(k for k in arrays if got[k] != expected[k])  # (a non-string digest never equals)
     if bad:
         raise ModelFileError(
             f"{path}: array(s) {', '.join(bad)} do not match their recorded checksum SHA-256 (corrupt or edited)"
         )
     return arrays, meta
+
+
+def _mismatched(arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> list[str] | None:
+    """The arrays whose SHA-256 differs from the one recorded in ``meta`` (sorted; [] if none), or None when the
+    recorded list of arrays is not this one."""
+    expected = meta.get("sha256")
+    if not isinstance(expected, dict) or set(expected) != set(arrays):
+        return None
+    got = array_digests(arrays)
+    return sorted(k for k in arrays if got[k] != expected[k])  # (a non-string digest never equals)
 
 
 def _read(path: Path, retrain_hint: str = "") -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -185,10 +193,7 @@ def describe_model(path: str | Path) -> list[str]:
     path = Path(path)
     contents, meta = _read(path)
     arrays = {k[len(_PREFIX) :]: v for k, v in contents.items() if k.startswith(_PREFIX)}
-    expected = meta.get("sha256")
-    ok = isinstance(expected, dict) and set(expected) == set(arrays) and all(
-        array_digests(arrays)[k] == expected[k] for k in arrays
-    )
+    ok = _mismatched(arrays, meta) == []
     n_bytes = sum(int(v.nbytes) for v in arrays.values())
     lines = [
         f"{path}: lsn model file, format {meta.get('format')!r} version {meta.get('format_version')}, written by lsn "

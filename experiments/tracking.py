@@ -73,7 +73,7 @@ def run(out: Path, preset: str) -> dict:
                 seed += 1
                 t1 = time.perf_counter()
                 seq, detect_s = detect_sequence(sensor, scenario, n, cfg, seed, dets)
-                row = evaluate(seq, run_sequence(seq, cfg.tracking), detect_s)
+                row = evaluate(seq, run_sequence(seq, cfg.tracking_for(sensor)), detect_s)
                 row.update(scenario=scenario, people=n, seed=seed, seconds=time.perf_counter() - t1)
                 rows.append(row)
                 logger.info("%s: MOTA %.3f, %d switches, %d FP, %d misses (%.0f s)", seq.name, row["mota"],

@@ -34,13 +34,15 @@ def _common_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot-frames", type=positive_int, default=300, help="frames drawn by --plot, from the start (default 300)")
 
 
-def _tracking_config(args: argparse.Namespace):  # noqa: ANN202 - a PeopleTrackingConfig
+def _tracking_config(args: argparse.Namespace, sensor: str):  # noqa: ANN202 - a PeopleTrackingConfig
+    """--tracking TOML, or the sensor's default (PeopleTrackingConfig.for_sensor); --no-static-map applied."""
     import dataclasses
 
     from lsn.config import load_toml
     from lsn.tracking.people import PeopleTrackingConfig
 
-    cfg = load_toml(PeopleTrackingConfig, args.tracking) if args.tracking is not None else PeopleTrackingConfig()
+    cfg = (load_toml(PeopleTrackingConfig, args.tracking) if args.tracking is not None
+           else PeopleTrackingConfig.for_sensor(sensor))
     if args.no_static_map:
         cfg = dataclasses.replace(cfg, use_static_map=False)
     return cfg
@@ -145,7 +147,7 @@ def _laser(args: argparse.Namespace) -> int:
     if args.static_sensor and args.fixed_frame:
         raise InputError("--static-sensor and --fixed-frame exclude each other: give the one that holds")
     det = laser_detector(args.model, args.leg_threshold)
-    cfg = laser_tracking_config(not (args.static_sensor or args.fixed_frame), _tracking_config(args))
+    cfg = laser_tracking_config(not (args.static_sensor or args.fixed_frame), _tracking_config(args, "laser"))
     frames = track_laser_bag(args.bag, args.topic, det, fixed_frame=args.fixed_frame, config=cfg, batch=args.batch)
     kept = _emit(_logged(frames, args, "laser", fixed=args.fixed_frame is not None), args)
     if args.out_bag is not None:
@@ -183,7 +185,7 @@ def _rgbd(args: argparse.Namespace) -> int:
     det = _detector(args)
     pose = _read_pose(args.pose) if args.pose is not None else None
     frames = track_rgbd_clouds(iter_clouds(args.source, args.topic, args.rate), det, pose=pose,
-                               floor_plane=args.floor_plane, config=_tracking_config(args))
+                               floor_plane=args.floor_plane, config=_tracking_config(args, "rgbd"))
     kept = _emit(_logged(frames, args, "rgbd"), args)
     if args.plot is not None:
         _plot(kept, args, "rgbd")
@@ -211,7 +213,7 @@ def _voxel(args: argparse.Namespace) -> int:
     det = VoxelCnnDetector.load(args.model) if args.model is not None else VoxelCnnDetector.default()
     seq = load_sequence(args.sequence)
     frames = ((k / args.rate, seq.frame(k), list(seq.poses)) for k in range(seq.n_frames))
-    kept = _emit(_logged(track_voxel_sequence(frames, det, config=_tracking_config(args)), args, "voxel"), args)
+    kept = _emit(_logged(track_voxel_sequence(frames, det, config=_tracking_config(args, "voxel")), args, "voxel"), args)
     if args.plot is not None:
         _plot(kept, args, "voxel")
     return 0

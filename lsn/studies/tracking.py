@@ -111,7 +111,8 @@ class TrackingStudyConfig:
     walker_clearance: float | None = field(0.6, description="walkers give way to each other, keeping this far (m, "
                                            "centre to centre) apart (lsn.sim.motion.PeopleTrack.clearance); None: "
                                            "they walk through each other")
-    tracking: PeopleTrackingConfig = field(default_factory=PeopleTrackingConfig, description="the tracker")
+    tracking: PeopleTrackingConfig | None = field(None, description="the tracker; None: each sensor's default "
+                                                  "(PeopleTrackingConfig.for_sensor)")
 
     def __post_init__(self) -> None:
         bad = [s for s in self.sensors if s not in SENSORS] + [s for s in self.scenarios if s not in SCENARIOS]
@@ -127,6 +128,10 @@ class TrackingStudyConfig:
 
     def rate(self, sensor: str) -> float:
         return self.voxel_frame_rate if sensor == "voxel" else self.frame_rate
+
+    def tracking_for(self, sensor: str) -> PeopleTrackingConfig:
+        """The tracking config of ``sensor``: ``tracking``, or that sensor's default."""
+        return self.tracking if self.tracking is not None else PeopleTrackingConfig.for_sensor(sensor)
 
 
 @dataclass
@@ -398,13 +403,13 @@ def detect_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingStud
     if sensor == "laser":
         seq = simulate_sequence(sensor, scenario, n_people, cfg, seed, on_frame=lambda f: f.scan)
         t0 = time.perf_counter()
-        seq.frames = laser_frames(seq.frames, dets, cfg.tracking)
+        seq.frames = laser_frames(seq.frames, dets, cfg.tracking_for(sensor))
         return seq, time.perf_counter() - t0
     spent = [0.0]
 
     def on_frame(f: Any) -> DetectedFrame:
         t0 = time.perf_counter()
-        out = depth_frame(f, sensor, dets[0], cfg.tracking)
+        out = depth_frame(f, sensor, dets[0], cfg.tracking_for(sensor))
         spent[0] += time.perf_counter() - t0
         return out
 

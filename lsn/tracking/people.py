@@ -18,6 +18,7 @@ turn one frame of a detector into :class:`Measurements`:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +39,9 @@ __all__ = [
 ]
 
 
+_SENSOR_TRAVEL = {"laser": 0.5, "rgbd": 0.3, "voxel": 0.5}  # m, see PeopleTrackingConfig.for_sensor
+
+
 @dataclass(frozen=True)
 class PeopleTrackingConfig:
     """The tracker, the static-clutter map and how detections become measurements."""
@@ -49,6 +53,27 @@ class PeopleTrackingConfig:
     min_height: float = field(0.1, description="RGB-D and voxel: lowest point height (m) the static map learns from")
     max_height: float = field(1.8, description="RGB-D and voxel: highest point height (m) the static map learns from")
     point_stride: int = field(4, description="RGB-D: the static map learns from every k-th row and column of a cloud")
+
+    @classmethod
+    def for_sensor(cls, sensor: str) -> PeopleTrackingConfig:
+        """The default tracking of one detector's people: ``"laser"``, ``"rgbd"`` or ``"voxel"``.
+
+        They differ in the travel that confirms a track (``TrackerConfig.min_travel``), which must
+        be well above what a still object's detections wander:
+
+        * RGB-D: 0.3 m. A person's position is the centroid of a whole body, steady to about 5 cm
+          (sd of the detections around the truth across the simulated tracking sequences), and
+          people walk in and out of a camera's narrow view, so the time to travel counts: 0.5 m
+          cost 0.07 MOTA in misses on validation sequences (seeds 101-109 of
+          :mod:`lsn.studies.tracking`), 0.3 m no confirmed track on a static object there.
+        * laser and voxel rig: 0.5 m (leg_tracker's rule). A laser person is the midpoint of a leg
+          pair that re-pairs from scan to scan, and the voxel rig's false people sit on furniture:
+          0.3 m gave more false positives and switches on the same validation sequences.
+        """
+        if sensor not in _SENSOR_TRAVEL:
+            raise InputError(f"PeopleTrackingConfig.for_sensor: unknown sensor {sensor!r} (one of {sorted(_SENSOR_TRAVEL)})")
+        base = cls()
+        return dataclasses.replace(base, tracker=dataclasses.replace(base.tracker, min_travel=_SENSOR_TRAVEL[sensor]))
 
     def __post_init__(self) -> None:
         if not self.lone_leg_noise > 0:

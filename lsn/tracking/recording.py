@@ -108,7 +108,7 @@ def track_laser_bag(
     if fixed_frame is not None:
 
         tf = read_transforms(path)
-    tracking = PeopleTracking(config)
+    tracking = PeopleTracking(config if config is not None else PeopleTrackingConfig.for_sensor("laser"))
     buf: list = []
 
     def flush() -> Iterator[TrackedFrame]:
@@ -186,9 +186,10 @@ def track_rgbd_clouds(
 
     The sensor -> floor pose is ``pose``, or found from ``floor_plane``, or estimated from the
     first cloud (:meth:`SurfaceNormalDetector.resolve_pose`) and kept: the camera does not move.
-    Tracks live in that floor frame (``frame_id`` ``"floor"``).
+    Tracks live in that floor frame (``frame_id`` ``"floor"``); ``config`` defaults to
+    ``PeopleTrackingConfig.for_sensor("rgbd")``.
     """
-    tracking = PeopleTracking(config)
+    tracking = PeopleTracking(config if config is not None else PeopleTrackingConfig.for_sensor("rgbd"))
     cfg = tracking.cfg
     floor_pose = None if pose is None else np.asarray(pose, dtype=np.float64)
     for stamp, _name, cloud in clouds:
@@ -207,8 +208,9 @@ def track_voxel_sequence(
     *,
     config: PeopleTrackingConfig | None = None,
 ) -> Iterator[TrackedFrame]:
-    """Detect and track people in frames ``(stamp, clouds, poses)`` of a fixed multi-sensor rig (floor frame)."""
-    tracking = PeopleTracking(config)
+    """Detect and track people in frames ``(stamp, clouds, poses)`` of a fixed multi-sensor rig (floor frame);
+    ``config`` defaults to ``PeopleTrackingConfig.for_sensor("voxel")``."""
+    tracking = PeopleTracking(config if config is not None else PeopleTrackingConfig.for_sensor("voxel"))
     for stamp, clouds, poses in frames:
         analysis = detector.analyse(clouds, poses)
         dets = analysis.detections

@@ -196,3 +196,23 @@ def test_weak_detections_alone_do_not_keep_a_track_alive():
 def test_gates_must_be_finite(gate):
     with pytest.raises(InputError, match="finite gates"):
         TrackerConfig(**gate)
+
+
+def test_each_sensor_has_its_default_and_the_rgbd_one_confirms_a_walker_sooner():
+    rgbd, laser = PeopleTrackingConfig.for_sensor("rgbd"), PeopleTrackingConfig.for_sensor("laser")
+    assert laser == PeopleTrackingConfig() == PeopleTrackingConfig.for_sensor("voxel")
+    assert rgbd.tracker.min_travel == 0.3
+    with pytest.raises(InputError, match="unknown sensor 'sonar'"):
+        PeopleTrackingConfig.for_sensor("sonar")
+    rng = np.random.default_rng(4)
+    walker = [(np.array([[1.0 + 0.1 * k, 0.5]]) + rng.normal(0, 0.05, (1, 2)), np.array([0.8])) for k in range(30)]
+    # a monitor the detector scores 0.8, its centroid wandering 5 cm (sd) about its place, for 20 s
+    still = [(np.array([[2.0, -1.0]]) + rng.normal(0, 0.05, (1, 2)), np.array([0.8])) for _ in range(200)]
+
+    def first_confirmed(cfg, frames):
+        out = _run(Tracker(cfg.tracker), frames)
+        return next((k for k, tr in enumerate(out) if tr), None)
+
+    assert first_confirmed(rgbd, walker) < first_confirmed(laser, walker)  # at 1 m/s, a frame earlier
+    assert first_confirmed(rgbd, walker) <= 4
+    assert first_confirmed(rgbd, still) is None  # its jitter wanders 0.18 m at most: no 0.3 m of travel

@@ -49,10 +49,9 @@ from lsn.sim.motion import PeopleTrack, Stander, Walker, free_floor_obstacles, r
 from lsn.sim.people import sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import ObjectClass, Scene
-from lsn.voxel.clustering import ClusterConfig
+from lsn.studies.voxel_training import cluster_keys, label_candidates, person_keys, room_detector_config
 from lsn.voxel.cnn import VoxelImageClassifier
 from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
-from lsn.voxel.flatten import flatten_cluster
 from lsn.voxel.merge import MergeConfig, voxel_keys
 from lsn.voxel.training import list_names, read_labelled_images, split_indices
 
@@ -78,22 +77,7 @@ def ceiling_poses(scene: Scene, n: int = 6, ring: float = 0.45, aim: float = 0.1
 
 def detector_config(scene: Scene) -> VoxelDetectorConfig:
     """The detector's volume of interest: the room inside its walls, 0.08-2.5 m above the floor."""
-    lo, hi = scene.bounds_min, scene.bounds_max
-    merge = MergeConfig(volume_min=(float(lo[0]) + 0.1, float(lo[1]) + 0.1, 0.08),
-                        volume_max=(float(hi[0]) - 0.1, float(hi[1]) - 0.1, 2.5))
-    return VoxelDetectorConfig(merge=merge, cluster=ClusterConfig())
-
-
-def _cluster_keys(cl, shape) -> np.ndarray:
-    ny, nz = shape[1], shape[2]
-    i = cl.indices
-    return np.unique((i[:, 0] * ny + i[:, 1]) * nz + i[:, 2])
-
-
-def _person_keys(frame, merge: MergeConfig, pid: int) -> np.ndarray:
-    clouds = [f.points[f.person_id == pid] for f in frame.frames]
-    keys, _ = voxel_keys(clouds, [f.pose for f in frame.frames], merge)
-    return np.unique(keys)
+    return room_detector_config(scene.bounds_min, scene.bounds_max)
 
 
 def _class_keys(frame, merge: MergeConfig) -> dict[str, np.ndarray]:
@@ -120,8 +104,8 @@ def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures:
     m = match_positions(det_xy, tru_xy, MATCH_RADIUS)
     counts.add(m.n_true_positives, m.n_false_positives, m.n_false_negatives)
     shape = res.cloud.shape
-    cand_keys = [_cluster_keys(res.clusters[i], shape) for i in res.candidates]
-    all_keys = {i: _cluster_keys(c, shape) for i, c in enumerate(res.clusters)}
+    cand_keys = [cluster_keys(res.clusters[i], shape) for i in res.candidates]
+    all_keys = {i: cluster_keys(c, shape) for i, c in enumerate(res.clusters)}
     for di, ti in m.pairs:
         d, p = res.detections[di], truths[ti]
         errors.append({"dx": float(d.position[0] - p.position[0]), "dy": float(d.position[1] - p.position[1]),
@@ -129,13 +113,13 @@ def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures:
     if false_positives is not None and len(m.unmatched_detections):
         by_class = _class_keys(frame, cfg.merge)
         for di in m.unmatched_detections:
-            ck = _cluster_keys(res.clusters[res.detected[di]], shape)
+            ck = cluster_keys(res.clusters[res.detected[di]], shape)
             share = {k: len(np.intersect1d(ck, v, assume_unique=True)) for k, v in by_class.items()}
             top = max(share, key=share.get) if share else "unknown"
             false_positives[top] = false_positives.get(top, 0) + 1
     for ti in m.unmatched_truths:
         p = truths[ti]
-        pk = _person_keys(frame, cfg.merge, p.person_id)
+        pk = person_keys(frame, cfg.merge, p.person_id)
         if len(pk) == 0:
             failures["segmentation: not seen"] += 1
             continue
@@ -288,7 +272,6 @@ def lab_training_images(det: VoxelCnnDetector, n_layouts: int, seed: int) -> tup
         base = make_scene("laboratory_empty", rng, size=(8.0, 8.0))
         rig = DepthSensorRig(ceiling_poses(base), KINECT_V2)
         cfg = detector_config(base)
-        lab_det = VoxelCnnDetector.from_classifier(det.classifier_, cfg)
         agents = []
         taken: list[np.ndarray] = []
         for j in range(3):
@@ -298,21 +281,11 @@ def lab_training_images(det: VoxelCnnDetector, n_layouts: int, seed: int) -> tup
                                   str(rng.choice(["standing", "standing", "carrying"]))))
         for scene in (base, PeopleTrack(agents).scene_at(base, 0.0)):
             frame = rig.render(scene, rng)
-            res = lab_det.analyse(frame.points, frame.poses)
-            shape = res.cloud.shape
-            person_keys = {p.person_id: _person_keys(frame, cfg.merge, p.person_id) for p in frame.people}
-            for i in res.candidates:
-                c = res.clusters[i]
-                ck = _cluster_keys(c, shape)
-                human = any(
-                    len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * max(len(ck), 1)
-                    and len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * max(len(pk), 1)
-                    for pk in person_keys.values()
-                )
-                for img in flatten_cluster(c):
-                    images.append(img)
-                    labels.append(int(human))
-                stats["human" if human else "not_human"] += 2
+            got = label_candidates(frame, cfg, mixed_share=None)  # the paper's rule: anything else is NotHuman
+            images.extend(got.images)
+            labels.extend(got.labels)
+            stats["human"] += 2 * got.stats["human"]
+            stats["not_human"] += 2 * got.stats["not_human"]
     return images, labels, stats
 
 

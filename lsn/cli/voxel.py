@@ -55,6 +55,10 @@ def _add_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="write the training state here after every epoch and resume from it when it exists "
                         "(same images and settings)")
+    p.add_argument("--sim-frames", type=int_between(0, 100000), default=0, metavar="N",
+                   help="add the labelled candidates of N simulated rooms to the training images (furniture, walls "
+                        "and people under a ceiling rig: lsn.studies.voxel_training; default 0: the folder's images only)")
+    p.add_argument("--sim-seed", type=non_negative_int, default=5000, help="seed of the simulated rooms (default 5000)")
 
 
 def _split_for(labels: np.ndarray, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +98,16 @@ def _run_train(args: argparse.Namespace) -> int:
         fit_i, val_i = split_indices(tr.labels, [1.0 - args.validation, args.validation], args.seed)
         va, tr = tr.subset(val_i), tr.subset(fit_i)
         validation = (va.images, va.labels)
-    clf.fit(tr.images, tr.labels, validation=validation, checkpoint=args.checkpoint)
+    images, labels, simulated = list(tr.images), tr.labels, None
+    if args.sim_frames:
+        import numpy as np  # lazy: keeps lsn --help fast
+
+        from lsn.studies.voxel_training import simulated_images
+
+        sim = simulated_images(args.sim_frames, args.sim_seed)
+        images, labels = images + sim.images, np.concatenate([labels, sim.labels])
+        simulated = sim.stats | {"n_images": len(sim.images), "n_human_images": int(sim.labels.sum())}
+    clf.fit(images, labels, validation=validation, checkpoint=args.checkpoint)
     det = VoxelCnnDetector.from_classifier(clf)
     path = det.classifier_.save(
         args.out,
@@ -104,13 +117,14 @@ def _run_train(args: argparse.Namespace) -> int:
                 "folder": args.folder.name, "list": args.list.name if args.list else None,
                 "n_images": len(data), "holdout": args.holdout, "split_seed": args.seed, "n_train": len(tr),
                 "validation": args.validation, "epochs_run": len(clf.history_), "best_epoch": clf.best_epoch_,
+                "simulated": simulated,
             },
         },
     )
     last = clf.history_[-1]
     val_text = f", validation accuracy {clf.history_[clf.best_epoch_ - 1]['val_accuracy']:.4f} at epoch {clf.best_epoch_}" \
         if "val_accuracy" in last else ""
-    print(f"trained {args.preset} on {len(tr)} images in {clf.train_seconds_:.1f} s, {len(clf.history_)} epochs "
+    print(f"trained {args.preset} on {len(images)} images in {clf.train_seconds_:.1f} s, {len(clf.history_)} epochs "
           f"(final train accuracy {last['train_accuracy']:.4f}{val_text}); wrote {path}")
     return 0
 

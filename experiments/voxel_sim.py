@@ -1,7 +1,8 @@
 """The voxel CNN detector in simulation: six ceiling Kinect v2 over a furnished 8 x 8 m laboratory.
 
 Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
-(lsn/models/voxel_default, trained on the real images only):
+(lsn/models/voxel_default, trained on the real images and the candidates of 600 other simulated rooms,
+:mod:`lsn.studies.voxel_training`; ``--model`` scores another):
 
 * accuracy (paper section 3.2): people standing still at random free positions; the
   mean absolute x / y error of the reported position (centre of the cluster box)
@@ -16,7 +17,7 @@ Two studies, with the simulator of :mod:`lsn.sim` and the shipped model
   with most of its own voxels the person's) or to the classifier (such a candidate
   exists but a view was not classified Human). False positives are put down to the object
   class most of their voxels come from. The sequence is scored twice: with the shipped
-  model (real images only) and with that model fine-tuned on candidates of 12 other
+  model and with that model fine-tuned on candidates of 12 other
   simulated lab layouts (the paper likewise re-trained with images of the new site); and,
   beyond the paper, with the shipped model after removing the static background learnt
   from one frame of the empty lab.

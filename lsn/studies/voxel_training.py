@@ -4,8 +4,9 @@ The shared real images (``voxel/dybedal``) come from a robot cell and an outdoor
 "few foreign objects": a model trained on them alone takes tall thin structures it never saw
 (door frames, shelves, a coat stand's pole) for people in both views (``results/voxel_sim``,
 ``results/tracking``). :func:`simulated_images` renders seeded rooms of :mod:`lsn.sim.rooms`
-(laboratories, offices, living rooms, entrances; furniture, clutter, people in every pose of
-the room kind, a fifth of the rooms empty) with 4 or 6 ceiling Kinect v2, runs the detector's
+(laboratories, offices, living rooms, entrances; furniture, clutter, 1-6 people, mostly standing,
+walking or carrying (:data:`POSE_WEIGHTS`); a fifth of the rooms empty) with 3, 4 or 6 depth sensors under the ceiling (Kinect v2, or
+Kinect v1 in three rooms of ten; ring and tilt drawn per room), runs the detector's
 own merge, clustering and candidate gates (:mod:`lsn.voxel`), and flattens every candidate:
 
 * Human: most of its voxels are one person's, and it holds most of that person's voxels;
@@ -23,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lsn.errors import InputError
-from lsn.sim.camera import KINECT_V2, DepthSensorRig
+from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthSensorRig
 from lsn.sim.frames import MultiDepthFrame
 from lsn.sim.multi import ceiling_sensor_poses
 from lsn.sim.rooms import make_scene
@@ -194,8 +195,9 @@ def simulated_images(n_frames: int, seed: int = 0, kinds: Sequence[str] = ROOM_K
         scene = make_scene(f"{kind}_empty" if empty else kind, rng,
                            n_people=None if empty else int(rng.integers(1, max_people + 1)),
                            pose_weights=None if empty else POSE_WEIGHTS)
-        rig = DepthSensorRig(ceiling_sensor_poses(scene.bounds_min, scene.bounds_max, int(rng.choice([4, 6]))),
-                             KINECT_V2)
+        poses = ceiling_sensor_poses(scene.bounds_min, scene.bounds_max, int(rng.choice([3, 4, 6])),
+                                     ring=float(rng.uniform(0.3, 0.5)), aim=float(rng.uniform(0.05, 0.2)))
+        rig = DepthSensorRig(poses, KINECT_V2 if rng.random() < 0.7 else KINECT_V1)
         frame = rig.render(scene, rng)
         cfg = room_detector_config(scene.bounds_min, scene.bounds_max, cluster)
         got = label_candidates(frame, cfg, max_negatives=max_negatives, rng=rng)

@@ -87,6 +87,7 @@ def run(out: Path, preset: str) -> dict:
         speed["track_laser"] = laser_scans_per_s(bag, "/scan_base2")
     write_json(out / "speed.json", speed)
     write_run_config(out, {"preset": preset, "study": to_dict(dataclasses.replace(cfg)),
+                           "tracking": {s: to_dict(cfg.tracking_for(s)) for s in cfg.sensors},
                            "seconds": time.perf_counter() - t0})
     plot(out)
     return {"bag": bag_rows, "sequences": rows, "summary": summary, "speed": speed}

@@ -173,7 +173,10 @@ def simulated_images(n_frames: int, seed: int = 0, kinds: Sequence[str] = ROOM_K
                      ) -> SimulatedImages:
     """Render ``n_frames`` seeded rooms with a ceiling rig and label their candidates (see the module docstring).
 
-    At most ``max_negatives`` NotHuman candidates a frame are kept (drawn at random), so that the
+    The candidates are the paper's clusters, not cut between touching people (``cluster``'s
+    default: ``ClusterConfig(split_width=0)``): the shipped model was trained on them, and the
+    parts the detector cuts at detection time are single people like the clusters of people
+    who stand apart. At most ``max_negatives`` NotHuman candidates a frame are kept (drawn at random), so that the
     rooms' many furniture clusters do not outweigh their people. Frame ``k`` draws from
     ``numpy.random.default_rng([seed, k])``: the same seed gives the same
     images, and frames of another seed share none of them.
@@ -199,7 +202,8 @@ def simulated_images(n_frames: int, seed: int = 0, kinds: Sequence[str] = ROOM_K
                                      ring=float(rng.uniform(0.3, 0.5)), aim=float(rng.uniform(0.05, 0.2)))
         rig = DepthSensorRig(poses, KINECT_V2 if rng.random() < 0.7 else KINECT_V1)
         frame = rig.render(scene, rng)
-        cfg = room_detector_config(scene.bounds_min, scene.bounds_max, cluster)
+        cfg = room_detector_config(scene.bounds_min, scene.bounds_max,
+                                   cluster if cluster is not None else ClusterConfig(split_width=0.0))
         got = label_candidates(frame, cfg, max_negatives=max_negatives, rng=rng)
         images.extend(got.images)
         labels.extend(got.labels)

@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 
-_SENSOR_TRAVEL = {"laser": 0.5, "rgbd": 0.3, "voxel": 0.5}  # m, see PeopleTrackingConfig.for_sensor
+_SENSOR_TRAVEL = {"laser": 0.5, "rgbd": 0.3, "voxel": 0.3}  # m, see PeopleTrackingConfig.for_sensor
 
 
 @dataclass(frozen=True)
@@ -61,14 +61,15 @@ class PeopleTrackingConfig:
         They differ in the travel that confirms a track (``TrackerConfig.min_travel``), which must
         be well above what a still object's detections wander:
 
-        * RGB-D: 0.3 m. A person's position is the centroid of a whole body, steady to about 5 cm
-          (sd of the detections around the truth across the simulated tracking sequences), and
-          people walk in and out of a camera's narrow view, so the time to travel counts: 0.5 m
-          cost 0.07 MOTA in misses on validation sequences (seeds 101-109 of
-          :mod:`lsn.studies.tracking`), 0.3 m no confirmed track on a static object there.
-        * laser and voxel rig: 0.5 m (leg_tracker's rule). A laser person is the midpoint of a leg
-          pair that re-pairs from scan to scan, and the voxel rig's false people sit on furniture:
-          0.3 m gave more false positives and switches on the same validation sequences.
+        * RGB-D and the voxel rig: 0.3 m. A person's position is the centre of a whole body, steady
+          to about 5 cm (RGB-D: sd of the detections around the truth across the simulated tracking
+          sequences), and people walk in and out of a camera's narrow view, so the time to travel
+          counts: on validation sequences (seeds 101-109 of :mod:`lsn.studies.tracking`) 0.5 m cost
+          RGB-D 0.07 MOTA and the voxel rig 0.03 in misses, and 0.3 m gave no confirmed track on a
+          static object.
+        * laser: 0.5 m (leg_tracker's rule). A laser person is the midpoint of a leg pair that
+          re-pairs from scan to scan: 0.3 m gave more false positives and switches on the same
+          validation sequences, and confirms a jittering chair before the static map learns it.
         """
         if sensor not in _SENSOR_TRAVEL:
             raise InputError(f"PeopleTrackingConfig.for_sensor: unknown sensor {sensor!r} (one of {sorted(_SENSOR_TRAVEL)})")

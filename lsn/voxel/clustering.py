@@ -5,6 +5,10 @@ Clusters are the connected components of the occupied voxels of the merged cloud
 i.e. a Euclidean clustering with a distance of about one voxel diagonal). A
 cluster is a human candidate when its box is 0.5-2.0 m high, 0.2-2.0 m wide and
 its bottom is at most 0.2 m above the floor (section 2.1 of the paper).
+
+Beyond the paper (``ClusterConfig.split_width``, on by default; 0 in the ``voxel_paper``
+pipeline): people who touch are one connected cluster, so a cluster wider than 0.6 m with two
+or more head tops seen from above is cut between them (:func:`split_at_heads`).
 """
 
 from __future__ import annotations
@@ -34,12 +38,23 @@ class ClusterConfig:
     min_width: float = field(0.2, description="the larger of the box's x and y extents at least this (m)")
     max_width: float = field(2.0, description="both the box's x and y extents at most this (m)")
     max_floor_gap: float = field(0.2, description="bottom of the box at most this above the floor z = 0 (m)")
+    split_width: float = field(0.6, description="a cluster wider than this (m, the larger of its x and y extents) is "
+                               "cut between its heads (split_at_heads); 0: never (the paper)")
+    head_separation: float = field(0.3, description="split_at_heads: two heads' tops at least this far apart (m, top "
+                                   "view)")
+    head_min_height: float = field(1.0, description="split_at_heads: a head's top at least this high above z = 0 (m)")
+    head_dip: float = field(0.15, description="split_at_heads: between two heads the top view falls at least this far "
+                            "below the lower one (m: shoulders, a gap)")
+    head_max_area: float = field(0.1, description="split_at_heads: a head's top, the top view within 0.1 m of its "
+                                 "highest point, covers at most this (m^2); a table, machine or shelf top covers more")
 
     def __post_init__(self) -> None:
         if self.connectivity not in (1, 2, 3):
             raise InputError(f"connectivity must be 1, 2 or 3, got {self.connectivity}")
         if not (0 <= self.min_height <= self.max_height and 0 <= self.min_width <= self.max_width):
             raise InputError("need 0 <= min_height <= max_height and 0 <= min_width <= max_width")
+        if not (self.split_width >= 0 and self.head_separation > 0 and self.head_dip > 0 and self.head_max_area > 0):
+            raise InputError("ClusterConfig: need split_width >= 0 and head_separation, head_dip, head_max_area > 0")
 
 
 @dataclass(frozen=True)
@@ -178,10 +193,90 @@ def cluster_voxels(cloud: VoxelCloud, config: ClusterConfig | None = None,
     starts = np.r_[0, bounds]
     lo_all = np.minimum.reduceat(idx_all, starts, axis=0)
     hi_all = np.maximum.reduceat(idx_all, starts, axis=0)
-    return [
+    out = [
         Cluster(int(lab), idx, val, cloud.origin, cloud.voxel_size, lo, hi)
         for lab, idx, val, lo, hi in zip(big, np.split(idx_all, bounds), np.split(val_all, bounds), lo_all, hi_all)
     ]
+    if config.split_width > 0:
+        out = [part for c in out for part in split_at_heads(c, config)]
+    return out
+
+
+def _head_tops(top: np.ndarray, config: ClusterConfig, voxel_size: float, floor: float) -> np.ndarray:
+    """Grid (i, j) of the head tops in a top-view height map ``top`` (m above z = 0, NaN: empty column), highest first.
+
+    A head is a plateau of local maxima (over a 0.2 m window) at least ``head_min_height`` high
+    whose top (the connected top view within 0.1 m of it) covers at most ``head_max_area``; a
+    lower one counts only ``head_separation`` away from every higher head and with the height
+    map falling ``head_dip`` below it somewhere on the straight line between them.
+    """
+    from scipy import ndimage
+
+    filled = np.where(np.isnan(top), floor, top)
+    k = 2 * max(1, int(round(0.1 / voxel_size))) + 1
+    peak = (filled >= ndimage.maximum_filter(filled, size=k, mode="constant", cval=floor)) & (
+        filled >= config.head_min_height)
+    lab, n = ndimage.label(peak)
+    if n < 2:
+        return np.zeros((0, 2))
+    idx = np.arange(1, n + 1)
+    centres = np.array(ndimage.center_of_mass(peak, lab, idx)).reshape(-1, 2)
+    heights = np.asarray(ndimage.maximum(filled, lab, idx), dtype=np.float64)
+    sep = config.head_separation / voxel_size
+    max_cells = config.head_max_area / voxel_size**2
+    kept: list[int] = []
+    for p in np.argsort(-heights, kind="stable"):
+        cap, _ = ndimage.label(filled >= heights[p] - 0.1)
+        i, j = np.rint(centres[p]).astype(np.int64)
+        top_id = cap[i, j] if cap[i, j] else cap[lab == p + 1][0]
+        if np.count_nonzero(cap == top_id) > max_cells:
+            continue  # a flat top: furniture, not a head
+        ok = True
+        for q in kept:
+            d = float(np.hypot(*(centres[p] - centres[q])))
+            if d < sep:
+                ok = False
+                break
+            steps = np.linspace(0.0, 1.0, int(np.ceil(d)) + 2)
+            line = np.rint(centres[q] + steps[:, None] * (centres[p] - centres[q])).astype(np.int64)
+            if filled[line[:, 0], line[:, 1]].min() > min(heights[p], heights[q]) - config.head_dip:
+                ok = False  # no dip: one body (a raised arm, a box carried before the chest)
+                break
+        if ok:
+            kept.append(int(p))
+    return centres[kept]
+
+
+def split_at_heads(cluster: Cluster, config: ClusterConfig) -> list[Cluster]:
+    """``cluster`` cut between the people in it, or ``[cluster]``.
+
+    People who touch (shoulder to shoulder, in a queue) are one connected cluster, which the
+    classifier then sees as one wide shape. Seen from above their heads stand apart: a cluster
+    wider than ``split_width`` with two or more head tops (:func:`_head_tops`) is cut into one
+    part per head, every voxel going to the nearest head in the top view (a part under
+    ``min_voxels`` voxels is dropped). Furniture has no head, so a person merged with a desk stays
+    one cluster.
+    """
+    if config.split_width <= 0 or max(cluster.size[0], cluster.size[1]) <= config.split_width + 1e-9:
+        return [cluster]
+    vs = cluster.voxel_size
+    rel = cluster.indices - cluster.index_min
+    nx, ny = int(rel[:, 0].max()) + 1, int(rel[:, 1].max()) + 1
+    top_i = np.full((nx, ny), -1, dtype=np.int64)
+    np.maximum.at(top_i, (rel[:, 0], rel[:, 1]), cluster.indices[:, 2])
+    floor = 0.0
+    top = np.where(top_i >= 0, cluster.origin[2] + (top_i + 1) * vs, np.nan)
+    heads = _head_tops(top, config, vs, floor)
+    if len(heads) < 2:
+        return [cluster]
+    d2 = (rel[:, 0:1] - heads[None, :, 0]) ** 2 + (rel[:, 1:2] - heads[None, :, 1]) ** 2
+    owner = np.argmin(d2, axis=1)
+    parts = []
+    for h in range(len(heads)):
+        sel = np.flatnonzero(owner == h)
+        if len(sel) >= config.min_voxels:
+            parts.append(Cluster(cluster.label, cluster.indices[sel], cluster.intensity[sel], cluster.origin, vs))
+    return parts or [cluster]
 
 
 def candidate_mask(clusters: Sequence[Cluster], config: ClusterConfig | None = None) -> np.ndarray:

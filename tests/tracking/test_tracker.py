@@ -200,8 +200,8 @@ def test_gates_must_be_finite(gate):
 
 def test_each_sensor_has_its_default_and_the_rgbd_one_confirms_a_walker_sooner():
     rgbd, laser = PeopleTrackingConfig.for_sensor("rgbd"), PeopleTrackingConfig.for_sensor("laser")
-    assert laser == PeopleTrackingConfig() == PeopleTrackingConfig.for_sensor("voxel")
-    assert rgbd.tracker.min_travel == 0.3
+    assert laser == PeopleTrackingConfig()
+    assert rgbd == PeopleTrackingConfig.for_sensor("voxel") and rgbd.tracker.min_travel == 0.3
     with pytest.raises(InputError, match="unknown sensor 'sonar'"):
         PeopleTrackingConfig.for_sensor("sonar")
     rng = np.random.default_rng(4)

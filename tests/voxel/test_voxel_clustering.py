@@ -106,3 +106,35 @@ def test_candidate_mask_agrees_with_is_candidate_one_by_one():
     assert mask.tolist() == [True, False, False, False, False, False, True]
     assert mask.tolist() == [is_candidate(c, cfg) for c in clusters]
     assert candidate_mask([], cfg).shape == (0,)
+
+
+def _person(x0: int, y0: int = 20) -> list[tuple[tuple[int, int, int], tuple[int, int, int]]]:
+    """A blocky person: a body 0.32 x 0.24 m up to the shoulders (1.44 m) and a 0.16 m head up to 1.76 m."""
+    return [((x0, y0, 0), (x0 + 8, y0 + 6, 36)), ((x0 + 2, y0 + 1, 36), (x0 + 6, y0 + 5, 44))]
+
+
+def test_touching_people_are_cut_between_their_heads():
+    cloud = _cloud(_person(10) + _person(18))  # shoulder to shoulder: one connected cluster 0.64 m wide
+    paper = ClusterConfig(split_width=0.0)
+    assert len(cluster_voxels(cloud, paper)) == 1  # the paper: no split
+    parts = cluster_voxels(cloud, ClusterConfig())  # the default cuts clusters wider than 0.6 m
+    assert ClusterConfig().split_width == 0.6
+    assert len(parts) == 2
+    np.testing.assert_allclose(sorted(p.center[0] for p in parts), [0.56, 0.88], atol=0.02)
+    assert sum(p.n_voxels for p in parts) == cluster_voxels(cloud, paper)[0].n_voxels
+    assert all(np.isclose(p.box_max[2], 1.76) for p in parts)  # each part keeps its head
+    # four in a row, each 0.32 m from the next: four parts
+    assert len(cluster_voxels(_cloud(sum((_person(4 + 8 * k) for k in range(4)), [])), ClusterConfig(split_width=0.6))) == 4
+
+
+def test_one_body_is_not_cut_at_a_carried_box_or_beside_a_desk():
+    cfg = ClusterConfig(split_width=0.6)
+    box = _cloud(_person(10) + [((18, 21, 28), (28, 25, 32))])  # a box held before the chest, its top 1.28 m high
+    desk = _cloud(_person(10) + [((18, 14, 0), (40, 32, 19))])  # a desk 0.76 m high against the person
+    for cloud in (box, desk):
+        (one,) = cluster_voxels(cloud, ClusterConfig(split_width=0.0))
+        assert one.size[0] > 0.6
+        assert len(cluster_voxels(cloud, cfg)) == 1
+    # two tops closer than head_separation are one person's (0.2 m apart here)
+    close = _cloud(_person(10) + [((18, 20, 0), (26, 26, 36)), ((18, 21, 36), (20, 25, 44))])
+    assert len(cluster_voxels(close, ClusterConfig(split_width=0.6, head_separation=0.3))) == 1

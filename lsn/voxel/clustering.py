@@ -219,32 +219,47 @@ def _head_tops(top: np.ndarray, config: ClusterConfig, voxel_size: float, floor:
     lab, n = ndimage.label(peak)
     if n < 2:
         return np.zeros((0, 2))
-    idx = np.arange(1, n + 1)
-    centres = np.array(ndimage.center_of_mass(peak, lab, idx)).reshape(-1, 2)
-    heights = np.asarray(ndimage.maximum(filled, lab, idx), dtype=np.float64)
-    sep = config.head_separation / voxel_size
     max_cells = config.head_max_area / voxel_size**2
+    sizes = np.bincount(lab.ravel(), minlength=n + 1)[1:]
+    boxes = ndimage.find_objects(lab)
+    # one cell of each plateau (its first in its box) and its height; a plateau as big as a head's whole top is a
+    # flat top (a table, a shelf): dropped at once
+    cells = np.array([np.argwhere(lab[b] == q + 1)[0] + (b[0].start, b[1].start) for q, b in enumerate(boxes)])
+    heights = filled[cells[:, 0], cells[:, 1]]
+    order = [int(q) for q in np.argsort(-heights, kind="stable") if sizes[q] <= max_cells]
+    if len(order) < 2:
+        return np.zeros((0, 2))
+    sep = config.head_separation / voxel_size
+    w = int(np.ceil(np.sqrt(max_cells))) + 1  # a head's top fits in a window of +-w cells round its peak
+    nx, ny = filled.shape
     kept: list[int] = []
-    for p in np.argsort(-heights, kind="stable"):
-        cap, _ = ndimage.label(filled >= heights[p] - 0.1)
-        i, j = np.rint(centres[p]).astype(np.int64)
-        top_id = cap[i, j] if cap[i, j] else cap[lab == p + 1][0]
-        if np.count_nonzero(cap == top_id) > max_cells:
-            continue  # a flat top: furniture, not a head
-        ok = True
+    for p in order:
+        i, j = cells[p]
+        near = [q for q in kept if np.hypot(*(cells[p] - cells[q])) < sep]
+        if near:
+            continue  # the same head or shoulder as a higher top
+        dips = True
         for q in kept:
-            d = float(np.hypot(*(centres[p] - centres[q])))
-            if d < sep:
-                ok = False
-                break
+            d = float(np.hypot(*(cells[p] - cells[q])))
             steps = np.linspace(0.0, 1.0, int(np.ceil(d)) + 2)
-            line = np.rint(centres[q] + steps[:, None] * (centres[p] - centres[q])).astype(np.int64)
+            line = np.rint(cells[q] + steps[:, None] * (cells[p] - cells[q])).astype(np.int64)
             if filled[line[:, 0], line[:, 1]].min() > min(heights[p], heights[q]) - config.head_dip:
-                ok = False  # no dip: one body (a raised arm, a box carried before the chest)
+                dips = False  # no dip: one body (a raised arm, a box carried before the chest)
                 break
-        if ok:
-            kept.append(int(p))
-    return centres[kept]
+        if not dips:
+            continue
+        i0, j0 = max(i - w, 0), max(j - w, 0)
+        cap, _ = ndimage.label(filled[i0 : i + w + 1, j0 : j + w + 1] >= heights[p] - 0.1)
+        capped = cap == cap[i - i0, j - j0]
+        edge = (capped[0].any() and i0 > 0) or (capped[-1].any() and i + w + 1 < nx) or (
+            capped[:, 0].any() and j0 > 0) or (capped[:, -1].any() and j + w + 1 < ny)
+        if edge or np.count_nonzero(capped) > max_cells:
+            continue  # a flat top: furniture, not a head
+        kept.append(p)
+    if len(kept) < 2:
+        return np.zeros((0, 2))
+    return np.array([[float(b[0].start + b[0].stop - 1) / 2, float(b[1].start + b[1].stop - 1) / 2]
+                     for b in (boxes[q] for q in kept)])
 
 
 def split_at_heads(cluster: Cluster, config: ClusterConfig) -> list[Cluster]:
@@ -252,13 +267,17 @@ def split_at_heads(cluster: Cluster, config: ClusterConfig) -> list[Cluster]:
 
     People who touch (shoulder to shoulder, in a queue) are one connected cluster, which the
     classifier then sees as one wide shape. Seen from above their heads stand apart: a cluster
-    wider than ``split_width`` with two or more head tops (:func:`_head_tops`) is cut into one
-    part per head, every voxel going to the nearest head in the top view (a part under
+    wider than ``split_width`` that passes the height and floor-gap gates, with two or more head
+    tops (:func:`_head_tops`), is cut into one part per head, every voxel going to the nearest head in the top view (a part under
     ``min_voxels`` voxels is dropped). Furniture has no head, so a person merged with a desk stays
     one cluster.
     """
-    if config.split_width <= 0 or max(cluster.size[0], cluster.size[1]) <= config.split_width + 1e-9:
+    size = cluster.size
+    if config.split_width <= 0 or max(size[0], size[1]) <= config.split_width + 1e-9:
         return [cluster]
+    if not (config.min_height - 1e-9 <= size[2] <= config.max_height + 1e-9
+            and cluster.box_min[2] <= config.max_floor_gap + 1e-9):
+        return [cluster]  # not cut: a person merged with a wall or a 2 m shelf stays one with it
     vs = cluster.voxel_size
     rel = cluster.indices - cluster.index_min
     nx, ny = int(rel[:, 0].max()) + 1, int(rel[:, 1].max()) + 1

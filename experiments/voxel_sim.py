@@ -259,7 +259,7 @@ def sequence_study(det: VoxelCnnDetector, base: Scene, rig: DepthSensorRig, n_fr
             "failures": failures, "false_positives_by_object_class": false_positives, "per_frame": per_frame}
 
 
-def lab_training_images(det: VoxelCnnDetector, n_layouts: int, seed: int) -> tuple[list, list, dict]:
+def lab_training_images(n_layouts: int, seed: int) -> tuple[list, list, dict]:
     """Flattened candidates of other lab layouts (seeds never used for testing), labelled from the simulator's truth.
 
     Each layout gives one empty frame (every candidate is NotHuman: door frames, shelves,
@@ -294,7 +294,7 @@ def adapt(det: VoxelCnnDetector, n_layouts: int, seed: int, epochs: int, real_fr
           ) -> tuple[VoxelCnnDetector, dict]:
     """Fine-tune the shipped classifier on simulated-lab candidates plus as many real images (replay)."""
     t0 = time.perf_counter()
-    sim_imgs, sim_y, stats = lab_training_images(det, n_layouts, seed)
+    sim_imgs, sim_y, stats = lab_training_images(n_layouts, seed)
     folder = data_path("voxel", "dybedal")
     names, labels = list_names(folder)
     pick = split_indices(labels, [real_fraction, 1 - real_fraction], seed)[0]  # 0.1: 1,152 real images

@@ -283,9 +283,8 @@ def split_at_heads(cluster: Cluster, config: ClusterConfig) -> list[Cluster]:
     nx, ny = int(rel[:, 0].max()) + 1, int(rel[:, 1].max()) + 1
     top_i = np.full((nx, ny), -1, dtype=np.int64)
     np.maximum.at(top_i, (rel[:, 0], rel[:, 1]), cluster.indices[:, 2])
-    floor = 0.0
     top = np.where(top_i >= 0, cluster.origin[2] + (top_i + 1) * vs, np.nan)
-    heads = _head_tops(top, config, vs, floor)
+    heads = _head_tops(top, config, vs, floor=0.0)
     if len(heads) < 2:
         return [cluster]
     d2 = (rel[:, 0:1] - heads[None, :, 0]) ** 2 + (rel[:, 1:2] - heads[None, :, 1]) ** 2

@@ -50,7 +50,7 @@ from lsn.sim.motion import PeopleTrack, Stander, Walker, free_floor_obstacles, r
 from lsn.sim.people import sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import ObjectClass, Scene
-from lsn.studies.voxel_training import cluster_keys, label_candidates, person_keys, room_detector_config
+from lsn.studies.voxel_training import cluster_keys, holds_person, label_candidates, person_keys, room_detector_config
 from lsn.voxel.cnn import VoxelImageClassifier
 from lsn.voxel.detector import DEFAULT_MODEL, VoxelCnnDetector, VoxelDetectorConfig
 from lsn.voxel.merge import MergeConfig, voxel_keys
@@ -124,11 +124,7 @@ def score_frame(det: VoxelCnnDetector, frame, counts: DetectionCounts, failures:
         if len(pk) == 0:
             failures["segmentation: not seen"] += 1
             continue
-        segmented = any(
-            len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * max(len(pk), 1)
-            and len(np.intersect1d(pk, ck, assume_unique=True)) >= 0.5 * len(ck)
-            for ck in cand_keys
-        )
+        segmented = any(holds_person(pk, ck) for ck in cand_keys)
         if segmented:
             failures["classifier: candidate not classified Human"] += 1
             continue

@@ -33,7 +33,7 @@ from lsn.voxel.detector import VoxelDetectorConfig
 from lsn.voxel.flatten import flatten_cluster
 from lsn.voxel.merge import MergeConfig, merge_clouds, voxel_keys
 
-__all__ = ["POSE_WEIGHTS", "ROOM_KINDS", "LabelledCandidates", "SimulatedImages", "cluster_keys", "label_candidates", "person_keys", "room_detector_config",
+__all__ = ["POSE_WEIGHTS", "ROOM_KINDS", "LabelledCandidates", "SimulatedImages", "cluster_keys", "holds_person", "label_candidates", "person_keys", "room_detector_config",
            "simulated_images"]
 
 log = logging.getLogger(__name__)
@@ -123,7 +123,7 @@ def label_candidates(frame: MultiDepthFrame, config: VoxelDetectorConfig, mixed_
     kept: list[tuple[int, int]] = []  # (cluster, label)
     for i in candidates:
         ck = cluster_keys(clusters[int(i)], cloud.shape)
-        if any(_holds(pk, ck) for pk in people):
+        if any(holds_person(pk, ck) for pk in people):
             kept.append((int(i), 1))
         elif mixed_share is None or len(np.intersect1d(anyone, ck, assume_unique=True)) <= mixed_share * len(ck):
             kept.append((int(i), 0))
@@ -145,7 +145,7 @@ def label_candidates(frame: MultiDepthFrame, config: VoxelDetectorConfig, mixed_
     return out
 
 
-def _holds(pk: np.ndarray, ck: np.ndarray) -> bool:
+def holds_person(pk: np.ndarray, ck: np.ndarray) -> bool:
     """Most of the cluster ``ck`` is the person ``pk`` and it holds most of the person."""
     both = len(np.intersect1d(pk, ck, assume_unique=True))
     return both >= 0.5 * max(len(ck), 1) and both >= 0.5 * max(len(pk), 1)

@@ -40,6 +40,7 @@ __all__ = [
 
 
 _SENSOR_TRAVEL = {"laser": 0.5, "rgbd": 0.3, "voxel": 0.3}  # m, see PeopleTrackingConfig.for_sensor
+_SENSOR_CELL_POINTS = {"laser": 1, "rgbd": 1, "voxel": 5}  # points a static-map cell needs in a frame
 
 
 @dataclass(frozen=True)
@@ -70,11 +71,25 @@ class PeopleTrackingConfig:
         * laser: 0.5 m (leg_tracker's rule). A laser person is the midpoint of a leg pair that
           re-pairs from scan to scan: 0.3 m gave more false positives and switches on the same
           validation sequences, and confirms a jittering chair before the static map learns it.
+
+        and in the points a cell of the static map needs in a frame to count as occupied
+        (``StaticMapConfig.min_points``):
+
+        * the voxel rig: 5 voxels. Its Kinect v2 strew mixed pixels along the rays that graze the
+          edges of furniture: 1-4 voxels to a 10 cm cell over the free floor beside a bench, at the
+          same spots in every frame, so with one voxel enough that floor became static and people
+          who walked onto it started no track (a coat stand fills 40-100 voxels a cell, a chair
+          10-20). Validation sequences: MOTA 0.775 -> 0.894, misses 344 -> 137, no track on a static
+          object (3 to 12 voxels give 0.894-0.899).
+        * RGB-D and the laser: 1 point. A chair leg 5 m away is one laser beam; on the RGB-D
+          validation sequences 1 to 10 points give the same figures.
         """
         if sensor not in _SENSOR_TRAVEL:
             raise InputError(f"PeopleTrackingConfig.for_sensor: unknown sensor {sensor!r} (one of {sorted(_SENSOR_TRAVEL)})")
         base = cls()
-        return dataclasses.replace(base, tracker=dataclasses.replace(base.tracker, min_travel=_SENSOR_TRAVEL[sensor]))
+        return dataclasses.replace(base, tracker=dataclasses.replace(base.tracker, min_travel=_SENSOR_TRAVEL[sensor]),
+                                   static_map=dataclasses.replace(base.static_map,
+                                                                  min_points=_SENSOR_CELL_POINTS[sensor]))
 
     def __post_init__(self) -> None:
         if not self.lone_leg_noise > 0:

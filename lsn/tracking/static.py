@@ -16,7 +16,11 @@ frame it holds points counts, a gap of up to ``max_gap`` seconds (someone walkin
 the sensor and a chair) does not break the run, a longer one starts it again (a chair
 moved away frees its cells). Points within ``person_radius`` of a confirmed track are
 never added, so a person who stands still while tracked does not become clutter, and
-the cells a track has just been in start from nothing once it leaves. Only persistent
+the cells a track has just been in start from nothing once it leaves. A cell counts as
+occupied in a frame only with ``min_points`` points or more: a depth sensor's mixed
+pixels (the points strewn along the rays that graze an edge of furniture) lie scattered
+over the free floor beside it, a few to a cell but at the same spots in every frame, and
+with one point enough they made that floor static. Only persistent
 occupancy counts, not how often a cell was hit: a busy walkway that people cross
 again and again never becomes static.
 
@@ -59,6 +63,8 @@ class StaticMapConfig:
                            "(shorter gaps: someone passing in front)")
     person_radius: float = field(0.45, description="points within this distance (m) of a confirmed track are not added")
     query_radius: float = field(0.15, description="a detection is on static clutter when a static cell lies this close (m)")
+    min_points: int = field(1, description="a cell counts as occupied in a frame only with at least this many points "
+                            "(above 1: scattered mixed pixels do not make free floor static)")
     table_bits: int = field(20, description="the hashed grid holds 2**table_bits cells")
 
     def __post_init__(self) -> None:
@@ -71,6 +77,8 @@ class StaticMapConfig:
             # a query radius of 1e6 m (or a cell of 1e-300 m) made an offset table of 2.8 PiB
             raise InputError(f"StaticMapConfig: need a finite cell_size >= 0.001 m and a query_radius of at most "
                              f"{MAX_QUERY_CELLS} cells, got {self.cell_size} and {self.query_radius}")
+        if not 1 <= self.min_points <= 1_000_000:
+            raise InputError(f"StaticMapConfig.min_points must lie in 1..1000000, got {self.min_points}")
         if not 8 <= self.table_bits <= 26:
             raise InputError(f"StaticMapConfig.table_bits must lie in 8..26, got {self.table_bits}")
 
@@ -142,6 +150,9 @@ class StaticMap:
         if not len(pts):
             return
         slots = self._slots(self._cells(pts))  # repeated slots get the same values: no np.unique needed
+        if self.config.min_points > 1:
+            slots, counts = np.unique(slots, return_counts=True)
+            slots = slots[counts >= self.config.min_points]
         broken = now - self._last[slots] > self.config.max_gap
         self._since[slots] = np.where(broken, now, self._since[slots])
         self._last[slots] = now

@@ -170,6 +170,8 @@ def test_bad_input_is_refused():
         tracker.update(np.zeros((1, 2)), None, 0.0, sensor_pose=np.eye(2))
     with pytest.raises(InputError, match="confirm_hits"):
         TrackerConfig(confirm_hits=6, confirm_window=5)
+    with pytest.raises(InputError, match="min_points"):
+        StaticMapConfig(min_points=0)
 
 
 def test_weak_detections_alone_do_not_keep_a_track_alive():
@@ -201,7 +203,7 @@ def test_gates_must_be_finite(gate):
 def test_each_sensor_has_its_default_and_the_rgbd_one_confirms_a_walker_sooner():
     rgbd, laser = PeopleTrackingConfig.for_sensor("rgbd"), PeopleTrackingConfig.for_sensor("laser")
     assert laser == PeopleTrackingConfig()
-    assert rgbd == PeopleTrackingConfig.for_sensor("voxel") and rgbd.tracker.min_travel == 0.3
+    assert rgbd.tracker == PeopleTrackingConfig.for_sensor("voxel").tracker and rgbd.tracker.min_travel == 0.3
     with pytest.raises(InputError, match="unknown sensor 'sonar'"):
         PeopleTrackingConfig.for_sensor("sonar")
     rng = np.random.default_rng(4)
@@ -216,3 +218,30 @@ def test_each_sensor_has_its_default_and_the_rgbd_one_confirms_a_walker_sooner()
     assert first_confirmed(rgbd, walker) < first_confirmed(laser, walker)  # at 1 m/s, a frame earlier
     assert first_confirmed(rgbd, walker) <= 4
     assert first_confirmed(rgbd, still) is None  # its jitter wanders 0.18 m at most: no 0.3 m of travel
+
+
+def test_voxel_default_ignores_strewn_mixed_pixels_but_learns_a_pole():
+    # a ceiling rig's mixed pixels: 2 points to a cell over the free floor beside a bench, the same spots every
+    # frame; a coat stand fills its cell with 40 points. A person walks onto the strewn floor at 0.3 m/s.
+    rng = np.random.default_rng(5)
+    strewn = np.repeat(np.stack(np.meshgrid(np.arange(2.05, 3.0, 0.1), np.arange(-0.45, 0.5, 0.1)), -1).reshape(-1, 2), 2,
+                       axis=0)
+    pole = np.full((40, 2), [4.0, 1.0]) + rng.normal(0, 0.01, (40, 2))
+    voxel = PeopleTrackingConfig.for_sensor("voxel")
+    assert voxel.static_map.min_points == 5
+    one_point = PeopleTrackingConfig(tracker=voxel.tracker)  # the map as it was: one point makes a cell occupied
+    found = {}
+    for name, cfg in (("voxel", voxel), ("one point", one_point)):
+        tracking = PeopleTracking(cfg)
+        n_pole = 0
+        for k in range(100):  # 10 s at 10 Hz: the person enters at 3 s and walks 1 m, then stands
+            t = k / RATE
+            xy = [[4.0, 1.0]]
+            if t >= 3.0:
+                xy.append([2.0 + 0.3 * min(t - 3.0, 3.3), 0.0])
+            xy = np.array(xy) + rng.normal(0, 0.03, (len(xy), 2))
+            tracks = tracking.step(Measurements(xy, np.full(len(xy), 0.8), points=np.concatenate([strewn, pole])), t)
+            n_pole += sum(np.hypot(*(tr.position - [4.0, 1.0])) < 0.5 for tr in tracks)
+        found[name] = any(np.hypot(*(tr.position - xy[-1])) < 0.3 for tr in tracks)
+        assert n_pole == 0, name
+    assert found == {"voxel": True, "one point": False}

@@ -198,11 +198,12 @@ def pipeline_path(name_or_path: str | Path, *, prefix: str = "") -> Path:
     )
 
 
-def load_toml(cls: type[T], path: str | Path, *, section: str | None = None) -> T:
+def load_toml(cls: type[T], path: str | Path, *, section: str | None = None, base: T | None = None) -> T:
     """Load a config of type ``cls`` from a TOML file (optionally from one ``section``).
 
     The top-level keys ``name`` and ``description`` of a pipeline preset are metadata
-    and are not passed to the config.
+    and are not passed to the config. Keys the file leaves out take ``base``'s values
+    (default: the class defaults).
     """
     path = Path(path)
     text = read_text(path, what="pipeline file", max_bytes=MAX_TOML_BYTES, error=ConfigError)
@@ -216,6 +217,8 @@ def load_toml(cls: type[T], path: str | Path, *, section: str | None = None) -> 
         data = data[section]
     else:
         data = {k: v for k, v in data.items() if k not in ("name", "description")}
+    if base is not None:
+        data = _deep_merge(to_dict(base), data)
     try:
         return from_dict(cls, data)
     except ConfigError as exc:

@@ -23,7 +23,9 @@ from lsn.errors import InputError
 def _common_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object per frame: stamp, frame_id, tracks")
     p.add_argument("--tracking", type=Path, default=None, metavar="TOML",
-                   help="tracking settings ([tracker], [static_map], ... of lsn.tracking.people.PeopleTrackingConfig)")
+                   help="tracking settings ([tracker], [static_map], ... of lsn.tracking.people.PeopleTrackingConfig); "
+                        "what the file leaves out keeps the sensor's default (PeopleTrackingConfig.for_sensor, "
+                        "listed in results/tracking/config.json)")
     p.add_argument("--no-static-map", action="store_true", help="no map of static clutter (the travel rule stays)")
     p.add_argument("--plot", type=Path, default=None, metavar="OUT.gif|OUT.mp4",
                    help="draw the frames, detections and tracks as an animation (mp4 needs ffmpeg)")
@@ -35,14 +37,16 @@ def _common_args(p: argparse.ArgumentParser) -> None:
 
 
 def _tracking_config(args: argparse.Namespace, sensor: str):  # noqa: ANN202 - a PeopleTrackingConfig
-    """--tracking TOML, or the sensor's default (PeopleTrackingConfig.for_sensor); --no-static-map applied."""
+    """The sensor's default (PeopleTrackingConfig.for_sensor) with --tracking TOML's keys over it; --no-static-map
+    applied."""
     import dataclasses
 
     from lsn.config import load_toml
     from lsn.tracking.people import PeopleTrackingConfig
 
-    cfg = (load_toml(PeopleTrackingConfig, args.tracking) if args.tracking is not None
-           else PeopleTrackingConfig.for_sensor(sensor))
+    cfg = PeopleTrackingConfig.for_sensor(sensor)
+    if args.tracking is not None:
+        cfg = load_toml(PeopleTrackingConfig, args.tracking, base=cfg)
     if args.no_static_map:
         cfg = dataclasses.replace(cfg, use_static_map=False)
     return cfg

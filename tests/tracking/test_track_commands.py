@@ -123,3 +123,19 @@ def test_track_laser_text_and_errors(bags, capsys, tmp_path):
     assert main(["track", "laser", str(plain), "--topic", "/scan", "--plot", str(gif), "--plot-frames", "5"]) == 0
     assert gif.stat().st_size > 1000
     assert main(["track", "laser", str(plain), "--topic", "/scan", "--plot", str(tmp_path / "t.png")]) == 1
+
+
+def test_tracking_file_changes_only_what_it_names_over_the_sensor_default(tmp_path):
+    import argparse
+
+    from lsn.cli.track import _tracking_config
+    from lsn.tracking.people import PeopleTrackingConfig
+
+    toml = tmp_path / "tracking.toml"
+    toml.write_text("[tracker]\nconfirm_hits = 2\n")
+    cfg = _tracking_config(argparse.Namespace(tracking=toml, no_static_map=False), "voxel")
+    voxel = PeopleTrackingConfig.for_sensor("voxel")
+    assert cfg.tracker.confirm_hits == 2
+    assert cfg.tracker.min_travel == voxel.tracker.min_travel == 0.3 and cfg.static_map == voxel.static_map
+    plain = _tracking_config(argparse.Namespace(tracking=None, no_static_map=True), "laser")
+    assert plain == PeopleTrackingConfig(use_static_map=False)

@@ -39,7 +39,7 @@ from lsn.sim.raycast import RayCaster, person_sight_counts
 from lsn.sim.rooms import apartment_route, make_apartment, make_scene
 from lsn.sim.scene import ObjectClass, Scene
 from lsn.studies.rgbd_evaluation import EvalSample, score, split_truth
-from lsn.studies.rgbd_training import TrainingConfig, simulate_frames
+from lsn.studies.rgbd_training import TrainingConfig, saw_something, simulate_frames
 
 log = logging.getLogger(__name__)
 
@@ -797,8 +797,10 @@ def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray,
     """Clusters of the detector's own kind of simulated training frames (:mod:`lsn.studies.rgbd_training`).
 
     About ``n_frames`` frames, a third each of furnished people-free rooms, people-free
-    lsn.sim.rooms rooms and people-only rooms, drawn from ``seed`` (use one the shipped model
-    was not trained on). Features with the additional statistical features (the base
+    lsn.sim.rooms rooms and people-only rooms, plus the training default's desk-clutter
+    placement frames (offices and labs seen from robot, tripod and elevated cameras), drawn
+    from ``seed`` (use one the shipped model was not trained on). Frames where the camera
+    saw nothing are skipped. Features with the additional statistical features (the base
     descriptor is their first columns); unambiguous clusters only, as in training.
 
     Returns
@@ -812,6 +814,8 @@ def training_features(n_frames: int, seed: int) -> tuple[np.ndarray, np.ndarray,
     det = _detector(extra=True)
     xs, ys, gs = [], [], []
     for k, (kind, fr) in enumerate(simulate_frames(cfg)):
+        if not saw_something(fr):  # the camera saw nothing: no cluster, and segment refuses the frame
+            continue
         seg = det.segment(fr.points, fr.pose)
         y = det.cluster_labels(seg, fr.person_id)
         if kind == "negative":

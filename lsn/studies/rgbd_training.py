@@ -319,6 +319,15 @@ def placement_training_frames(n: int, rng: np.random.Generator) -> Iterator[tupl
         yield ("mixed" if people else "negative"), frame
 
 
+def saw_something(frame: RGBDFrame, min_points: int = 10) -> bool:
+    """Whether a simulated frame has at least ``min_points`` finite points.
+
+    A camera drawn against a wall closer than its minimum range sees nothing; such a frame has
+    no cluster to learn from and the detector refuses it, so training and the studies skip it.
+    """
+    return int(np.count_nonzero(np.isfinite(frame.points[..., 2]))) >= min_points
+
+
 def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple[str, RGBDFrame]]:
     """The training frames, each with its kind: "negative", "positive" or "mixed".
 
@@ -440,7 +449,7 @@ def training_set(
 
         frames = tqdm(frames, total=config.n_frames, desc="simulating")
     for kind, fr in frames:
-        if np.count_nonzero(np.isfinite(fr.points[..., 2])) < 10:
+        if not saw_something(fr):
             counts["empty_frames_skipped"] = counts.get("empty_frames_skipped", 0) + 1  # the camera saw nothing
             continue
         seg = detector.segment(fr.points, fr.pose)

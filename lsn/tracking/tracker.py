@@ -30,6 +30,11 @@ Each frame (:meth:`Tracker.update`):
    a hard stretch but cannot keep it alive, so a track drawn onto a wall or onto clutter
    that the static map never learnt (its points lie next to the track, so they are left
    out of the map) dies.
+6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
+   seconds after a confirmed track's last one, and within ``reid_distance`` metres of where that
+   one was last detected, takes its id -- whether the old track was deleted or still coasts
+   (it is then deleted). A person who was missed for a moment, or whose detection jumped
+   outside the gates (half the body hidden by a neighbour), keeps one id.
 
 Tracks live in the fixed frame; each reported :class:`Track` also gives its position in
 the sensor frame of the frame just processed.
@@ -87,6 +92,11 @@ class TrackerConfig:
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
     clutter_continues: bool = field(True, description="a detection on static clutter may continue a confirmed track "
                                     "(off: it feeds no track at all)")
+    reid_time: float = field(2.0, description="a new track whose first detection came at most this many seconds after "
+                             "a confirmed track's last one (since deleted, or coasting), within reid_distance of where "
+                             "that one was last detected, takes its id when confirmed (0: never)")
+    reid_distance: float = field(1.0, description="how far (m) a re-identified track may start from where the lost "
+                                 "one was last detected")
 
     def __post_init__(self) -> None:
         if not all(0 < v <= 1e3 for v in (self.process_noise, self.measurement_noise, self.initial_speed_std)):
@@ -108,6 +118,9 @@ class TrackerConfig:
                              f"({self.measurement_noise}): a new track would be deleted at once")
         if self.min_travel < 0 or self.score_confirm_time < 0 or self.max_weak_time < 0:
             raise InputError("TrackerConfig: min_travel, score_confirm_time and max_weak_time must be >= 0")
+        if not (0 <= self.reid_time <= 1e4 and 0 < self.reid_distance <= 1e3):
+            raise InputError(f"TrackerConfig: need 0 <= reid_time <= 10000 s and 0 < reid_distance <= 1000 m, got "
+                             f"{self.reid_time}, {self.reid_distance}")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -189,7 +202,7 @@ def _position_std(P: np.ndarray) -> np.ndarray:
 
 
 _STATE = ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_last", "_fed", "_anchor", "_travel", "_score",
-          "_high", "_born")
+          "_high", "_born", "_seen")
 
 
 class Tracker:
@@ -234,6 +247,8 @@ class Tracker:
         self._high = np.zeros(0)  # since when the running score is >= static_score (NaN: it is not)
         self._born = np.zeros(0)
         self._std = np.zeros(0)  # position std of each track, set by the life cycle
+        self._seen = np.zeros((0, 2))  # filtered position just after the last detection
+        self._lost = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0))  # deleted confirmed: id, seen, last
         self._next_id = 1
         self.frames_ = 0
         self.last_stamp_: float | None = None
@@ -318,6 +333,7 @@ class Tracker:
             a = cfg.score_smoothing
             self._score[mi] = (1 - a) * self._score[mi] + a * sc[dj]
             self._last[mi] = now
+            self._seen[mi] = self._x[mi, :2]
             self._fed[mi[~st[dj] & (sc[dj] >= cfg.birth_score)]] = now
         self._hist = ((self._hist << 1) | matched) & 0xFFFF
         self._hits += matched
@@ -377,7 +393,7 @@ class Tracker:
                "_hits": np.ones(m, dtype=np.int64), "_frames": np.ones(m, dtype=np.int64),
                "_misses": np.zeros(m, dtype=np.int64), "_last": np.full(m, stamp), "_fed": np.full(m, stamp),
                "_anchor": z, "_travel": np.zeros(m), "_score": sc,
-               "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp)}
+               "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp), "_seen": z}
         for name in _STATE:
             setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
 
@@ -387,19 +403,66 @@ class Tracker:
         tentative = self._id < 0
         long_high = now - self._high >= cfg.score_confirm_time  # NaN (not high): False, and no warning
         confirm = np.flatnonzero(tentative & (window >= cfg.confirm_hits) & ((self._travel >= cfg.min_travel) | long_high))
-        if len(confirm):  # in birth order: ids follow the order tracks appeared
-            self._id[confirm] = np.arange(self._next_id, self._next_id + len(confirm))
-            self._next_id += len(confirm)
+        continued = np.zeros(len(self._id), dtype=bool)  # coasting tracks whose id a new track took
+        if len(confirm):
+            fresh = self._reidentify(confirm, now, continued)
+            # in birth order: ids follow the order tracks appeared
+            self._id[fresh] = np.arange(self._next_id, self._next_id + len(fresh))
+            self._next_id += len(fresh)
             tentative[confirm] = False
         std = _position_std(self._P)
         drop = (tentative & (self._frames >= cfg.confirm_window) & (window < cfg.confirm_hits)) | (
-            std > cfg.max_std) | (~tentative & (now - self._fed > cfg.max_weak_time))
+            std > cfg.max_std) | (~tentative & (now - self._fed > cfg.max_weak_time)) | continued
         if drop.any():
             keep = ~drop
+            if cfg.reid_time > 0:
+                gone = drop & ~tentative & ~continued
+                self._lost = tuple(np.concatenate([a, b[gone]]) for a, b in zip(self._lost, (self._id, self._seen, self._last)))
             for name in _STATE:
                 setattr(self, name, getattr(self, name)[keep])
             std = std[keep]
+        if len(self._lost[0]):  # a lost track is kept while a track born within reid_time of its end may claim it
+            last = self._lost[2]
+            claim = (self._id < 0)[:, None] & (self._born[:, None] >= last[None]) & (
+                self._born[:, None] - last[None] <= cfg.reid_time)
+            alive = (now - last <= cfg.reid_time) | claim.any(axis=0)
+            self._lost = tuple(a[alive] for a in self._lost)
         self._std = std  # the position std of every track after this frame (tracks() reports by it)
+
+    def _reidentify(self, confirm: np.ndarray, now: float, continued: np.ndarray) -> np.ndarray:
+        """Give the tracks ``confirm`` (indices, being confirmed) the ids of the tracks they continue; returns those
+        left for new ids, and marks in ``continued`` the coasting tracks so continued (the life cycle deletes them).
+
+        A confirmed track whose last detection came at most ``reid_time`` seconds before a new track's first one,
+        and none since -- deleted, or still coasting -- is continued by it when that first detection lies within
+        ``reid_distance`` of where the old track was last detected (Hungarian on that distance when several
+        compete); a coasting one is then deleted, the new one carrying its id.
+        """
+        cfg = self.cfg
+        if cfg.reid_time <= 0:
+            return confirm
+        ids, seen, last = self._lost
+        coasting = np.flatnonzero((self._id >= 0) & (self._misses > 0))
+        c_ids = np.concatenate([ids, self._id[coasting]])
+        if not len(c_ids):
+            return confirm
+        c_seen = np.concatenate([seen, self._seen[coasting]])
+        c_last = np.concatenate([last, self._last[coasting]])
+        d = np.linalg.norm(self._anchor[confirm][:, None, :] - c_seen[None], axis=2)
+        gap = self._born[confirm][:, None] - c_last[None]  # from the old track's last detection to the new one's first
+        ok = (d <= cfg.reid_distance) & (gap >= 0) & (gap <= cfg.reid_time)
+        if not ok.any():
+            return confirm
+        rows, cols = linear_sum_assignment(np.where(ok, d, _FORBIDDEN))
+        good = ok[rows, cols]
+        rows, cols = rows[good], cols[good]
+        self._id[confirm[rows]] = c_ids[cols]
+        lost = cols[cols < len(ids)]
+        keep = np.ones(len(ids), dtype=bool)
+        keep[lost] = False
+        self._lost = (ids[keep], seen[keep], last[keep])
+        continued[coasting[cols[cols >= len(ids)] - len(ids)]] = True
+        return np.delete(confirm, rows)
 
     # ------------------------------------------------------------------ reading the state
     def tracks(self, *, include_tentative: bool = False) -> list[Track]:

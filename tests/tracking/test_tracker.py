@@ -245,3 +245,50 @@ def test_voxel_default_ignores_strewn_mixed_pixels_but_learns_a_pole():
         found[name] = any(np.hypot(*(tr.position - xy[-1])) < 0.3 for tr in tracks)
         assert n_pole == 0, name
     assert found == {"voxel": True, "one point": False}
+
+
+def _walk_with_a_break(cfg, gap, after):
+    """A walker east at 1 m/s from (1, 0), detected until 2 s, then none for ``gap`` s, then ``after(t)`` (t: s since
+    he was detected again); returns the reported ids per frame."""
+    tracker = Tracker(cfg)
+    ids = []
+    for k in range(70):
+        t = k / RATE
+        if t < 2.0 - 1e-9:
+            xy = np.array([[1.0 + t, 0.0]])
+        elif t < 2.0 + gap - 1e-9:
+            xy = np.zeros((0, 2))
+        else:
+            xy = after(t - 2.0 - gap)[None]
+        ids.append([tr.id for tr in tracker.update(xy, None, t)])
+    return ids
+
+
+def test_a_person_missed_for_a_moment_or_whose_detection_jumps_keeps_the_id():
+    # 1.5 s unseen (the track is deleted after 1.3 s); he turned round meanwhile and comes back 0.6 m behind where he
+    # was last seen (2.9, 0), walking west: the new track takes the lost one's id once confirmed
+    back = lambda s: np.array([2.3 - s, 0.0])  # noqa: E731
+    ids = _walk_with_a_break(TrackerConfig(), 1.5, back)
+    assert {i for f in ids for i in f} == {1}
+    assert ids[-1] == [1]
+    without = _walk_with_a_break(TrackerConfig(reid_time=0.0), 1.5, back)
+    assert without[-1] == [2]  # before: a new id, one identity switch
+    # seen 2.5 s later, beyond reid_time (2 s): someone else as far as the tracker can tell
+    assert _walk_with_a_break(TrackerConfig(), 2.5, back)[-1] == [2]
+    # and 1.5 m away: someone else too
+    assert _walk_with_a_break(TrackerConfig(), 1.5, lambda s: np.array([1.4 - s, 0.0]))[-1] == [2]
+    # no gap, but the detection jumps 0.8 m sideways (half the body hidden by a neighbour), outside the gates: a new
+    # track starts there while the old one coasts (reported 0.3 s more); once confirmed, after 0.5 m, it carries id 1
+    # and the coasting one is deleted
+    side = lambda s: np.array([3.0 + s, 0.8])  # noqa: E731
+    ids = _walk_with_a_break(TrackerConfig(), 0.0, side)
+    assert all(f == [1] for f in ids[6:23] + ids[26:])
+    without = _walk_with_a_break(TrackerConfig(reid_time=0.0), 0.0, side)
+    assert without[26:] == [[2]] * 44
+
+
+def test_reidentification_settings_are_checked():
+    with pytest.raises(InputError, match="reid_time"):
+        TrackerConfig(reid_time=-1.0)
+    with pytest.raises(InputError, match="reid_distance"):
+        TrackerConfig(reid_distance=0.0)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lsn.errors import InputError
 from lsn.tracking import StaticMap, StaticMapConfig, Tracker, TrackerConfig
@@ -292,3 +294,29 @@ def test_reidentification_settings_are_checked():
         TrackerConfig(reid_time=-1.0)
     with pytest.raises(InputError, match="reid_distance"):
         TrackerConfig(reid_distance=0.0)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 6), st.floats(0.0, 0.6), st.floats(0.0, 3.0))
+def test_ids_stay_unique_and_new_ids_count_up_through_misses_and_jumps(seed, n, p_miss, clutter):
+    # walkers who cross, are missed, jump and come back, with clutter: whatever re-identification hands back, no two
+    # reported tracks share an id, a new id is the next one, and the tracker's memory stays bounded
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(-3, 3, (n, 2))
+    vel = rng.normal(0, 1.0, (n, 2))
+    tracker = Tracker(TrackerConfig(min_travel=0.3))
+    seen_max = 0
+    for k in range(80):
+        t = k / RATE
+        xy = start + vel * t
+        xy = xy[rng.random(n) >= p_miss]
+        jump = rng.random(len(xy)) < 0.05
+        xy[jump] += rng.normal(0, 0.8, (int(jump.sum()), 2))  # a detection drawn off its person
+        extra = rng.uniform(-4, 4, (rng.poisson(clutter), 2))
+        z = np.concatenate([xy, extra]) + rng.normal(0, 0.03, (len(xy) + len(extra), 2))
+        ids = [tr.id for tr in tracker.update(z, rng.uniform(0.5, 1.0, len(z)), t)]
+        assert len(ids) == len(set(ids))
+        for i in sorted(set(ids) - set(range(1, seen_max + 1))):
+            assert i == seen_max + 1  # a new id is the next one: nothing is handed out twice or skipped
+            seen_max = i
+        assert tracker.n_tracks <= 20 * (n + 4) and len(tracker._lost[0]) <= seen_max

@@ -104,8 +104,8 @@ def _detector(args: argparse.Namespace) -> SurfaceNormalDetector:
 
     config = _config(args)
     if args.model is not None:
-        return SurfaceNormalDetector.load(args.model, config)
-    return SurfaceNormalDetector.default(config)
+        return SurfaceNormalDetector.load(args.model, config, pipeline=args.pipeline)
+    return SurfaceNormalDetector.default(config, pipeline=args.pipeline)
 
 
 # ---------------------------------------------------------------- detect

@@ -655,8 +655,11 @@ class SurfaceNormalDetector(BaseEstimator):
         save_model(path, clf.ensemble_, meta)
 
     @classmethod
-    def load(cls, path: str | Path, config: SurfaceNormalConfig | None = None) -> SurfaceNormalDetector:
+    def load(cls, path: str | Path, config: SurfaceNormalConfig | None = None, *,
+             pipeline: str | None = None) -> SurfaceNormalDetector:
         """Load a model file; ``config`` (e.g. a pipeline preset) must agree on the feature sections.
+
+        ``pipeline``: the name or file of ``config``'s preset, to name it in the error when they disagree.
 
         Raises
         ------
@@ -675,9 +678,10 @@ class SurfaceNormalDetector(BaseEstimator):
         else:
             diff = _differences(config, saved)
             if diff:
+                name = pipeline or "PIPELINE"
                 raise ModelFileError(
                     f"{path}: the model was trained with other settings than the pipeline: {'; '.join(diff)}; use a "
-                    "model trained with this pipeline (`lsn train rgbd --pipeline PIPELINE --out FILE`, then --model FILE) "
+                    f"model trained with this pipeline (`lsn train rgbd --pipeline {name} --out FILE`, then --model FILE) "
                     "or the model's own settings"
                 )
             config = replace(config, forest=saved.forest)
@@ -692,11 +696,11 @@ class SurfaceNormalDetector(BaseEstimator):
         return det
 
     @classmethod
-    def default(cls, config: SurfaceNormalConfig | None = None) -> SurfaceNormalDetector:
-        """The model shipped with lsn (trained on simulated scenes only)."""
+    def default(cls, config: SurfaceNormalConfig | None = None, *, pipeline: str | None = None) -> SurfaceNormalDetector:
+        """The model shipped with lsn (trained on simulated scenes only); ``pipeline`` as in :meth:`load`."""
         if not DEFAULT_MODEL.is_file():
             raise ModelFileError(f"{DEFAULT_MODEL}: the default model is missing; make it with `lsn train rgbd`")
-        return cls.load(DEFAULT_MODEL, config)
+        return cls.load(DEFAULT_MODEL, config, pipeline=pipeline)
 
 
 def _suppress_close(detections: list[Detection], distance: float) -> list[Detection]:

@@ -116,6 +116,10 @@ def test_floor_plane_with_a_negative_first_coefficient_and_presets_by_name(rgbd_
     assert len(by_name[0]["people"]) == 2 and by_name == by_path
     assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--pipeline", "rgbd_nope"]) == 1
     assert "rgbd_default, rgbd_fast, rgbd_paper" in capsys.readouterr().err
+    # a preset whose settings the model was not trained with: the error names the setting and the command for its model
+    assert rgbd_cli(["detect", "rgbd", str(path), "--model", str(model), "--pipeline", "rgbd_fast"]) == 1
+    err = capsys.readouterr().err
+    assert "input.pixel_stride = 2 (the model: 1)" in err and "lsn train rgbd --pipeline rgbd_fast --out FILE" in err
 
 
 def test_bench_defaults_are_those_of_detect(rgbd_cli, scene_file, analytic_detector, tmp_path, capsys):

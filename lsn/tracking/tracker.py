@@ -405,7 +405,7 @@ class Tracker:
         confirm = np.flatnonzero(tentative & (window >= cfg.confirm_hits) & ((self._travel >= cfg.min_travel) | long_high))
         continued = np.zeros(len(self._id), dtype=bool)  # coasting tracks whose id a new track took
         if len(confirm):
-            fresh = self._reidentify(confirm, now, continued)
+            fresh = self._reidentify(confirm, continued)
             # in birth order: ids follow the order tracks appeared
             self._id[fresh] = np.arange(self._next_id, self._next_id + len(fresh))
             self._next_id += len(fresh)
@@ -423,13 +423,18 @@ class Tracker:
             std = std[keep]
         if len(self._lost[0]):  # a lost track is kept while a track born within reid_time of its end may claim it
             last = self._lost[2]
-            claim = (self._id < 0)[:, None] & (self._born[:, None] >= last[None]) & (
-                self._born[:, None] - last[None] <= cfg.reid_time)
+            claim = (self._id < 0)[:, None] & self._continues(self._born, last)
             alive = (now - last <= cfg.reid_time) | claim.any(axis=0)
             self._lost = tuple(a[alive] for a in self._lost)
         self._std = std  # the position std of every track after this frame (tracks() reports by it)
 
-    def _reidentify(self, confirm: np.ndarray, now: float, continued: np.ndarray) -> np.ndarray:
+    def _continues(self, born: np.ndarray, last: np.ndarray) -> np.ndarray:
+        """(n, m): whether a track first detected at ``born[i]`` may continue one last detected at ``last[j]`` -- at
+        most ``reid_time`` seconds later, and not before."""
+        gap = born[:, None] - last[None, :]
+        return (gap >= 0) & (gap <= self.cfg.reid_time)
+
+    def _reidentify(self, confirm: np.ndarray, continued: np.ndarray) -> np.ndarray:
         """Give the tracks ``confirm`` (indices, being confirmed) the ids of the tracks they continue; returns those
         left for new ids, and marks in ``continued`` the coasting tracks so continued (the life cycle deletes them).
 
@@ -449,8 +454,7 @@ class Tracker:
         c_seen = np.concatenate([seen, self._seen[coasting]])
         c_last = np.concatenate([last, self._last[coasting]])
         d = np.linalg.norm(self._anchor[confirm][:, None, :] - c_seen[None], axis=2)
-        gap = self._born[confirm][:, None] - c_last[None]  # from the old track's last detection to the new one's first
-        ok = (d <= cfg.reid_distance) & (gap >= 0) & (gap <= cfg.reid_time)
+        ok = (d <= cfg.reid_distance) & self._continues(self._born[confirm], c_last)
         if not ok.any():
             return confirm
         rows, cols = linear_sum_assignment(np.where(ok, d, _FORBIDDEN))

@@ -3,7 +3,8 @@
 ``lsn track laser BAG --topic /scan [--fixed-frame odom] [--json] [--out-bag OUT.bag] [--plot OUT.gif]
 [--rerun OUT.rrd]``
 prints one line (or JSON object) per scan:
-``{"stamp", "frame_id", "tracks": [{"id", "position", "fixed_position", "velocity", "score", "age"}]}``.
+``{"stamp", "frame_id", "tracks": [{"id", "position", "fixed_position", "velocity", "score", "age"}]}`` (and
+``"height"`` where the tracker estimates one: the voxel rig).
 """
 
 from __future__ import annotations

@@ -392,7 +392,8 @@ def depth_frame(frame: Any, sensor: str, det: Any, tracking: PeopleTrackingConfi
         dets = analysis.detections
         xy = np.array([d.position[:2] for d in dets]).reshape(-1, 2)
         pts = analysis.cloud.points()[0]
-    m = points_measurements(xy, np.array([d.score for d in dets]), pts, tracking.min_height, tracking.max_height)
+    m = points_measurements(xy, np.array([d.score for d in dets]), pts, tracking.min_height, tracking.max_height,
+                            np.array([d.height for d in dets]))
     return DetectedFrame(xy, m)
 
 

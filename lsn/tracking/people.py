@@ -41,6 +41,7 @@ __all__ = [
 
 _SENSOR_TRAVEL = {"laser": 0.5, "rgbd": 0.3, "voxel": 0.3}  # m, see PeopleTrackingConfig.for_sensor
 _SENSOR_CELL_POINTS = {"laser": 1, "rgbd": 1, "voxel": 5}  # points a static-map cell needs in a frame
+_SENSOR_HEIGHT_NOISE = {"laser": TrackerConfig.height_noise, "rgbd": 0.0, "voxel": 0.03}  # m; the laser gives none
 
 
 @dataclass(frozen=True)
@@ -83,11 +84,23 @@ class PeopleTrackingConfig:
           object (3 to 12 voxels give 0.894-0.899).
         * RGB-D and the laser: 1 point. A chair leg 5 m away is one laser beam; on the RGB-D
           validation sequences 1 to 10 points give the same figures.
+
+        and in how far the detections' heights tell people apart (``TrackerConfig.height_noise``):
+
+        * the voxel rig: 0.03 m. Its ceiling sensors see every head: on the validation sequences a
+          person's detected height (top of the box) wanders 0.02 m (median sd; voxels of 4 cm) while
+          people differ by 0.09 m (sd); switches 19 -> 13, MOTA 0.896 -> 0.901 (0.05 m: the same).
+        * RGB-D: 0 (heights unused). A camera at person height sees people cut off by the image edge
+          or by a neighbour: the detected top wanders 0.12 m (median sd), as much as people differ,
+          and any noise from 0.03 to 0.12 m gave more switches (23 -> 25-30).
+        * the laser gives no heights.
         """
         if sensor not in _SENSOR_TRAVEL:
             raise InputError(f"PeopleTrackingConfig.for_sensor: unknown sensor {sensor!r} (one of {sorted(_SENSOR_TRAVEL)})")
         base = cls()
-        return dataclasses.replace(base, tracker=dataclasses.replace(base.tracker, min_travel=_SENSOR_TRAVEL[sensor]),
+        tracker = dataclasses.replace(base.tracker, min_travel=_SENSOR_TRAVEL[sensor],
+                                      height_noise=_SENSOR_HEIGHT_NOISE[sensor])
+        return dataclasses.replace(base, tracker=tracker,
                                    static_map=dataclasses.replace(base.static_map,
                                                                   min_points=_SENSOR_CELL_POINTS[sensor]))
 
@@ -114,6 +127,9 @@ class Measurements:
         Where to ask the static map about each detection (NaN rows unused); None: at ``xy``.
     points : ndarray of shape (n, 2) or None
         The frame's points for the static map (sensor frame, floor plane).
+    height : ndarray of shape (k,) or None
+        Each detection's top above the floor (m), an appearance cue the tracker uses to tell people
+        apart (NaN: not known); None: no heights (the laser).
     """
 
     xy: np.ndarray
@@ -121,6 +137,7 @@ class Measurements:
     noise: np.ndarray | None = None
     probes: np.ndarray | None = None
     points: np.ndarray | None = None
+    height: np.ndarray | None = None
 
 
 def laser_measurements(detection: Any, scan: LaserScan | None, lone_leg_noise: float = 0.15,
@@ -145,7 +162,8 @@ def laser_measurements(detection: Any, scan: LaserScan | None, lone_leg_noise: f
 
 
 def points_measurements(positions: np.ndarray, scores: np.ndarray, points: np.ndarray | None = None,
-                        min_height: float = 0.1, max_height: float = 1.8) -> Measurements:
+                        min_height: float = 0.1, max_height: float = 1.8, heights: np.ndarray | None = None
+                        ) -> Measurements:
     """Floor-frame detections (RGB-D ``floor_position``, voxel ``position``) and floor-frame points.
 
     Parameters
@@ -156,6 +174,8 @@ def points_measurements(positions: np.ndarray, scores: np.ndarray, points: np.nd
     points : ndarray of shape (n, 3), optional
         The frame's points in the floor frame (NaN allowed); those between ``min_height`` and
         ``max_height`` feed the static map.
+    heights : ndarray of shape (k,), optional
+        Each detection's top above the floor (RGB-D ``height``, voxel ``box_max[2]``).
     """
     pos = np.asarray(positions, dtype=np.float64)
     pos = pos.reshape(-1, pos.shape[-1] if pos.ndim > 1 else 2)[:, :2]
@@ -165,7 +185,8 @@ def points_measurements(positions: np.ndarray, scores: np.ndarray, points: np.nd
         with np.errstate(invalid="ignore"):
             keep = (p[:, 2] >= min_height) & (p[:, 2] <= max_height)
         pts = p[keep, :2]
-    return Measurements(pos, np.asarray(scores, dtype=np.float64).reshape(-1), points=pts)
+    h = None if heights is None else np.asarray(heights, dtype=np.float64).reshape(-1)
+    return Measurements(pos, np.asarray(scores, dtype=np.float64).reshape(-1), points=pts, height=h)
 
 
 class PeopleTracking:
@@ -220,7 +241,7 @@ class PeopleTracking:
             hit = np.zeros(len(flat), dtype=bool)
             hit[ok] = smap.is_static(flat[ok] if sensor_pose is None else flat[ok] @ R.T + t)
             static = hit.reshape(probes.shape[:2]).any(axis=1)
-        tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static)
+        tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static, height=m.height)
         if smap is not None and m.points is not None:
             pts = m.points if sensor_pose is None else m.points @ R.T + t
             smap.add(pts, stamp, self.tracker_.confirmed_positions())
@@ -236,9 +257,11 @@ class PeopleTracking:
         return self.step(m, float(detection.stamp), sensor_pose)
 
     def step_floor(self, positions: np.ndarray, scores: np.ndarray, stamp: float,
-                   points: np.ndarray | None = None, sensor_pose: np.ndarray | None = None) -> list[Track]:
-        """Track floor-frame detections (RGB-D ``floor_position``, voxel ``position``); ``points`` (n, 3) floor frame."""
+                   points: np.ndarray | None = None, sensor_pose: np.ndarray | None = None,
+                   heights: np.ndarray | None = None) -> list[Track]:
+        """Track floor-frame detections (RGB-D ``floor_position``, voxel ``position``); ``points`` (n, 3) floor frame;
+        ``heights`` (k,) the detections' tops above the floor."""
         cfg = self.cfg
-        m = points_measurements(positions, scores, points, cfg.min_height, cfg.max_height)
+        m = points_measurements(positions, scores, points, cfg.min_height, cfg.max_height, heights)
         return self.step(m, stamp, sensor_pose)
 

@@ -198,7 +198,8 @@ def track_rgbd_clouds(
         dets = [] if blank_cloud(cloud) else detector.detect(cloud, pose=floor_pose)
         xy = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
         sc = np.array([d.score for d in dets])
-        tracks = tracking.step_floor(xy, sc, stamp, floor_points(cloud, floor_pose, cfg.point_stride))
+        tracks = tracking.step_floor(xy, sc, stamp, floor_points(cloud, floor_pose, cfg.point_stride),
+                                     heights=np.array([d.height for d in dets]))
         yield TrackedFrame(stamp, "floor", dets, tracks, None, cloud)
 
 
@@ -217,5 +218,5 @@ def track_voxel_sequence(
         xy = np.array([d.position[:2] for d in dets]).reshape(-1, 2)
         sc = np.array([d.score for d in dets])
         pts, _ = analysis.cloud.points()
-        tracks = tracking.step_floor(xy, sc, stamp, pts)
+        tracks = tracking.step_floor(xy, sc, stamp, pts, heights=np.array([d.height for d in dets]))
         yield TrackedFrame(stamp, "floor", dets, tracks, None, analysis.cloud)

@@ -9,7 +9,11 @@ Each frame (:meth:`Tracker.update`):
    Mahalanobis distance), gated by ``d^2`` and by a metric distance that grows while a
    track coasts, in two rounds as ByteTrack does: first the detections scoring at least
    ``birth_score``, then the weaker ones for the tracks still unmatched (a weak detection
-   continues a track but never starts one). A detection on static clutter
+   continues a track but never starts one). Where the detector gives heights (the tops of the
+   people above the floor), each track keeps an estimate of its person's height (a Kalman filter of
+   one random-walk state, ``height_noise``, ``height_drift``) and the squared normalised height
+   difference, at most 9 (three standard deviations: a person cut off by the field of view, or
+   sitting down, still matches), adds to the cost: two people side by side keep their tracks. A detection on static clutter
    (:class:`~lsn.tracking.static.StaticMap`) may continue a confirmed track -- a person
    walking past a chair is still there -- but neither starts nor feeds a tentative one;
 4. matched tracks are updated; a strong detection matched to nothing, not on static
@@ -33,7 +37,7 @@ Each frame (:meth:`Tracker.update`):
 6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
    seconds after a confirmed track's last one, and within ``reid_distance`` metres of where that
    one was last detected, takes its id -- whether the old track was deleted or still coasts
-   (it is then deleted). A person who was missed for a moment, or whose detection jumped
+   (it is then deleted) -- unless their heights, both known, differ by three standard deviations. A person who was missed for a moment, or whose detection jumped
    outside the gates (half the body hidden by a neighbour), keeps one id.
 
 Tracks live in the fixed frame; each reported :class:`Track` also gives its position in
@@ -60,6 +64,7 @@ log = logging.getLogger(__name__)
 
 _POPCOUNT = np.array([bin(i).count("1") for i in range(1 << 16)], dtype=np.int64)
 _FORBIDDEN = 1e9
+_HEIGHT_CAP = 9.0  # (3 standard deviations)^2: the most a height difference adds to a match's cost
 
 
 @dataclass(frozen=True)
@@ -97,6 +102,12 @@ class TrackerConfig:
                              "that one was last detected, takes its id when confirmed (0: never)")
     reid_distance: float = field(1.0, description="how far (m) a re-identified track may start from where the lost "
                                  "one was last detected")
+    height_noise: float = field(0.05, description="standard deviation (m) of a detection's height (its top above the "
+                                "floor, when the detector gives one): a track keeps an estimate of its person's height, "
+                                "and association and re-identification prefer a detection of that height (0: heights "
+                                "unused)")
+    height_drift: float = field(0.05, description="how fast (m per sqrt(s)) a person's height may change (bending, "
+                                "sitting down): the random walk of the track's height estimate")
 
     def __post_init__(self) -> None:
         if not all(0 < v <= 1e3 for v in (self.process_noise, self.measurement_noise, self.initial_speed_std)):
@@ -121,6 +132,9 @@ class TrackerConfig:
         if not (0 <= self.reid_time <= 1e4 and 0 < self.reid_distance <= 1e3):
             raise InputError(f"TrackerConfig: need 0 <= reid_time <= 10000 s and 0 < reid_distance <= 1000 m, got "
                              f"{self.reid_time}, {self.reid_distance}")
+        if not (0 <= self.height_noise <= 10 and 0 <= self.height_drift <= 10):
+            raise InputError(f"TrackerConfig: height_noise and height_drift must lie in [0, 10] m, got "
+                             f"{self.height_noise}, {self.height_drift}")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -147,6 +161,9 @@ class Track:
         Frames in which it was detected.
     misses : int
         Frames in a row without a detection (0: detected in this frame).
+    height : float
+        Estimated height of the person (m, the detections' tops above the floor); NaN when the
+        detector gives none (the laser).
     """
 
     id: int
@@ -157,10 +174,12 @@ class Track:
     age: float
     hits: int
     misses: int
+    height: float = float("nan")
 
     def to_json(self, decimals: int = 4) -> dict[str, Any]:
-        """``{"id", "position", "fixed_position", "velocity", "score", "age"}`` (the CLI's JSON form)."""
-        return {
+        """``{"id", "position", "fixed_position", "velocity", "score", "age"}`` (the CLI's JSON form), and ``"height"``
+        when known."""
+        out = {
             "id": int(self.id),
             "position": np.round(self.position, decimals).tolist(),
             "fixed_position": np.round(self.fixed_position, decimals).tolist(),
@@ -168,6 +187,9 @@ class Track:
             "score": round(float(self.score), decimals),
             "age": round(float(self.age), 3),
         }
+        if np.isfinite(self.height):
+            out["height"] = round(float(self.height), decimals)
+        return out
 
 
 def pose_2d(pose: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -202,7 +224,7 @@ def _position_std(P: np.ndarray) -> np.ndarray:
 
 
 _STATE = ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_last", "_fed", "_anchor", "_travel", "_score",
-          "_high", "_born", "_seen")
+          "_high", "_born", "_seen", "_h", "_hv")
 
 
 class Tracker:
@@ -248,7 +270,10 @@ class Tracker:
         self._born = np.zeros(0)
         self._std = np.zeros(0)  # position std of each track, set by the life cycle
         self._seen = np.zeros((0, 2))  # filtered position just after the last detection
-        self._lost = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0))  # deleted confirmed: id, seen, last
+        self._h = np.zeros(0)  # estimated height of the person (NaN: none measured)
+        self._hv = np.zeros(0)  # its variance
+        # deleted confirmed tracks: id, seen, last, height, its variance
+        self._lost = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
         self._next_id = 1
         self.frames_ = 0
         self.last_stamp_: float | None = None
@@ -265,6 +290,7 @@ class Tracker:
         *,
         noise: np.ndarray | None = None,
         static: np.ndarray | None = None,
+        height: np.ndarray | None = None,
     ) -> list[Track]:
         """Track one frame's detections.
 
@@ -283,6 +309,9 @@ class Tracker:
         static : ndarray of shape (k,), bool, optional
             Detections on static clutter (:meth:`StaticMap.is_static`, fixed frame): they may continue a
             confirmed track but neither start nor feed a tentative one.
+        height : ndarray of shape (k,), optional
+            Each detection's top above the floor (m; NaN: not known), which tells people of different
+            heights apart (``height_noise``).
 
         Returns
         -------
@@ -295,9 +324,12 @@ class Tracker:
         sc = np.ones(k) if scores is None else np.asarray(scores, dtype=np.float64).reshape(-1)
         r = np.full(k, cfg.measurement_noise) if noise is None else np.asarray(noise, dtype=np.float64).reshape(-1)
         st = np.zeros(k, dtype=bool) if static is None else np.asarray(static, dtype=bool).reshape(-1)
-        if sc.shape[0] != k or r.shape[0] != k or st.shape[0] != k:
+        hz = np.full(k, np.nan) if height is None or cfg.height_noise <= 0 else np.asarray(height, dtype=np.float64).reshape(-1)
+        if sc.shape[0] != k or r.shape[0] != k or st.shape[0] != k or hz.shape[0] != k:
             raise InputError(f"Tracker.update: {k} detections but {sc.shape[0]} scores, {r.shape[0]} noises, "
-                             f"{st.shape[0]} static flags")
+                             f"{st.shape[0]} static flags, {hz.shape[0]} heights")
+        if np.isinf(hz).any():
+            raise InputError("Tracker.update: heights must be finite or NaN (not known)")
         if not (np.isfinite(z).all() and np.isfinite(sc).all() and np.all(r > 0)):
             raise InputError("Tracker.update: detections and scores must be finite, noise > 0")
         if not np.isfinite(stamp):
@@ -307,10 +339,11 @@ class Tracker:
         zf = z if sensor_pose is None else z @ self._R.T + self._t
         keep = sc >= cfg.min_score
         if not keep.all():
-            zf, sc, r, st = zf[keep], sc[keep], r[keep], st[keep]
+            zf, sc, r, st, hz = zf[keep], sc[keep], r[keep], st[keep], hz[keep]
         # Step 1: predict every track to this stamp.
         dt = 0.0 if self.last_stamp_ is None else now - self.last_stamp_
         self._x, self._P = kalman.predict(self._x, self._P, dt, cfg.process_noise)
+        self._hv += cfg.height_drift**2 * dt
         # Step 2: associate, strong detections first, then weak ones for the tracks left; a detection on
         # static clutter may continue a confirmed track only.
         n = self._x.shape[0]
@@ -321,7 +354,7 @@ class Tracker:
         for pool in (np.flatnonzero(strong), np.flatnonzero(~strong)):
             if not len(pool) or not len(free_tracks):
                 continue
-            ti, dj = self._associate(free_tracks, zf[pool], r[pool], st[pool], coast[free_tracks])
+            ti, dj = self._associate(free_tracks, zf[pool], r[pool], st[pool], coast[free_tracks], hz[pool])
             det_of[ti] = pool[dj]
             free_tracks = np.flatnonzero(det_of < 0)
         matched = det_of >= 0
@@ -335,6 +368,7 @@ class Tracker:
             self._last[mi] = now
             self._seen[mi] = self._x[mi, :2]
             self._fed[mi[~st[dj] & (sc[dj] >= cfg.birth_score)]] = now
+            self._update_height(mi, hz[dj])
         self._hist = ((self._hist << 1) | matched) & 0xFFFF
         self._hits += matched
         self._misses = np.where(matched, 0, self._misses + 1)
@@ -350,17 +384,17 @@ class Tracker:
         used[det_of[matched]] = True
         born = np.flatnonzero(~used & strong & ~st)
         if len(born):
-            self._birth(zf[born], sc[born], r[born], now)
+            self._birth(zf[born], sc[born], r[born], now, hz[born])
         # Step 5: life cycle.
         self._life_cycle(now)
         self.last_stamp_ = now
         self.frames_ += 1
         return self.tracks()
 
-    def _associate(self, tracks: np.ndarray, z: np.ndarray, r: np.ndarray, static: np.ndarray, coast: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray]:
+    def _associate(self, tracks: np.ndarray, z: np.ndarray, r: np.ndarray, static: np.ndarray, coast: np.ndarray,
+                   hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Hungarian matching of ``tracks`` (indices) to detections ``z`` (m, 2) within the gates; ``coast``: the
-        tracks' seconds without a detection before this frame."""
+        tracks' seconds without a detection before this frame; ``hz``: the detections' heights (NaN: not known)."""
         cfg = self.cfg
         P = self._P[tracks, :2, :2].reshape(-1, 4)  # rows (xx, xy, yx, yy)
         xy = self._x[tracks, :2]
@@ -380,12 +414,44 @@ class Tracker:
             ok &= ~static[None, :]
         if not ok.any():
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        cost = np.where(ok, m2 + np.log(det), _FORBIDDEN)
+        cost = m2 + np.log(det) + self._height_cost(tracks, hz)
+        cost = np.where(ok, cost, _FORBIDDEN)
         rows, cols = linear_sum_assignment(cost)
         good = ok[rows, cols]
         return tracks[rows[good]], cols[good]
 
-    def _birth(self, z: np.ndarray, sc: np.ndarray, r: np.ndarray, stamp: float) -> None:
+    def _height_cost(self, tracks: np.ndarray, hz: np.ndarray) -> np.ndarray | float:
+        """(n, m) the squared normalised height difference of ``tracks`` and detections of heights ``hz``, at most
+        ``_HEIGHT_CAP`` (a detection cut off by the field of view, or a person sitting down, still matches); 0 where
+        either height is not known."""
+        cfg = self.cfg
+        h = self._h[tracks]
+        if cfg.height_noise <= 0 or not (np.isfinite(h).any() and np.isfinite(hz).any()):
+            return 0.0
+        return self._height_terms(h, self._hv[tracks], hz)
+
+    def _height_terms(self, h: np.ndarray, hv: np.ndarray, hz: np.ndarray) -> np.ndarray:
+        """(n, m) capped squared normalised differences of heights ``h`` (variances ``hv``) and ``hz``; 0 for NaN."""
+        d2 = (hz[None, :] - h[:, None]) ** 2 / (hv[:, None] + self.cfg.height_noise**2)
+        return np.where(np.isnan(d2), 0.0, np.minimum(d2, _HEIGHT_CAP))
+
+    def _update_height(self, rows: np.ndarray, hz: np.ndarray) -> None:
+        """Kalman update of the height estimate of tracks ``rows`` with detections of heights ``hz`` (NaN: none)."""
+        has = np.isfinite(hz)
+        if not has.any():
+            return
+        rows, hz = rows[has], hz[has]
+        h, hv = self._h[rows], self._hv[rows]
+        first = np.isnan(h)
+        r2 = self.cfg.height_noise**2
+        # an outlier (cut off at the image edge, a hand raised) moves the estimate by at most the cap's distance
+        lim = np.sqrt(_HEIGHT_CAP * (hv + r2))
+        dz = np.clip(hz - np.where(first, hz, h), -lim, lim)
+        gain = hv / (hv + r2)
+        self._h[rows] = np.where(first, hz, h + gain * dz)
+        self._hv[rows] = np.where(first, r2, (1 - gain) * hv)
+
+    def _birth(self, z: np.ndarray, sc: np.ndarray, r: np.ndarray, stamp: float, hz: np.ndarray) -> None:
         cfg = self.cfg
         x, P = kalman.initial_state(z, r, cfg.initial_speed_std)
         m = len(z)
@@ -393,7 +459,8 @@ class Tracker:
                "_hits": np.ones(m, dtype=np.int64), "_frames": np.ones(m, dtype=np.int64),
                "_misses": np.zeros(m, dtype=np.int64), "_last": np.full(m, stamp), "_fed": np.full(m, stamp),
                "_anchor": z, "_travel": np.zeros(m), "_score": sc,
-               "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp), "_seen": z}
+               "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp), "_seen": z,
+               "_h": hz.copy(), "_hv": np.full(m, cfg.height_noise**2)}
         for name in _STATE:
             setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
 
@@ -417,7 +484,8 @@ class Tracker:
             keep = ~drop
             if cfg.reid_time > 0:
                 gone = drop & ~tentative & ~continued
-                self._lost = tuple(np.concatenate([a, b[gone]]) for a, b in zip(self._lost, (self._id, self._seen, self._last)))
+                self._lost = tuple(np.concatenate([a, b[gone]])
+                                   for a, b in zip(self._lost, (self._id, self._seen, self._last, self._h, self._hv)))
             for name in _STATE:
                 setattr(self, name, getattr(self, name)[keep])
             std = std[keep]
@@ -446,7 +514,7 @@ class Tracker:
         cfg = self.cfg
         if cfg.reid_time <= 0:
             return confirm
-        ids, seen, last = self._lost
+        ids, seen, last, lh, lhv = self._lost
         coasting = np.flatnonzero((self._id >= 0) & (self._misses > 0))
         c_ids = np.concatenate([ids, self._id[coasting]])
         if not len(c_ids):
@@ -455,6 +523,10 @@ class Tracker:
         c_last = np.concatenate([last, self._last[coasting]])
         d = np.linalg.norm(self._anchor[confirm][:, None, :] - c_seen[None], axis=2)
         ok = (d <= cfg.reid_distance) & self._continues(self._born[confirm], c_last)
+        if cfg.height_noise > 0:  # not someone of another height
+            c_h = np.concatenate([lh, self._h[coasting]])
+            c_hv = np.concatenate([lhv, self._hv[coasting]])
+            ok &= (self._height_terms(c_h, c_hv, self._h[confirm]) < _HEIGHT_CAP).T
         if not ok.any():
             return confirm
         rows, cols = linear_sum_assignment(np.where(ok, d, _FORBIDDEN))
@@ -464,7 +536,7 @@ class Tracker:
         lost = cols[cols < len(ids)]
         keep = np.ones(len(ids), dtype=bool)
         keep[lost] = False
-        self._lost = (ids[keep], seen[keep], last[keep])
+        self._lost = tuple(a[keep] for a in self._lost)
         continued[coasting[cols[cols >= len(ids)] - len(ids)]] = True
         return np.delete(confirm, rows)
 
@@ -489,7 +561,7 @@ class Tracker:
         return [
             Track(*row) for row in zip(self._id[sel].tolist(), local, fixed, velocity, self._score[sel].tolist(),
                                        (stamp - self._born[sel]).tolist(), self._hits[sel].tolist(),
-                                       self._misses[sel].tolist())
+                                       self._misses[sel].tolist(), self._h[sel].tolist())
         ]
 
     def confirmed_positions(self) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -205,7 +207,11 @@ def test_gates_must_be_finite(gate):
 def test_each_sensor_has_its_default_and_the_rgbd_one_confirms_a_walker_sooner():
     rgbd, laser = PeopleTrackingConfig.for_sensor("rgbd"), PeopleTrackingConfig.for_sensor("laser")
     assert laser == PeopleTrackingConfig()
-    assert rgbd.tracker == PeopleTrackingConfig.for_sensor("voxel").tracker and rgbd.tracker.min_travel == 0.3
+    voxel = PeopleTrackingConfig.for_sensor("voxel")
+    assert rgbd.tracker.min_travel == voxel.tracker.min_travel == 0.3
+    # heights: the voxel rig's are steady (0.03 m), an RGB-D camera's cut-off tops are not used
+    assert (voxel.tracker.height_noise, rgbd.tracker.height_noise) == (0.03, 0.0)
+    assert dataclasses.replace(rgbd.tracker, height_noise=0.03) == voxel.tracker
     with pytest.raises(InputError, match="unknown sensor 'sonar'"):
         PeopleTrackingConfig.for_sensor("sonar")
     rng = np.random.default_rng(4)
@@ -249,20 +255,24 @@ def test_voxel_default_ignores_strewn_mixed_pixels_but_learns_a_pole():
     assert found == {"voxel": True, "one point": False}
 
 
-def _walk_with_a_break(cfg, gap, after):
+def _walk_with_a_break(cfg, gap, after, heights=None):
     """A walker east at 1 m/s from (1, 0), detected until 2 s, then none for ``gap`` s, then ``after(t)`` (t: s since
-    he was detected again); returns the reported ids per frame."""
+    he was detected again); ``heights``: the detections' heights before and after the break. Returns the reported ids
+    per frame."""
     tracker = Tracker(cfg)
     ids = []
     for k in range(70):
         t = k / RATE
+        h = None
         if t < 2.0 - 1e-9:
             xy = np.array([[1.0 + t, 0.0]])
+            h = None if heights is None else np.array([heights[0]])
         elif t < 2.0 + gap - 1e-9:
             xy = np.zeros((0, 2))
         else:
             xy = after(t - 2.0 - gap)[None]
-        ids.append([tr.id for tr in tracker.update(xy, None, t)])
+            h = None if heights is None else np.array([heights[1]])
+        ids.append([tr.id for tr in tracker.update(xy, None, t, height=h)])
     return ids
 
 
@@ -320,3 +330,56 @@ def test_ids_stay_unique_and_new_ids_count_up_through_misses_and_jumps(seed, n, 
             assert i == seen_max + 1  # a new id is the next one: nothing is handed out twice or skipped
             seen_max = i
         assert tracker.n_tracks <= 20 * (n + 4) and len(tracker._lost[0]) <= seen_max
+
+
+def _side_by_side(seed, height, cfg=None):
+    """A (1.60 m) walks east along y = 0, B (1.85 m) beside him along y = 0.35, both at 1 m/s for 10 s, detected with
+    0.1 m of position noise (and 0.02 m of height noise, when ``height``): how often the track on A's lane changes id,
+    and the last frame's tracks."""
+    rng = np.random.default_rng(seed)
+    tracker = Tracker(cfg)
+    swaps, on_a, out = 0, None, []
+    for k in range(100):
+        t = k / RATE
+        z = np.array([[t, 0.0], [t, 0.35]]) + rng.normal(0, 0.1, (2, 2))
+        h = np.array([1.60, 1.85]) + rng.normal(0, 0.02, 2)  # (drawn either way: the same positions)
+        out = tracker.update(z, np.array([0.9, 0.9]), t, height=h if height else None)
+        if len(out) == 2:
+            now = min(out, key=lambda x: abs(x.fixed_position[1])).id
+            swaps += on_a is not None and now != on_a
+            on_a = now
+    return swaps, out
+
+
+def test_heights_tell_apart_two_people_walking_side_by_side():
+    # 0.35 m apart with 0.1 m noise, the tracks of two walkers side by side take each other's person now and then; of
+    # different heights they never do
+    plain = [_side_by_side(seed, False)[0] for seed in range(8)]
+    assert sum(plain) >= 4 and sum(s > 0 for s in plain) >= 3
+    assert [_side_by_side(seed, True)[0] for seed in range(8)] == [0] * 8
+    swaps, last = _side_by_side(0, True)
+    heights = {tr.id: tr.height for tr in last}
+    assert sorted(heights.values()) == [pytest.approx(1.60, abs=0.02), pytest.approx(1.85, abs=0.02)]
+    assert last[0].to_json()["height"] == pytest.approx(heights[last[0].id], abs=1e-4)
+    assert np.isnan(_side_by_side(0, False)[1][0].height) and "height" not in _side_by_side(0, False)[1][0].to_json()
+    # height_noise = 0 turns them off: the same swaps as without heights
+    assert [_side_by_side(seed, True, TrackerConfig(height_noise=0.0))[0] for seed in range(8)] == plain
+
+
+def test_reidentification_needs_the_same_height():
+    # the walker of test_a_person_missed... (1.70 m) comes back after 1.5 s, 0.6 m behind: his id again; someone
+    # 1.95 m tall there is someone else; a detection of unknown height (NaN) is not refused
+    back = lambda s: np.array([2.3 - s, 0.0])  # noqa: E731
+    assert _walk_with_a_break(TrackerConfig(), 1.5, back, heights=(1.70, 1.72))[-1] == [1]
+    assert _walk_with_a_break(TrackerConfig(), 1.5, back, heights=(1.70, 1.95))[-1] == [2]
+    assert _walk_with_a_break(TrackerConfig(), 1.5, back, heights=(1.70, np.nan))[-1] == [1]
+
+
+def test_bad_heights_are_refused():
+    tracker = Tracker()
+    with pytest.raises(InputError, match="1 heights"):
+        tracker.update(np.zeros((2, 2)), None, 0.0, height=np.ones(1))
+    with pytest.raises(InputError, match="heights must be finite or NaN"):
+        tracker.update(np.zeros((1, 2)), None, 0.0, height=np.array([np.inf]))
+    with pytest.raises(InputError, match="height_noise"):
+        TrackerConfig(height_noise=-0.1)

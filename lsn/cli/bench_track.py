@@ -20,20 +20,23 @@ BENCH_BAG = ("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.
 
 
 def tracker_ms(n_people: int = 10, n_frames: int = 2000, seed: int = 0) -> dict[str, float]:
-    """Milliseconds a frame of the tracker (and static map) for ``n_people`` walking people."""
+    """Milliseconds a frame of the tracker (and static map) for ``n_people`` walking people, with their heights (the
+    voxel rig's case: the heights add to the association's cost)."""
     from lsn.tracking.people import Measurements, PeopleTracking
 
     rng = np.random.default_rng(seed)
     start = rng.uniform(-5, 5, (n_people, 2))
     vel = rng.normal(0, 1.0, (n_people, 2))
     clutter = rng.uniform(-5, 5, (3, 2))
+    heights = np.concatenate([rng.uniform(1.5, 1.95, n_people), np.full(3, 1.2)])
     frames = []
     for k in range(n_frames):
         t = 0.1 * k
         pos = start + vel * (t % 20.0)
         xy = np.concatenate([pos, clutter]) + rng.normal(0, 0.05, (n_people + 3, 2))
         pts = np.concatenate([xy + rng.normal(0, 0.05, (len(xy), 2)) for _ in range(8)])
-        frames.append((Measurements(xy, rng.uniform(0.5, 1.0, len(xy)), points=pts), t))
+        h = heights + rng.normal(0, 0.02, len(heights))
+        frames.append((Measurements(xy, rng.uniform(0.5, 1.0, len(xy)), points=pts, height=h), t))
     tracking = PeopleTracking()
     t0, c0 = time.perf_counter(), time.process_time()
     n_tracks = 0

@@ -118,6 +118,20 @@ class DecisionConfig:
         description="two people closer than this on the floor (m) are one: the one of fewer clusters is dropped "
         "(a leg or half a torso chained beside its body); 0: keep both",
     )
+    side_by_side_layers: int = field(
+        3,
+        description="two people closer than min_separation are both kept when both reach side_by_side_height and, in "
+        "at least this many layers that both hold, their clusters lie side_by_side_spacing apart (the median over those "
+        "layers): two neighbours touching, not one body chained twice (its parts are in different layers, or side by "
+        "side closer than that); 0: off",
+    )
+    side_by_side_spacing: float = field(
+        0.25, description="how far apart (m, median over the shared layers) the clusters of two such neighbours lie"
+    )
+    side_by_side_height: float = field(
+        1.4, description="how high (m) the tops of both such neighbours must reach: a chain of legs and hips beside its "
+        "own upper body does not"
+    )
     max_cluster_width: float = field(
         0.8, description="clusters wider than this (m) are not person parts (two people side by side in one cluster); 0: no limit"
     )
@@ -136,6 +150,9 @@ class DecisionConfig:
             raise InputError(f"DecisionConfig.threshold must be in [0, 1], got {self.threshold}")
         if self.min_separation < 0:
             raise InputError(f"DecisionConfig.min_separation must be >= 0, got {self.min_separation}")
+        if self.side_by_side_layers < 0 or self.side_by_side_spacing < 0:
+            raise InputError("DecisionConfig: side_by_side_layers and side_by_side_spacing must be >= 0, got "
+                             f"{self.side_by_side_layers}, {self.side_by_side_spacing}")
         if not 0.5 < self.label_purity <= 1.0:
             raise InputError(f"DecisionConfig.label_purity must be in (0.5, 1], got {self.label_purity}")
 

@@ -35,7 +35,7 @@ from lsn.io.inputs import as_points
 from lsn.rgbd.assembly import assemble, hidden_sides
 from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.clustering import cluster_layers
-from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, SurfaceNormalConfig
+from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, DecisionConfig, SurfaceNormalConfig
 from lsn.rgbd.features import cluster_shapes, feature_names
 from lsn.rgbd.floor import FloorTracker, estimate_floor, pose_from_plane
 from lsn.rgbd.forest import ForestClassifier, TreeEnsemble, load_model, save_model
@@ -571,10 +571,12 @@ class SurfaceNormalDetector(BaseEstimator):
                 top = np.maximum.reduceat(fc, starts)
         position = transform_points(mean_f, back)  # row by row the same as one at a time
         out = []
+        parts = []  # each kept person's cluster layers and floor centres, for the separation rule
         for k, g in enumerate(groups):
             if top[k] < c.decision.min_person_height:
                 continue
             ids = person[g]
+            parts.append((seg.cluster_layers[ids], seg.centres[ids, :2]))
             pts_s = np.stack([col[bounds[k] : bounds[k + 1]] for col in sp], axis=1) if return_clusters else None
             det = Detection(
                 position=position[k].copy(),
@@ -589,7 +591,7 @@ class SurfaceNormalDetector(BaseEstimator):
                 cluster_ids=ids if return_clusters else None,
             )
             out.append(det)
-        out = _suppress_close(out, c.decision.min_separation)
+        out = _suppress_close(out, c.decision.min_separation, parts, c.decision)
         return _drop_short_near(out, c.assembly.min_clusters, c.assembly.head_chain_separation)
 
     def _wide_enough(
@@ -703,17 +705,36 @@ class SurfaceNormalDetector(BaseEstimator):
         return cls.load(DEFAULT_MODEL, config, pipeline=pipeline)
 
 
-def _suppress_close(detections: list[Detection], distance: float) -> list[Detection]:
-    """Drop each detection within ``distance`` on the floor of one with more clusters (ties: higher score)."""
+def _suppress_close(detections: list[Detection], distance: float,
+                    parts: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                    decision: DecisionConfig | None = None) -> list[Detection]:
+    """Drop each detection within ``distance`` on the floor of one with more clusters (ties: higher score), unless the
+    two stand side by side (:func:`_side_by_side`; ``parts``: each detection's cluster layers and floor centres)."""
     if distance <= 0 or len(detections) < 2:
         return detections
     order = sorted(range(len(detections)), key=lambda k: (-detections[k].n_clusters, -detections[k].score))
     kept: list[int] = []
     for k in order:
         xy = detections[k].floor_position[:2]
-        if all(np.linalg.norm(xy - detections[q].floor_position[:2]) >= distance for q in kept):
+        if all(np.linalg.norm(xy - detections[q].floor_position[:2]) >= distance
+               or (parts is not None and decision is not None and _side_by_side(detections, parts, k, q, decision))
+               for q in kept):
             kept.append(k)
     return [detections[k] for k in sorted(kept)]
+
+
+def _side_by_side(detections: list[Detection], parts: list[tuple[np.ndarray, np.ndarray]], a: int, b: int,
+                  d: DecisionConfig) -> bool:
+    """Whether people ``a`` and ``b`` are two neighbours touching: both reach ``side_by_side_height``, and in at least
+    ``side_by_side_layers`` layers that both hold their clusters lie ``side_by_side_spacing`` apart (median)."""
+    if d.side_by_side_layers <= 0 or min(detections[a].height, detections[b].height) < d.side_by_side_height:
+        return False
+    (la, ca), (lb, cb) = parts[a], parts[b]
+    shared = np.intersect1d(la, lb)
+    if len(shared) < d.side_by_side_layers:
+        return False
+    gaps = [np.linalg.norm(ca[la == k].mean(axis=0) - cb[lb == k].mean(axis=0)) for k in shared]
+    return float(np.median(gaps)) >= d.side_by_side_spacing
 
 
 def _drop_short_near(detections: list[Detection], min_clusters: int, distance: float) -> list[Detection]:

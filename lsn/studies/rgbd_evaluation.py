@@ -258,6 +258,8 @@ def placement_frames(placement: str, n_frames: int, seed: int = 5000, *, rooms: 
         pose = placement_pose(rng, placement, cam_xy, target)
         camera = cameras[str(rng.choice(list(cameras)))]
         frame = camera.render(scene, pose, rng, visibility=True)
+        if np.isfinite(frame.points).all(axis=-1).mean() < 0.1:
+            continue  # the corner held a shelf or a cupboard and the camera stood inside it: it saw nothing
         truths, dont = split_truth(camera, frame, min_visible)
         made += 1
         yield EvalSample(frame, truths, dont)

@@ -158,3 +158,32 @@ def test_two_people_whose_torsos_touch_are_both_found_by_bridging():
         assert len(found[key]) == 2
         for got, want in zip(found[key], sorted(t.tolist() for t in truths)):
             assert np.linalg.norm(np.array(got) - want) < 0.15
+
+
+def test_two_touching_neighbours_closer_than_min_separation_are_both_kept():
+    """Two people whose floor centroids come 0.25 m close (a cluster merged across both bodies pulls one) but whose
+    clusters lie 0.4 m apart in the five layers both hold, both 1.7 m tall, are two people; a chain of legs and hips
+    (top 1.1 m) beside its body, or one body found as two chains 0.15 m apart in the same layers, stays one."""
+    from lsn.rgbd.config import DecisionConfig
+    from lsn.rgbd.detector import Detection, _suppress_close
+
+    def det(x: float, n: int, top: float = 1.7) -> Detection:
+        p = np.array([x, 0.0, 0.9])
+        return Detection(p, p - 0.2, p + 0.2, top, 0.8, n, p)
+
+    def parts(layers, x: float):
+        layers = np.asarray(layers)
+        return layers, np.column_stack([np.full(len(layers), x), np.zeros(len(layers))])
+
+    d = DecisionConfig()
+    pair = [det(2.0, 7), det(2.25, 5)]
+    two = [parts(range(7), 2.0), parts(range(2, 7), 2.4)]  # centroid at 2.25, clusters at 2.4
+    assert len(_suppress_close(pair, 0.3, two, d)) == 2
+    assert len(_suppress_close(pair, 0.3, two, DecisionConfig(side_by_side_layers=0))) == 1  # 0: the rule of before
+    assert len(_suppress_close(pair, 0.3)) == 1
+    legs = [det(2.0, 7), det(2.2, 3, top=1.1)]
+    assert [x.n_clusters for x in _suppress_close(legs, 0.3, [parts(range(7), 2.0), parts(range(3), 2.4)], d)] == [7]
+    twice = [parts(range(7), 2.0), parts(range(2, 7), 2.15)]
+    assert [x.n_clusters for x in _suppress_close(pair, 0.3, twice, d)] == [7]
+    with pytest.raises(InputError, match="side_by_side_layers"):
+        DecisionConfig(side_by_side_layers=-1)

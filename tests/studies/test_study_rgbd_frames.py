@@ -71,3 +71,15 @@ def test_the_simulated_frame_is_what_the_evaluation_scores():
     assert len(held) == 2 and all(type(s.frame) is lsn.rgbd.RGBDFrame for s in held)
     res = evaluate(detector, held)
     assert (res["people"], res["detected"], res["false_positives"]) == (2, 2, 0)
+
+
+def test_placement_frames_never_put_the_camera_inside_furniture():
+    # seed 9400 drew a room corner that a shelf filled for the 9th robot frame: the camera stood inside it and saw
+    # nothing, and the evaluation's detector refused the empty cloud; such a draw is now made again
+    import numpy as np
+
+    from lsn.studies.rgbd_evaluation import placement_frames
+
+    frames = list(placement_frames("robot", 9, seed=9400))
+    assert len(frames) == 9
+    assert min(np.isfinite(s.frame.points).all(axis=-1).mean() for s in frames) > 0.2

@@ -70,6 +70,9 @@ class ClusteringConfig:
         "the notch cut where there are no two",
     )
     split_anchor_gap: float = field(0.25, description="anchors this far apart across the line of sight (m) are two bodies")
+    split_anchor_size: int = field(30, description="when the anchors of at least this many points (voxels) make two "
+                                   "groups, they alone cut: a hand or a sliver between two bodies does not chain them into "
+                                   "one (0: every anchor counts)")
     split_notch: bool = field(
         False,
         description="cut a too-wide cluster without two anchor groups at the deepest notch of its front (cuts chairs and "
@@ -202,7 +205,9 @@ def split_wide(
     its *anchors*: the components of one or two layers above or below it, of ``min_size`` points and
     at most ``split_width`` wide, whose centroids lie inside it (within its extent across the line of
     sight, 0.3 m along it). Anchors less than ``split_anchor_gap`` apart across the line of sight
-    (the legs, torso and head of one body) form one group; with two groups or more, every point goes
+    (the legs, torso and head of one body) form one group -- the anchors of ``split_anchor_size``
+    points or more alone when they make two groups, so that a hand or a sliver of a body between two
+    bodies does not chain them into one; with two groups or more, every point goes
     to the group nearest across the line of sight (two people standing shoulder to shoulder whose
     hips-to-shoulders layers are one cluster, their legs and heads apart). A person's arms held out
     have the one body above and below them and stay whole.
@@ -297,6 +302,13 @@ def _anchor_cut(
         return None
     order = np.argsort(a_s)
     a, a_s = a[order], a_s[order]
+    big = sizes[a] >= config.split_anchor_size
+    if 0 < config.split_anchor_size and np.count_nonzero(big) >= 2:
+        # the large anchors alone, when they make two groups: a hand or a sliver between two bodies does not chain
+        # them into one (a far head may be small: without two large groups, every anchor counts)
+        group = np.concatenate([[0], np.cumsum(np.diff(a_s[big]) >= config.split_anchor_gap)])
+        if group[-1] >= 1:
+            a, a_s = a[big], a_s[big]
     group = np.concatenate([[0], np.cumsum(np.diff(a_s) >= config.split_anchor_gap)])
     n_groups = int(group[-1]) + 1
     if n_groups < 2:

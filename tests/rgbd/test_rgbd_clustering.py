@@ -154,6 +154,27 @@ def test_a_flat_wide_layer_is_cut_between_the_two_bodies_above_and_below_it():
     assert len(left) == 1 and len(right) == 1 and left != right  # cut at the midline between the bodies
 
 
+def test_a_hand_between_the_two_bodies_does_not_chain_their_anchors():
+    # the two bodies of the test above, and a hand (16 voxels) between their legs at y = 0: anchors at -0.23, 0 and
+    # +0.23 m are each less than split_anchor_gap (0.25 m) from the next, one group, so the wide layer stayed whole;
+    # an anchor now needs split_anchor_size (30) voxels and the hand is none
+    origin = np.array([0.0, 0.0, 1.2])
+    parts = [_flat_front(-0.36, -0.1, 3.0, 0.05, 0.25), _flat_front(0.1, 0.36, 3.0, 0.05, 0.25),
+             _flat_front(-0.03, 0.03, 2.9, 0.1, 0.2),
+             _flat_front(-0.4, 0.4, 3.0, 0.3, 0.5),
+             _flat_front(-0.32, -0.14, 3.0, 0.55, 0.75), _flat_front(0.14, 0.32, 3.0, 0.55, 0.75)]
+    assert len(parts[2]) == 16
+    pts = np.concatenate(parts)
+    layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 0, 1, 2, 2], parts)])
+    mid = layers == 1
+    labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
+    left, right = set(labels[mid & (pts[:, 1] < -0.02)]), set(labels[mid & (pts[:, 1] > 0.02)])
+    assert len(left) == 1 and len(right) == 1 and left != right
+    every = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_anchor_size=0)
+    labels, _ = cluster_layers(pts, layers, every, origin=origin)
+    assert len(set(labels[mid])) == 1  # the rule of before
+
+
 def test_a_wide_layer_over_one_body_stays_whole():
     # arms held out: a 0.8 m layer with one body (legs 0.2 m apart, one head) above and below
     origin = np.array([0.0, 0.0, 1.2])

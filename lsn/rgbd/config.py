@@ -129,8 +129,8 @@ class DecisionConfig:
         0.25, description="how far apart (m, median over the shared layers) the clusters of two such neighbours lie"
     )
     side_by_side_height: float = field(
-        1.4, description="how high (m) the tops of both such neighbours must reach: a chain of legs and hips beside its "
-        "own upper body does not"
+        1.55, description="how high (m) the tops of both such neighbours must reach (an adult's head): a chain of legs "
+        "and hips beside its own upper body, or of an arm and shoulder of a walker seen from the side (1.45-1.5 m), does not"
     )
     max_cluster_width: float = field(
         0.8, description="clusters wider than this (m) are not person parts (two people side by side in one cluster); 0: no limit"

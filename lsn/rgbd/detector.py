@@ -706,7 +706,7 @@ class SurfaceNormalDetector(BaseEstimator):
 
 
 def _suppress_close(detections: list[Detection], distance: float,
-                    parts: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                    parts: list[tuple[np.ndarray, ...]] | None = None,
                     decision: DecisionConfig | None = None) -> list[Detection]:
     """Drop each detection within ``distance`` on the floor of one with more clusters (ties: higher score), unless the
     two stand side by side (:func:`_side_by_side`; ``parts``: each detection's cluster layers and floor centres)."""
@@ -723,7 +723,7 @@ def _suppress_close(detections: list[Detection], distance: float,
     return [detections[k] for k in sorted(kept)]
 
 
-def _side_by_side(detections: list[Detection], parts: list[tuple[np.ndarray, np.ndarray]], a: int, b: int,
+def _side_by_side(detections: list[Detection], parts: list[tuple[np.ndarray, ...]], a: int, b: int,
                   d: DecisionConfig) -> bool:
     """Whether people ``a`` and ``b`` are two neighbours touching: both reach ``side_by_side_height``, and in at least
     ``side_by_side_layers`` layers that both hold their clusters lie ``side_by_side_spacing`` apart (median)."""

@@ -10,10 +10,11 @@ Each frame (:meth:`Tracker.update`):
    track coasts, in two rounds as ByteTrack does: first the detections scoring at least
    ``birth_score``, then the weaker ones for the tracks still unmatched (a weak detection
    continues a track but never starts one). Where the detector gives heights (the tops of the
-   people above the floor), each track keeps an estimate of its person's height (a Kalman filter of
-   one random-walk state, ``height_noise``, ``height_drift``) and the squared normalised height
-   difference, at most 9 (three standard deviations: a person cut off by the field of view, or
-   sitting down, still matches), adds to the cost: two people side by side keep their tracks. A detection on static clutter
+   people above the floor), each track keeps an estimate of its person's height (a Kalman filter
+   of one random-walk state, ``height_noise``, ``height_drift``) and the squared normalised
+   height difference, at most 9 (three standard deviations: a person cut off by the field of
+   view, or sitting down, still matches), adds to the cost: two people side by side keep their
+   tracks. A detection on static clutter
    (:class:`~lsn.tracking.static.StaticMap`) may continue a confirmed track -- a person
    walking past a chair is still there -- but neither starts nor feeds a tentative one;
 4. matched tracks are updated; a strong detection matched to nothing, not on static
@@ -37,8 +38,9 @@ Each frame (:meth:`Tracker.update`):
 6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
    seconds after a confirmed track's last one, and within ``reid_distance`` metres of where that
    one was last detected, takes its id -- whether the old track was deleted or still coasts
-   (it is then deleted) -- unless their heights, both known, differ by three standard deviations. A person who was missed for a moment, or whose detection jumped
-   outside the gates (half the body hidden by a neighbour), keeps one id.
+   (it is then deleted) -- unless their heights, both known, differ by three standard
+   deviations. A person who was missed for a moment, or whose detection jumped outside the
+   gates (half the body hidden by a neighbour), keeps one id.
 
 Tracks live in the fixed frame; each reported :class:`Track` also gives its position in
 the sensor frame of the frame just processed.

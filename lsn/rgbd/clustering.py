@@ -303,12 +303,10 @@ def _anchor_cut(
     order = np.argsort(a_s)
     a, a_s = a[order], a_s[order]
     big = sizes[a] >= config.split_anchor_size
-    if 0 < config.split_anchor_size and np.count_nonzero(big) >= 2:
+    if config.split_anchor_size > 0 and (np.diff(a_s[big]) >= config.split_anchor_gap).any():
         # the large anchors alone, when they make two groups: a hand or a sliver between two bodies does not chain
         # them into one (a far head may be small: without two large groups, every anchor counts)
-        group = np.concatenate([[0], np.cumsum(np.diff(a_s[big]) >= config.split_anchor_gap)])
-        if group[-1] >= 1:
-            a, a_s = a[big], a_s[big]
+        a, a_s = a[big], a_s[big]
     group = np.concatenate([[0], np.cumsum(np.diff(a_s) >= config.split_anchor_gap)])
     n_groups = int(group[-1]) + 1
     if n_groups < 2:

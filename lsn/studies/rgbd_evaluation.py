@@ -39,6 +39,7 @@ from lsn.studies.rgbd_training import (
     add_desk_clutter,
     free_spot,
     placement_pose,
+    saw_something,
     torso_clutter,
     walled_room,
 )
@@ -258,7 +259,7 @@ def placement_frames(placement: str, n_frames: int, seed: int = 5000, *, rooms: 
         pose = placement_pose(rng, placement, cam_xy, target)
         camera = cameras[str(rng.choice(list(cameras)))]
         frame = camera.render(scene, pose, rng, visibility=True)
-        if np.isfinite(frame.points).all(axis=-1).mean() < 0.1:
+        if not saw_something(frame, min_share=0.1):
             continue  # the corner held a shelf or a cupboard and the camera stood inside it: it saw nothing
         truths, dont = split_truth(camera, frame, min_visible)
         made += 1

@@ -319,13 +319,15 @@ def placement_training_frames(n: int, rng: np.random.Generator) -> Iterator[tupl
         yield ("mixed" if people else "negative"), frame
 
 
-def saw_something(frame: RGBDFrame, min_points: int = 10) -> bool:
-    """Whether a simulated frame has at least ``min_points`` finite points.
+def saw_something(frame: RGBDFrame, min_points: int = 10, min_share: float = 0.0) -> bool:
+    """Whether a simulated frame has at least ``min_points`` finite points, and at least ``min_share`` of its pixels.
 
     A camera drawn against a wall closer than its minimum range sees nothing; such a frame has
     no cluster to learn from and the detector refuses it, so training and the studies skip it.
+    A camera drawn inside a shelf may see a sliver through its front: the evaluation asks for a share.
     """
-    return int(np.count_nonzero(np.isfinite(frame.points[..., 2]))) >= min_points
+    finite = int(np.count_nonzero(np.isfinite(frame.points[..., 2])))
+    return finite >= min_points and finite >= min_share * frame.points[..., 2].size
 
 
 def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple[str, RGBDFrame]]:

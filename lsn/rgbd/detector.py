@@ -37,7 +37,7 @@ from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, DecisionConfig, SurfaceNormalConfig
 from lsn.rgbd.features import cluster_shapes, feature_names
-from lsn.rgbd.floor import FloorTracker, estimate_floor, pose_from_plane
+from lsn.rgbd.floor import FloorTracker, estimate_floor, pose_from_plane, sensor_axes
 from lsn.rgbd.forest import ForestClassifier, TreeEnsemble, load_model, save_model
 from lsn.rgbd.layering import assign_layers
 from lsn.rgbd.normals import estimate_normals
@@ -183,7 +183,9 @@ class SurfaceNormalDetector(BaseEstimator):
             grid = self._grid = VoxelGrid(self.config.voxel)
         return grid
 
-    def _as_cloud(self, cloud: Any) -> np.ndarray:
+    def _as_cloud(self, cloud: Any, flat: bool = True) -> np.ndarray:
+        """The cloud as (n, 3) floats (``flat=False``: an organised one stays (h, w, 3)), every ``pixel_stride``-th
+        pixel."""
         arr = as_points(cloud)
         shape = arr.shape
         if not np.issubdtype(arr.dtype, np.floating):
@@ -192,6 +194,8 @@ class SurfaceNormalDetector(BaseEstimator):
             s = self.config.input.pixel_stride
             if s > 1:
                 arr = arr[::s, ::s]
+            if not flat:
+                return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)
             arr = arr.reshape(-1, 3)
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {shape}")
@@ -245,12 +249,16 @@ class SurfaceNormalDetector(BaseEstimator):
             )
         if pose is not None:
             return validate_pose(pose, "pose")
+        arr = self._as_cloud(cloud, flat=False)  # an organised cloud's image says where down and forward are
         if floor_plane is not None:
-            return pose_from_plane(floor_plane, self.config.floor.forward)
-        p = self._as_cloud(cloud)
+            return pose_from_plane(floor_plane, sensor_axes(arr, self.config.floor).forward)
+        p = arr.reshape(-1, 3)
         self._check_units(p)  # a cloud in millimetres is that, not "no floor found"
-        plane = floor_tracker.update(p) if floor_tracker is not None else estimate_floor(p, self.config.floor)
-        return pose_from_plane(plane, self.config.floor.forward)
+        if floor_tracker is not None:
+            plane = floor_tracker.update(arr)
+            return pose_from_plane(plane, floor_tracker.forward_)
+        fc = sensor_axes(arr, self.config.floor)
+        return pose_from_plane(estimate_floor(p, fc), fc.forward)
 
     def floor_tracker(self) -> FloorTracker:
         """A new :class:`~lsn.rgbd.floor.FloorTracker` with this detector's floor settings, for ``detect(..., floor_tracker=)``."""

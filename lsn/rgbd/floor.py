@@ -25,6 +25,7 @@ forward axis projected onto the floor, y to the left, z up (the ROS base-frame c
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 from typing import Literal
@@ -46,6 +47,12 @@ class FloorConfig:
     )
     forward: tuple[float, float, float] = field(
         (0.0, 0.0, 1.0), description="the sensor's viewing direction in its own frame (camera: +z)"
+    )
+    axes: Literal["image", "given"] = field(
+        "image",
+        description="image: an organised (h, w, 3) cloud's own rows and columns say which way the sensor's down and "
+        "forward point (sensor_axes), so a cloud in any frame fixed to the sensor -- the optical frame, or camera_link's "
+        "x forward, z up -- finds its floor; unorganised clouds, and 'given', use down and forward as set",
     )
     max_tilt_deg: float = field(60.0, description="largest angle between the floor normal and -down (deg)")
     inlier_distance: float = field(0.03, description="RANSAC inlier distance to the plane (m)")
@@ -80,12 +87,97 @@ class FloorConfig:
     )
 
     def __post_init__(self) -> None:
+        numbers = {name: getattr(self, name) for name in (
+            "max_tilt_deg", "inlier_distance", "n_hypotheses", "n_sample", "max_planes", "min_support", "min_points",
+            "parallel_deg", "max_range", "min_height", "max_height", "min_extent", "max_below", "depth_noise",
+            "check_points", "check_min_support")}
+        bad = [f"{k}={v!r}" for k, v in numbers.items()
+               if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v)]
+        if bad:
+            raise InputError(f"FloorConfig: settings must be finite numbers, got {', '.join(bad)}")
+        if not (0.0 < self.max_tilt_deg <= 90.0 and 0.0 <= self.parallel_deg <= 90.0):
+            raise InputError(f"FloorConfig: need 0 < max_tilt_deg <= 90 and 0 <= parallel_deg <= 90, got "
+                             f"{self.max_tilt_deg}, {self.parallel_deg}")
+        if not (self.inlier_distance > 0 and self.max_range > 0 and self.depth_noise >= 0):
+            raise InputError("FloorConfig: inlier_distance and max_range must be > 0, depth_noise >= 0")
+        if self.n_hypotheses < 1 or self.n_sample < 3 or self.max_planes < 1 or self.min_points < 1:
+            raise InputError("FloorConfig: need n_hypotheses >= 1, n_sample >= 3, max_planes >= 1 and min_points >= 1")
+        if not 0.0 <= self.min_support <= 1.0:
+            raise InputError(f"FloorConfig.min_support is a fraction in [0, 1], got {self.min_support}")
         if not 0.0 < self.min_height < self.max_height:
             raise InputError(f"FloorConfig: need 0 < min_height < max_height, got {self.min_height}, {self.max_height}")
         if self.min_extent < 0 or self.check_points < 1:
             raise InputError("FloorConfig: min_extent must be >= 0 and check_points >= 1")
         if not (0.0 <= self.check_min_support <= 1.0 and 0.0 <= self.max_below <= 1.0):
             raise InputError("FloorConfig: check_min_support and max_below are fractions in [0, 1]")
+        if self.axes not in ("image", "given"):
+            raise InputError(f"FloorConfig.axes must be 'image' or 'given', got {self.axes!r}")
+        for name in ("down", "forward"):
+            v = np.asarray(getattr(self, name), dtype=np.float64)
+            if v.shape != (3,) or not np.isfinite(v).all() or np.linalg.norm(v) < 1e-9:
+                raise InputError(f"FloorConfig.{name} must be 3 finite numbers, not all 0, got {getattr(self, name)!r}")
+
+
+# sensor_axes: an axis of the image within this angle of a coordinate axis is that axis (the frames
+# people record in are axis-aligned to the camera: optical, camera_link), so such clouds take exactly
+# the directions they would be given
+_SNAP_COS = float(np.cos(np.deg2rad(20.0)))
+_AXES_SAMPLES = 2000  # pixels of an organised cloud the axis fit reads
+
+
+def sensor_axes(points: np.ndarray, config: FloorConfig = FloorConfig()) -> FloorConfig:
+    """``config`` with ``down`` and ``forward`` read off an organised cloud's image (``axes="image"``).
+
+    A depth camera's pixel (row r, column c) sees along a ray whose direction changes linearly with r and c
+    near the image centre, whatever frame its points are given in, as long as that frame is fixed to the
+    sensor (its origin at the optical centre): the optical frame (x right, y down, z forward) or camera_link
+    (x forward, y left, z up), as ROS drivers publish them. A least-squares fit of the
+    points' unit directions to ``a + b r + c c`` over a lattice of the pixels gives the viewing direction
+    ``a`` (the centre ray) and the image's down ``b``; a direction within 20 deg of a coordinate axis is
+    taken as that axis (an optical-frame cloud gets exactly the defaults).
+
+    The given ``config`` comes back unchanged for an unorganised cloud, for ``axes="given"``, and when the
+    image does not look like one camera's (fewer than 100 valid pixels on the lattice, rays that do not
+    fan out over rows and columns, down not across forward, or a poor fit: a 360-degree lidar's rings).
+    """
+    a = np.asarray(points)
+    if config.axes != "image" or a.ndim != 3 or a.shape[2] != 3 or min(a.shape[:2]) < 8:
+        return config
+    h, w = a.shape[:2]
+    step = max(1, int(np.sqrt(h * w / _AXES_SAMPLES)))
+    rows, cols = np.mgrid[0:h:step, 0:w:step]
+    p = np.asarray(a[::step, ::step], dtype=np.float64).reshape(-1, 3)
+    with np.errstate(invalid="ignore", over="ignore"):
+        n = np.sqrt(np.einsum("ij,ij->i", p, p))
+        ok = np.isfinite(n) & (n > 1e-6)
+    if np.count_nonzero(ok) < 100:
+        return config
+    u = p[ok] / n[ok, None]
+    r = (rows.reshape(-1)[ok] - (h - 1) / 2.0) / h
+    c = (cols.reshape(-1)[ok] - (w - 1) / 2.0) / w
+    if r.std() < 0.05 or c.std() < 0.05:  # the valid pixels fill a line, not an image
+        return config
+    design = np.stack([np.ones_like(r), r, c], axis=1)
+    coef, *_ = np.linalg.lstsq(design, u, rcond=None)
+    resid = u - design @ coef
+    fwd, down, right = coef
+    nf, nd, nr = (float(np.linalg.norm(v)) for v in (fwd, down, right))
+    if min(nf, nd, nr) < 0.1 or float(np.sqrt(np.mean(np.einsum("ij,ij->i", resid, resid)))) > 0.1:
+        return config
+    fwd, down, right = fwd / nf, down / nd, right / nr
+    if max(abs(fwd @ down), abs(fwd @ right), abs(down @ right)) > 0.3:
+        return config
+    return dataclasses.replace(config, down=_snap(down), forward=_snap(fwd), axes="given")
+
+
+def _snap(v: np.ndarray) -> tuple[float, float, float]:
+    """``v`` (unit) as a tuple, or the signed coordinate axis it lies within 20 deg of."""
+    k = int(np.argmax(np.abs(v)))
+    if abs(v[k]) >= _SNAP_COS:
+        out = [0.0, 0.0, 0.0]
+        out[k] = float(np.sign(v[k]))
+        return (out[0], out[1], out[2])
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def pose_from_plane(
@@ -156,8 +248,9 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
 
     Parameters
     ----------
-    points : ndarray of shape (n, 3)
-        Sensor-frame points; non-finite rows are ignored.
+    points : ndarray of shape (n, 3) or (h, w, 3)
+        Sensor-frame points; non-finite rows are ignored. An organised cloud's image gives the
+        sensor's down direction (:func:`sensor_axes`), an unorganised one takes ``config.down``.
 
     Returns
     -------
@@ -169,6 +262,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     InputError
         No near-horizontal plane with enough support (no floor in view).
     """
+    config = sensor_axes(points, config)
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     with np.errstate(invalid="ignore", over="ignore"):
         p = p[np.einsum("ij,ij->i", p, p) <= config.max_range**2]  # NaN / inf fail too
@@ -209,7 +303,9 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
             raise InputError(f"no floor found: no plausible floor plane ({'; '.join(rejected)}); give --floor-plane or --pose")
         raise InputError(
             f"no floor found: no plane within {config.max_tilt_deg:g} deg of the sensor's up direction "
-            f"holds {need} of {len(sample)} sampled points; give --floor-plane or --pose"
+            f"{tuple(round(float(v), 3) + 0.0 for v in up)} holds {need} of {len(sample)} sampled points; give --floor-plane "
+            "or --pose (an unorganised cloud not in the camera's optical frame, x right, y down, z forward: set the "
+            "pipeline's [floor] down and forward)"
         )
     # The best-supported plausible plane fixes "horizontal"; the floor is the lowest plane
     # parallel to it (the one the sensor is highest above). A stray plane through clutter or
@@ -250,6 +346,9 @@ class FloorTracker:
         anew after a failed check, or kept after a failed check and a failed fit.
     n_frames_, n_fits_, n_kept_ : int
         Frames seen, fits run (the first included), frames that kept the last good floor.
+    forward_ : tuple of 3 floats
+        The sensor's viewing direction of the last fit (``config.forward``, or read off an organised
+        cloud's image: :func:`sensor_axes`), for :func:`pose_from_plane`.
 
     Examples
     --------
@@ -263,7 +362,7 @@ class FloorTracker:
 
     def reset(self) -> FloorTracker:
         """Forget the tracked floor (the next :meth:`update` fits again); returns ``self``."""
-        for name in ("plane_", "status_", "n_frames_", "n_fits_", "n_kept_"):
+        for name in ("plane_", "status_", "n_frames_", "n_fits_", "n_kept_", "forward_"):
             vars(self).pop(name, None)
         return self
 
@@ -311,7 +410,7 @@ class FloorTracker:
         InputError
             No floor was found in this frame nor in any frame before it.
         """
-        p = np.asarray(points).reshape(-1, 3)
+        p = np.asarray(points).reshape(-1, 3)  # (the check reads the points, whatever their frame)
         self.n_frames_ = vars(self).get("n_frames_", 0) + 1
         self.n_fits_ = vars(self).get("n_fits_", 0)
         self.n_kept_ = vars(self).get("n_kept_", 0)
@@ -320,8 +419,9 @@ class FloorTracker:
             self.status_ = "checked"
             return self.plane_
         self.n_fits_ += 1
+        cfg = sensor_axes(points, self.config)
         try:
-            plane = estimate_floor(p, self.config)
+            plane = estimate_floor(p, cfg)
         except InputError as exc:
             if first:
                 raise
@@ -331,6 +431,7 @@ class FloorTracker:
                         self.n_frames_, exc, self.plane_[3])
             return self.plane_
         self.plane_ = plane
+        self.forward_ = cfg.forward
         self.status_ = "fit" if first else "refit"
         if not first:
             log.info("frame %d: the floor no longer fit; fitted anew, %.2f m below the sensor", self.n_frames_, plane[3])

@@ -5,7 +5,7 @@ import pytest
 
 from lsn.errors import InputError, NotFittedError
 from lsn.geometry import invert_pose, transform_points
-from lsn.rgbd.floor import FloorConfig, FloorTracker, estimate_floor, pose_from_plane
+from lsn.rgbd.floor import FloorConfig, FloorTracker, estimate_floor, pose_from_plane, sensor_axes
 from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, Cylinder, render
 
 
@@ -143,3 +143,64 @@ def test_the_detector_takes_the_tracker(analytic_detector):
     assert (tracker.n_frames_, tracker.n_fits_) == (3, 1)
     with pytest.raises(InputError, match="exactly one"):
         analytic_detector.detect(cloud, auto_floor=True, floor_tracker=tracker)
+
+
+# ---------------------------------------------------------------- the frame the cloud comes in
+# optical (x right, y down, z forward) -> camera_link (x forward, y left, z up), as ROS drivers publish both
+TO_LINK = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
+
+def test_an_optical_frame_image_gives_exactly_the_default_axes(real_file):
+    cfg = FloorConfig()
+    for cloud in (_lab_frame()[0], _lab_frame(height=1.2, roll_deg=0.0)[0]):
+        got = sensor_axes(cloud, cfg)
+        assert (got.down, got.forward) == (cfg.down, cfg.forward)
+    from lsn.io.pcd import read_pcd
+
+    real = read_pcd(real_file("rgbd/pcl/office1.pcd")).points  # a real Kinect, organised
+    got = sensor_axes(real, cfg)
+    assert (got.down, got.forward) == (cfg.down, cfg.forward)
+
+
+def test_a_camera_link_cloud_finds_the_same_floor_and_people(analytic_detector):
+    cloud, _, truth = _lab_frame([Cylinder(3.5, 0.4, 0.22, 1.8, person_id=0)], roll_deg=0.0)
+    link = cloud @ TO_LINK.T
+    got = sensor_axes(link, FloorConfig())
+    assert got.down == (0.0, 0.0, -1.0) and got.forward == (1.0, 0.0, 0.0)
+    plane = estimate_floor(link)  # an organised cloud: its image says where down is
+    np.testing.assert_allclose(plane[:3], TO_LINK @ truth[:3], atol=0.02)
+    assert plane[3] == pytest.approx(2.4, abs=0.02)
+    # the defaults on the flattened cloud look for a floor along camera_link's y: a wall, or nothing
+    with pytest.raises(InputError, match=r"up direction \(0.0, -1.0, 0.0\).*\[floor\] down"):
+        estimate_floor(link.reshape(-1, 3), FloorConfig(min_points=5000))
+    det = analytic_detector
+    base = det.detect(cloud, auto_floor=True)
+    assert len(base) >= 1
+    for kwargs in ({"auto_floor": True}, {"floor_tracker": det.floor_tracker()},
+                   {"floor_plane": np.r_[TO_LINK @ truth[:3], truth[3]]}):
+        people = det.detect(link, **kwargs)
+        assert len(people) == len(base), kwargs
+        for a, b in zip(people, base):  # the same floor frame; positions in the caller's frame
+            np.testing.assert_allclose(a.floor_position, b.floor_position, atol=0.03)
+            np.testing.assert_allclose(a.position, TO_LINK @ b.position, atol=0.03)
+
+
+def test_given_axes_and_what_is_no_cameras_image_keep_the_configured_axes():
+    link = _lab_frame(roll_deg=0.0)[0] @ TO_LINK.T
+    given = FloorConfig(axes="given")
+    assert sensor_axes(link, given) is given
+    with pytest.raises(InputError, match="no floor"):
+        estimate_floor(link, FloorConfig(axes="given", min_points=5000))
+    # an unorganised camera_link cloud works with the axes set
+    plane = estimate_floor(link.reshape(-1, 3), FloorConfig(down=(0.0, 0.0, -1.0), forward=(1.0, 0.0, 0.0)))
+    assert plane[3] == pytest.approx(2.4, abs=0.02)
+    rng = np.random.default_rng(0)
+    cfg = FloorConfig()
+    for cloud in (rng.normal(size=(48, 64, 3)),  # points that do not fan out with the pixels
+                  np.full((48, 64, 3), np.nan), link[:4], link.reshape(-1, 3), link[:, :1]):
+        assert sensor_axes(cloud, cfg) is cfg
+    for bad in ((0.0, 0.0, 0.0), (np.nan, 1.0, 0.0)):
+        with pytest.raises(InputError, match="FloorConfig.down"):
+            FloorConfig(down=bad)
+    with pytest.raises(InputError, match="axes"):
+        FloorConfig(axes="optical")

@@ -274,29 +274,30 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     up = -down / np.linalg.norm(down)
     cos_tilt = np.cos(np.deg2rad(config.max_tilt_deg))
     need = max(config.min_points, int(config.min_support * len(sample)))
-    planes: list[tuple[np.ndarray, int]] = []
+    planes: list[tuple[np.ndarray, int, float]] = []  # (plane, inliers, their summed squared range)
     rejected: list[str] = []
     rest = sample
     for _ in range(2 * config.max_planes):  # rejected patches do not count towards max_planes
         if len(planes) == config.max_planes or len(rest) < need:
             break
-        plane = _ransac_horizontal(rest, up, cos_tilt, config, rng, sample)
-        if plane is None:
+        hypotheses = _ransac_horizontal(rest, up, cos_tilt, config, rng, sample)
+        if not len(hypotheses):
             break
-        inl = _distance(rest, plane) < config.inlier_distance
+        # a far floor's best hypotheses are tilted by a few degrees (triplets of noisy points): each of the
+        # best few is refitted to the points in its band, and the one that then holds the most wins
+        plane, inl = hypotheses[0], np.zeros(0, dtype=bool)
+        for h in hypotheses:
+            h, h_inl = _refit_in_band(rest, h, up, cos_tilt, config)
+            if h_inl.sum() > inl.sum():
+                plane, inl = h, h_inl
         if inl.sum() < need:
             break
-        for _ in range(2):
-            fit = _refit(rest[inl], up)
-            if fit[:3] @ up < cos_tilt:  # the band caught a steep face: keep the hypothesis
-                break
-            plane = fit
-            inl = _distance(rest, plane) < config.inlier_distance
         why = _not_a_floor(plane, rest[inl], sample, config)
         if why:
             rejected.append(why)
         else:
-            planes.append((plane, int(inl.sum())))
+            on = rest[inl]
+            planes.append((plane, int(inl.sum()), float(np.einsum("ij,ij->", on, on))))
         rest = rest[~inl]
     if not planes:
         if rejected:
@@ -307,15 +308,79 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
             "or --pose (an unorganised cloud not in the camera's optical frame, x right, y down, z forward: set the "
             "pipeline's [floor] down and forward)"
         )
-    # The best-supported plausible plane fixes "horizontal"; the floor is the lowest plane
+    # The plausible plane of the largest area fixes "horizontal" (its inliers weighted by their
+    # squared range, the area a pixel covers: a floor 4 m away holds fewer pixels than a slanted
+    # surface at 3 m, and a 45 deg slope of office1.pcd won on pixels); the floor is the lowest plane
     # parallel to it (the one the sensor is highest above). A stray plane through clutter or
     # through the depth-quantisation steps of a far wall is not parallel and cannot win.
-    ref = planes[0][0][:3]
+    ref = max(planes, key=lambda pl: pl[2])[0][:3]
     cos_par = np.cos(np.deg2rad(config.parallel_deg))
     below = [pl for pl in planes if pl[0][:3] @ ref >= cos_par]
     best = max(below, key=lambda pl: pl[0][3])
-    log.debug("floor planes %s; rejected %s; chose %s", [(pl[0].round(3).tolist(), pl[1]) for pl in planes], rejected, best[0])
-    return best[0]
+    plane = _polish(p, best[0], up, sample, config)
+    log.debug("floor planes %s; rejected %s; chose %s, polished %s", [(pl[0].round(3).tolist(), pl[1]) for pl in planes],
+              rejected, best[0], plane)
+    return plane
+
+
+_REFITS = 3  # least-squares refits of a RANSAC hypothesis to the points in its noise band
+_N_BEST = 5  # RANSAC hypotheses refitted in each round
+_POLISH_POINTS = 20_000  # points of the cloud (a lattice) the chosen floor is refitted to
+_POLISH_ROUNDS = 4
+
+
+def _polish(p: np.ndarray, plane: np.ndarray, up: np.ndarray, sample: np.ndarray, config: FloorConfig) -> np.ndarray:
+    """The chosen floor ``plane`` refitted to every point of the cloud ``p`` (n, 3) in its band.
+
+    The RANSAC ranks its hypotheses on a few thousand sampled points; a floor seen 3.5-5 m away
+    (a Kinect 1.3 m up, looking across a room) holds a few hundred of them, spread over a depth
+    quantisation of 4-6 cm along the rays, and a pitch of 1 deg moves it by 7 cm under the camera,
+    so the plane wandered with the sample. Refitted a few times to the points of a lattice of the
+    whole cloud within ``inlier_distance + depth_noise * range * height`` of it, each weighted by
+    the inverse square of that band (far points are noisier), it settles on the same plane from
+    any sample. The polished plane is kept only when it stays within ``parallel_deg`` of the
+    chosen one and is still a plausible floor.
+    """
+    q = p[:: max(1, len(p) // _POLISH_POINTS)]
+    x, y, z = (np.ascontiguousarray(q[:, j]) for j in range(3))
+    r = np.sqrt(x * x + y * y + z * z)
+    cos_par = np.cos(np.deg2rad(config.parallel_deg))
+    out = plane
+    for _ in range(_POLISH_ROUNDS):
+        a, b, c, d = out
+        tol = config.inlier_distance + config.depth_noise * d * r
+        inl = np.flatnonzero(np.abs(x * a + y * b + z * c + d) <= tol)
+        if len(inl) < config.min_points:
+            break
+        fit = _refit(q[inl], up, tol[inl])
+        if fit[:3] @ plane[:3] < cos_par:
+            break
+        out = fit
+    if out is plane:
+        return plane
+    inl, _ = _band(sample, out, config)
+    return plane if _not_a_floor(out, sample[inl], sample, config) else out
+
+
+def _refit_in_band(p: np.ndarray, plane: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """``plane`` refitted a few times to the points of ``p`` in its noise band; returns it and its inliers."""
+    for _ in range(_REFITS):
+        inl, tol = _band(p, plane, config)
+        if inl.sum() < 3:
+            return plane, inl
+        fit = _refit(p[inl], up, tol[inl])
+        if fit[:3] @ up < cos_tilt:  # the band caught a steep face: keep the hypothesis
+            break
+        plane = fit
+    return plane, _band(p, plane, config)[0]
+
+
+def _band(p: np.ndarray, plane: np.ndarray, config: FloorConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Which of the points ``p`` (n, 3) lie on ``plane`` within their noise band, and each one's band (m)."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    dist, tol = _signed_distance(x, y, z, x * x + y * y + z * z, plane, config)
+    return np.abs(dist) <= tol, tol
 
 
 
@@ -482,11 +547,12 @@ def _below(p: np.ndarray, plane: np.ndarray, config: FloorConfig) -> int:
 def _ransac_horizontal(
     p: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig, rng: np.random.Generator,
     everything: np.ndarray | None = None,
-) -> np.ndarray | None:
-    """Best-supported plane among local triplets whose normal is near ``up`` (vectorised).
+) -> np.ndarray:
+    """The best-supported planes (at most ``_N_BEST``, best first, shape (k, 4)) among local triplets whose normal
+    is near ``up`` (vectorised).
 
     With ``everything`` (all sampled points), only hypotheses with at most ``max_below`` of them
-    below the plane compete (None when none is left).
+    below the plane compete (none may be left).
 
     Each triplet is a random point and two of its 16 nearest sampled neighbours: a plane
     holding a few percent of the points is still hit by many hypotheses (a uniform triplet
@@ -499,7 +565,7 @@ def _ransac_horizontal(
     _, nb = cKDTree(p).query(p[first], k=k)
     nb = nb.reshape(len(first), k)
     if k < 3:
-        return None
+        return np.zeros((0, 4))
     pick = np.stack([rng.integers(1, k, size=len(first)), rng.integers(1, k - 1, size=len(first))], axis=1)
     pick[:, 1] += pick[:, 1] >= pick[:, 0]  # two distinct neighbours, never the point itself
     a = p[first]
@@ -520,32 +586,36 @@ def _ransac_horizontal(
     keep = n @ up >= cos_tilt
     n, d = n[keep], d[keep]
     if len(n) == 0:
-        return None
+        return np.zeros((0, 4))
     # support of every hypothesis over a fixed subset (enough to rank them)
     sub = p[: min(len(p), 2000)]
     dist = sub[:, 0, None] * n[:, 0] + sub[:, 1, None] * n[:, 1] + sub[:, 2, None] * n[:, 2] + d  # no BLAS threads
-    support = (np.abs(dist) < config.inlier_distance).sum(axis=0)
+    r = np.sqrt(np.einsum("ij,ij->i", sub, sub))
+    support = (np.abs(dist) <= config.inlier_distance + config.depth_noise * r[:, None] * d).sum(axis=0)
     if everything is not None:  # a floor has (almost) nothing below it: a plane slanting through the room does
         e = everything[: min(len(everything), 2000)]
         x, y, z = e[:, 0, None], e[:, 1, None], e[:, 2, None]
         dist_all, tol = _signed_distance(x, y, z, x * x + y * y + z * z, (n[:, 0], n[:, 1], n[:, 2], d), config)
         support = np.where((dist_all < -tol).sum(axis=0) <= config.max_below * len(e), support, -1)
-    best = int(np.argmax(support))
-    if support[best] < 0:
-        return None
-    return np.array([n[best, 0], n[best, 1], n[best, 2], d[best]])
+    best = np.argsort(-support, kind="stable")[:_N_BEST]
+    best = best[support[best] >= 0]
+    return np.stack([n[best, 0], n[best, 1], n[best, 2], d[best]], axis=1)
 
 
 def _distance(p: np.ndarray, plane: np.ndarray) -> np.ndarray:
     return np.abs(p[:, 0] * plane[0] + p[:, 1] * plane[1] + p[:, 2] * plane[2] + plane[3])
 
 
-def _refit(p: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """Least-squares plane through ``p``, normal towards the sensor (the origin)."""
+def _refit(p: np.ndarray, up: np.ndarray, band: np.ndarray | None = None) -> np.ndarray:
+    """Least-squares plane through ``p``, normal towards the sensor (the origin); with ``band`` (each point's noise
+    band, m) weighted by its inverse square."""
     cols = [np.ascontiguousarray(p[:, j]) for j in range(3)]
-    mu = np.array([c.mean() for c in cols])
+    w = np.ones(len(p)) if band is None else 1.0 / np.asarray(band, dtype=np.float64) ** 2
+    w = w / w.sum()
+    mu = np.array([np.dot(w, c) for c in cols])
     d = [c - m for c, m in zip(cols, mu)]
-    cov = np.array([[np.dot(d[a], d[b]) for b in range(3)] for a in range(3)])  # 1-D dots: no BLAS threads
+    wd = [w * v for v in d]
+    cov = np.array([[np.dot(wd[a], d[b]) for b in range(3)] for a in range(3)])  # 1-D dots: no BLAS threads
     _, vecs = np.linalg.eigh(cov)
     n = vecs[:, 0]
     if n @ mu > 0:  # sensor (origin) on the positive side: d = -n . mu > 0

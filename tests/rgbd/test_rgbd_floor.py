@@ -155,10 +155,12 @@ def test_an_optical_frame_image_gives_exactly_the_default_axes(real_file):
     for cloud in (_lab_frame()[0], _lab_frame(height=1.2, roll_deg=0.0)[0]):
         got = sensor_axes(cloud, cfg)
         assert (got.down, got.forward) == (cfg.down, cfg.forward)
-    from lsn.io.pcd import read_pcd
+    from lsn.io.cloud import read_cloud
 
-    real = read_pcd(real_file("rgbd/pcl/office1.pcd")).points  # a real Kinect, organised
+    real = read_cloud(real_file("rgbd/pcl/office1.pcd"), organized=True).points  # a real Kinect
+    assert real.shape == (480, 640, 3)
     got = sensor_axes(real, cfg)
+    assert got is not cfg  # read off the image, not left as configured
     assert (got.down, got.forward) == (cfg.down, cfg.forward)
 
 
@@ -204,3 +206,19 @@ def test_given_axes_and_what_is_no_cameras_image_keep_the_configured_axes():
             FloorConfig(down=bad)
     with pytest.raises(InputError, match="axes"):
         FloorConfig(axes="optical")
+
+
+def test_a_far_real_floor_does_not_wander_with_the_ransac_sample(real_file):
+    """office1.pcd: a Kinect 1.38 m up sees its floor only 3.5-5 m away, 5 % of the pixels, in depth steps of 4-6 cm.
+    The plane fitted to a few hundred sampled points wandered with the seed (1.30-1.39 m, and once a 45 deg slope
+    beside a chair base); refitted to the whole cloud it is one plane."""
+    import dataclasses
+
+    from lsn.io.cloud import read_cloud
+
+    cloud = read_cloud(real_file("rgbd/pcl/office1.pcd"), organized=True).points
+    planes = np.array([estimate_floor(cloud, dataclasses.replace(FloorConfig(), seed=s)) for s in range(8)])
+    assert np.ptp(planes[:, 3]) < 0.01, planes[:, 3]
+    mean = planes[:, :3].mean(axis=0) / np.linalg.norm(planes[:, :3].mean(axis=0))
+    assert np.degrees(np.arccos(np.clip(planes[:, :3] @ mean, -1, 1))).max() < 0.2
+    assert planes[0, 3] == pytest.approx(1.38, abs=0.02)

@@ -449,6 +449,42 @@ def _eval_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_floor_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("files", type=Path, nargs="+", metavar="FILE", help="clouds (.pcd, .ply, .npz) in the camera's frame")
+    p.add_argument("--seeds", type=positive_int, default=20, help="RANSAC seeds to fit each cloud with")
+    p.add_argument("--people", type=positive_int, default=None, metavar="N",
+                   help="also fit composites: N simulated people pasted into each FILE, a real people-free cloud")
+    p.add_argument("--composites", type=positive_int, default=4, metavar="K",
+                   help="with --people: composites of seeds 0 .. K-1 per FILE")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _bench_floor_run(args: argparse.Namespace) -> int:
+    from lsn.cli.bench_floor import floor_stability  # lazy: keeps lsn --help fast
+    from lsn.cli.bench_rgbd import composite_frame
+
+    rows = []
+    for path in args.files:
+        clouds = [(str(path), read_cloud_file(path))]
+        if args.people is not None:
+            clouds += [(f"{path} + {args.people} people (seed {s})", composite_frame(path, args.people, s)[0].points)
+                       for s in range(args.composites)]
+        for name, cloud in clouds:
+            rows.append({"cloud": name, **floor_stability(cloud, args.seeds)})
+    if args.json:
+        print(json.dumps({"seeds": args.seeds, "clouds": rows}))
+        return 0
+    for r in rows:
+        if "height_median" not in r:
+            print(f"{r['cloud']}: no floor in any of {r['fits']} fits ({r['first_failure']})")
+            continue
+        print(f"{r['cloud']}: sensor {r['height_median']:.3f} m above the floor (range {r['height_min']:.3f}-"
+              f"{r['height_max']:.3f}, sd {100 * r['height_sd']:.1f} cm), normals within {r['angle_max_deg']:.2f} deg "
+              f"({r['off_1deg']} of {r['fits'] - r['failed']} fits > 1 deg off), {r['failed']} of {r['fits']} found no "
+              f"floor, {r['median_ms']:.1f} ms a fit")
+    return 0
+
+
 def _sum_rates(parts: list[dict]) -> dict:
     keys = ("frames", "people", "detected", "false_positives")
     tot = {k: sum(p[k] for p in parts) for k in keys}
@@ -461,4 +497,6 @@ COMMANDS = [
     Command("train", "rgbd", "train the RGB-D detector on simulated frames and save the model", _train_arguments, _train_run),
     Command("eval", "rgbd", "evaluate the RGB-D detector on held-out simulated rooms or composite real-background frames", _eval_arguments, _eval_run),
     Command("bench", "rgbd", "time the RGB-D detector (ms per stage, frames/s, peak memory)", _bench_arguments, _bench_run),
+    Command("bench", "floor", "how far the RGB-D floor fit wanders with its RANSAC seed, and its ms a fit",
+            _bench_floor_arguments, _bench_floor_run),
 ]

@@ -270,6 +270,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     if len(p) < max(3, config.min_points):
         raise InputError(f"no floor found: only {len(p)} finite points within {config.max_range:g} m, need {config.min_points}")
     sample = p[rng.choice(len(p), size=min(config.n_sample, len(p)), replace=False)]
+    lattice = p[:: max(1, len(p) // _POLISH_POINTS)]  # what each plane found is refitted to
     down = np.asarray(config.down, dtype=np.float64)
     up = -down / np.linalg.norm(down)
     cos_tilt = np.cos(np.deg2rad(config.max_tilt_deg))
@@ -292,12 +293,18 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
                 plane, inl = h, h_inl
         if inl.sum() < need:
             break
+        # refitted to the whole cloud before it is judged: a floor hypothesis tilted by a few degrees had
+        # points below it and was thrown out with the floor's points
+        plane = _polish(lattice, plane, up, config)
+        inl = _band(rest, plane, config)[0]
         why = _not_a_floor(plane, rest[inl], sample, config)
         if why:
             rejected.append(why)
+            if "below it" in why:  # a tilted floor: its points stay for the next hypotheses
+                continue
         else:
-            on = rest[inl]
-            planes.append((plane, int(inl.sum()), float(np.einsum("ij,ij->", on, on))))
+            on = rest[inl]  # its area (pixels weighted by their squared range), leaning towards the sensor's up
+            planes.append((plane, int(inl.sum()), float(np.einsum("ij,ij->", on, on)) * float(plane[:3] @ up)))
         rest = rest[~inl]
     if not planes:
         if rejected:
@@ -317,10 +324,9 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     cos_par = np.cos(np.deg2rad(config.parallel_deg))
     below = [pl for pl in planes if pl[0][:3] @ ref >= cos_par]
     best = max(below, key=lambda pl: pl[0][3])
-    plane = _polish(p, best[0], up, sample, config)
-    log.debug("floor planes %s; rejected %s; chose %s, polished %s", [(pl[0].round(3).tolist(), pl[1]) for pl in planes],
-              rejected, best[0], plane)
-    return plane
+    log.debug("floor planes %s; rejected %s; chose %s", [(pl[0].round(3).tolist(), pl[1], round(pl[2])) for pl in planes],
+              rejected, best[0])
+    return best[0]
 
 
 _REFITS = 3  # least-squares refits of a RANSAC hypothesis to the points in its noise band
@@ -329,19 +335,17 @@ _POLISH_POINTS = 20_000  # points of the cloud (a lattice) the chosen floor is r
 _POLISH_ROUNDS = 4
 
 
-def _polish(p: np.ndarray, plane: np.ndarray, up: np.ndarray, sample: np.ndarray, config: FloorConfig) -> np.ndarray:
-    """The chosen floor ``plane`` refitted to every point of the cloud ``p`` (n, 3) in its band.
+def _polish(q: np.ndarray, plane: np.ndarray, up: np.ndarray, config: FloorConfig) -> np.ndarray:
+    """``plane`` refitted to the points of ``q`` (n, 3), a lattice of the whole cloud, in its band.
 
     The RANSAC ranks its hypotheses on a few thousand sampled points; a floor seen 3.5-5 m away
     (a Kinect 1.3 m up, looking across a room) holds a few hundred of them, spread over a depth
     quantisation of 4-6 cm along the rays, and a pitch of 1 deg moves it by 7 cm under the camera,
-    so the plane wandered with the sample. Refitted a few times to the points of a lattice of the
-    whole cloud within ``inlier_distance + depth_noise * range * height`` of it, each weighted by
-    the inverse square of that band (far points are noisier), it settles on the same plane from
-    any sample. The polished plane is kept only when it stays within ``parallel_deg`` of the
-    chosen one and is still a plausible floor.
+    so the plane wandered with the sample. Refitted a few times to the points of the lattice
+    within ``inlier_distance + depth_noise * range * height`` of it, each weighted by the inverse
+    square of that band (far points are noisier), it settles on the same plane from any sample.
+    A refit that turns more than ``parallel_deg`` away from ``plane`` is not taken.
     """
-    q = p[:: max(1, len(p) // _POLISH_POINTS)]
     x, y, z = (np.ascontiguousarray(q[:, j]) for j in range(3))
     r = np.sqrt(x * x + y * y + z * z)
     cos_par = np.cos(np.deg2rad(config.parallel_deg))
@@ -356,10 +360,7 @@ def _polish(p: np.ndarray, plane: np.ndarray, up: np.ndarray, sample: np.ndarray
         if fit[:3] @ plane[:3] < cos_par:
             break
         out = fit
-    if out is plane:
-        return plane
-    inl, _ = _band(sample, out, config)
-    return plane if _not_a_floor(out, sample[inl], sample, config) else out
+    return out
 
 
 def _refit_in_band(p: np.ndarray, plane: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig

@@ -175,3 +175,18 @@ def test_detect_over_a_folder_and_a_bag_tracks_the_floor(rgbd_cli, scene_file, a
     assert "frame_001.pcd: 2 people (floor fit" in out.out and "4 frames" not in out.out and "3 frames" in out.out
     assert rgbd_cli(["detect", "rgbd", str(folder), "--model", str(model), "--plot", str(tmp_path / "p.png")]) == 1
     assert "--plot draws one cloud" in capsys.readouterr().err
+
+
+def test_bench_floor_reports_the_fit_over_seeds(rgbd_cli, scene_file, tmp_path, capsys):
+    path, pose, _ = scene_file
+    wall = tmp_path / "wall.npz"  # a wall straight ahead: no floor in any fit
+    g = np.stack(np.meshgrid(np.linspace(-1, 1, 60), np.linspace(-1, 1, 60)), -1).reshape(-1, 2)
+    write_cloud(wall, np.c_[g, np.full(len(g), 3.0)])
+    assert rgbd_cli(["bench", "floor", str(path), str(wall), "--seeds", "3", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    scene, nothing = res["clouds"]
+    assert scene["fits"] == 3 and scene["failed"] == 0
+    assert scene["height_median"] == pytest.approx(pose[2, 3], abs=0.02) and scene["angle_max_deg"] < 0.5
+    assert nothing["failed"] == 3 and "no floor" in nothing["first_failure"] and "height_median" not in nothing
+    assert rgbd_cli(["bench", "floor", str(wall), "--seeds", "2"]) == 0
+    assert "no floor in any of 2 fits" in capsys.readouterr().out

@@ -275,7 +275,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     up = -down / np.linalg.norm(down)
     cos_tilt = np.cos(np.deg2rad(config.max_tilt_deg))
     need = max(config.min_points, int(config.min_support * len(sample)))
-    planes: list[tuple[np.ndarray, int, float]] = []  # (plane, inliers, their summed squared range)
+    planes: list[tuple[np.ndarray, int, float]] = []  # (plane, inliers, area leaning towards up: see below)
     rejected: list[str] = []
     rest = sample
     for _ in range(2 * config.max_planes):  # rejected patches do not count towards max_planes
@@ -297,10 +297,10 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         # points below it and was thrown out with the floor's points
         plane = _polish(lattice, plane, up, config)
         inl = _band(rest, plane, config)[0]
-        why = _not_a_floor(plane, rest[inl], sample, config)
+        why, tilted = _not_a_floor(plane, rest[inl], sample, config)
         if why:
             rejected.append(why)
-            if "below it" in why:  # a tilted floor: its points stay for the next hypotheses
+            if tilted:  # points below it: a tilted floor, whose points stay for the next hypotheses
                 continue
         else:
             on = rest[inl]  # its area (pixels weighted by their squared range), leaning towards the sensor's up
@@ -316,8 +316,9 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
             "pipeline's [floor] down and forward)"
         )
     # The plausible plane of the largest area fixes "horizontal" (its inliers weighted by their
-    # squared range, the area a pixel covers: a floor 4 m away holds fewer pixels than a slanted
-    # surface at 3 m, and a 45 deg slope of office1.pcd won on pixels); the floor is the lowest plane
+    # squared range, the area a pixel covers, times the cosine of its tilt from the sensor's up: a
+    # floor 4 m away holds fewer pixels than a slanted surface at 3 m, and a 45 deg slope beside
+    # an office chair's base in office1.pcd won on pixels); the floor is the lowest plane
     # parallel to it (the one the sensor is highest above). A stray plane through clutter or
     # through the depth-quantisation steps of a far wall is not parallel and cannot win.
     ref = max(planes, key=lambda pl: pl[2])[0][:3]
@@ -503,15 +504,16 @@ class FloorTracker:
             log.info("frame %d: the floor no longer fit; fitted anew, %.2f m below the sensor", self.n_frames_, plane[3])
         return plane
 
-def _not_a_floor(plane: np.ndarray, inliers: np.ndarray, sample: np.ndarray, config: FloorConfig) -> str:
-    """Why the plane ``plane`` with ``inliers`` (k, 3) of the sampled points ``sample`` (n, 3) cannot be the floor ("" when it can)."""
+def _not_a_floor(plane: np.ndarray, inliers: np.ndarray, sample: np.ndarray, config: FloorConfig) -> tuple[str, bool]:
+    """Why the plane ``plane`` with ``inliers`` (k, 3) of the sampled points ``sample`` (n, 3) cannot be the floor ("" when
+    it can), and whether its points may still be the floor's (it is refused for points below it: a tilted floor)."""
     if not config.min_height <= plane[3] <= config.max_height:
-        return f"a plane {plane[3]:.2f} m from the sensor, outside {config.min_height:g}-{config.max_height:g} m"
+        return f"a plane {plane[3]:.2f} m from the sensor, outside {config.min_height:g}-{config.max_height:g} m", False
     below = _below(sample, plane, config)
     if below > config.max_below * len(sample):
-        return f"a plane {plane[3]:.2f} m from the sensor with {100 * below / len(sample):.0f} % of the points below it"
+        return f"a plane {plane[3]:.2f} m from the sensor with {100 * below / len(sample):.0f} % of the points below it", True
     if config.min_extent <= 0:
-        return ""
+        return "", False
     # the inliers' spread on the plane, along the narrower of their two principal axes
     n = plane[:3]
     e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
@@ -523,8 +525,8 @@ def _not_a_floor(plane: np.ndarray, inliers: np.ndarray, sample: np.ndarray, con
     minor = uv @ vecs[:, 0]
     lo, hi = np.percentile(minor, [5.0, 95.0])
     if hi - lo < config.min_extent:
-        return f"a patch {hi - lo:.2f} m across {plane[3]:.2f} m from the sensor (min_extent {config.min_extent:g} m)"
-    return ""
+        return f"a patch {hi - lo:.2f} m across {plane[3]:.2f} m from the sensor (min_extent {config.min_extent:g} m)", False
+    return "", False
 
 
 
@@ -601,10 +603,6 @@ def _ransac_horizontal(
     best = np.argsort(-support, kind="stable")[:_N_BEST]
     best = best[support[best] >= 0]
     return np.stack([n[best, 0], n[best, 1], n[best, 2], d[best]], axis=1)
-
-
-def _distance(p: np.ndarray, plane: np.ndarray) -> np.ndarray:
-    return np.abs(p[:, 0] * plane[0] + p[:, 1] * plane[1] + p[:, 2] * plane[2] + plane[3])
 
 
 def _refit(p: np.ndarray, up: np.ndarray, band: np.ndarray | None = None) -> np.ndarray:

@@ -356,6 +356,10 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sequence-camera", type=_camera_triple, default=None, metavar="H,PITCH,ROLL",
                    help="fix the sequences' camera: height (m), pitch down and roll (deg); default: drawn (elevated placement)")
     p.add_argument("--seed", type=non_negative_int, default=1000, help="seed of the held-out frames")
+    p.add_argument("--floor", choices=("known", "auto"), default="known",
+                   help="known: the detector gets the simulator's camera pose (the default); auto: it finds the floor in "
+                   "each cloud, and over a sequence with one floor tracker, as `lsn detect rgbd` does by default "
+                   "(frames whose floor is not found give nobody: floor_failures)")
     p.add_argument("--backgrounds", default=None, metavar="SCENES",
                    help="instead: composite frames, simulated people in real people-free clouds; comma-separated "
                    "scenes of the data folder's rgbd/pcl (office, desk) or cloud files, each scored on its own "
@@ -377,7 +381,7 @@ def _eval_composite(args: argparse.Namespace, det: SurfaceNormalDetector, cats: 
     from lsn.studies.rgbd_composite import evaluate_composite, load_backgrounds
 
     scenes = {name: load_backgrounds([name]) for name in args.backgrounds.split(",") if name}
-    res = evaluate_composite(det, scenes, args.frames, seed=args.seed + 2000, categories=cats)
+    res = evaluate_composite(det, scenes, args.frames, seed=args.seed + 2000, categories=cats, floor=args.floor)
     if args.json:
         print(json.dumps(res))
         return 0
@@ -401,25 +405,25 @@ def _eval_run(args: argparse.Namespace) -> int:
     res: dict = {}
     for k, cat in enumerate(cats):
         frames = list(held_out_frames(cat, args.frames, seed=args.seed + 100 * k))
-        res[cat] = evaluate(det, frames)
+        res[cat] = evaluate(det, frames, floor=args.floor)
     if args.side_by_side:
         res["side_by_side"] = merge_rates(det, list(side_by_side_frames(args.side_by_side, seed=args.seed + 7)))
     if args.groups:
         for k, (name, sizes) in enumerate((("pairs", (2,)), ("groups_of_5", (5,)), ("groups_3_6", (3, 4, 5, 6)))):
             frames = list(ev.group_frames(args.groups, seed=args.seed + 3000 + 10 * k, sizes=sizes))
-            res[name] = ev.group_rates(det, frames)
+            res[name] = ev.group_rates(det, frames, floor=args.floor)
     if args.placements:
         for k, name in enumerate(ev.PLACEMENTS):
             frames = list(ev.placement_frames(name, args.placements, seed=args.seed + 4000 + 10 * k))
-            res[f"placement_{name}"] = ev.f1_rates(evaluate(det, frames))
+            res[f"placement_{name}"] = ev.f1_rates(evaluate(det, frames, floor=args.floor))
     if args.sequences:
         from lsn.rgbd.background import StaticBackground
 
         parts = [ev.sequence_rates(det, ev.fixed_camera_sequence(args.sequence_frames, seed=args.seed + 6000 + k,
                                                                  camera=args.sequence_camera, n_torso_clutter=4),
-                                   StaticBackground())
+                                   StaticBackground(), floor=args.floor)
                  for k in range(args.sequences)]
-        res["sequences"] = {key: ev.f1_rates(_sum_rates([p[key] for p in parts])) for key in parts[0]}
+        res["sequences"] = {key: ev.f1_rates(ev.sum_rates([p[key] for p in parts])) for key in parts[0]}
     if args.json:
         print(json.dumps(res))
     else:
@@ -483,13 +487,6 @@ def _bench_floor_run(args: argparse.Namespace) -> int:
               f"({r['off_1deg']} of {r['fits'] - r['failed']} fits > 1 deg off), {r['failed']} of {r['fits']} found no "
               f"floor, {r['median_ms']:.1f} ms a fit")
     return 0
-
-
-def _sum_rates(parts: list[dict]) -> dict:
-    keys = ("frames", "people", "detected", "false_positives")
-    tot = {k: sum(p[k] for p in parts) for k in keys}
-    return {**tot, "detection_rate": tot["detected"] / max(tot["people"], 1),
-            "fp_per_frame": tot["false_positives"] / max(tot["frames"], 1)}
 
 
 COMMANDS = [

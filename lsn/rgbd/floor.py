@@ -55,6 +55,9 @@ class FloorConfig:
         "x forward, z up -- finds its floor; unorganised clouds, and 'given', use down and forward as set",
     )
     max_tilt_deg: float = field(60.0, description="largest angle between the floor normal and -down (deg)")
+    max_roll_deg: float = field(
+        25.0, description="largest roll of the sensor about its forward axis (deg): a plane whose normal leans further "
+        "sideways in the image is no floor (a slope beside a chair base seen 45 deg rolled)")
     inlier_distance: float = field(0.03, description="RANSAC inlier distance to the plane (m)")
     n_hypotheses: int = field(400, description="RANSAC plane hypotheses per round")
     n_sample: int = field(6000, description="points sampled from the cloud for the RANSAC (speed)")
@@ -88,16 +91,16 @@ class FloorConfig:
 
     def __post_init__(self) -> None:
         numbers = {name: getattr(self, name) for name in (
-            "max_tilt_deg", "inlier_distance", "n_hypotheses", "n_sample", "max_planes", "min_support", "min_points",
+            "max_tilt_deg", "max_roll_deg", "inlier_distance", "n_hypotheses", "n_sample", "max_planes", "min_support", "min_points",
             "parallel_deg", "max_range", "min_height", "max_height", "min_extent", "max_below", "depth_noise",
             "check_points", "check_min_support")}
         bad = [f"{k}={v!r}" for k, v in numbers.items()
                if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v)]
         if bad:
             raise InputError(f"FloorConfig: settings must be finite numbers, got {', '.join(bad)}")
-        if not (0.0 < self.max_tilt_deg <= 90.0 and 0.0 <= self.parallel_deg <= 90.0):
-            raise InputError(f"FloorConfig: need 0 < max_tilt_deg <= 90 and 0 <= parallel_deg <= 90, got "
-                             f"{self.max_tilt_deg}, {self.parallel_deg}")
+        if not (0.0 < self.max_tilt_deg <= 90.0 and 0.0 <= self.parallel_deg <= 90.0 and 0.0 < self.max_roll_deg <= 90.0):
+            raise InputError(f"FloorConfig: need 0 < max_tilt_deg <= 90, 0 < max_roll_deg <= 90 and 0 <= parallel_deg "
+                             f"<= 90, got {self.max_tilt_deg}, {self.max_roll_deg}, {self.parallel_deg}")
         if not (self.inlier_distance > 0 and self.max_range > 0 and self.depth_noise >= 0):
             raise InputError("FloorConfig: inlier_distance and max_range must be > 0, depth_noise >= 0")
         if self.n_hypotheses < 1 or self.n_sample < 3 or self.max_planes < 1 or self.min_points < 1:
@@ -235,7 +238,8 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     """Find the floor plane in a cloud given in the sensor frame.
 
     Repeatedly fits the best-supported plane whose normal lies within ``max_tilt_deg`` of
-    the sensor's up direction (RANSAC on a subsample, then a least-squares refit), removes
+    the sensor's up direction and leans sideways in its image by at most ``max_roll_deg``
+    (RANSAC on a subsample, then least-squares refits to the sample and to the whole cloud), removes
     its inliers, and finally returns the lowest of those planes (largest sensor height) that
     holds at least ``min_support`` of the points. Walls are never hypotheses; table tops
     lose to the floor because they are higher. A plane is never the floor (nor the plane that
@@ -271,9 +275,8 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         raise InputError(f"no floor found: only {len(p)} finite points within {config.max_range:g} m, need {config.min_points}")
     sample = p[rng.choice(len(p), size=min(config.n_sample, len(p)), replace=False)]
     lattice = p[:: max(1, len(p) // _POLISH_POINTS)]  # what each plane found is refitted to
-    down = np.asarray(config.down, dtype=np.float64)
-    up = -down / np.linalg.norm(down)
-    cos_tilt = np.cos(np.deg2rad(config.max_tilt_deg))
+    upright = _Upright.of(config)
+    up = upright.up
     need = max(config.min_points, int(config.min_support * len(sample)))
     planes: list[tuple[np.ndarray, int, float]] = []  # (plane, inliers, area leaning towards up: see below)
     rejected: list[str] = []
@@ -281,14 +284,14 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
     for _ in range(2 * config.max_planes):  # rejected patches do not count towards max_planes
         if len(planes) == config.max_planes or len(rest) < need:
             break
-        hypotheses = _ransac_horizontal(rest, up, cos_tilt, config, rng, sample)
+        hypotheses = _ransac_horizontal(rest, upright, config, rng, sample)
         if not len(hypotheses):
             break
         # a far floor's best hypotheses are tilted by a few degrees (triplets of noisy points): each of the
         # best few is refitted to the points in its band, and the one that then holds the most wins
         plane, inl = hypotheses[0], np.zeros(0, dtype=bool)
         for h in hypotheses:
-            h, h_inl = _refit_in_band(rest, h, up, cos_tilt, config)
+            h, h_inl = _refit_in_band(rest, h, upright, config)
             if h_inl.sum() > inl.sum():
                 plane, inl = h, h_inl
         if inl.sum() < need:
@@ -298,6 +301,8 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         plane = _polish(lattice, plane, up, config)
         inl = _band(rest, plane, config)[0]
         why, tilted = _not_a_floor(plane, rest[inl], sample, config)
+        if not why and not upright.ok(plane[:3]):
+            why = f"a plane {plane[3]:.2f} m from the sensor tilted beyond max_tilt_deg or max_roll_deg once refitted"
         if why:
             rejected.append(why)
             if tilted:  # points below it: a tilted floor, whose points stay for the next hypotheses
@@ -311,7 +316,8 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
             raise InputError(f"no floor found: no plausible floor plane ({'; '.join(rejected)}); give --floor-plane or --pose")
         raise InputError(
             f"no floor found: no plane within {config.max_tilt_deg:g} deg of the sensor's up direction "
-            f"{tuple(round(float(v), 3) + 0.0 for v in up)} holds {need} of {len(sample)} sampled points; give --floor-plane "
+            f"{tuple(round(float(v), 3) + 0.0 for v in up)}, rolled at most {config.max_roll_deg:g} deg, holds {need} of "
+            f"{len(sample)} sampled points; give --floor-plane "
             "or --pose (an unorganised cloud not in the camera's optical frame, x right, y down, z forward: set the "
             "pipeline's [floor] down and forward)"
         )
@@ -364,15 +370,41 @@ def _polish(q: np.ndarray, plane: np.ndarray, up: np.ndarray, config: FloorConfi
     return out
 
 
-def _refit_in_band(p: np.ndarray, plane: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig
+@dataclass(frozen=True)
+class _Upright:
+    """Which plane normals a floor may have: within ``max_tilt_deg`` of the sensor's up, and rolled sideways in its
+    image (about its forward axis) by at most ``max_roll_deg``."""
+
+    up: np.ndarray
+    right: np.ndarray
+    cos_tilt: float
+    tan_roll: float
+
+    @classmethod
+    def of(cls, config: FloorConfig) -> _Upright:
+        down = np.asarray(config.down, dtype=np.float64)
+        down = down / np.linalg.norm(down)
+        right = np.cross(down, np.asarray(config.forward, dtype=np.float64))  # optical: y x z = x
+        norm = np.linalg.norm(right)
+        right = right / norm if norm > 1e-9 else np.zeros(3)  # forward along down: no roll to tell
+        return cls(-down, right, float(np.cos(np.deg2rad(config.max_tilt_deg))),
+                   float(np.tan(np.deg2rad(min(config.max_roll_deg, 89.9)))))
+
+    def ok(self, n: np.ndarray) -> np.ndarray:
+        """Unit normals ``n`` (k, 3) or (3,) that a floor may have."""
+        along = n @ self.up
+        return (along >= self.cos_tilt) & (np.abs(n @ self.right) <= self.tan_roll * along)
+
+
+def _refit_in_band(p: np.ndarray, plane: np.ndarray, upright: _Upright, config: FloorConfig
                    ) -> tuple[np.ndarray, np.ndarray]:
     """``plane`` refitted a few times to the points of ``p`` in its noise band; returns it and its inliers."""
     for _ in range(_REFITS):
         inl, tol = _band(p, plane, config)
         if inl.sum() < 3:
             return plane, inl
-        fit = _refit(p[inl], up, tol[inl])
-        if fit[:3] @ up < cos_tilt:  # the band caught a steep face: keep the hypothesis
+        fit = _refit(p[inl], upright.up, tol[inl])
+        if not upright.ok(fit[:3]):  # the band caught a steep face: keep the hypothesis
             break
         plane = fit
     return plane, _band(p, plane, config)[0]
@@ -548,7 +580,7 @@ def _below(p: np.ndarray, plane: np.ndarray, config: FloorConfig) -> int:
     return int(np.count_nonzero(dist < -tol))
 
 def _ransac_horizontal(
-    p: np.ndarray, up: np.ndarray, cos_tilt: float, config: FloorConfig, rng: np.random.Generator,
+    p: np.ndarray, upright: _Upright, config: FloorConfig, rng: np.random.Generator,
     everything: np.ndarray | None = None,
 ) -> np.ndarray:
     """The best-supported planes (at most ``_N_BEST``, best first, shape (k, 4)) among local triplets whose normal
@@ -586,7 +618,7 @@ def _ransac_horizontal(
     flip = np.where(d < 0, -1.0, 1.0)
     n *= flip[:, None]
     d *= flip
-    keep = n @ up >= cos_tilt
+    keep = upright.ok(n)
     n, d = n[keep], d[keep]
     if len(n) == 0:
         return np.zeros((0, 4))

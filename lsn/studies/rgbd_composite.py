@@ -37,7 +37,7 @@ from lsn.sim.composite import Background, composite, free_positions, load_backgr
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, random_pose_kwargs, sample_body
 from lsn.sim.scene import Scene
-from lsn.studies.rgbd_evaluation import CATEGORIES, EvalSample, evaluate, split_truth
+from lsn.studies.rgbd_evaluation import CATEGORIES, EvalSample, evaluate, split_truth, sum_rates
 
 log = logging.getLogger(__name__)
 
@@ -170,7 +170,7 @@ def empty_frames(backgrounds: Sequence[Background]) -> list[EvalSample]:
 
 
 def evaluate_composite(detector, scenes: dict[str, Sequence[Background]], n_frames: int, seed: int = 3000, *,
-                       categories: Sequence[str] = CATEGORIES) -> dict:
+                       categories: Sequence[str] = CATEGORIES, floor: str = "known") -> dict:
     """Detection rates and false positives per frame of ``detector`` (a SurfaceNormalDetector) on composite frames.
 
     Parameters
@@ -181,6 +181,9 @@ def evaluate_composite(detector, scenes: dict[str, Sequence[Background]], n_fram
         Frames per category and scene (fewer where people rarely fit in view: ``frames`` says how many).
     seed : int
         ``seed + 100 k + 10 j`` for the k-th category on the j-th scene.
+    floor : {"known", "auto"}
+        The background's own camera pose, or the floor found in each composite frame
+        (:data:`lsn.studies.rgbd_evaluation.FLOORS`).
 
     Returns
     -------
@@ -193,20 +196,14 @@ def evaluate_composite(detector, scenes: dict[str, Sequence[Background]], n_fram
     for k, cat in enumerate(categories):
         res: dict = {}
         for j, (name, bgs) in enumerate(scenes.items()):
-            res[name] = evaluate(detector, list(composite_frames(bgs, cat, n_frames, seed=seed + 100 * k + 10 * j)))
-        res["all"] = _total(list(res.values()))
+            res[name] = evaluate(detector, list(composite_frames(bgs, cat, n_frames, seed=seed + 100 * k + 10 * j)),
+                                 floor=floor)
+        res["all"] = sum_rates(list(res.values()))
         out[cat] = res
-    out["empty"] = evaluate(detector, empty_frames([b for bgs in scenes.values() for b in bgs]))
+    out["empty"] = evaluate(detector, empty_frames([b for bgs in scenes.values() for b in bgs]), floor=floor)
     return out
 
 
-def _total(parts: list[dict]) -> dict:
-    frames = sum(p["frames"] for p in parts)
-    people = sum(p["people"] for p in parts)
-    det = sum(p["detected"] for p in parts)
-    fp = sum(p["false_positives"] for p in parts)
-    return {"frames": frames, "people": people, "detected": det, "detection_rate": det / max(people, 1),
-            "false_positives": fp, "fp_per_frame": fp / max(frames, 1)}
 
 
 __all__ = ["SPLITS", "background_files", "composite_frames", "composite_scene", "empty_frames", "evaluate_composite",

@@ -25,8 +25,10 @@ import numpy as np
 
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
+from lsn.geometry import transform_points
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.floor import FloorTracker
 from lsn.sim.camera import DepthCamera, robot_camera_pose
 from lsn.sim.motion import PeopleTrack, random_walkers
 from lsn.sim.occlusion import cupboard_between
@@ -134,14 +136,37 @@ def split_truth(camera: DepthCamera, frame: RGBDFrame, min_visible: float = 0.3)
     return np.array(truths).reshape(-1, 2), np.array(dont).reshape(-1, 2)
 
 
-def score(detector: SurfaceNormalDetector, sample: EvalSample, radius: float = 0.5) -> tuple[int, int, int]:
-    """True positives, false negatives and false positives of ``detector`` on one frame.
+FLOORS = ("known", "auto")
+"""How an evaluation gives the detector its floor: the simulator's camera pose (``"known"``), or found in each
+cloud as ``lsn detect rgbd`` does by default (``"auto"``: :func:`lsn.rgbd.floor.estimate_floor`, a
+:class:`~lsn.rgbd.floor.FloorTracker` over a sequence); either way the detections are scored in the true floor frame."""
 
-    Detections are matched to ``sample.truths`` within ``radius`` m (Hungarian assignment); the
-    unmatched ones within ``radius`` of a don't-care person are not false positives.
+
+def detect_frame(detector: SurfaceNormalDetector, frame: RGBDFrame, floor: str = "known",
+                 tracker: FloorTracker | None = None) -> tuple[list, np.ndarray, bool]:
+    """The detections of one frame, their (x, y) in the frame's true floor frame, and whether the floor was not found.
+
+    ``floor="auto"`` fits the floor in the cloud (with ``tracker``: the sequence's floor); a frame whose fit fails
+    (no floor in view or in the sequence so far) gives no detections.
     """
-    dets = detector.detect(sample.frame.points, pose=sample.frame.pose)
-    pos = np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2)
+    if floor not in FLOORS:
+        raise InputError(f"floor must be one of {FLOORS}, got {floor!r}")
+    if floor == "known":
+        dets = detector.detect(frame.points, pose=frame.pose)
+        return dets, np.array([d.floor_position[:2] for d in dets]).reshape(-1, 2), False
+    try:
+        dets = (detector.detect(frame.points, auto_floor=True) if tracker is None
+                else detector.detect(frame.points, floor_tracker=tracker))
+    except InputError as exc:
+        if "no floor" not in str(exc):
+            raise
+        return [], np.zeros((0, 2)), True
+    sensor = np.array([d.position for d in dets]).reshape(-1, 3)
+    return dets, transform_points(sensor, frame.pose)[:, :2], False
+
+
+def _counts(pos: np.ndarray, sample: EvalSample, radius: float) -> tuple[int, int, int]:
+    """True positives, false negatives and false positives of detections at floor (x, y) ``pos`` on ``sample``."""
     m = match_positions(pos, sample.truths.reshape(-1, 2), radius)
     rest = pos[m.unmatched_detections]
     fp = len(rest)
@@ -150,15 +175,31 @@ def score(detector: SurfaceNormalDetector, sample: EvalSample, radius: float = 0
     return m.n_true_positives, m.n_false_negatives, fp
 
 
-def evaluate(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5) -> dict[str, float]:
-    """Detection rate and false positives per frame on ``frames`` (:func:`score` summed)."""
-    tp = fn = fp = 0
+def score(detector: SurfaceNormalDetector, sample: EvalSample, radius: float = 0.5, floor: str = "known"
+          ) -> tuple[int, int, int]:
+    """True positives, false negatives and false positives of ``detector`` on one frame.
+
+    Detections are matched to ``sample.truths`` within ``radius`` m (Hungarian assignment); the
+    unmatched ones within ``radius`` of a don't-care person are not false positives. ``floor``: see :data:`FLOORS`.
+    """
+    return _counts(detect_frame(detector, sample.frame, floor)[1], sample, radius)
+
+
+def evaluate(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5,
+             floor: str = "known") -> dict[str, float]:
+    """Detection rate and false positives per frame on ``frames`` (:func:`score` summed); with ``floor="auto"`` also
+    ``floor_failures``, the frames whose floor was not found (every person there missed)."""
+    tp = fn = fp = failed = 0
     for sample in frames:
-        a, b, c = score(detector, sample, radius)
-        tp, fn, fp = tp + a, fn + b, fp + c
+        _, pos, no_floor = detect_frame(detector, sample.frame, floor)
+        a, b, c = _counts(pos, sample, radius)
+        tp, fn, fp, failed = tp + a, fn + b, fp + c, failed + no_floor
     n = max(len(frames), 1)
-    return {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
-            "false_positives": fp, "fp_per_frame": fp / n}
+    out = {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
+           "false_positives": fp, "fp_per_frame": fp / n}
+    if floor != "known":
+        out["floor_failures"] = failed
+    return out
 
 
 def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float] = (0.4, 0.6)) -> Iterator[EvalSample]:
@@ -223,11 +264,12 @@ def group_frames(n_frames: int, seed: int = 4000, *, sizes: tuple[int, ...] = (2
         yield EvalSample(frame, truths, dont)
 
 
-def group_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5) -> dict[str, float]:
+def group_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5,
+                floor: str = "known") -> dict[str, float]:
     """:func:`evaluate` plus the share of frames in which every person that counts was found (``all_found_rate``)."""
     tp = fn = fp = all_found = 0
     for sample in frames:
-        a, b, c = score(detector, sample, radius)
+        a, b, c = score(detector, sample, radius, floor)
         tp, fn, fp, all_found = tp + a, fn + b, fp + c, all_found + (b == 0)
     n = max(len(frames), 1)
     return {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
@@ -322,41 +364,53 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
 
 
 def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], background=None,
-                   radius: float = 0.5) -> dict[str, dict[str, float]]:
-    """:func:`f1_rates` of ``detector`` over one fixed camera's ``frames`` in order, the pose known.
+                   radius: float = 0.5, floor: str = "known") -> dict[str, dict[str, float]]:
+    """:func:`f1_rates` of ``detector`` over one fixed camera's ``frames`` in order.
 
     Returns ``"single"`` (each frame on its own) and, with ``background`` (a
     :class:`lsn.rgbd.background.StaticBackground`, reset first), ``"background"``: the same detections
     passed through it frame by frame, as ``detect(..., background=)`` does; ``"single_settled"`` and
     ``"background_settled"`` score only the frames from the model's ``min_frames`` on (no surface is
-    static before).
+    static before). ``floor="auto"``: the floor of one :class:`~lsn.rgbd.floor.FloorTracker` over the
+    sequence, as ``lsn detect rgbd DIR_OR_BAG`` takes it (each rate then holds ``floor_failures``).
     """
     if background is not None:
         background.reset()
     settle = background.config.min_frames if background is not None else 0
     keys = ("single", "background") if background is not None else ("single",)
-    counts = {f"{k}{s}": [0, 0, 0, 0] for k in keys for s in ("", "_settled")}
+    counts = {f"{k}{s}": [0, 0, 0, 0, 0] for k in keys for s in ("", "_settled")}
+    tracker = detector.floor_tracker() if floor == "auto" else None
     for n, sample in enumerate(frames):
         fr = sample.frame
-        dets = detector.detect(fr.points, pose=fr.pose)
-        runs = {"single": dets}
+        dets, pos, no_floor = detect_frame(detector, fr, floor, tracker)
+        runs = {"single": (dets, pos)}
         if background is not None:
-            runs["background"] = background(fr.points, fr.pose, dets)
-        for key, ds in runs.items():
-            pos = np.array([d.floor_position[:2] for d in ds]).reshape(-1, 2)
-            m = match_positions(pos, sample.truths.reshape(-1, 2), radius)
-            rest = pos[m.unmatched_detections]
-            n_fp = len(rest)
-            if len(sample.dont_care) and len(rest):
-                n_fp = match_positions(rest, sample.dont_care.reshape(-1, 2), radius).n_false_positives
+            pose = fr.pose if floor == "known" or no_floor else detector.last_pose_
+            kept = background(fr.points, pose, dets) if not no_floor else []
+            keep = np.array([any(k is d for k in kept) for d in dets], dtype=bool)
+            runs["background"] = (kept, pos[keep])
+        for key, (_, p) in runs.items():
+            tp, fn, fp = _counts(p, sample, radius)
             for name in (key, f"{key}_settled") if n >= settle else (key,):
                 c = counts[name]
-                c[0], c[1], c[2], c[3] = c[0] + m.n_true_positives, c[1] + m.n_false_negatives, c[2] + n_fp, c[3] + 1
+                c[0], c[1], c[2], c[3], c[4] = c[0] + tp, c[1] + fn, c[2] + fp, c[3] + 1, c[4] + no_floor
     out = {}
-    for key, (tp, fn, fp, nf) in counts.items():
+    for key, (tp, fn, fp, nf, failed) in counts.items():
         out[key] = f1_rates({"frames": nf, "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
                              "false_positives": fp, "fp_per_frame": fp / max(nf, 1)})
+        if floor != "known":
+            out[key]["floor_failures"] = failed
     return out
+
+
+def sum_rates(parts: list[dict]) -> dict:
+    """The rates of :func:`evaluate` over several parts (frames, people, detections and false positives added up;
+    ``floor_failures`` too where the parts hold them)."""
+    keys = ("frames", "people", "detected", "false_positives") + (
+        ("floor_failures",) if any("floor_failures" in p for p in parts) else ())
+    tot = {k: sum(p.get(k, 0) for p in parts) for k in keys}
+    return {**tot, "detection_rate": tot["detected"] / max(tot["people"], 1),
+            "fp_per_frame": tot["false_positives"] / max(tot["frames"], 1)}
 
 
 def f1_rates(res: dict[str, float]) -> dict[str, float]:

@@ -222,3 +222,19 @@ def test_a_far_real_floor_does_not_wander_with_the_ransac_sample(real_file):
     mean = planes[:, :3].mean(axis=0) / np.linalg.norm(planes[:, :3].mean(axis=0))
     assert np.degrees(np.arccos(np.clip(planes[:, :3] @ mean, -1, 1))).max() < 0.2
     assert planes[0, 3] == pytest.approx(1.38, abs=0.02)
+
+
+def test_a_floor_rolled_beyond_max_roll_is_no_floor():
+    """The floor of a camera rolled 20 deg about its optical axis is found; rolled 35 deg it is refused as a floor
+    (a slope or a furniture face seen sideways) unless max_roll_deg allows it."""
+    for roll, cfg, found in ((20.0, FloorConfig(), True), (35.0, FloorConfig(), False),
+                             (35.0, FloorConfig(max_roll_deg=40.0), True)):
+        cloud, _, truth = _lab_frame(roll_deg=roll)
+        if not found:
+            with pytest.raises(InputError, match="rolled at most 25 deg"):
+                estimate_floor(cloud.reshape(-1, 3), cfg)
+            continue
+        height, angle = _height_and_angle(estimate_floor(cloud.reshape(-1, 3), cfg), truth)
+        assert height == pytest.approx(2.4, abs=0.02) and angle < 1.0, roll
+    with pytest.raises(InputError, match="max_roll_deg"):
+        FloorConfig(max_roll_deg=0.0)

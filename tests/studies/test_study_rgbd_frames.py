@@ -6,6 +6,7 @@ import ast
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import lsn.io.frames
 import lsn.rgbd
@@ -83,3 +84,36 @@ def test_placement_frames_never_put_the_camera_inside_furniture():
     frames = list(placement_frames("robot", 9, seed=9400))
     assert len(frames) == 9
     assert min(np.isfinite(s.frame.points).all(axis=-1).mean() for s in frames) > 0.2
+
+
+def test_the_evaluation_with_the_floor_found_scores_in_the_true_floor_frame():
+    """``floor="auto"``: the detector fits the floor itself (as ``lsn detect rgbd`` does), and its people are mapped
+    into the simulator's floor frame through the true camera pose, not read in the frame of its own fit."""
+    import dataclasses
+
+    from lsn.rgbd.floor import plane_of_pose
+    from lsn.studies.rgbd_evaluation import detect_frame, sequence_rates
+
+    rng = np.random.default_rng(4)
+    scene = make_scene("laboratory", rng, poses=["standing"], ceiling=False)
+    person = scene.people[0].position[:2]
+    camera = DepthCamera()
+    cam_xy = person - np.array([3.0, 0.0])
+    frame = camera.render(scene, robot_camera_pose(float(cam_xy[0]), float(cam_xy[1]), 0.0, height=1.2), rng)
+    sample = EvalSample(frame, *split_truth(camera, frame))
+    detector = SurfaceNormalDetector.default()
+    dets, pos, failed = detect_frame(detector, frame, "auto")
+    assert not failed and len(dets) == 1
+    np.testing.assert_allclose(pos[0], person, atol=0.15)  # the room's frame: the person is 3 m ahead of the camera
+    assert np.linalg.norm(dets[0].floor_position[:2] - person) > 1.0  # the fit's own frame is another
+    assert plane_of_pose(detector.last_pose_)[3] == pytest.approx(1.2, abs=0.03)  # its own floor: 1.2 m below
+    assert score(detector, sample, floor="auto") == (1, 0, 0)
+    res = evaluate(detector, [sample], floor="auto")
+    assert (res["detected"], res["false_positives"], res["floor_failures"]) == (1, 0, 0)
+    assert "floor_failures" not in evaluate(detector, [sample])
+    # a frame without floor: nobody found, counted as a floor failure, not an error
+    blind = dataclasses.replace(frame, points=np.where(frame.points[..., 1:2] > 0.0, np.nan, frame.points))
+    res = evaluate(detector, [EvalSample(blind, sample.truths, sample.dont_care)], floor="auto")
+    assert (res["detected"], res["floor_failures"]) == (0, 1)
+    seq = sequence_rates(detector, [sample, EvalSample(blind, sample.truths, sample.dont_care)], floor="auto")
+    assert seq["single"]["detected"] == 2 and seq["single"]["floor_failures"] == 0  # the tracker kept the floor

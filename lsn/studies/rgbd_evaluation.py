@@ -29,7 +29,7 @@ from lsn.geometry import transform_points
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.floor import FloorTracker
-from lsn.sim.camera import DepthCamera, robot_camera_pose
+from lsn.sim.camera import KINECT_V2, DepthCamera, DepthCameraConfig, robot_camera_pose
 from lsn.sim.motion import PeopleTrack, random_walkers
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, place_group, random_pose_kwargs, sample_body
@@ -81,12 +81,21 @@ def _camera_pose(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, targe
     return pose, c
 
 
-def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visible: float = 0.3) -> Iterator[EvalSample]:
-    """Simulated frames of ``category`` (see module doc) with the people that count; a seed fixes them."""
+#: Depth cameras the held-out frames can be rendered with (``lsn eval rgbd --sensor``): those of training
+#: (:data:`SENSORS`) and the Kinect v2 (time of flight, 512x424, 70.6 x 60 deg; never in the RGB-D training).
+EVAL_SENSORS: dict[str, DepthCameraConfig] = {**SENSORS, "kinect_v2": KINECT_V2}
+
+
+def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visible: float = 0.3,
+                    camera: DepthCameraConfig | None = None) -> Iterator[EvalSample]:
+    """Simulated frames of ``category`` (see module doc) with the people that count; a seed fixes them.
+
+    ``camera``: the depth camera that renders them (default: the Kinect v1, ``lsn.sim.camera.KINECT_V1``).
+    """
     if category not in CATEGORIES:
         raise InputError(f"category must be one of {CATEGORIES}, got {category!r}")
     rng = np.random.default_rng(seed)
-    camera = DepthCamera()
+    camera = DepthCamera() if camera is None else DepthCamera(camera)
     made = 0
     while made < n_frames:
         kind = str(rng.choice(_ROOMS))
@@ -459,6 +468,6 @@ def merge_rates(detector: SurfaceNormalDetector, frames: list[EvalSample]) -> di
     return out
 
 
-__all__ = ["CATEGORIES", "PLACEMENTS", "SENSORS", "EvalSample", "add_desk_clutter", "evaluate", "f1_rates", "group_frames",
+__all__ = ["CATEGORIES", "EVAL_SENSORS", "PLACEMENTS", "SENSORS", "EvalSample", "add_desk_clutter", "evaluate", "f1_rates", "group_frames",
            "fixed_camera_sequence", "group_rates", "torso_clutter", "held_out_frames", "merge_rates", "placement_frames", "placement_pose", "score",
            "sequence_rates", "side_by_side_frames", "split_truth"]

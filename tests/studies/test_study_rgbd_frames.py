@@ -117,3 +117,13 @@ def test_the_evaluation_with_the_floor_found_scores_in_the_true_floor_frame():
     assert (res["detected"], res["floor_failures"]) == (0, 1)
     seq = sequence_rates(detector, [sample, EvalSample(blind, sample.truths, sample.dont_care)], floor="auto")
     assert seq["single"]["detected"] == 2 and seq["single"]["floor_failures"] == 0  # the tracker kept the floor
+
+
+def test_held_out_frames_render_with_the_camera_asked_for():
+    from lsn.studies.rgbd_evaluation import EVAL_SENSORS
+
+    default = next(held_out_frames("standing", 1, seed=5))
+    same = next(held_out_frames("standing", 1, seed=5, camera=EVAL_SENSORS["kinect_v1"]))
+    np.testing.assert_array_equal(default.frame.points, same.frame.points)  # the default is the Kinect v1
+    tof = next(held_out_frames("standing", 1, seed=5, camera=EVAL_SENSORS["kinect_v2"]))
+    assert default.frame.points.shape == (480, 640, 3) and tof.frame.points.shape == (424, 512, 3)

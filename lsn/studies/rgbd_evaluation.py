@@ -29,13 +29,14 @@ from lsn.geometry import transform_points
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.floor import FloorTracker
-from lsn.sim.camera import KINECT_V2, DepthCamera, DepthCameraConfig, robot_camera_pose
+from lsn.sim.camera import DepthCamera, DepthCameraConfig, robot_camera_pose
 from lsn.sim.motion import PeopleTrack, random_walkers
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, place_group, random_pose_kwargs, sample_body
 from lsn.sim.rooms import make_scene
 from lsn.sim.scene import Scene
 from lsn.studies.rgbd_training import (
+    CAMERAS,
     PLACEMENTS,
     SENSORS,
     add_desk_clutter,
@@ -81,9 +82,9 @@ def _camera_pose(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray, targe
     return pose, c
 
 
-#: Depth cameras the held-out frames can be rendered with (``lsn eval rgbd --sensor``): those of training
-#: (:data:`SENSORS`) and the Kinect v2 (time of flight, 512x424, 70.6 x 60 deg; never in the RGB-D training).
-EVAL_SENSORS: dict[str, DepthCameraConfig] = {**SENSORS, "kinect_v2": KINECT_V2}
+#: Depth cameras the held-out frames can be rendered with (``lsn eval rgbd --sensor``): the training study's
+#: :data:`~lsn.studies.rgbd_training.CAMERAS` (the shipped model saw the Kinect v1 and the Xtion, not the Kinect v2).
+EVAL_SENSORS: dict[str, DepthCameraConfig] = CAMERAS
 
 
 def held_out_frames(category: str, n_frames: int, seed: int = 1000, *, min_visible: float = 0.3,

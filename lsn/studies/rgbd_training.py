@@ -35,7 +35,7 @@ from lsn.errors import InputError
 from lsn.geometry import CameraIntrinsics
 from lsn.io.frames import RGBDFrame
 from lsn.sim import furniture
-from lsn.sim.camera import KINECT_V1, DepthCamera, DepthCameraConfig, robot_camera_pose
+from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthCameraConfig, robot_camera_pose
 from lsn.sim.furniture import footprint_overlaps
 from lsn.sim.geometry import box
 from lsn.sim.motion import free_floor_obstacles
@@ -71,6 +71,10 @@ class TrainingConfig:
     camera_tilt_deg: tuple[float, float] = field((0.0, 25.0), description="range of the camera's downward tilt (deg)")
     person_distance: tuple[float, float] = field((0.9, 5.0), description="range of horizontal person distances (m)")
     n_furniture: tuple[int, int] = field((4, 10), description="range of furniture items in a negative room")
+    sensors: tuple[str, ...] = field(
+        (), description="more depth cameras of CAMERAS (xtion, kinect_v2) the frames are rendered with: each frame takes "
+        "the Kinect v1 or one of these at random (own random stream; none: every frame the Kinect v1, the placement "
+        "frames a Kinect v1 or an Xtion)")
     seed: int = field(0, description="seed of everything drawn")
 
     def __post_init__(self) -> None:
@@ -91,6 +95,9 @@ class TrainingConfig:
                 raise InputError(f"TrainingConfig.{name} must be a range ({low} <= low <= high <= {high}), got {lo}, {hi}")
         if self.seed < 0:
             raise InputError(f"TrainingConfig.seed must be >= 0, got {self.seed}")
+        unknown = [n for n in self.sensors if n not in CAMERAS]
+        if unknown or len(self.sensors) > 8:
+            raise InputError(f"TrainingConfig.sensors must be at most 8 of {sorted(CAMERAS)}, got {list(self.sensors)}")
 
     @property
     def n_frames(self) -> int:
@@ -188,6 +195,23 @@ SENSORS: dict[str, DepthCameraConfig] = {
     "kinect_v1": KINECT_V1,
     "xtion": dataclasses.replace(KINECT_V1, intrinsics=CameraIntrinsics(fx=570.3, fy=570.3)),
 }
+#: Every depth camera training and evaluation frames can be rendered with (:data:`SENSORS` and the Kinect v2,
+#: time of flight, 512x424, 70.6 x 60 deg).
+CAMERAS: dict[str, DepthCameraConfig] = {**SENSORS, "kinect_v2": KINECT_V2}
+
+
+class _CameraDraw:
+    """The camera of each training frame: the Kinect v1, or with ``sensors`` one of it and them at random."""
+
+    def __init__(self, sensors: tuple[str, ...], seed: int) -> None:
+        self.names = ["kinect_v1", *sensors]
+        self.cameras = {n: DepthCamera(CAMERAS[n]) for n in self.names}
+        self.rng = np.random.default_rng([seed, 13])
+
+    def __call__(self) -> DepthCamera:
+        if len(self.names) == 1:  # (no draw: the frames of the default training set do not change)
+            return self.cameras["kinect_v1"]
+        return self.cameras[self.names[int(self.rng.integers(len(self.names)))]]
 
 
 def placement_pose(rng: np.random.Generator, placement: str, position: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -278,15 +302,17 @@ def free_spot(rng: np.random.Generator, scene: Scene, clearance: float) -> np.nd
     return None
 
 
-def placement_training_frames(n: int, rng: np.random.Generator) -> Iterator[tuple[str, RGBDFrame]]:
+def placement_training_frames(n: int, rng: np.random.Generator, sensors: tuple[str, ...] = ()
+                              ) -> Iterator[tuple[str, RGBDFrame]]:
     """Offices and labs with desks, monitors and PC towers seen from the camera placements, with their kind.
 
     Frame ``k`` uses placement ``k mod 3`` (:data:`PLACEMENTS`: robot, tripod, elevated) in a room corner
-    looking at the room's centre, a Kinect v1 or an Xtion (:data:`SENSORS`). Even frames are people-free
+    looking at the room's centre, a Kinect v1 or an Xtion (:data:`SENSORS`; and ``sensors`` of :data:`CAMERAS`). Even
+    frames are people-free
     (kind "negative") with :func:`add_desk_clutter` and up to 3 :func:`torso_clutter` things; odd ones hold
     1-4 standing, walking or sitting people among the desk clutter (kind "mixed": clusters labelled by purity).
     """
-    cameras = {k: DepthCamera(dataclasses.replace(c, colors=False)) for k, c in SENSORS.items()}
+    cameras = {k: DepthCamera(dataclasses.replace(CAMERAS[k], colors=False)) for k in dict.fromkeys([*SENSORS, *sensors])}
     names = list(PLACEMENTS)
     k = 0
     while k < n:
@@ -346,11 +372,12 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple
         camera -> floor ``pose``, the scene's ``people``), without visible fractions.
     """
     rng = np.random.default_rng(config.seed)
-    camera = DepthCamera()
+    camera = _CameraDraw(config.sensors, config.seed)
     yield from _room_frames(config, rng, camera, config.n_room_negative_frames, people=False)
     yield from _room_frames(config, rng, camera, config.n_mixed_frames, people=True)
     if config.n_placement_frames:  # its own generator: the frames before and after do not change with it
-        yield from placement_training_frames(config.n_placement_frames, np.random.default_rng([config.seed, 12]))
+        yield from placement_training_frames(config.n_placement_frames, np.random.default_rng([config.seed, 12]),
+                                             config.sensors)
     for k in range(config.n_negative_frames + config.n_positive_frames):
         negative = k < config.n_negative_frames
         w, d = float(rng.uniform(4.5, 8.0)), float(rng.uniform(4.0, 8.0))
@@ -404,13 +431,13 @@ def simulate_frames(config: TrainingConfig = TrainingConfig()) -> Iterator[tuple
                     scene.add_person(objs, truth)
                     taken.append((truth.box_min[:2], truth.box_max[:2]))
                     break
-        yield ("negative" if negative else "positive"), camera.render(scene, pose, rng, visibility=False)
+        yield ("negative" if negative else "positive"), camera().render(scene, pose, rng, visibility=False)
 
 
 _ROOM_KINDS = ("office", "laboratory", "corridor", "living_room", "entrance")
 
 
-def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera: DepthCamera, n: int, *,
+def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera: _CameraDraw, n: int, *,
                  people: bool) -> Iterator[tuple[str, RGBDFrame]]:
     """Frames of :func:`lsn.sim.rooms.make_scene` rooms seen from a robot pose inside them, with their kind."""
     for _ in range(n):
@@ -425,7 +452,7 @@ def _room_frames(config: TrainingConfig, rng: np.random.Generator, camera: Depth
         yaw = [0.0, math.pi, math.pi / 2, -math.pi / 2][side] + float(rng.uniform(-0.6, 0.6))
         pose = robot_camera_pose(x, y, yaw, height=float(rng.uniform(*config.camera_height)),
                                  tilt=math.radians(float(rng.uniform(*config.camera_tilt_deg))))
-        yield ("mixed" if people else "negative"), camera.render(scene, pose, rng, visibility=False)
+        yield ("mixed" if people else "negative"), camera().render(scene, pose, rng, visibility=False)
 
 
 def training_set(

@@ -1,7 +1,9 @@
 """Simulated training frames: kinds, labels and sample counts as the paper's capture procedure."""
 
 import numpy as np
+import pytest
 
+from lsn.errors import InputError
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.studies.rgbd_training import TrainingConfig, simulate_frames, training_set
 
@@ -48,3 +50,16 @@ def test_placement_frames_cover_the_three_placements_and_both_sensors():
         assert f.intrinsics in {c.intrinsics for c in SENSORS.values()}
     cfg = TrainingConfig(n_negative_frames=0, n_room_negative_frames=1, n_positive_frames=1, n_placement_frames=2, seed=5)
     assert [k for k, _ in simulate_frames(cfg)] == ["negative", "negative", "mixed", "positive"]
+
+
+def test_training_frames_take_the_cameras_asked_for():
+    from lsn.studies.rgbd_training import CAMERAS, TrainingConfig, simulate_frames
+
+    small = {"n_negative_frames": 3, "n_room_negative_frames": 3, "n_positive_frames": 3, "n_placement_frames": 3}
+    plain = [f.points.shape[:2] for _, f in simulate_frames(TrainingConfig(**small))]
+    assert set(plain) == {(480, 640)}  # the Kinect v1 (and the Xtion's 640x480 in the placement frames)
+    mixed = [f.points.shape[:2] for _, f in simulate_frames(TrainingConfig(**small, sensors=("kinect_v2",)))]
+    assert (424, 512) in mixed and (480, 640) in mixed
+    assert CAMERAS["kinect_v2"].intrinsics.width == 512
+    with pytest.raises(InputError, match="sensors"):
+        TrainingConfig(sensors=("kinect_v3",))

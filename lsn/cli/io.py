@@ -44,6 +44,8 @@ def describe(path: Path) -> list[str]:
             lines.append(
                 f"  extent: x {lo[0]:.3f}..{hi[0]:.3f}, y {lo[1]:.3f}..{hi[1]:.3f}, z {lo[2]:.3f}..{hi[2]:.3f} m"
             )
+        if c.height > 1 and n_valid:
+            lines.append(_camera_axes(c.points))
         if c.fields:
             lines.append(f"  other fields: {', '.join(sorted(c.fields))}")
         return lines
@@ -61,6 +63,23 @@ def describe(path: Path) -> list[str]:
     raise DataFileError(
         f"{path}: lsn reads bags (.bag, .db3, .mcap, .zip, ROS 2 folders), clouds (.pcd, .ply, .npz) and images"
     )
+
+
+_AXES_NAMES = {((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)): "the optical frame: x right, y down, z forward",
+               ((0.0, 0.0, -1.0), (1.0, 0.0, 0.0)): "camera_link: x forward, y left, z up"}
+
+
+def _camera_axes(points: object) -> str:
+    """The line of ``lsn info`` that says which way an organised cloud's camera looks (``sensor_axes``)."""
+    from lsn.rgbd.floor import FloorConfig, sensor_axes
+
+    fc = sensor_axes(points, FloorConfig())  # type: ignore[arg-type]
+    if fc.axes != "given":
+        return "  camera axes: not read off the image (not one camera's rays); the floor fit takes the optical frame"
+    name = _AXES_NAMES.get((fc.down, fc.forward), "neither the optical frame nor camera_link")
+    fmt = ", ".join
+    return (f"  camera axes from the image: down ({fmt(f'{v:g}' for v in fc.down)}), "
+            f"forward ({fmt(f'{v:g}' for v in fc.forward)}): {name}")
 
 
 def _is_model_file(path: Path) -> bool:

@@ -38,3 +38,17 @@ def test_info_on_a_bad_file_is_one_clear_error(io_cli, capsys, tmp_path):
     other.write_text("hello")
     assert io_cli(["info", str(other)]) == 1
     assert "lsn reads bags" in capsys.readouterr().err
+
+
+def test_info_says_which_way_an_organised_clouds_camera_looks(io_cli, capsys, tmp_path):
+    from lsn.sim.analytic_rgbd import AnalyticScene, Camera, Cylinder, render
+
+    optical, _, _ = render(AnalyticScene([], [Cylinder(2.5, 0.0, person_id=0)]), Camera(scale=0.25, pitch_deg=10.0))
+    link = optical @ np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]).T  # x forward, y left, z up
+    files = [write_cloud(tmp_path / f"{n}.pcd", p) for n, p in (("optical", optical), ("link", link))]
+    noise = write_cloud(tmp_path / "noise.pcd", np.random.default_rng(0).normal(size=(30, 40, 3)))
+    assert io_cli(["info", *map(str, files), str(noise)]) == 0
+    out = capsys.readouterr().out
+    assert "camera axes from the image: down (0, 1, 0), forward (0, 0, 1): the optical frame" in out
+    assert "camera axes from the image: down (0, 0, -1), forward (1, 0, 0): camera_link" in out
+    assert "camera axes: not read off the image" in out

@@ -53,13 +53,19 @@ def test_the_simulated_frame_trains_the_detector_as_the_training_study_counts_it
     assert det.training_["n_negative"] == int((y == 0).sum()) > 0
 
 
-def test_the_simulated_frame_is_what_the_evaluation_scores():
+def _one_person_3m_ahead():
+    """A laboratory with one standing person, seen 3 m ahead by a Kinect v1 1.2 m up: (camera, frame, person x, y)."""
     rng = np.random.default_rng(4)
     scene = make_scene("laboratory", rng, poses=["standing"], ceiling=False)
     person = scene.people[0].position[:2]
     camera = DepthCamera()
     cam_xy = person - np.array([3.0, 0.0])
     frame = camera.render(scene, robot_camera_pose(float(cam_xy[0]), float(cam_xy[1]), 0.0, height=1.2), rng)
+    return camera, frame, person
+
+
+def test_the_simulated_frame_is_what_the_evaluation_scores():
+    camera, frame, person = _one_person_3m_ahead()
     assert isinstance(frame, lsn.rgbd.RGBDFrame)
     truths, dont = split_truth(camera, frame)
     np.testing.assert_allclose(truths, [person])  # in full view, 3 m ahead
@@ -94,12 +100,7 @@ def test_the_evaluation_with_the_floor_found_scores_in_the_true_floor_frame():
     from lsn.rgbd.floor import plane_of_pose
     from lsn.studies.rgbd_evaluation import detect_frame, sequence_rates
 
-    rng = np.random.default_rng(4)
-    scene = make_scene("laboratory", rng, poses=["standing"], ceiling=False)
-    person = scene.people[0].position[:2]
-    camera = DepthCamera()
-    cam_xy = person - np.array([3.0, 0.0])
-    frame = camera.render(scene, robot_camera_pose(float(cam_xy[0]), float(cam_xy[1]), 0.0, height=1.2), rng)
+    camera, frame, person = _one_person_3m_ahead()
     sample = EvalSample(frame, *split_truth(camera, frame))
     detector = SurfaceNormalDetector.default()
     dets, pos, failed = detect_frame(detector, frame, "auto")

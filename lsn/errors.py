@@ -19,6 +19,10 @@ class InputError(LsnError, ValueError):
     """An argument has the wrong shape, dtype, units or values (NaN, inf, empty)."""
 
 
+class NoFloorError(InputError):
+    """No floor was found in a cloud (none in view, or too little of it): give the floor plane or the pose."""
+
+
 class ConfigError(LsnError, ValueError):
     """A configuration or pipeline file is malformed or has unknown keys."""
 

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 from lsn.cli import Command, non_negative_int, positive_int
 from lsn.config import load_toml, pipeline_names, pipeline_path
-from lsn.errors import DataFileError, InputError
+from lsn.errors import DataFileError, InputError, NoFloorError
 
 if TYPE_CHECKING:
     import numpy as np
@@ -187,7 +187,7 @@ def _detect_sequence(args: argparse.Namespace, det: SurfaceNormalDetector) -> in
     for stamp, name, cloud in iter_clouds(args.file, args.topic):
         try:
             people = det.detect(cloud, floor_tracker=tracker, background=background, **kwargs)
-        except InputError as exc:
+        except NoFloorError as exc:
             if tracker is None or "plane_" in vars(tracker):
                 raise
             print(f"{name}: skipped, no floor found yet ({exc})", file=sys.stderr)  # the frame, not the sequence

@@ -33,7 +33,7 @@ from typing import Literal
 import numpy as np
 
 from lsn.config import field
-from lsn.errors import InputError, NotFittedError
+from lsn.errors import InputError, NoFloorError, NotFittedError
 
 log = logging.getLogger(__name__)
 
@@ -263,8 +263,8 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
 
     Raises
     ------
-    InputError
-        No near-horizontal plane with enough support (no floor in view).
+    NoFloorError
+        No near-horizontal plane with enough support (no floor in view); an :class:`~lsn.errors.InputError`.
     """
     config = sensor_axes(points, config)
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
@@ -272,7 +272,7 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         p = p[np.einsum("ij,ij->i", p, p) <= config.max_range**2]  # NaN / inf fail too
     rng = np.random.default_rng(config.seed)
     if len(p) < max(3, config.min_points):
-        raise InputError(f"no floor found: only {len(p)} finite points within {config.max_range:g} m, need {config.min_points}")
+        raise NoFloorError(f"no floor found: only {len(p)} finite points within {config.max_range:g} m, need {config.min_points}")
     sample = p[rng.choice(len(p), size=min(config.n_sample, len(p)), replace=False)]
     lattice = p[:: max(1, len(p) // _POLISH_POINTS)]  # what each plane found is refitted to
     upright = _Upright.of(config)
@@ -313,8 +313,8 @@ def estimate_floor(points: np.ndarray, config: FloorConfig = FloorConfig()) -> n
         rest = rest[~inl]
     if not planes:
         if rejected:
-            raise InputError(f"no floor found: no plausible floor plane ({'; '.join(rejected)}); give --floor-plane or --pose")
-        raise InputError(
+            raise NoFloorError(f"no floor found: no plausible floor plane ({'; '.join(rejected)}); give --floor-plane or --pose")
+        raise NoFloorError(
             f"no floor found: no plane within {config.max_tilt_deg:g} deg of the sensor's up direction "
             f"{tuple(round(float(v), 3) + 0.0 for v in up)}, rolled at most {config.max_roll_deg:g} deg, holds {need} of "
             f"{len(sample)} sampled points; give --floor-plane "
@@ -521,7 +521,7 @@ class FloorTracker:
         cfg = sensor_axes(points, self.config)
         try:
             plane = estimate_floor(p, cfg)
-        except InputError as exc:
+        except NoFloorError as exc:
             if first:
                 raise
             self.n_kept_ += 1

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lsn.errors import InputError
+from lsn.errors import InputError, NoFloorError
 from lsn.eval.matching import match_positions
 from lsn.geometry import transform_points
 from lsn.io.frames import RGBDFrame
@@ -167,9 +167,7 @@ def detect_frame(detector: SurfaceNormalDetector, frame: RGBDFrame, floor: str =
     try:
         dets = (detector.detect(frame.points, auto_floor=True) if tracker is None
                 else detector.detect(frame.points, floor_tracker=tracker))
-    except InputError as exc:
-        if "no floor" not in str(exc):
-            raise
+    except NoFloorError:
         return [], np.zeros((0, 2)), True
     sensor = np.array([d.position for d in dets]).reshape(-1, 3)
     return dets, transform_points(sensor, frame.pose)[:, :2], False

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lsn.errors import InputError, NotFittedError
+from lsn.errors import InputError, NoFloorError, NotFittedError
 from lsn.geometry import invert_pose, transform_points
 from lsn.rgbd.floor import FloorConfig, FloorTracker, estimate_floor, pose_from_plane, sensor_axes
 from lsn.sim.analytic_rgbd import AnalyticScene, Box, Camera, Cylinder, render
@@ -51,7 +51,7 @@ def test_floor_ignores_walls_and_errors_without_floor():
     # a wall straight ahead and nothing else: no floor
     wall = np.stack(np.meshgrid(np.linspace(-1, 1, 40), np.linspace(-1, 1, 40)), -1).reshape(-1, 2)
     pts = np.c_[wall, np.full(len(wall), 3.0)]
-    with pytest.raises(InputError, match="no floor"):
+    with pytest.raises(NoFloorError, match="no floor"):  # an InputError the caller can tell from a bad cloud
         estimate_floor(pts, FloorConfig(min_points=50))
     with pytest.raises(InputError):
         estimate_floor(np.full((100, 3), np.nan))

@@ -128,3 +128,15 @@ def test_held_out_frames_render_with_the_camera_asked_for():
     np.testing.assert_array_equal(default.frame.points, same.frame.points)  # the default is the Kinect v1
     tof = next(held_out_frames("standing", 1, seed=5, camera=EVAL_SENSORS["kinect_v2"]))
     assert default.frame.points.shape == (480, 640, 3) and tof.frame.points.shape == (424, 512, 3)
+
+
+def test_the_eval_command_offers_every_camera_of_the_study():
+    import argparse
+
+    from lsn.cli.rgbd import _eval_arguments
+    from lsn.studies.rgbd_evaluation import EVAL_SENSORS
+
+    p = argparse.ArgumentParser()
+    _eval_arguments(p)
+    choices = next(a.choices for a in p._actions if a.dest == "sensor")
+    assert tuple(choices) == tuple(EVAL_SENSORS)  # the CLI's list (kept free of imports) is the study's dict

@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -353,21 +354,28 @@ def _polish(q: np.ndarray, plane: np.ndarray, up: np.ndarray, config: FloorConfi
     square of that band (far points are noisier), it settles on the same plane from any sample.
     A refit that turns more than ``parallel_deg`` away from ``plane`` is not taken.
     """
-    x, y, z = (np.ascontiguousarray(q[:, j]) for j in range(3))
-    r = np.sqrt(x * x + y * y + z * z)
     cos_par = np.cos(np.deg2rad(config.parallel_deg))
-    out = plane
-    for _ in range(_POLISH_ROUNDS):
-        a, b, c, d = out
-        tol = config.inlier_distance + config.depth_noise * d * r
-        inl = np.flatnonzero(np.abs(x * a + y * b + z * c + d) <= tol)
-        if len(inl) < config.min_points:
+    return _settle(q, plane, up, config, _POLISH_ROUNDS, config.min_points, lambda n: n @ plane[:3] >= cos_par)[0]
+
+
+def _settle(p: np.ndarray, plane: np.ndarray, up: np.ndarray, config: FloorConfig, rounds: int, min_inliers: int,
+            keep: Callable[[np.ndarray], Any]) -> tuple[np.ndarray, np.ndarray]:
+    """``plane`` refitted up to ``rounds`` times to the points of ``p`` (n, 3) in its noise band (weighted least
+    squares, :func:`_refit`), while the band holds ``min_inliers`` and ``keep`` accepts the refit's normal; returns
+    it and which points lie in its band."""
+    x, y, z = (np.ascontiguousarray(p[:, j]) for j in range(3))
+    r2 = x * x + y * y + z * z
+    for _ in range(rounds):
+        dist, tol = _signed_distance(x, y, z, r2, plane, config)
+        inl = np.abs(dist) <= tol
+        if np.count_nonzero(inl) < min_inliers:
             break
-        fit = _refit(q[inl], up, tol[inl])
-        if fit[:3] @ plane[:3] < cos_par:
+        fit = _refit(p[inl], up, tol[inl])
+        if not keep(fit[:3]):
             break
-        out = fit
-    return out
+        plane = fit
+    dist, tol = _signed_distance(x, y, z, r2, plane, config)
+    return plane, np.abs(dist) <= tol
 
 
 @dataclass(frozen=True)
@@ -398,16 +406,9 @@ class _Upright:
 
 def _refit_in_band(p: np.ndarray, plane: np.ndarray, upright: _Upright, config: FloorConfig
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """``plane`` refitted a few times to the points of ``p`` in its noise band; returns it and its inliers."""
-    for _ in range(_REFITS):
-        inl, tol = _band(p, plane, config)
-        if inl.sum() < 3:
-            return plane, inl
-        fit = _refit(p[inl], upright.up, tol[inl])
-        if not upright.ok(fit[:3]):  # the band caught a steep face: keep the hypothesis
-            break
-        plane = fit
-    return plane, _band(p, plane, config)[0]
+    """``plane`` refitted a few times to the points of ``p`` in its noise band, while the refit stays a plane a floor
+    may be (the band caught a steep face: the hypothesis is kept); returns it and its inliers."""
+    return _settle(p, plane, upright.up, config, _REFITS, 3, upright.ok)
 
 
 def _band(p: np.ndarray, plane: np.ndarray, config: FloorConfig) -> tuple[np.ndarray, np.ndarray]:

@@ -73,6 +73,11 @@ class ClusteringConfig:
     split_anchor_size: int = field(30, description="when the anchors of at least this many points (voxels) make two "
                                    "groups, they alone cut: a hand or a sliver between two bodies does not chain them into "
                                    "one (0: every anchor counts)")
+    split_propagate: bool = field(
+        True,
+        description="cut the too-wide clusters top layer first, the parts of each cut (at most split_width wide) "
+        "anchors of the layers below: a row of people touching from hips to shoulders is cut from their heads down",
+    )
     split_notch: bool = field(
         False,
         description="cut a too-wide cluster without two anchor groups at the deepest notch of its front (cuts chairs and "
@@ -267,20 +272,44 @@ def split_wide(
             a_t = dx * uw[:, 0:1] + dy * uw[:, 1:2]
             inside = (dl >= 1) & (dl <= 2) & (a_s >= lo_s[wide, None]) & (a_s <= hi_s[wide, None]) & (np.abs(a_t) <= 0.3)
             hopeful = np.count_nonzero(inside, axis=1) >= 2
+    if anchors is not None and config.split_propagate:
+        # top layer first: the parts of a cut are anchors of the layers below it (a row of people whose
+        # hips-to-shoulders layers are one cluster each: the heads cut the shoulders, those the chest, ...)
+        down = np.argsort(-comp_layer[wide], kind="stable")
+        wide, hopeful = wide[down], hopeful[down]
+    added = 0  # anchors added by cuts so far (their hopeful test is _anchor_cut's own)
     for c, hope in zip(wide.tolist(), hopeful.tolist()):
-        if not (hope or config.split_notch):
+        if not (hope or added or config.split_notch):
             continue
         idx = order[starts[c] : ends[c]]
         s = across[idx]
-        parts = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config) if hope else None
+        parts = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config) if (hope or added) else None
         if parts is None:
             if not config.split_notch:
                 continue
             t = rel_x[idx] * u[c, 0] + rel_y[idx] * u[c, 1]  # towards the sensor
             parts = _cut(s, t, config)
+        ids = [c]
         for part in parts[1:]:
             out[idx[part]] = k
+            ids.append(k)
             k += 1
+        if anchors is None or not config.split_propagate or len(parts) < 2:
+            continue
+        new = [(q, part) for q, part in zip(ids, parts) if np.ptp(s[part]) <= config.split_width]
+        if not new:
+            continue
+        grow = k - len(sizes)
+        if grow > 0:  # room for the new components' rows
+            mean = np.concatenate([mean, np.zeros((grow, 2))])
+            sizes = np.concatenate([sizes, np.zeros(grow, dtype=sizes.dtype)])
+            comp_layer = np.concatenate([comp_layer, np.full(grow, comp_layer[c])])
+        for q, part in new:
+            pts = idx[part]
+            mean[q] = px[pts].mean(), py[pts].mean()
+            sizes[q] = len(pts)
+        anchors = np.concatenate([anchors, [q for q, _ in new]])
+        added += len(new)
     return out
 
 
@@ -302,15 +331,19 @@ def _anchor_cut(
         return None
     order = np.argsort(a_s)
     a, a_s = a[order], a_s[order]
-    big = sizes[a] >= config.split_anchor_size
-    if config.split_anchor_size > 0 and (np.diff(a_s[big]) >= config.split_anchor_gap).any():
-        # the large anchors alone, when they make two groups: a hand or a sliver between two bodies does not chain
-        # them into one (a far head may be small: without two large groups, every anchor counts)
-        a, a_s = a[big], a_s[big]
-    group = np.concatenate([[0], np.cumsum(np.diff(a_s) >= config.split_anchor_gap)])
-    n_groups = int(group[-1]) + 1
-    if n_groups < 2:
+    # the anchors above and those below alone, and all of them: the set that tells most bodies apart cuts
+    # (a person's two legs are as far apart as two neighbours' near legs and chain a row into one group;
+    # the heads and the parts already cut above do not)
+    up = comp_layer[a] > comp_layer[c]
+    best = None
+    for sel in (np.ones(len(a), dtype=bool), up, ~up):
+        got = _anchor_groups(a_s[sel], sizes[a[sel]], config)
+        if got is not None and (best is None or got[1].max() > best[2].max()):
+            best = (a[sel][got[0]], a_s[sel][got[0]], got[1])
+    if best is None:
         return None
+    a, a_s, group = best
+    n_groups = int(group[-1]) + 1
     w = sizes[a].astype(np.float64)
     centre = np.bincount(group, weights=w * a_s) / np.bincount(group, weights=w)
     bounds = (centre[1:] + centre[:-1]) / 2  # cut midway between neighbouring groups
@@ -319,6 +352,25 @@ def _anchor_cut(
     if min(len(q) for q in parts) < config.min_size:
         return None
     return parts
+
+
+def _anchor_groups(a_s: np.ndarray, size: np.ndarray, config: ClusteringConfig) -> tuple[np.ndarray, np.ndarray] | None:
+    """The anchors that count (indices into ``a_s``, sorted across) and their body groups; None: fewer than two groups.
+
+    Anchors less than ``split_anchor_gap`` apart across the line of sight are one body. When the anchors
+    of ``split_anchor_size`` points or more make two groups, a smaller anchor counts only at least that
+    gap from every one of them: a hand or a sliver between two bodies cannot chain them into one, and a
+    far or half-hidden head beside them still adds its body.
+    """
+    keep = np.arange(len(a_s))
+    big = size >= config.split_anchor_size
+    if config.split_anchor_size > 0 and (np.diff(a_s[big]) >= config.split_anchor_gap).any():
+        far = np.min(np.abs(a_s[:, None] - a_s[big][None, :]), axis=1) >= config.split_anchor_gap
+        keep = np.flatnonzero(big | far)
+    group = np.concatenate([[0], np.cumsum(np.diff(a_s[keep]) >= config.split_anchor_gap)])
+    if len(keep) < 2 or group[-1] < 1:
+        return None
+    return keep, group
 
 
 def _cut(s: np.ndarray, t: np.ndarray, config: ClusteringConfig, step: float = 0.02) -> list[np.ndarray]:

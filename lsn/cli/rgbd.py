@@ -344,7 +344,8 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--side-by-side", type=non_negative_int, default=0, metavar="N",
                    help="also measure the merge rate of the paper's and the chain assembly on N pairs 0.4-0.6 m apart")
     p.add_argument("--groups", type=non_negative_int, default=0, metavar="N",
-                   help="also N frames each of touching pairs (0.35-0.6 m apart), groups of 5 and groups of 3-6 (seeds --seed + 3000 ..)")
+                   help="also N frames each of touching pairs (0.35-0.6 m apart), groups of 5, groups of 3-6 and rows of 3-6 "
+                   "shoulder to shoulder facing the camera (seeds --seed + 3000 ..)")
     p.add_argument("--placements", type=non_negative_int, default=0, metavar="N",
                    help="also N frames each of offices and labs with desks, monitors and PC towers seen by a robot, "
                    "tripod and elevated camera (Kinect v1 or Xtion; seeds --seed + 4000 ..): F1 per placement")
@@ -412,8 +413,8 @@ def _eval_run(args: argparse.Namespace) -> int:
     if args.side_by_side:
         res["side_by_side"] = merge_rates(det, list(side_by_side_frames(args.side_by_side, seed=args.seed + 7)))
     if args.groups:
-        for k, (name, sizes) in enumerate((("pairs", (2,)), ("groups_of_5", (5,)), ("groups_3_6", (3, 4, 5, 6)))):
-            frames = list(ev.group_frames(args.groups, seed=args.seed + 3000 + 10 * k, sizes=sizes))
+        for k, (name, kwargs) in enumerate(ev.GROUP_SETS):
+            frames = list(ev.group_frames(args.groups, seed=args.seed + 3000 + 10 * k, **kwargs))
             res[name] = ev.group_rates(det, frames, floor=args.floor)
     if args.placements:
         for k, name in enumerate(ev.PLACEMENTS):
@@ -434,7 +435,7 @@ def _eval_run(args: argparse.Namespace) -> int:
             r = res[cat]
             print(f"{cat:<9} detection rate {100 * r['detection_rate']:5.1f} % ({r['detected']}/{r['people']}), "
                   f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames)")
-        for name in ("pairs", "groups_of_5", "groups_3_6"):
+        for name, _ in ev.GROUP_SETS:
             if name in res:
                 r = res[name]
                 print(f"{name:<11} detection rate {100 * r['detection_rate']:5.1f} % ({r['detected']}/{r['people']}), "

@@ -78,6 +78,10 @@ class ClusteringConfig:
         description="cut the too-wide clusters top layer first, the parts of each cut (at most split_width wide) "
         "anchors of the layers below: a row of people touching from hips to shoulders is cut from their heads down",
     )
+    split_propagate_gap: float = field(
+        0.35, description="a cut anchors the layers below only when its bodies lie this far apart across the line of "
+        "sight (m): neighbours stand 0.35 m or more apart, a head and a raised hand or phone closer",
+    )
     split_notch: bool = field(
         False,
         description="cut a too-wide cluster without two anchor groups at the deepest notch of its front (cuts chairs and "
@@ -91,6 +95,8 @@ class ClusteringConfig:
             raise InputError(f"ClusteringConfig.min_size must be >= 1, got {self.min_size}")
         if self.range_step < 0 or not self.range_link > 0:
             raise InputError(f"ClusteringConfig: need range_step >= 0 and range_link > 0, got {self.range_step}, {self.range_link}")
+        if not self.split_propagate_gap >= 0:
+            raise InputError(f"ClusteringConfig.split_propagate_gap must be >= 0, got {self.split_propagate_gap}")
         if self.split_width < 0 or not self.split_min_part > 0 or self.split_max_width < self.split_width:
             raise InputError(
                 f"ClusteringConfig: need split_width >= 0, split_min_part > 0 and split_max_width >= split_width, got "
@@ -107,7 +113,8 @@ def cluster_layers(
     origin: np.ndarray | None = None,
     cells: np.ndarray | None = None,
     shell: NeighbourPairs | None = None,
-) -> tuple[np.ndarray, int]:
+    return_cut: bool = False,
+) -> tuple[np.ndarray, int] | tuple[np.ndarray, int, np.ndarray]:
     """Cluster the points of each layer separately.
 
     Parameters
@@ -132,6 +139,8 @@ def cluster_layers(
         Cluster of each point, ``-1`` for points of too-small components. Clusters are
         numbered ``0 .. n_clusters-1`` by increasing layer, then by first point.
     n_clusters : int
+    cut : ndarray of shape (n_clusters,) bool
+        With ``return_cut``: the clusters that are parts of a too-wide one cut by :func:`split_wide`.
     """
     p = np.asarray(points, dtype=np.float64)
     m = len(p)
@@ -139,7 +148,7 @@ def cluster_layers(
     if layers.shape != (m,):
         raise InputError(f"cluster_layers: layers must have shape ({m},), got {layers.shape}")
     if m == 0:
-        return np.zeros(0, dtype=np.int64), 0
+        return (np.zeros(0, dtype=np.int64), 0, np.zeros(0, dtype=bool)) if return_cut else (np.zeros(0, dtype=np.int64), 0)
     link = None
     if config.range_step > 0:
         if origin is None:
@@ -178,8 +187,9 @@ def cluster_layers(
     np.cumsum(np.bincount(i, minlength=m), out=indptr[1:])
     graph = csr_matrix((np.ones(len(i)), j[stable_argsort(i, m)], indptr), shape=(m, m))
     _, comp = connected_components(graph, directed=True, connection="weak")  # = undirected components
+    was_cut = None
     if config.split_width > 0 and origin is not None:
-        comp = split_wide(p, comp, np.asarray(origin, dtype=np.float64), config, layers=layers)
+        comp, was_cut = split_wide(p, comp, np.asarray(origin, dtype=np.float64), config, layers=layers, return_cut=True)
     sizes = np.bincount(comp)
     big = sizes >= config.min_size
     # number the kept components by (layer, first point)
@@ -188,12 +198,16 @@ def cluster_layers(
     order = kept[np.lexsort((first[kept], layers[first[kept]]))]
     new = np.full(len(sizes), -1, dtype=np.int64)
     new[order] = np.arange(len(order))
-    return new[comp], len(order)
+    if not return_cut:
+        return new[comp], len(order)
+    cut = was_cut[order] if was_cut is not None else np.zeros(len(order), dtype=bool)
+    return new[comp], len(order), cut
 
 
 def split_wide(
-    points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config: ClusteringConfig, *, layers: np.ndarray | None = None
-) -> np.ndarray:
+    points: np.ndarray, comp: np.ndarray, origin: np.ndarray, config: ClusteringConfig, *, layers: np.ndarray | None = None,
+    return_cut: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Cut the components too wide for one body where two bodies meet (people whose shoulders or arms touch).
 
     A component counts as too wide when its extent across the line of sight (horizontal, at right
@@ -231,13 +245,15 @@ def split_wide(
     -------
     ndarray of shape (m,) int64
         Components, the cut ones renumbered after the others (``k ..``).
+    ndarray of bool
+        With ``return_cut``: per component of the result, whether it is a part of a cut one.
     """
     comp = np.asarray(comp, dtype=np.int64)
     k = int(comp.max()) + 1 if len(comp) else 0
     sizes = np.bincount(comp, minlength=k)
     cand = np.flatnonzero(sizes >= 2 * config.min_size)
     if len(cand) == 0:
-        return comp
+        return (comp, np.zeros(k, dtype=bool)) if return_cut else comp
     # width of every component across its line of sight (one sort, reductions per run), a column at a time
     px, py = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
     mean = np.stack([np.bincount(comp, weights=w, minlength=k) / np.maximum(sizes, 1) for w in (px, py)], axis=1)
@@ -254,7 +270,7 @@ def split_wide(
     width = hi_s - lo_s
     wide = cand[(width[cand] > config.split_width) & (width[cand] <= config.split_max_width)]
     if len(wide) == 0:
-        return comp
+        return (comp, np.zeros(k, dtype=bool)) if return_cut else comp
     out = comp.copy()
     anchors = None
     hopeful = np.zeros(len(wide), dtype=bool)  # at least two anchors inside (what _anchor_cut looks at first)
@@ -278,24 +294,29 @@ def split_wide(
         down = np.argsort(-comp_layer[wide], kind="stable")
         wide, hopeful = wide[down], hopeful[down]
     added = 0  # anchors added by cuts so far (their hopeful test is _anchor_cut's own)
+    cut_ids: list[int] = []
     for c, hope in zip(wide.tolist(), hopeful.tolist()):
         if not (hope or added or config.split_notch):
             continue
         idx = order[starts[c] : ends[c]]
         s = across[idx]
-        parts = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config) if (hope or added) else None
-        if parts is None:
+        cut = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config) if (hope or added) else None
+        if cut is None:
             if not config.split_notch:
                 continue
             t = rel_x[idx] * u[c, 0] + rel_y[idx] * u[c, 1]  # towards the sensor
-            parts = _cut(s, t, config)
+            parts, from_above = _cut(s, t, config), False
+        else:
+            parts, from_above = cut
         ids = [c]
         for part in parts[1:]:
             out[idx[part]] = k
             ids.append(k)
             k += 1
-        if anchors is None or not config.split_propagate or len(parts) < 2:
-            continue
+        if len(parts) > 1:
+            cut_ids += ids
+        if anchors is None or not config.split_propagate or len(parts) < 2 or not from_above:
+            continue  # (a cut between a head above and a hand on the hip below must not cut the layers under it)
         new = [(q, part) for q, part in zip(ids, parts) if np.ptp(s[part]) <= config.split_width]
         if not new:
             continue
@@ -310,14 +331,20 @@ def split_wide(
             sizes[q] = len(pts)
         anchors = np.concatenate([anchors, [q for q, _ in new]])
         added += len(new)
-    return out
+    if not return_cut:
+        return out
+    was_cut = np.zeros(k, dtype=bool)
+    was_cut[cut_ids] = True
+    return out, was_cut
 
 
 def _anchor_cut(
     s: np.ndarray, mean: np.ndarray, sizes: np.ndarray, anchors: np.ndarray, comp_layer: np.ndarray, c: int,
     u: np.ndarray, config: ClusteringConfig,
-) -> list[np.ndarray] | None:
-    """Parts of component ``c`` (``s``: its points across the line of sight) by its anchor groups; None: fewer than two."""
+) -> tuple[list[np.ndarray], bool] | None:
+    """Parts of component ``c`` (``s``: its points across the line of sight) by its anchor groups, and whether the cut
+    may anchor the layers below: every group holds an anchor above it (a body seen from its head down) and the groups
+    lie at least ``split_propagate_gap`` apart; None: fewer than two groups."""
     dl = np.abs(comp_layer[anchors] - comp_layer[c])
     a = anchors[(dl >= 1) & (dl <= 2)]
     if len(a) < 2:
@@ -331,12 +358,12 @@ def _anchor_cut(
         return None
     order = np.argsort(a_s)
     a, a_s = a[order], a_s[order]
-    # the anchors above and those below alone, and all of them: the set that tells most bodies apart cuts
-    # (a person's two legs are as far apart as two neighbours' near legs and chain a row into one group;
-    # the heads and the parts already cut above do not)
+    # all the anchors, or those above alone when they tell more bodies apart: a person's two legs are as far
+    # apart as two neighbours' near legs and chain a row into one group; the heads and the parts already cut
+    # above do not (the legs alone are no set of their own: one body's two legs would cut its held-out arms)
     up = comp_layer[a] > comp_layer[c]
     best = None
-    for sel in (np.ones(len(a), dtype=bool), up, ~up):
+    for sel in (np.ones(len(a), dtype=bool), up):
         got = _anchor_groups(a_s[sel], sizes[a[sel]], config)
         if got is not None and (best is None or got[1].max() > best[2].max()):
             best = (a[sel][got[0]], a_s[sel][got[0]], got[1])
@@ -351,7 +378,9 @@ def _anchor_cut(
     parts = [np.flatnonzero(part == g) for g in range(n_groups)]
     if min(len(q) for q in parts) < config.min_size:
         return None
-    return parts
+    above = np.bincount(group, weights=(comp_layer[a] > comp_layer[c]).astype(np.float64), minlength=n_groups)
+    apart = bool(np.all(np.diff(centre) >= config.split_propagate_gap))
+    return parts, bool(np.all(above > 0)) and apart
 
 
 def _anchor_groups(a_s: np.ndarray, size: np.ndarray, config: ClusteringConfig) -> tuple[np.ndarray, np.ndarray] | None:

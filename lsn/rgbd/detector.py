@@ -125,6 +125,9 @@ class Segmentation:
     cluster_layers : ndarray of shape (n_clusters,)
     points : ndarray of shape (n, 3)
         The input cloud's points (sensor frame) that ``index`` refers to.
+    cut : ndarray of shape (n_clusters,) bool
+        The clusters that are parts of a too-wide cluster cut where two bodies meet
+        (:func:`lsn.rgbd.clustering.split_wide`).
     """
 
     pose: np.ndarray
@@ -139,6 +142,7 @@ class Segmentation:
     centres: np.ndarray
     cluster_layers: np.ndarray
     points: np.ndarray
+    cut: np.ndarray
 
 
 class SurfaceNormalDetector(BaseEstimator):
@@ -329,8 +333,8 @@ class SurfaceNormalDetector(BaseEstimator):
         layers = assign_layers(vox.centroids[:, 2], c.roi.min_height, c.roi.max_height, c.layering)
         lap("layers")
         # 5. Euclidean clusters inside each layer
-        labels, n_clusters = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs, origin=viewpoint, cells=vox.cells,
-                                            shell=shell)
+        labels, n_clusters, cut = cluster_layers(vox.centroids, layers, c.clustering, pairs=pairs, origin=viewpoint,
+                                                 cells=vox.cells, shell=shell, return_cut=True)
         lap("clusters")
         # 6. HLSN descriptor per cluster: the part without the normals (and the clusters' centres)
         # first, while the normals may still be running, then their histograms
@@ -350,7 +354,7 @@ class SurfaceNormalDetector(BaseEstimator):
         lap("normals")
         feats = shapes.features(normals)
         lap("features")
-        return Segmentation(pose, kept, index, vox, normals, layers, labels, n_clusters, feats, centres, clayers, p)
+        return Segmentation(pose, kept, index, vox, normals, layers, labels, n_clusters, feats, centres, clayers, p, cut)
 
     def _shell_pairs(self, vox: Voxels, viewpoint: np.ndarray) -> NeighbourPairs | None:
         """The 5x5x5-block pairs of the voxels far enough for the depth-step rules of the normals or the clustering
@@ -543,7 +547,7 @@ class SurfaceNormalDetector(BaseEstimator):
             is_person &= width <= c.decision.max_cluster_width
         person = np.flatnonzero(is_person)
         bridge = c.assembly.rule == "chain" and c.assembly.bridge_layers > 0 and len(person)
-        cover = self._cover(seg, person, width) if bridge else None
+        cover = self._cover(seg, person, width, is_person) if bridge else None
         groups = assemble(seg.centres[person], seg.cluster_layers[person], c.layering.slice_height, c.assembly, cover,
                           scores=prob[person], widths=width[person])
         if c.decision.min_person_width > 0 and groups:
@@ -624,12 +628,14 @@ class SurfaceNormalDetector(BaseEstimator):
                 at += n
         return [g for k, g in enumerate(groups) if k not in narrow or k in spared]
 
-    def _cover(self, seg: Segmentation, person: np.ndarray, width: np.ndarray) -> np.ndarray:
+    def _cover(self, seg: Segmentation, person: np.ndarray, width: np.ndarray, is_person: np.ndarray) -> np.ndarray:
         """``cover[a, k]``: person cluster ``a``'s floor position lies, in layer ``k``, under a cluster too wide to be a person part.
 
         The covering clusters are those the ``max_cluster_width`` check left out, up to twice
         that wide: two people side by side whose torsos (or arms) touch form one such cluster
-        in a layer or two, which cuts both chains. "Under" means inside the cluster's width
+        in a layer or two, which cuts both chains; and the parts of such a cluster cut where the
+        bodies meet (``seg.cut``) that are no person parts (``is_person``, of every cluster): a
+        body's half of a merged layer, its edge where the cut went, may score low. "Under" means inside the cluster's width
         (across the line of sight) and depth (along it) about its centre, plus 5 cm. ``width`` is
         the width feature of every cluster.
         """
@@ -638,7 +644,7 @@ class SurfaceNormalDetector(BaseEstimator):
         if limit <= 0:
             return cover
         depth = seg.features[:, self.feature_names_.index("depth")]
-        other = np.flatnonzero((width > limit) & (width <= 2.0 * limit))
+        other = np.flatnonzero(((width > limit) & (width <= 2.0 * limit)) | (seg.cut & ~is_person))
         if len(other) == 0:
             return cover
         centre = seg.centres[other, :2]

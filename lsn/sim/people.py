@@ -735,8 +735,9 @@ def place_group(
     spacing : (float, float)
         Range of the distance (m) between neighbours' hip centres; each gap is drawn from it.
     arrangement : str
-        "line" (side by side, facing the same way), "circle" (facing the centre,
-        equal gaps) or "auto" (pairs side by side, larger groups either way).
+        "line" (side by side, facing the same way), "row" (a line whose members do not turn:
+        closer than ``body_width``, shoulders and arms touch, as people pose for a photo), "circle"
+        (facing the centre, equal gaps) or "auto" (pairs side by side, larger groups either way).
     yaw : float or None
         Facing direction of a line (random when None).
     body_width, body_depth : float
@@ -758,8 +759,8 @@ def place_group(
         raise InputError(f"place_group: n must be 1-6, got {n}")
     if not 0.3 <= lo <= hi <= 2.0:
         raise InputError(f"place_group: spacing must satisfy 0.3 <= lo <= hi <= 2.0, got {spacing}")
-    if arrangement not in ("auto", "line", "circle"):
-        raise InputError(f"place_group: arrangement must be 'auto', 'line' or 'circle', got {arrangement!r}")
+    if arrangement not in ("auto", "line", "row", "circle"):
+        raise InputError(f"place_group: arrangement must be 'auto', 'line', 'row' or 'circle', got {arrangement!r}")
     c = np.asarray(centre, dtype=np.float64)[:2]
     if arrangement == "auto":
         arrangement = "line" if n <= 2 or rng.random() < 0.5 else "circle"
@@ -793,6 +794,8 @@ def place_group(
         near = min(gaps[max(k - 1, 0)] if k > 0 else np.inf, gaps[k] if k < n - 1 else np.inf)
         ok = np.flatnonzero(extent <= 0.5 * near - 0.02)
         turn = float(angles[ok[0]]) if len(ok) else float(angles[np.argmin(extent)])
+        if arrangement == "row":
+            turn = 0.0
         sign = 1.0 if k % 2 == 0 else -1.0
         out.append((c + o * left, facing + sign * turn + float(rng.normal(0.0, np.radians(4)))))
     return out

@@ -237,16 +237,30 @@ def side_by_side_frames(n_frames: int, seed: int = 2000, gap: tuple[float, float
         yield EvalSample(frame, np.array([p.position[:2] for p in scene.people]), np.zeros((0, 2)))
 
 
+GROUP_SETS: tuple[tuple[str, dict], ...] = (
+    ("pairs", {"sizes": (2,)}),
+    ("groups_of_5", {"sizes": (5,)}),
+    ("groups_3_6", {"sizes": (3, 4, 5, 6)}),
+    # people posing in a row for the camera: shoulders and arms touch from hips to shoulders (a real
+    # group of five at 0.45 m lost two people this way; the lines above turn their shoulders to fit)
+    ("rows_3_6", {"sizes": (3, 4, 5, 6), "arrangement": "row", "spacing": (0.42, 0.55), "facing_spread": 30.0,
+                  "distance": (2.0, 4.5)}),
+)
+"""The sets of ``lsn eval rgbd --groups``: name and :func:`group_frames` keywords."""
+
+
 def group_frames(n_frames: int, seed: int = 4000, *, sizes: tuple[int, ...] = (2,),
                  spacing: tuple[float, float] = (0.35, 0.6), arrangement: str = "auto",
-                 min_visible: float = 0.3) -> Iterator[EvalSample]:
+                 min_visible: float = 0.3, facing_spread: float | None = None,
+                 distance: tuple[float, float] = (1.8, 4.0)) -> Iterator[EvalSample]:
     """Groups of people standing close together (touching shoulders or arms), 1.8-4 m from the camera.
 
     Each frame holds one group of a size drawn from ``sizes``, placed by :func:`lsn.sim.people.place_group`
     (neighbours' hip centres ``spacing`` m apart; side by side in a line facing any way, or a circle
-    facing its centre), standing with random arms, in an otherwise empty room; a robot camera
-    1.0-1.5 m high, 5-15 deg down, at any bearing to the line. People hidden behind others (under
-    ``min_visible`` in sight) do not count.
+    facing its centre; ``"row"``: a line whose members do not turn, shoulders and arms touching),
+    standing with random arms, ``distance`` m from a robot camera 1.0-1.5 m high, 5-15 deg down, in an
+    otherwise empty room; a line faces any way, or (``facing_spread``, deg) the camera within that
+    spread. People hidden behind others (under ``min_visible`` in sight) do not count.
     """
     rng = np.random.default_rng(seed)
     camera = DepthCamera()
@@ -255,10 +269,11 @@ def group_frames(n_frames: int, seed: int = 4000, *, sizes: tuple[int, ...] = (2
         n = int(rng.choice(sizes))
         scene = walled_room(9.0, 8.0)
         cam = np.array([0.4, 4.0])
-        r = float(rng.uniform(1.8, 4.0))
+        r = float(rng.uniform(*distance))
         bearing = float(rng.uniform(-0.3, 0.3))
         centre = cam + r * np.array([math.cos(bearing), math.sin(bearing)])
-        for pid, (xy, yaw) in enumerate(place_group(rng, n, centre, spacing, arrangement=arrangement)):
+        face = None if facing_spread is None else bearing + math.pi + math.radians(float(rng.uniform(-1, 1)) * facing_spread)
+        for pid, (xy, yaw) in enumerate(place_group(rng, n, centre, spacing, arrangement=arrangement, yaw=face)):
             pose_name = "standing" if rng.random() < 0.7 else "walking"
             objs, truth = make_person(pid, sample_body(rng), pose_name, xy, yaw, **random_pose_kwargs(pose_name, rng))
             scene.add_person(objs, truth)

@@ -155,17 +155,16 @@ def test_a_flat_wide_layer_is_cut_between_the_two_bodies_above_and_below_it():
 
 
 def test_a_hand_between_the_two_bodies_does_not_chain_their_anchors():
-    # the two bodies of the test above, and a hand (16 voxels) between their legs at y = 0: anchors at -0.23, 0 and
-    # +0.23 m are each less than split_anchor_gap (0.25 m) from the next, one group, so the wide layer stayed whole;
-    # an anchor now needs split_anchor_size (30) voxels and the hand is none
+    # the two bodies of the test above without their heads (above the frame), and a hand (16 voxels) between their
+    # legs at y = 0: anchors at -0.23, 0 and +0.23 m are each less than split_anchor_gap (0.25 m) from the next,
+    # one group, so the wide layer stayed whole; an anchor now needs split_anchor_size (30) voxels and the hand is none
     origin = np.array([0.0, 0.0, 1.2])
     parts = [_flat_front(-0.36, -0.1, 3.0, 0.05, 0.25), _flat_front(0.1, 0.36, 3.0, 0.05, 0.25),
              _flat_front(-0.03, 0.03, 2.9, 0.1, 0.2),
-             _flat_front(-0.4, 0.4, 3.0, 0.3, 0.5),
-             _flat_front(-0.32, -0.14, 3.0, 0.55, 0.75), _flat_front(0.14, 0.32, 3.0, 0.55, 0.75)]
+             _flat_front(-0.4, 0.4, 3.0, 0.3, 0.5)]
     assert len(parts[2]) == 16
     pts = np.concatenate(parts)
-    layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 0, 1, 2, 2], parts)])
+    layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 0, 1], parts)])
     mid = layers == 1
     labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
     left, right = set(labels[mid & (pts[:, 1] < -0.02)]), set(labels[mid & (pts[:, 1] > 0.02)])
@@ -173,6 +172,12 @@ def test_a_hand_between_the_two_bodies_does_not_chain_their_anchors():
     every = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_anchor_size=0)
     labels, _ = cluster_layers(pts, layers, every, origin=origin)
     assert len(set(labels[mid])) == 1  # the rule of before
+    # with the heads in view, the anchors above alone (the two heads) cut it whatever the size rule
+    heads = [_flat_front(-0.32, -0.14, 3.0, 0.55, 0.75), _flat_front(0.14, 0.32, 3.0, 0.55, 0.75)]
+    pts2 = np.concatenate([pts, *heads])
+    layers2 = np.concatenate([layers, np.full(sum(len(h) for h in heads), 2)])
+    labels, _ = cluster_layers(pts2, layers2, every, origin=origin)
+    assert len(set(labels[layers2 == 1])) == 2
 
 
 def test_a_wide_layer_over_one_body_stays_whole():
@@ -184,3 +189,73 @@ def test_a_wide_layer_over_one_body_stays_whole():
     layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 1, 2], parts)])
     labels, n = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
     assert n == 4 and len(set(labels[layers == 1])) == 1
+
+
+def _row_of_three(head_z: tuple[float, float, float] = (1.30, 1.30, 1.30)) -> tuple[np.ndarray, np.ndarray, list[float]]:
+    """Three bodies 0.45 m apart facing a sensor 3 m away: two legs each in layer 0 (0.2 m apart, so a leg
+    is as near its neighbour's leg as its own), one flat front across all three from hips to shoulders
+    (layers 1-4) and a head each in layer 5, its bottom at ``head_z`` (the higher, the smaller)."""
+    centres = [-0.45, 0.0, 0.45]
+    parts, layers = [], []
+    for c in centres:
+        for leg in (-0.1, 0.1):
+            parts.append(_flat_front(c + leg - 0.04, c + leg + 0.04, 3.0, 0.05, 0.25))
+            layers.append(0)
+    for k in range(1, 5):
+        parts.append(_flat_front(-0.67, 0.67, 3.0, 0.25 * k + 0.05, 0.25 * k + 0.25))
+        layers.append(k)
+    for c, z in zip(centres, head_z):
+        parts.append(_flat_front(c - 0.08, c + 0.08, 3.0, z, 1.5))
+        layers.append(5)
+    pts = np.concatenate(parts)
+    return pts, np.concatenate([np.full(len(q), k) for k, q in zip(layers, parts)]), centres
+
+
+def _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=range(1, 5)):
+    """For each wide layer, the number of clusters and whether each body's middle third lies in its own cluster."""
+    out = []
+    for k in wide_layers:
+        at = layers == k
+        own = [set(labels[at & (np.abs(pts[:, 1] - c) < 0.07)]) for c in centres]
+        out.append((len(set(labels[at])), all(len(o) == 1 for o in own) and len(set().union(*own)) == len(centres)))
+    return out
+
+
+def test_a_row_touching_from_hips_to_shoulders_is_cut_from_the_heads_down():
+    # four wide layers between legs and heads: the heads anchor only the two top ones, and legs (a person's two
+    # as far apart as neighbours') chain the row into one group; the parts of each cut anchor the layer below
+    origin = np.array([0.0, 0.0, 1.2])
+    pts, layers, centres = _row_of_three()
+    config = ClusteringConfig(0.06, min_size=10, split_width=0.55)
+    labels, _ = cluster_layers(pts, layers, config, origin=origin)
+    assert _bodies_of_each_layer(pts, layers, labels, centres) == [(3, True)] * 4
+    before = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_propagate=False)
+    labels, _ = cluster_layers(pts, layers, before, origin=origin)
+    assert _bodies_of_each_layer(pts, layers, labels, centres)[:2] == [(1, False)] * 2  # hips and waist stayed one
+
+
+def test_a_small_head_between_large_ones_still_counts():
+    # the middle head shows only its top (18 voxels, below split_anchor_size): it lies a body gap from both
+    # large heads, so it is a body of its own and the shoulders are cut in three, not two
+    origin = np.array([0.0, 0.0, 1.2])
+    pts, layers, centres = _row_of_three(head_z=(1.30, 1.45, 1.30))
+    assert np.count_nonzero((layers == 5) & (np.abs(pts[:, 1]) < 0.1)) < 30
+    labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
+    assert _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=[4]) == [(3, True)]
+
+
+def test_a_cut_between_a_head_and_a_hand_on_the_hip_does_not_cut_the_body_under_it():
+    # one body 0.6 m wide (arms) from hips to shoulders (layers 1-4), its head above (layer 5) and a hand held
+    # 0.15 m in front of the hip (layer 3, 0.27 m to the side): the shoulders' layer has the head above and the hand
+    # below, two groups, and is cut as before; that cut has no anchor above the hand, so it anchors nothing below it
+    origin = np.array([0.0, 0.0, 1.2])
+    parts = [_flat_front(-0.3, 0.3, 3.0, 0.25 * k + 0.05, 0.25 * k + 0.25) for k in range(1, 5)]
+    parts += [_flat_front(-0.08, 0.08, 3.0, 1.3, 1.5), _flat_front(0.25, 0.29, 2.85, 0.8, 1.0)]
+    pts = np.concatenate(parts)
+    layers = np.concatenate([np.full(len(q), k) for k, q in zip([1, 2, 3, 4, 5, 3], parts)])
+    torso = pts[:, 0] > 2.95
+    for config in (ClusteringConfig(0.06, min_size=10, split_width=0.55),
+                   ClusteringConfig(0.06, min_size=10, split_width=0.55, split_propagate=False)):
+        labels, _ = cluster_layers(pts, layers, config, origin=origin)
+        assert len(set(labels[torso & (layers == 4)])) == 2  # the shoulders: cut between head and hand
+        assert [len(set(labels[torso & (layers == k)])) for k in (1, 2, 3)] == [1, 1, 1]

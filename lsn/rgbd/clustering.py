@@ -78,6 +78,10 @@ class ClusteringConfig:
         description="cut the too-wide clusters top layer first, the parts of each cut (at most split_width wide) "
         "anchors of the layers below: a row of people touching from hips to shoulders is cut from their heads down",
     )
+    split_propagate_min_layer: int = field(
+        2, description="the lowest layer the parts of a cut anchor (with 25 cm layers from 5 cm, layer 2 holds the hips: "
+        "legs below stand apart anyway, and the seat and legs of a chair beside a sitter are no bodies)",
+    )
     split_propagate_gap: float = field(
         0.35, description="a cut anchors the layers below only when its bodies lie this far apart across the line of "
         "sight (m): neighbours stand 0.35 m or more apart, a head and a raised hand or phone closer",
@@ -95,6 +99,8 @@ class ClusteringConfig:
             raise InputError(f"ClusteringConfig.min_size must be >= 1, got {self.min_size}")
         if self.range_step < 0 or not self.range_link > 0:
             raise InputError(f"ClusteringConfig: need range_step >= 0 and range_link > 0, got {self.range_step}, {self.range_link}")
+        if self.split_propagate_min_layer < 0:
+            raise InputError(f"ClusteringConfig.split_propagate_min_layer must be >= 0, got {self.split_propagate_min_layer}")
         if not self.split_propagate_gap >= 0:
             raise InputError(f"ClusteringConfig.split_propagate_gap must be >= 0, got {self.split_propagate_gap}")
         if self.split_width < 0 or not self.split_min_part > 0 or self.split_max_width < self.split_width:
@@ -140,7 +146,8 @@ def cluster_layers(
         numbered ``0 .. n_clusters-1`` by increasing layer, then by first point.
     n_clusters : int
     cut : ndarray of shape (n_clusters,) bool
-        With ``return_cut``: the clusters that are parts of a too-wide one cut by :func:`split_wide`.
+        With ``return_cut``: the clusters that are parts of a too-wide one that :func:`split_wide` cut between bodies
+        seen from above (the cuts that anchor the layers below).
     """
     p = np.asarray(points, dtype=np.float64)
     m = len(p)
@@ -246,7 +253,8 @@ def split_wide(
     ndarray of shape (m,) int64
         Components, the cut ones renumbered after the others (``k ..``).
     ndarray of bool
-        With ``return_cut``: per component of the result, whether it is a part of a cut one.
+        With ``return_cut``: per component of the result, whether it is a part of a cut between bodies seen from
+        above (those cuts alone anchor the layers below; a cut between a head and a hand is not one).
     """
     comp = np.asarray(comp, dtype=np.int64)
     k = int(comp.max()) + 1 if len(comp) else 0
@@ -294,13 +302,17 @@ def split_wide(
         down = np.argsort(-comp_layer[wide], kind="stable")
         wide, hopeful = wide[down], hopeful[down]
     added = 0  # anchors added by cuts so far (their hopeful test is _anchor_cut's own)
+    n_own = 0 if anchors is None else len(anchors)  # the anchors of the clustering itself come first
     cut_ids: list[int] = []
     for c, hope in zip(wide.tolist(), hopeful.tolist()):
-        if not (hope or added or config.split_notch):
+        low = anchors is not None and comp_layer[c] < config.split_propagate_min_layer
+        more = added and not low
+        if not (hope or more or config.split_notch):
             continue
         idx = order[starts[c] : ends[c]]
         s = across[idx]
-        cut = _anchor_cut(s, mean, sizes, anchors, comp_layer, c, u[c], config) if (hope or added) else None
+        use = anchors[:n_own] if low else anchors
+        cut = _anchor_cut(s, mean, sizes, use, comp_layer, c, u[c], config) if (hope or more) else None
         if cut is None:
             if not config.split_notch:
                 continue
@@ -313,7 +325,7 @@ def split_wide(
             out[idx[part]] = k
             ids.append(k)
             k += 1
-        if len(parts) > 1:
+        if len(parts) > 1 and from_above:
             cut_ids += ids
         if anchors is None or not config.split_propagate or len(parts) < 2 or not from_above:
             continue  # (a cut between a head above and a hand on the hip below must not cut the layers under it)

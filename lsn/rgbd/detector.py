@@ -126,7 +126,7 @@ class Segmentation:
     points : ndarray of shape (n, 3)
         The input cloud's points (sensor frame) that ``index`` refers to.
     cut : ndarray of shape (n_clusters,) bool
-        The clusters that are parts of a too-wide cluster cut where two bodies meet
+        The clusters that are parts of a too-wide cluster cut between bodies seen from above
         (:func:`lsn.rgbd.clustering.split_wide`).
     """
 
@@ -633,9 +633,11 @@ class SurfaceNormalDetector(BaseEstimator):
 
         The covering clusters are those the ``max_cluster_width`` check left out, up to twice
         that wide: two people side by side whose torsos (or arms) touch form one such cluster
-        in a layer or two, which cuts both chains; and the parts of such a cluster cut where the
-        bodies meet (``seg.cut``) that are no person parts (``is_person``, of every cluster): a
-        body's half of a merged layer, its edge where the cut went, may score low. "Under" means inside the cluster's width
+        in a layer or two, which cuts both chains; and the parts of such a cluster cut between
+        bodies seen from above (``seg.cut``) that are no person parts (``is_person``, of every
+        cluster): a body's half of a merged layer, its edge where the cut went, may score low (the
+        parts of other cuts do not cover: a desk cut between a monitor and a chair bridged a chain
+        of furniture into a false person). "Under" means inside the cluster's width
         (across the line of sight) and depth (along it) about its centre, plus 5 cm. ``width`` is
         the width feature of every cluster.
         """

@@ -191,27 +191,28 @@ def test_a_wide_layer_over_one_body_stays_whole():
     assert n == 4 and len(set(labels[layers == 1])) == 1
 
 
-def _row_of_three(head_z: tuple[float, float, float] = (1.30, 1.30, 1.30)) -> tuple[np.ndarray, np.ndarray, list[float]]:
-    """Three bodies 0.45 m apart facing a sensor 3 m away: two legs each in layer 0 (0.2 m apart, so a leg
+def _row_of_three(head_z: tuple[float, float, float] = (1.55, 1.55, 1.55)) -> tuple[np.ndarray, np.ndarray, list[float]]:
+    """Three bodies 0.45 m apart facing a sensor 3 m away: two legs each in layers 0 and 1 (0.2 m apart, so a leg
     is as near its neighbour's leg as its own), one flat front across all three from hips to shoulders
-    (layers 1-4) and a head each in layer 5, its bottom at ``head_z`` (the higher, the smaller)."""
+    (layers 2-5) and a head each in layer 6, its bottom at ``head_z`` (the higher, the smaller)."""
     centres = [-0.45, 0.0, 0.45]
     parts, layers = [], []
     for c in centres:
         for leg in (-0.1, 0.1):
-            parts.append(_flat_front(c + leg - 0.04, c + leg + 0.04, 3.0, 0.05, 0.25))
-            layers.append(0)
-    for k in range(1, 5):
+            for k in (0, 1):
+                parts.append(_flat_front(c + leg - 0.04, c + leg + 0.04, 3.0, 0.25 * k + 0.05, 0.25 * k + 0.25))
+                layers.append(k)
+    for k in range(2, 6):
         parts.append(_flat_front(-0.67, 0.67, 3.0, 0.25 * k + 0.05, 0.25 * k + 0.25))
         layers.append(k)
     for c, z in zip(centres, head_z):
-        parts.append(_flat_front(c - 0.08, c + 0.08, 3.0, z, 1.5))
-        layers.append(5)
+        parts.append(_flat_front(c - 0.08, c + 0.08, 3.0, z, 1.75))
+        layers.append(6)
     pts = np.concatenate(parts)
     return pts, np.concatenate([np.full(len(q), k) for k, q in zip(layers, parts)]), centres
 
 
-def _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=range(1, 5)):
+def _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=range(2, 6)):
     """For each wide layer, the number of clusters and whether each body's middle third lies in its own cluster."""
     out = []
     for k in wide_layers:
@@ -223,7 +224,7 @@ def _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=range(1, 5))
 
 def test_a_row_touching_from_hips_to_shoulders_is_cut_from_the_heads_down():
     # four wide layers between legs and heads: the heads anchor only the two top ones, and legs (a person's two
-    # as far apart as neighbours') chain the row into one group; the parts of each cut anchor the layer below
+    # as far apart as neighbours') chain the row into one group; the parts of each cut anchor the layers below
     origin = np.array([0.0, 0.0, 1.2])
     pts, layers, centres = _row_of_three()
     config = ClusteringConfig(0.06, min_size=10, split_width=0.55)
@@ -235,13 +236,13 @@ def test_a_row_touching_from_hips_to_shoulders_is_cut_from_the_heads_down():
 
 
 def test_a_small_head_between_large_ones_still_counts():
-    # the middle head shows only its top (18 voxels, below split_anchor_size): it lies a body gap from both
-    # large heads, so it is a body of its own and the shoulders are cut in three, not two
+    # the middle head shows only its top (below split_anchor_size): it lies a body gap from both large heads, so it
+    # is a body of its own and the shoulders are cut in three, not two
     origin = np.array([0.0, 0.0, 1.2])
-    pts, layers, centres = _row_of_three(head_z=(1.30, 1.45, 1.30))
-    assert np.count_nonzero((layers == 5) & (np.abs(pts[:, 1]) < 0.1)) < 30
+    pts, layers, centres = _row_of_three(head_z=(1.55, 1.7, 1.55))
+    assert 10 <= np.count_nonzero((layers == 6) & (np.abs(pts[:, 1]) < 0.1)) < 30
     labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
-    assert _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=[4]) == [(3, True)]
+    assert _bodies_of_each_layer(pts, layers, labels, centres, wide_layers=[5]) == [(3, True)]
 
 
 def test_a_cut_between_a_head_and_a_hand_on_the_hip_does_not_cut_the_body_under_it():

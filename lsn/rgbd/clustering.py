@@ -44,6 +44,11 @@ from lsn.rgbd.sorting import stable_argsort
 from lsn.voxel_grid import NeighbourPairs, shell_pairs
 
 
+ANCHOR_DEPTH = 0.3
+"""m: how far along the line of sight an anchor may lie from a too-wide cluster (its centroid; or, from
+``split_oblique_min_layer`` up, for anchors above, its points across from the anchor)."""
+
+
 @dataclass(frozen=True)
 class ClusteringConfig:
     """Euclidean clustering per layer."""
@@ -82,6 +87,12 @@ class ClusteringConfig:
         2, description="the lowest layer the parts of a cut anchor (with 25 cm layers from 5 cm, layer 2 holds the hips: "
         "legs below stand apart anyway, and the seat and legs of a chair beside a sitter are no bodies)",
     )
+    split_oblique_min_layer: int = field(
+        4, description="from this layer up (with 25 cm layers from 5 cm: the chest, above desks), an anchor from a layer "
+        "above lies in a too-wide cluster within 0.3 m along the line of sight of the cluster's points across from it, "
+        "not of its centroid: a row of people seen at an angle is a metre deep (lower, desks and chairs seen at an angle "
+        "gave false people)",
+    )
     split_propagate_gap: float = field(
         0.35, description="a cut anchors the layers below only when its bodies lie this far apart across the line of "
         "sight (m): neighbours stand 0.35 m or more apart, a head and a raised hand or phone closer",
@@ -99,6 +110,8 @@ class ClusteringConfig:
             raise InputError(f"ClusteringConfig.min_size must be >= 1, got {self.min_size}")
         if self.range_step < 0 or not self.range_link > 0:
             raise InputError(f"ClusteringConfig: need range_step >= 0 and range_link > 0, got {self.range_step}, {self.range_link}")
+        if self.split_oblique_min_layer < 0:
+            raise InputError(f"ClusteringConfig.split_oblique_min_layer must be >= 0, got {self.split_oblique_min_layer}")
         if self.split_propagate_min_layer < 0:
             raise InputError(f"ClusteringConfig.split_propagate_min_layer must be >= 0, got {self.split_propagate_min_layer}")
         if not self.split_propagate_gap >= 0:
@@ -276,6 +289,7 @@ def split_wide(
     across_sorted = across[order]
     lo_s, hi_s = np.minimum.reduceat(across_sorted, starts), np.maximum.reduceat(across_sorted, starts)
     width = hi_s - lo_s
+    toward = rel_x * ux + rel_y * uy  # along it, towards the sensor
     wide = cand[(width[cand] > config.split_width) & (width[cand] <= config.split_max_width)]
     if len(wide) == 0:
         return (comp, np.zeros(k, dtype=bool)) if return_cut else comp
@@ -294,7 +308,15 @@ def split_wide(
             uw = u[wide]
             a_s = dx * -uw[:, 1:2] + dy * uw[:, 0:1]
             a_t = dx * uw[:, 0:1] + dy * uw[:, 1:2]
-            inside = (dl >= 1) & (dl <= 2) & (a_s >= lo_s[wide, None]) & (a_s <= hi_s[wide, None]) & (np.abs(a_t) <= 0.3)
+            deep = np.abs(a_t) <= ANCHOR_DEPTH
+            oblique = comp_layer[wide] >= config.split_oblique_min_layer
+            if oblique.any():  # (a superset of _anchor_cut's test of anchors above at the depth of the points across)
+                toward_sorted = toward[order]
+                lo_t = np.minimum.reduceat(toward_sorted, starts)[wide, None] - ANCHOR_DEPTH
+                hi_t = np.maximum.reduceat(toward_sorted, starts)[wide, None] + ANCHOR_DEPTH
+                up = comp_layer[anchors][None, :] > comp_layer[wide][:, None]
+                deep |= oblique[:, None] & up & (a_t >= lo_t) & (a_t <= hi_t)
+            inside = (dl >= 1) & (dl <= 2) & (a_s >= lo_s[wide, None]) & (a_s <= hi_s[wide, None]) & deep
             hopeful = np.count_nonzero(inside, axis=1) >= 2
     if anchors is not None and config.split_propagate:
         # top layer first: the parts of a cut are anchors of the layers below it (a row of people whose
@@ -311,12 +333,12 @@ def split_wide(
             continue
         idx = order[starts[c] : ends[c]]
         s = across[idx]
+        t = toward[idx]
         use = anchors[:n_own] if low else anchors
-        cut = _anchor_cut(s, mean, sizes, use, comp_layer, c, u[c], config) if (hope or more) else None
+        cut = _anchor_cut(s, t, mean, sizes, use, comp_layer, c, u[c], config) if (hope or more) else None
         if cut is None:
             if not config.split_notch:
                 continue
-            t = rel_x[idx] * u[c, 0] + rel_y[idx] * u[c, 1]  # towards the sensor
             parts, from_above = _cut(s, t, config), False
         else:
             parts, from_above = cut
@@ -351,10 +373,10 @@ def split_wide(
 
 
 def _anchor_cut(
-    s: np.ndarray, mean: np.ndarray, sizes: np.ndarray, anchors: np.ndarray, comp_layer: np.ndarray, c: int,
-    u: np.ndarray, config: ClusteringConfig,
+    s: np.ndarray, t: np.ndarray, mean: np.ndarray, sizes: np.ndarray, anchors: np.ndarray, comp_layer: np.ndarray,
+    c: int, u: np.ndarray, config: ClusteringConfig,
 ) -> tuple[list[np.ndarray], bool] | None:
-    """Parts of component ``c`` (``s``: its points across the line of sight) by its anchor groups, and whether the cut
+    """Parts of component ``c`` (``s``, ``t``: its points across and along the line of sight) by its anchor groups, and whether the cut
     may anchor the layers below: every group holds an anchor above it (a body seen from its head down) and the groups
     lie at least ``split_propagate_gap`` apart; None: fewer than two groups."""
     dl = np.abs(comp_layer[anchors] - comp_layer[c])
@@ -364,7 +386,16 @@ def _anchor_cut(
     d = mean[a] - mean[c]
     a_s = d[:, 0] * -u[1] + d[:, 1] * u[0]  # across, as s
     a_t = d[:, 0] * u[0] + d[:, 1] * u[1]
-    inside = (a_s >= s.min()) & (a_s <= s.max()) & (np.abs(a_t) <= 0.3)
+    inside = (a_s >= s.min()) & (a_s <= s.max()) & (np.abs(a_t) <= ANCHOR_DEPTH)
+    if comp_layer[c] >= config.split_oblique_min_layer:
+        # an anchor above also lies inside within ANCHOR_DEPTH along the line of sight of the cluster's own points
+        # across from it (5 cm either side): a row seen at an angle is a metre deep, each body at its own depth
+        by_s = np.argsort(s, kind="stable")
+        ss, cum = s[by_s], np.concatenate([[0.0], np.cumsum(t[by_s])])
+        lo, hi = np.searchsorted(ss, a_s - 0.05), np.searchsorted(ss, a_s + 0.05, side="right")
+        local = (cum[hi] - cum[lo]) / np.maximum(hi - lo, 1)
+        above = comp_layer[a] > comp_layer[c]
+        inside |= (a_s >= ss[0]) & (a_s <= ss[-1]) & (hi > lo) & (np.abs(a_t - local) <= ANCHOR_DEPTH) & above
     a, a_s = a[inside], a_s[inside]
     if len(a) < 2:
         return None

@@ -83,6 +83,7 @@ INTERCHANGEABLE: tuple[str, ...] = (
     "max_coordinate", "threads", "method",
     "split_width", "split_max_width", "split_min_part", "split_min_notch", "split_anchors", "split_anchor_gap",
     "split_anchor_size", "split_notch", "split_propagate", "split_propagate_gap", "split_propagate_min_layer",
+    "split_oblique_min_layer",
 )
 
 

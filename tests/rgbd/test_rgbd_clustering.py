@@ -260,3 +260,23 @@ def test_a_cut_between_a_head_and_a_hand_on_the_hip_does_not_cut_the_body_under_
         labels, _ = cluster_layers(pts, layers, config, origin=origin)
         assert len(set(labels[torso & (layers == 4)])) == 2  # the shoulders: cut between head and hand
         assert [len(set(labels[torso & (layers == k)])) for k in (1, 2, 3)] == [1, 1, 1]
+
+
+def test_a_row_seen_at_an_angle_is_cut_by_the_heads_at_their_own_depth():
+    # two bodies side by side seen at an angle: the near one 3.0 m away, the other 3.7 m, their chests one diagonal
+    # cluster (layer 4); each head (layer 5) lies 0.36 m along the line of sight from that cluster's centroid, too far
+    # for the centroid test, but on the cluster's own points across from it
+    origin = np.array([0.0, 0.0, 1.2])
+    y = np.arange(-0.45, 0.45 + 1e-9, 0.02)
+    x = 2.7 + (y + 0.45) * (1.3 / 0.9)
+    chest = np.concatenate([np.stack([x, y, np.full_like(y, z)], axis=1) for z in np.arange(1.1, 1.25, 0.03)])
+    heads = [_flat_front(c - 0.08, c + 0.08, 2.7 + (c + 0.45) * (1.3 / 0.9), 1.35, 1.5) for c in (-0.25, 0.25)]
+    pts = np.concatenate([chest, *heads])
+    layers = np.concatenate([np.full(len(chest), 4), np.full(sum(len(h) for h in heads), 5)])
+    at = layers == 4
+    labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
+    near, far = set(labels[at & (pts[:, 1] < -0.1)]), set(labels[at & (pts[:, 1] > 0.1)])
+    assert len(near) == 1 and len(far) == 1 and near != far
+    centroid_only = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_oblique_min_layer=5)
+    labels, _ = cluster_layers(pts, layers, centroid_only, origin=origin)
+    assert len(set(labels[at])) == 1

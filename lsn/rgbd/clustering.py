@@ -43,7 +43,6 @@ from lsn.errors import InputError
 from lsn.rgbd.sorting import stable_argsort
 from lsn.voxel_grid import NeighbourPairs, shell_pairs
 
-
 ANCHOR_DEPTH = 0.3
 """m: how far along the line of sight an anchor may lie from a too-wide cluster (its centroid; or, from
 ``split_oblique_min_layer`` up, for anchors above, its points across from the anchor)."""

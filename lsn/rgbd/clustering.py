@@ -288,7 +288,6 @@ def split_wide(
     across_sorted = across[order]
     lo_s, hi_s = np.minimum.reduceat(across_sorted, starts), np.maximum.reduceat(across_sorted, starts)
     width = hi_s - lo_s
-    toward = rel_x * ux + rel_y * uy  # along it, towards the sensor
     wide = cand[(width[cand] > config.split_width) & (width[cand] <= config.split_max_width)]
     if len(wide) == 0:
         return (comp, np.zeros(k, dtype=bool)) if return_cut else comp
@@ -307,16 +306,17 @@ def split_wide(
             uw = u[wide]
             a_s = dx * -uw[:, 1:2] + dy * uw[:, 0:1]
             a_t = dx * uw[:, 0:1] + dy * uw[:, 1:2]
-            deep = np.abs(a_t) <= ANCHOR_DEPTH
-            oblique = comp_layer[wide] >= config.split_oblique_min_layer
-            if oblique.any():  # (a superset of _anchor_cut's test of anchors above at the depth of the points across)
-                toward_sorted = toward[order]
-                lo_t = np.minimum.reduceat(toward_sorted, starts)[wide, None] - ANCHOR_DEPTH
-                hi_t = np.maximum.reduceat(toward_sorted, starts)[wide, None] + ANCHOR_DEPTH
-                up = comp_layer[anchors][None, :] > comp_layer[wide][:, None]
-                deep |= oblique[:, None] & up & (a_t >= lo_t) & (a_t <= hi_t)
-            inside = (dl >= 1) & (dl <= 2) & (a_s >= lo_s[wide, None]) & (a_s <= hi_s[wide, None]) & deep
+            near = (dl >= 1) & (dl <= 2) & (a_s >= lo_s[wide, None]) & (a_s <= hi_s[wide, None])
+            inside = near & (np.abs(a_t) <= ANCHOR_DEPTH)
             hopeful = np.count_nonzero(inside, axis=1) >= 2
+            # from split_oblique_min_layer up, anchors above also count at the depth of the cluster's points: a
+            # superset of _anchor_cut's test (the cluster's whole depth), looked at only where it can matter
+            up = near & (comp_layer[anchors][None, :] > comp_layer[wide][:, None]) & ~inside
+            maybe = ~hopeful & (comp_layer[wide] >= config.split_oblique_min_layer) & up.any(axis=1)
+            for q in np.flatnonzero(maybe):
+                t = _toward(rel_x, rel_y, order[starts[wide[q]] : ends[wide[q]]], u[wide[q]])
+                deep = up[q] & (a_t[q] >= t.min() - ANCHOR_DEPTH) & (a_t[q] <= t.max() + ANCHOR_DEPTH)
+                hopeful[q] = np.count_nonzero(inside[q] | deep) >= 2
     if anchors is not None and config.split_propagate:
         # top layer first: the parts of a cut are anchors of the layers below it (a row of people whose
         # hips-to-shoulders layers are one cluster each: the heads cut the shoulders, those the chest, ...)
@@ -332,7 +332,7 @@ def split_wide(
             continue
         idx = order[starts[c] : ends[c]]
         s = across[idx]
-        t = toward[idx]
+        t = _toward(rel_x, rel_y, idx, u[c])
         use = anchors[:n_own] if low else anchors
         cut = _anchor_cut(s, t, mean, sizes, use, comp_layer, c, u[c], config) if (hope or more) else None
         if cut is None:
@@ -369,6 +369,11 @@ def split_wide(
     was_cut = np.zeros(k, dtype=bool)
     was_cut[cut_ids] = True
     return out, was_cut
+
+
+def _toward(rel_x: np.ndarray, rel_y: np.ndarray, idx: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Points ``idx`` along the line of sight of their component (unit ``u``, towards the sensor), from its centroid."""
+    return rel_x[idx] * u[0] + rel_y[idx] * u[1]
 
 
 def _anchor_cut(

@@ -211,7 +211,7 @@ def test_sample_body_ranges_and_seed() -> None:
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5])
-@pytest.mark.parametrize("arrangement", ["line", "circle"])
+@pytest.mark.parametrize("arrangement", ["line", "row", "circle"])
 def test_groups_have_the_requested_spacing(n: int, arrangement: str) -> None:
     rng = np.random.default_rng(n)
     for _ in range(10):
@@ -223,6 +223,23 @@ def test_groups_have_the_requested_spacing(n: int, arrangement: str) -> None:
         nearest = dist.min(axis=1)
         assert np.all(nearest >= 0.4 - 1e-9) and np.all(nearest <= 0.6 + 1e-9)
         assert np.linalg.norm(xy.mean(axis=0) - [2.0, 3.0]) < 0.6
+
+
+def test_a_row_faces_its_way_shoulder_to_shoulder_and_a_line_turns() -> None:
+    # 0.45 m apart, less than a body's 0.5 m across the arms: a line turns its members' shoulders to fit, a row
+    # (people posing for the camera) does not: every member faces the given way (4 deg of jitter), side by side
+    rng = np.random.default_rng(7)
+    facing = 0.3
+    for _ in range(10):
+        row = place_group(rng, 5, (2.0, 3.0), (0.45, 0.45), arrangement="row", yaw=facing)
+        line = place_group(rng, 5, (2.0, 3.0), (0.45, 0.45), arrangement="line", yaw=facing)
+        turn_row = np.degrees(np.abs(np.angle(np.exp(1j * (np.array([m[1] for m in row]) - facing)))))
+        turn_line = np.degrees(np.abs(np.angle(np.exp(1j * (np.array([m[1] for m in line]) - facing)))))
+        assert turn_row.max() < 15 and turn_line.min() > 20
+        xy = np.array([m[0] for m in row])
+        across = np.array([-np.sin(facing), np.cos(facing)])
+        assert np.allclose(np.diff(xy @ across), 0.45) and np.allclose(xy @ np.array([np.cos(facing), np.sin(facing)]),
+                                                                        np.dot([2.0, 3.0], [np.cos(facing), np.sin(facing)]))
 
 
 def _inside(mesh, points: np.ndarray) -> np.ndarray:

@@ -136,6 +136,12 @@ def _flat_front(y0: float, y1: float, x: float, z0: float, z1: float) -> np.ndar
     return np.concatenate([np.stack([np.full_like(y, x), y, np.full_like(y, z)], axis=1) for z in np.arange(z0, z1, 0.03)])
 
 
+def _parted(labels: np.ndarray, at: np.ndarray, y: np.ndarray, gap: float = 0.02) -> bool:
+    """Whether the points ``at`` below ``-gap`` and those above ``+gap`` in ``y`` lie each in one cluster, two different ones."""
+    left, right = set(labels[at & (y < -gap)]), set(labels[at & (y > gap)])
+    return len(left) == 1 and len(right) == 1 and left != right
+
+
 def test_a_flat_wide_layer_is_cut_between_the_two_bodies_above_and_below_it():
     # two bodies 0.45 m apart: legs (layer 0) and heads (layer 2) apart, one flat 0.8 m front in layer 1
     origin = np.array([0.0, 0.0, 1.2])
@@ -150,8 +156,7 @@ def test_a_flat_wide_layer_is_cut_between_the_two_bodies_above_and_below_it():
     assert len(set(labels[mid])) == 1  # a flat front has no notch to cut at
     labels, n = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
     assert n == 6 and len(set(labels[mid])) == 2
-    left, right = set(labels[mid & (pts[:, 1] < -0.02)]), set(labels[mid & (pts[:, 1] > 0.02)])
-    assert len(left) == 1 and len(right) == 1 and left != right  # cut at the midline between the bodies
+    assert _parted(labels, mid, pts[:, 1])  # cut at the midline between the bodies
 
 
 def test_a_hand_between_the_two_bodies_does_not_chain_their_anchors():
@@ -167,8 +172,7 @@ def test_a_hand_between_the_two_bodies_does_not_chain_their_anchors():
     layers = np.concatenate([np.full(len(q), k) for k, q in zip([0, 0, 0, 1], parts)])
     mid = layers == 1
     labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
-    left, right = set(labels[mid & (pts[:, 1] < -0.02)]), set(labels[mid & (pts[:, 1] > 0.02)])
-    assert len(left) == 1 and len(right) == 1 and left != right
+    assert _parted(labels, mid, pts[:, 1])
     every = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_anchor_size=0)
     labels, _ = cluster_layers(pts, layers, every, origin=origin)
     assert len(set(labels[mid])) == 1  # the rule of before
@@ -275,8 +279,7 @@ def test_a_row_seen_at_an_angle_is_cut_by_the_heads_at_their_own_depth():
     layers = np.concatenate([np.full(len(chest), 4), np.full(sum(len(h) for h in heads), 5)])
     at = layers == 4
     labels, _ = cluster_layers(pts, layers, ClusteringConfig(0.06, min_size=10, split_width=0.55), origin=origin)
-    near, far = set(labels[at & (pts[:, 1] < -0.1)]), set(labels[at & (pts[:, 1] > 0.1)])
-    assert len(near) == 1 and len(far) == 1 and near != far
+    assert _parted(labels, at, pts[:, 1], gap=0.1)
     centroid_only = ClusteringConfig(0.06, min_size=10, split_width=0.55, split_oblique_min_layer=5)
     labels, _ = cluster_layers(pts, layers, centroid_only, origin=origin)
     assert len(set(labels[at])) == 1

@@ -242,13 +242,22 @@ def split_wide(
     Before that, with ``config.split_anchors`` and the ``layers``, a too-wide component is cut between
     its *anchors*: the components of one or two layers above or below it, of ``min_size`` points and
     at most ``split_width`` wide, whose centroids lie inside it (within its extent across the line of
-    sight, 0.3 m along it). Anchors less than ``split_anchor_gap`` apart across the line of sight
-    (the legs, torso and head of one body) form one group -- the anchors of ``split_anchor_size``
-    points or more alone when they make two groups, so that a hand or a sliver of a body between two
-    bodies does not chain them into one; with two groups or more, every point goes
-    to the group nearest across the line of sight (two people standing shoulder to shoulder whose
-    hips-to-shoulders layers are one cluster, their legs and heads apart). A person's arms held out
-    have the one body above and below them and stay whole.
+    sight, ``ANCHOR_DEPTH`` along it; from ``split_oblique_min_layer`` up, an anchor above may instead lie
+    that close to the component's own points across from it: a row seen at an angle). Anchors less than
+    ``split_anchor_gap`` apart across the line of sight (the legs, torso and head of one body) form one
+    group; when the anchors of ``split_anchor_size`` points or more make two groups, a smaller one counts
+    only that gap from every one of them, so that a hand or a sliver of a body between two bodies does
+    not chain them into one (:func:`_anchor_groups`). The anchors above alone cut when they make more
+    groups than all of them (a person's two legs chain a row of neighbours' legs). With two groups or
+    more, every point goes to the group nearest across the line of sight (two people standing shoulder
+    to shoulder whose hips-to-shoulders layers are one cluster, their legs and heads apart). A person's
+    arms held out have the one body above and below them and stay whole.
+
+    With ``config.split_propagate`` the components are cut top layer first, and the parts of a cut
+    (at most ``split_width`` wide) become anchors of the layers below it, down to
+    ``split_propagate_min_layer``, when every part had an anchor above it and the parts' bodies lie at
+    least ``split_propagate_gap`` apart: heads cut the shoulders, those the chest, the chest the hips
+    (a row of people touching in four layers, which the heads alone reach only two of).
 
     Parameters
     ----------

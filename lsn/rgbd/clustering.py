@@ -399,6 +399,7 @@ def _anchor_cut(
     d = mean[a] - mean[c]
     a_s = d[:, 0] * -u[1] + d[:, 1] * u[0]  # across, as s
     a_t = d[:, 0] * u[0] + d[:, 1] * u[1]
+    up = comp_layer[a] > comp_layer[c]  # the anchors above
     inside = (a_s >= s.min()) & (a_s <= s.max()) & (np.abs(a_t) <= ANCHOR_DEPTH)
     if comp_layer[c] >= config.split_oblique_min_layer:
         # an anchor above also lies inside within ANCHOR_DEPTH along the line of sight of the cluster's own points
@@ -407,26 +408,24 @@ def _anchor_cut(
         ss, cum = s[by_s], np.concatenate([[0.0], np.cumsum(t[by_s])])
         lo, hi = np.searchsorted(ss, a_s - 0.05), np.searchsorted(ss, a_s + 0.05, side="right")
         local = (cum[hi] - cum[lo]) / np.maximum(hi - lo, 1)
-        above = comp_layer[a] > comp_layer[c]
-        inside |= (a_s >= ss[0]) & (a_s <= ss[-1]) & (hi > lo) & (np.abs(a_t - local) <= ANCHOR_DEPTH) & above
-    a, a_s = a[inside], a_s[inside]
+        inside |= (a_s >= ss[0]) & (a_s <= ss[-1]) & (hi > lo) & (np.abs(a_t - local) <= ANCHOR_DEPTH) & up
+    a, a_s, up = a[inside], a_s[inside], up[inside]
     if len(a) < 2:
         return None
     order = np.argsort(a_s)
-    a, a_s = a[order], a_s[order]
+    a, a_s, up = a[order], a_s[order], up[order]
     # all the anchors, or those above alone when they tell more bodies apart: a person's two legs are as far
     # apart as two neighbours' near legs and chain a row into one group; the heads and the parts already cut
     # above do not (the legs alone are no set of their own: one body's two legs would cut its held-out arms)
-    up = comp_layer[a] > comp_layer[c]
-    best = None
+    best, n_groups = None, 0
     for sel in (np.ones(len(a), dtype=bool), up):
         got = _anchor_groups(a_s[sel], sizes[a[sel]], config)
-        if got is not None and (best is None or got[1].max() > best[2].max()):
-            best = (a[sel][got[0]], a_s[sel][got[0]], got[1])
+        if got is not None and int(got[1][-1]) + 1 > n_groups:  # (groups are numbered 0 .. n - 1 in order)
+            keep, group = got
+            best, n_groups = (a[sel][keep], a_s[sel][keep], up[sel][keep], group), int(group[-1]) + 1
     if best is None:
         return None
-    a, a_s, group = best
-    n_groups = int(group[-1]) + 1
+    a, a_s, up, group = best
     w = sizes[a].astype(np.float64)
     centre = np.bincount(group, weights=w * a_s) / np.bincount(group, weights=w)
     bounds = (centre[1:] + centre[:-1]) / 2  # cut midway between neighbouring groups
@@ -434,9 +433,9 @@ def _anchor_cut(
     parts = [np.flatnonzero(part == g) for g in range(n_groups)]
     if min(len(q) for q in parts) < config.min_size:
         return None
-    above = np.bincount(group, weights=(comp_layer[a] > comp_layer[c]).astype(np.float64), minlength=n_groups)
+    held = np.bincount(group, weights=up.astype(np.float64), minlength=n_groups)  # anchors above, per group
     apart = bool(np.all(np.diff(centre) >= config.split_propagate_gap))
-    return parts, bool(np.all(above > 0)) and apart
+    return parts, bool(np.all(held > 0)) and apart
 
 
 def _anchor_groups(a_s: np.ndarray, size: np.ndarray, config: ClusteringConfig) -> tuple[np.ndarray, np.ndarray] | None:

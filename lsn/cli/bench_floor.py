@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from lsn.errors import InputError
+from lsn.errors import NoFloorError
 from lsn.rgbd.floor import FloorConfig, estimate_floor
 
 
@@ -35,7 +35,7 @@ def floor_stability(cloud: np.ndarray, seeds: int = 20, config: FloorConfig | No
         t = time.perf_counter()
         try:
             plane = estimate_floor(cloud, dataclasses.replace(config, seed=seed))
-        except InputError as exc:
+        except NoFloorError as exc:  # (any other bad input is the caller's error, not a fit that found nothing)
             reasons.append(str(exc))
             continue
         ms.append((time.perf_counter() - t) * 1e3)

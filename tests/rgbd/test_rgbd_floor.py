@@ -238,3 +238,12 @@ def test_a_floor_rolled_beyond_max_roll_is_no_floor():
         assert height == pytest.approx(2.4, abs=0.02) and angle < 1.0, roll
     with pytest.raises(InputError, match="max_roll_deg"):
         FloorConfig(max_roll_deg=0.0)
+
+
+def test_the_floor_bench_counts_the_fits_that_found_no_floor():
+    from lsn.cli.bench_floor import floor_stability
+
+    wall = np.stack(np.meshgrid(np.linspace(-1, 1, 60), np.linspace(-1, 1, 60), [3.0]), -1).reshape(-1, 3)  # no floor
+    out = floor_stability(wall, seeds=2)
+    assert out["fits"] == 2 and out["failed"] == 2 and "no floor found" in out["first_failure"]
+    assert "height_median" not in out

@@ -140,3 +140,14 @@ def test_the_eval_command_offers_every_camera_of_the_study():
     _eval_arguments(p)
     choices = next(a.choices for a in p._actions if a.dest == "sensor")
     assert tuple(choices) == tuple(EVAL_SENSORS)  # the CLI's list (kept free of imports) is the study's dict
+
+
+def test_the_eval_command_offers_every_floor_of_the_study():
+    import argparse
+
+    from lsn.cli.rgbd import _eval_arguments
+    from lsn.studies.rgbd_evaluation import FLOORS
+
+    p = argparse.ArgumentParser()
+    _eval_arguments(p)
+    assert tuple(next(a.choices for a in p._actions if a.dest == "floor")) == FLOORS

@@ -123,26 +123,31 @@ def _laser_args(p: argparse.ArgumentParser) -> None:
                    help="the scanner stands still, so its own frame is fixed: keep the static map and the travel rule "
                         "there (by default they need --fixed-frame: in a moving frame nothing stands still)")
     p.add_argument("--model", default=None, help="a laser model file (default: the shipped one)")
+    p.add_argument("--min-score", type=float, default=None, metavar="SCORE",
+                   help="person score at which people reach the tracker (default 0.1): those below the tracker's "
+                        "birth_score (0.5) only continue confirmed tracks -- a person seen by one leg goes on")
     p.add_argument("--leg-threshold", type=float, default=None,
-                   help="leg score at which clusters reach the tracker (default 0.2: weak legs continue tracks)")
+                   help="leg score at which clusters are legs (default 0.2); it makes the people of a model that "
+                        "pairs legs by rule, while a person model (the shipped one) takes its own candidate legs")
     p.add_argument("--out-bag", type=Path, default=None, metavar="OUT.bag",
                    help="write a copy of the bag with the tracks as visualization_msgs/MarkerArray on /people_tracks")
     p.add_argument("--batch", type=positive_int, default=256, help="scans detected at once (default 256)")
     _common_args(p)
 
 
-def laser_detector(model: str | None, leg_threshold: float | None):  # noqa: ANN201 - a LaserLegDetector
-    """The laser detector for tracking: its classifier threshold lowered to ``leg_threshold``."""
-    import dataclasses
-
+def laser_detector(model: str | None, leg_threshold: float | None,  # noqa: ANN201 - a LaserLegDetector
+                   min_score: float | None = None):
+    """The laser detector for tracking (:func:`lsn.tracking.recording.laser_tracking_detector`): its person and leg
+    thresholds lowered to ``min_score`` and ``leg_threshold`` (None: the tracking defaults)."""
     from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector
-    from lsn.tracking.recording import LASER_LEG_THRESHOLD
+    from lsn.tracking.recording import LASER_LEG_THRESHOLD, LASER_PERSON_SCORE, laser_tracking_detector
 
-    path = Path(model) if model else DEFAULT_MODEL
-    base = LaserLegDetector.load(path)
-    thr = LASER_LEG_THRESHOLD if leg_threshold is None else leg_threshold
-    cfg = dataclasses.replace(base.config, classifier=dataclasses.replace(base.config.classifier, threshold=thr))
-    return LaserLegDetector.load(path, cfg)
+    for name, v in (("--min-score", min_score), ("--leg-threshold", leg_threshold)):
+        if v is not None and not 0.0 <= v <= 1.0:
+            raise InputError(f"{name} must lie in [0, 1] (a score), got {v}")
+    return laser_tracking_detector(LaserLegDetector.load(Path(model) if model else DEFAULT_MODEL),
+                                   LASER_PERSON_SCORE if min_score is None else min_score,
+                                   LASER_LEG_THRESHOLD if leg_threshold is None else leg_threshold)
 
 
 def _laser(args: argparse.Namespace) -> int:
@@ -151,7 +156,7 @@ def _laser(args: argparse.Namespace) -> int:
     _check_outputs(args)
     if args.static_sensor and args.fixed_frame:
         raise InputError("--static-sensor and --fixed-frame exclude each other: give the one that holds")
-    det = laser_detector(args.model, args.leg_threshold)
+    det = laser_detector(args.model, args.leg_threshold, args.min_score)
     cfg = laser_tracking_config(not (args.static_sensor or args.fixed_frame), _tracking_config(args, "laser"))
     frames = track_laser_bag(args.bag, args.topic, det, fixed_frame=args.fixed_frame, config=cfg, batch=args.batch)
     kept = _emit(_logged(frames, args, "laser", fixed=args.fixed_frame is not None), args)

@@ -14,6 +14,7 @@ Everything is in the scan's own frame (x forward, y left).
 
 from __future__ import annotations
 
+import copy
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -154,6 +155,18 @@ def scan_features(
     """
     seg = segment_scans(scans, seg_config)
     return seg, compute_features(seg, feat_config)
+
+
+def _check_same_model(saved: LaserDetectorConfig, config: LaserDetectorConfig, where: str,
+                      error: type[Exception]) -> None:
+    """Raise ``error`` when ``config`` cannot run the classifiers fitted with ``saved``: other features, another
+    kind of classifier (segmentation, pairing and thresholds may differ)."""
+    if config.features != saved.features:
+        raise error(f"{where}: trained with features {to_dict(saved.features)}, but the config asks for "
+                    f"{to_dict(config.features)}")
+    if config.classifier.kind != saved.classifier.kind:
+        raise error(f"{where}: holds a {saved.classifier.kind!r} classifier, but the config asks for "
+                    f"{config.classifier.kind!r}")
 
 
 class LaserLegDetector(BaseEstimator):
@@ -322,6 +335,22 @@ class LaserLegDetector(BaseEstimator):
             arrays.update({PERSON_PREFIX + k: v for k, v in self.person_classifier_.arrays_.items()})
         return save_model_file(path, arrays, meta)
 
+    def with_config(self, config: LaserDetectorConfig) -> LaserLegDetector:
+        """A detector with the same fitted classifiers and other segmentation, pairing or threshold settings.
+
+        Raises
+        ------
+        InputError
+            ``config`` asks for other features or another kind of classifier than the fitted ones.
+        """
+        self._check_fitted()
+        _check_same_model(self.config, config, "with_config", InputError)
+        det = copy.copy(self)
+        det.config = config
+        det.classifier_ = copy.copy(self.classifier_)
+        det.classifier_.config = config.classifier
+        return det
+
     @classmethod
     def default(cls, config: LaserDetectorConfig | None = None) -> LaserLegDetector:
         """The model shipped with lsn (trained on the shared leg_tracker bags; its metadata says which)."""
@@ -355,14 +384,7 @@ class LaserLegDetector(BaseEstimator):
         if names != saved.features.names:
             raise ModelFileError(f"{path}: feature layout {names} does not match its feature config {saved.features.names}")
         if config is not None:
-            if config.features != saved.features:
-                raise ModelFileError(
-                    f"{path}: trained with features {to_dict(saved.features)}, but the config asks for {to_dict(config.features)}"
-                )
-            if config.classifier.kind != saved.classifier.kind:
-                raise ModelFileError(
-                    f"{path}: holds a {saved.classifier.kind!r} classifier, but the config asks for {config.classifier.kind!r}"
-                )
+            _check_same_model(saved, config, str(path), ModelFileError)
         use = config if config is not None else saved
         det = cls(use)
         leg_arrays = {k: v for k, v in arrays.items() if not k.startswith(PERSON_PREFIX)}

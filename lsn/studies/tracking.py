@@ -29,7 +29,6 @@ that time).
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import time
@@ -65,7 +64,7 @@ from lsn.tracking.people import (
     laser_measurements,
     points_measurements,
 )
-from lsn.tracking.recording import LASER_LEG_THRESHOLD, blank_cloud, floor_points
+from lsn.tracking.recording import blank_cloud, floor_points, laser_tracking_detector
 from lsn.tracking.tracker import Track
 from lsn.voxel.detector import VoxelCnnDetector
 
@@ -359,9 +358,7 @@ def detectors(sensor: str) -> tuple[Any, Any]:
     if sensor == "laser":
 
         base = LaserLegDetector.default()
-        low = dataclasses.replace(base.config, classifier=dataclasses.replace(base.config.classifier,
-                                                                              threshold=LASER_LEG_THRESHOLD))
-        return base, LaserLegDetector.default(low)
+        return base, laser_tracking_detector(base)
     if sensor == "rgbd":
 
         det = SurfaceNormalDetector.default()

@@ -25,13 +25,39 @@ from lsn.rgbd.detector import MIN_POINTS
 from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
 from lsn.tracking.tracker import Track
 
-__all__ = ["TrackedFrame", "blank_cloud", "floor_points", "laser_tracking_config", "track_laser_bag", "track_rgbd_clouds", "track_voxel_sequence"]
+__all__ = ["LASER_LEG_THRESHOLD", "LASER_PERSON_SCORE", "TrackedFrame", "blank_cloud", "floor_points",
+           "laser_tracking_config", "laser_tracking_detector", "track_laser_bag", "track_rgbd_clouds", "track_voxel_sequence"]
 
 log = logging.getLogger(__name__)
 
 LASER_LEG_THRESHOLD = 0.2
-"""Leg score at which a laser cluster is handed to the tracker: weaker legs than the detector's own 0.5 keep a
-track going (the tracker starts tracks only from people scoring ``TrackerConfig.birth_score``)."""
+"""Leg score at which a laser cluster is a leg for the tracker's detector (:func:`laser_tracking_detector`): it
+decides the people of a model that pairs legs by rule; a model with a person model (the shipped one) makes its
+person hypotheses from the clusters reaching ``PairingConfig.candidate_score`` whatever this is, and this only
+decides which legs a detection lists."""
+
+LASER_PERSON_SCORE = 0.1
+"""Person score at which a laser person is handed to the tracker: far weaker than the detector's own 0.5. The
+tracker starts and confirms tracks only with people scoring ``TrackerConfig.birth_score``; the weaker ones -- a
+person seen by one leg, or by both legs merged into one cluster (person scores 0.1-0.5) -- continue confirmed
+tracks (off static clutter). Chosen on the validation sequences of :mod:`lsn.studies.tracking` (seeds 101-109):
+laser MOTA 0.430 / 0.457 / 0.471 / 0.498 / 0.501 for 0.5 / 0.3 / 0.2 / 0.1 / 0.05, switches 117 -> 113 at 0.1.
+On the annotated benchmark bag (``results/tracking``) the tracks' MOTA goes 0.870 -> 0.945 and the followed
+person's identity switches 12 -> 7 with 0.1 instead of 0.5, precision 1.000."""
+
+
+def laser_tracking_detector(detector: Any, min_score: float = LASER_PERSON_SCORE,
+                            leg_threshold: float = LASER_LEG_THRESHOLD) -> Any:
+    """The laser detector whose people a tracker reads: ``detector`` (a :class:`lsn.laser.LaserLegDetector`) with
+    its person threshold (``PairingConfig.min_score``) at ``min_score`` and its leg threshold at
+    ``leg_threshold`` (see :data:`LASER_PERSON_SCORE`, :data:`LASER_LEG_THRESHOLD`); the same fitted model."""
+    if not (0.0 <= min_score <= 1.0 and 0.0 <= leg_threshold <= 1.0):
+        raise InputError(f"laser_tracking_detector: min_score and leg_threshold must lie in [0, 1] (scores), got "
+                         f"{min_score}, {leg_threshold}")
+    cfg = detector.config
+    cfg = dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, min_score=min_score),
+                              classifier=dataclasses.replace(cfg.classifier, threshold=leg_threshold))
+    return detector.with_config(cfg)
 
 
 @dataclass(frozen=True)
@@ -94,7 +120,7 @@ def track_laser_bag(
     path : path of the bag
     topic : str
     detector : lsn.laser.LaserLegDetector
-        Its classifier threshold decides which legs reach the tracker (see :data:`LASER_LEG_THRESHOLD`).
+        Its people reach the tracker: give it :func:`laser_tracking_detector` (weak people continue tracks).
     fixed_frame : str, optional
         Track in this frame of the bag's ``/tf`` (e.g. ``"odom"``); positions are reported in both.
     config : PeopleTrackingConfig, optional

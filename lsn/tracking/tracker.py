@@ -8,13 +8,16 @@ Each frame (:meth:`Tracker.update`):
 3. association, Hungarian on the negative log-likelihood ``d^2 + ln det S`` (``d`` the
    Mahalanobis distance), gated by ``d^2`` and by a metric distance that grows while a
    track coasts, in two rounds as ByteTrack does: first the detections scoring at least
-   ``birth_score``, then the weaker ones for the tracks still unmatched (a weak detection
-   continues a track but never starts one). Where the detector gives heights (the tops of the
+   ``birth_score``, then the weaker ones for the confirmed tracks still unmatched (a weak
+   detection continues a confirmed track but neither starts nor confirms one: a laser person
+   seen by one leg, or by both legs merged into one cluster, scores 0.1-0.5 and keeps their
+   track going; a weak detection on static clutter feeds no track, or a track whose person
+   walked past a chair the detector scores 0.2 would settle on the chair). Where the detector gives heights (the tops of the
    people above the floor), each track keeps an estimate of its person's height (a Kalman filter
    of one random-walk state, ``height_noise``, ``height_drift``) and the squared normalised
    height difference, at most 9 (three standard deviations: a person cut off by the field of
    view, or sitting down, still matches), adds to the cost: two people side by side keep their
-   tracks. A detection on static clutter
+   tracks. A strong detection on static clutter
    (:class:`~lsn.tracking.static.StaticMap`) may continue a confirmed track -- a person
    walking past a chair is still there -- but neither starts nor feeds a tentative one;
 4. matched tracks are updated; a strong detection matched to nothing, not on static
@@ -81,8 +84,8 @@ class TrackerConfig:
     gate_speed: float = field(1.5, description="the distance gate grows by this (m/s) times the time since the track's "
                               "last detection")
     min_score: float = field(0.0, description="detections scoring less are ignored")
-    birth_score: float = field(0.5, description="detections scoring at least this start tracks and are matched first; "
-                               "weaker ones only continue tracks")
+    birth_score: float = field(0.5, description="detections scoring at least this start and confirm tracks and are "
+                               "matched first; weaker ones only continue confirmed tracks")
     confirm_hits: int = field(3, description="M: detections in the last N frames that confirm a track")
     confirm_window: int = field(5, description="N: the window (frames) of the M-of-N confirmation, at most 16")
     min_travel: float = field(0.5, description="a track is confirmed only after moving this far (m) from where it "
@@ -97,8 +100,8 @@ class TrackerConfig:
     max_weak_time: float = field(2.0, description="a confirmed track that no detection scoring birth_score off static "
                                  "clutter fed for this long (s) is deleted")
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
-    clutter_continues: bool = field(True, description="a detection on static clutter may continue a confirmed track "
-                                    "(off: it feeds no track at all)")
+    clutter_continues: bool = field(True, description="a detection on static clutter scoring birth_score may continue "
+                                    "a confirmed track (weaker ones never do; off: it feeds no track at all)")
     reid_time: float = field(2.0, description="a new track whose first detection came at most this many seconds after "
                              "a confirmed track's last one (since deleted, or coasting), within reid_distance of where "
                              "that one was last detected, takes its id when confirmed (0: never)")
@@ -346,14 +349,17 @@ class Tracker:
         dt = 0.0 if self.last_stamp_ is None else now - self.last_stamp_
         self._x, self._P = kalman.predict(self._x, self._P, dt, cfg.process_noise)
         self._hv += cfg.height_drift**2 * dt
-        # Step 2: associate, strong detections first, then weak ones for the tracks left; a detection on
-        # static clutter may continue a confirmed track only.
+        # Step 2: associate, strong detections first, then weak ones off static clutter for the confirmed tracks
+        # left; a strong detection on static clutter may continue a confirmed track only.
         n = self._x.shape[0]
         det_of = np.full(n, -1, dtype=np.int64)
         strong = sc >= cfg.birth_score
         free_tracks = np.arange(n)
         coast = (self.last_stamp_ if self.last_stamp_ is not None else now) - self._last  # s without a detection
-        for pool in (np.flatnonzero(strong), np.flatnonzero(~strong)):
+        for weak, pool in ((False, np.flatnonzero(strong)), (True, np.flatnonzero(~strong))):
+            if weak:  # weak evidence goes on with a person already believed in, off static clutter; it confirms nobody
+                free_tracks = free_tracks[self._id[free_tracks] >= 0]
+                pool = pool[~st[pool]]
             if not len(pool) or not len(free_tracks):
                 continue
             ti, dj = self._associate(free_tracks, zf[pool], r[pool], st[pool], coast[free_tracks], hz[pool])

@@ -123,6 +123,8 @@ def test_track_laser_text_and_errors(bags, capsys, tmp_path):
     assert main(["track", "laser", str(plain), "--topic", "/scan", "--plot", str(gif), "--plot-frames", "5"]) == 0
     assert gif.stat().st_size > 1000
     assert main(["track", "laser", str(plain), "--topic", "/scan", "--plot", str(tmp_path / "t.png")]) == 1
+    assert main(["track", "laser", str(plain), "--topic", "/scan", "--min-score", "1.5"]) == 1
+    assert "--min-score must lie in [0, 1]" in capsys.readouterr().err
 
 
 def test_tracking_file_changes_only_what_it_names_over_the_sensor_default(tmp_path):

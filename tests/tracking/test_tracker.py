@@ -197,6 +197,48 @@ def test_weak_detections_alone_do_not_keep_a_track_alive():
     assert all(run(TrackerConfig(max_weak_time=10.0))[6:])  # with a long allowance the weak detection keeps it
 
 
+def test_weak_detections_continue_a_confirmed_track_but_confirm_none():
+    # a walker east at 1 m/s, detected strongly (0.8) in the first frame only and weakly (0.3: one leg, or legs
+    # merged) after it: nobody is confirmed, though the weak detections travel the 0.5 m and fill 3 of 5 frames.
+    # Detected strongly for 1 s first, the same weak detections carry his track on (max_weak_time 2 s).
+    def run(strong_until):
+        tracker = Tracker()
+        out = []
+        for k in range(30):
+            t = k / RATE
+            out.append(tracker.update(np.array([[1.0 + t, 0.0]]), np.array([0.8 if t < strong_until else 0.3]), t))
+        return out
+    assert not any(run(0.05))
+    carried = run(1.0)
+    assert [bool(tr) for tr in carried[:7]] == [False] * 6 + [True]  # confirmed after 0.5 m of strong detections
+    assert all(len(tr) == 1 and tr[0].id == 1 for tr in carried[10:])  # and weak ones keep him for the next 2 s
+    np.testing.assert_allclose(carried[-1][0].position, [3.9, 0.0], atol=0.05)
+
+
+def test_a_track_does_not_settle_on_weak_static_clutter_its_person_walked_past():
+    # a chair 0.5 m beside a walker's path, scored 0.2 in every frame (a weak person: two of its legs), its legs in the
+    # static map from the start; the walker (0.8) goes east at 1 m/s and is not seen after 2.5 s, beside the chair.
+    # His confirmed track coasts and dies; it never takes the chair's weak detections (which would hold it there
+    # for max_weak_time), and the chair starts no track of its own
+    legs = np.array([[2.8, 0.5], [3.2, 0.5], [3.2, 0.9], [2.8, 0.9]])
+    chair = legs[:2].mean(axis=0)  # the "person" of its two front legs, the static map asked at those legs
+    tracking = PeopleTracking()
+    on_chair, walker = [], []
+    for k in range(60):
+        t = k / RATE
+        xy, sc, probes = [chair], [0.2], [legs[:2]]
+        if t < 2.5:
+            xy.append([0.5 + t, 0.0])
+            sc.append(0.8)
+            probes.append([[0.5 + t, 0.0], [np.nan, np.nan]])
+        m = Measurements(np.array(xy), np.array(sc), probes=np.array(probes, dtype=float), points=legs)
+        tracks = tracking.step(m, t)
+        on_chair.append(any(np.hypot(*(tr.position - chair)) < 0.3 for tr in tracks))
+        walker.append(bool(tracks) and t < 2.5)
+    assert any(walker)  # he was tracked
+    assert not any(on_chair)
+
+
 @pytest.mark.parametrize("gate", [{"gate_speed": float("inf")}, {"gate_distance": float("inf")},
                                   {"gate_mahalanobis": float("nan")}, {"gate_speed": -1.0}])
 def test_gates_must_be_finite(gate):

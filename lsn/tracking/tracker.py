@@ -18,8 +18,9 @@ Each frame (:meth:`Tracker.update`):
    height difference, at most 9 (three standard deviations: a person cut off by the field of
    view, or sitting down, still matches), adds to the cost: two people side by side keep their
    tracks. A strong detection on static clutter
-   (:class:`~lsn.tracking.static.StaticMap`) may continue a confirmed track -- a person
-   walking past a chair is still there -- but neither starts nor feeds a tentative one;
+   (:class:`~lsn.tracking.static.StaticMap`) may continue a confirmed track last detected
+   within ``gate_distance`` of it -- a person walking past a chair is still there -- but
+   neither starts nor feeds a tentative one, nor draws a coasting track from afar;
 4. matched tracks are updated; a strong detection matched to nothing, not on static
    clutter, starts a tentative track;
 5. life cycle: a tentative track is confirmed, and given the next public id, once it was
@@ -101,7 +102,8 @@ class TrackerConfig:
                                  "clutter fed for this long (s) is deleted")
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
     clutter_continues: bool = field(True, description="a detection on static clutter scoring birth_score may continue "
-                                    "a confirmed track (weaker ones never do; off: it feeds no track at all)")
+                                    "a confirmed track last detected within gate_distance of it (weaker ones never do; "
+                                    "off: it feeds no track at all)")
     reid_time: float = field(2.0, description="a new track whose first detection came at most this many seconds after "
                              "a confirmed track's last one (since deleted, or coasting), within reid_distance of where "
                              "that one was last detected, takes its id when confirmed (0: never)")
@@ -418,6 +420,11 @@ class Tracker:
         ok = (m2 <= cfg.gate_mahalanobis) & (dx**2 + dy**2 <= (reach**2)[:, None])
         if cfg.clutter_continues:
             ok &= ~(static[None, :] & (self._id[tracks] < 0)[:, None])  # clutter feeds no tentative track
+            # nor a track last detected farther than gate_distance from it: the gate grows while a track coasts,
+            # and a track that lost its person jumped 1.3-1.7 m onto a coat stand or a chair
+            sx = z[:, 0] - self._seen[tracks, :1]
+            sy = z[:, 1] - self._seen[tracks, 1:]
+            ok &= ~(static[None, :] & (sx**2 + sy**2 > cfg.gate_distance**2))
         else:
             ok &= ~static[None, :]
         if not ok.any():

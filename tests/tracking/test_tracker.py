@@ -239,6 +239,25 @@ def test_a_track_does_not_settle_on_weak_static_clutter_its_person_walked_past()
     assert not any(on_chair)
 
 
+def test_a_coasting_track_is_not_drawn_onto_clutter_from_afar():
+    # a coat stand 1.2 m beside a walker's path, which the detector takes for a person (0.7) in every frame, its
+    # points in the static map; the walker (0.9) goes east at 1 m/s and is not seen after 2.6 s. His track coasts,
+    # its gate growing; it must not jump onto the stand (1.2 m from where he was last seen) and live on there
+    stand = np.array([3.0, 1.2])
+    tracking = PeopleTracking()
+    on_stand = []
+    for k in range(50):
+        t = k / RATE
+        xy, sc = [stand], [0.7]
+        if t < 2.6:
+            xy.append([0.5 + t, 0.0])
+            sc.append(0.9)
+        m = Measurements(np.array(xy), np.array(sc), points=stand + np.zeros((20, 2)))
+        on_stand.append(any(np.hypot(*(tr.position - stand)) < 0.3 for tr in tracking.step(m, t)))
+    assert not any(on_stand)
+    assert tracking.tracker_.n_tracks <= 1  # the stand's own tentative track, starved by the map
+
+
 @pytest.mark.parametrize("gate", [{"gate_speed": float("inf")}, {"gate_distance": float("inf")},
                                   {"gate_mahalanobis": float("nan")}, {"gate_speed": -1.0}])
 def test_gates_must_be_finite(gate):

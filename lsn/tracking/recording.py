@@ -41,9 +41,9 @@ LASER_PERSON_SCORE = 0.1
 tracker starts and confirms tracks only with people scoring ``TrackerConfig.birth_score``; the weaker ones -- a
 person seen by one leg, or by both legs merged into one cluster (person scores 0.1-0.5) -- continue confirmed
 tracks (off static clutter). Chosen on the validation sequences of :mod:`lsn.studies.tracking` (seeds 101-109):
-laser MOTA 0.430 / 0.457 / 0.471 / 0.498 / 0.501 for 0.5 / 0.3 / 0.2 / 0.1 / 0.05, switches 117 -> 113 at 0.1.
-On the annotated benchmark bag (``results/tracking``) the tracks' MOTA goes 0.870 -> 0.945 and the followed
-person's identity switches 12 -> 7 with 0.1 instead of 0.5, precision 1.000."""
+laser MOTA 0.410 / 0.438 / 0.471 / 0.524 / 0.521 for 0.5 / 0.3 / 0.2 / 0.1 / 0.05, switches 114 -> 103 from 0.5
+to 0.1. On the annotated benchmark bag (``results/tracking``) the tracks' MOTA goes 0.870 / 0.908 / 0.927 /
+0.945 for 0.5 / 0.3 / 0.2 / 0.1 and the followed person's identity switches 12 -> 7, precision 1.000."""
 
 
 def laser_tracking_detector(detector: Any, min_score: float = LASER_PERSON_SCORE,

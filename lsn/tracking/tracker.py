@@ -12,7 +12,8 @@ Each frame (:meth:`Tracker.update`):
    detection continues a confirmed track but neither starts nor confirms one: a laser person
    seen by one leg, or by both legs merged into one cluster, scores 0.1-0.5 and keeps their
    track going; a weak detection on static clutter feeds no track, or a track whose person
-   walked past a chair the detector scores 0.2 would settle on the chair). Where the detector gives heights (the tops of the
+   walked past a chair the detector scores 0.2 would settle on the chair). Where the
+   detector gives heights (the tops of the
    people above the floor), each track keeps an estimate of its person's height (a Kalman filter
    of one random-walk state, ``height_noise``, ``height_drift``) and the squared normalised
    height difference, at most 9 (three standard deviations: a person cut off by the field of

@@ -30,7 +30,10 @@ Each frame (:meth:`Tracker.update`):
    smoothed score has stayed at least ``static_score`` for ``score_confirm_time`` seconds.
    With a static map beside the tracker, that is longer than the map takes to learn what
    stands still (``StaticMapConfig.min_seconds``), so a still object the detector scores
-   high has become clutter, and starves, before it could be confirmed. A tentative track
+   high has become clutter, and starves, before it could be confirmed. A track that
+   re-identifies a lost person (6. below) needs the M of N hits alone: that person's track
+   had moved (someone who walked behind a neighbour and stands still when seen again is
+   not a new object to be proven by motion). A tentative track
    that falls below M of N hits is dropped. A track without detections coasts on its
    constant-velocity prediction, its covariance growing; it is reported while its
    position standard deviation is at most ``report_std`` and deleted once it exceeds
@@ -485,14 +488,17 @@ class Tracker:
         window = _POPCOUNT[self._hist & ((1 << cfg.confirm_window) - 1)]
         tentative = self._id < 0
         long_high = now - self._high >= cfg.score_confirm_time  # NaN (not high): False, and no warning
-        confirm = np.flatnonzero(tentative & (window >= cfg.confirm_hits) & ((self._travel >= cfg.min_travel) | long_high))
+        moved = (self._travel >= cfg.min_travel) | long_high
+        # a track that takes up a lost person's id needs no travel of its own: that person's track had moved
+        confirm = np.flatnonzero(tentative & (window >= cfg.confirm_hits) & (moved | (cfg.reid_time > 0)))
         continued = np.zeros(len(self._id), dtype=bool)  # coasting tracks whose id a new track took
         if len(confirm):
             fresh = self._reidentify(confirm, continued)
+            fresh = fresh[moved[fresh]]  # the others wait for their travel
             # in birth order: ids follow the order tracks appeared
             self._id[fresh] = np.arange(self._next_id, self._next_id + len(fresh))
             self._next_id += len(fresh)
-            tentative[confirm] = False
+            tentative = self._id < 0
         std = _position_std(self._P)
         drop = (tentative & (self._frames >= cfg.confirm_window) & (window < cfg.confirm_hits)) | (
             std > cfg.max_std) | (~tentative & (now - self._fed > cfg.max_weak_time)) | continued

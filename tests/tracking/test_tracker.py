@@ -427,6 +427,16 @@ def test_heights_tell_apart_two_people_walking_side_by_side():
     assert [_side_by_side(seed, True, TrackerConfig(height_noise=0.0))[0] for seed in range(8)] == plain
 
 
+def test_a_person_seen_again_standing_still_gets_the_id_back_without_travel():
+    # the walker is unseen for 1.6 s (his track deleted) and seen again 0.7 m on, standing still: the track that
+    # takes up his id needs its 3 of 5 hits alone, not the 0.5 m of travel his old track had shown; someone new
+    # there (no re-identification) waits for the 3 s of high score
+    ids = _walk_with_a_break(TrackerConfig(), 1.6, lambda s: np.array([3.6, 0.0]))
+    assert ids[36:38] == [[], []] and all(x == [1] for x in ids[38:])  # seen again at frame 36
+    without = _walk_with_a_break(TrackerConfig(reid_time=0.0), 1.6, lambda s: np.array([3.6, 0.0]))
+    assert all(x == [] for x in without[36:66]) and without[-1] == [2]
+
+
 def test_reidentification_needs_the_same_height():
     # the walker of test_a_person_missed... (1.70 m) comes back after 1.5 s, 0.6 m behind: his id again; someone
     # 1.95 m tall there is someone else; a detection of unknown height (NaN) is not refused

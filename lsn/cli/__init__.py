@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from lsn import __version__
-from lsn.errors import LsnError
+from lsn.errors import InputError, LsnError
 
 # Modules that define commands, in the order their verbs appear in --help.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -178,6 +178,12 @@ def _quiet_stdout() -> None:
         os.close(devnull)
     except (OSError, ValueError, AttributeError):  # no real stdout (a test's capture): nothing to silence
         pass
+
+
+def check_score(option: str, value: float | None) -> None:
+    """Raise :class:`InputError` naming ``option`` when ``value`` (None: not given) is no score in [0, 1]."""
+    if value is not None and not 0.0 <= value <= 1.0:
+        raise InputError(f"{option} must lie in [0, 1] (a score), got {value}")
 
 
 def positive_int(text: str) -> int:

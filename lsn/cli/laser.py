@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from lsn.cli import Command, non_negative_int, positive_int
+from lsn.cli import Command, check_score, non_negative_int, positive_int
 from lsn.config import load_toml, pipeline_names, pipeline_path, to_dict
 from lsn.errors import InputError, OutputError
 
@@ -33,14 +33,12 @@ def _load_detector(model: str | None, pipeline: str | None, threshold: float | N
 
     from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector  # lazy: keeps lsn --help fast
 
-    path = Path(model) if model else DEFAULT_MODEL
-    det = LaserLegDetector.load(path, _config(pipeline))
+    check_score("--threshold", threshold)
+    det = LaserLegDetector.load(Path(model) if model else DEFAULT_MODEL, _config(pipeline))
     if threshold is None:
         return det
-    if not 0.0 <= threshold <= 1.0:
-        raise InputError(f"--threshold must lie in [0, 1] (a person score), got {threshold}")
     cfg = det.config
-    return LaserLegDetector.load(path, dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, min_score=threshold)))
+    return det.with_config(dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, min_score=threshold)))
 
 
 # ------------------------------------------------------------------------------------ detect

@@ -15,7 +15,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from lsn.cli import Command, positive_float, positive_int
+from lsn.cli import Command, check_score, positive_float, positive_int
 from lsn.errors import InputError
 
 # ------------------------------------------------------------------------------------ shared
@@ -142,9 +142,8 @@ def laser_detector(model: str | None, leg_threshold: float | None,  # noqa: ANN2
     from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector
     from lsn.tracking.recording import LASER_LEG_THRESHOLD, LASER_PERSON_SCORE, laser_tracking_detector
 
-    for name, v in (("--min-score", min_score), ("--leg-threshold", leg_threshold)):
-        if v is not None and not 0.0 <= v <= 1.0:
-            raise InputError(f"{name} must lie in [0, 1] (a score), got {v}")
+    check_score("--min-score", min_score)
+    check_score("--leg-threshold", leg_threshold)
     return laser_tracking_detector(LaserLegDetector.load(Path(model) if model else DEFAULT_MODEL),
                                    LASER_PERSON_SCORE if min_score is None else min_score,
                                    LASER_LEG_THRESHOLD if leg_threshold is None else leg_threshold)

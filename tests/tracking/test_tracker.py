@@ -368,10 +368,11 @@ def test_reidentification_settings_are_checked():
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)
-@given(st.integers(0, 2**32 - 1), st.integers(1, 6), st.floats(0.0, 0.6), st.floats(0.0, 3.0))
-def test_ids_stay_unique_and_new_ids_count_up_through_misses_and_jumps(seed, n, p_miss, clutter):
+@given(st.integers(0, 2**32 - 1), st.integers(1, 6), st.floats(0.0, 0.6), st.floats(0.0, 3.0), st.booleans())
+def test_ids_stay_unique_and_new_ids_count_up_through_misses_and_jumps(seed, n, p_miss, clutter, weak):
     # walkers who cross, are missed, jump and come back, with clutter: whatever re-identification hands back, no two
-    # reported tracks share an id, a new id is the next one, and the tracker's memory stays bounded
+    # reported tracks share an id, a new id is the next one, and the tracker's memory stays bounded; with ``weak``,
+    # a third of the detections score below birth_score and a tenth lie on static clutter
     rng = np.random.default_rng(seed)
     start = rng.uniform(-3, 3, (n, 2))
     vel = rng.normal(0, 1.0, (n, 2))
@@ -385,7 +386,12 @@ def test_ids_stay_unique_and_new_ids_count_up_through_misses_and_jumps(seed, n, 
         xy[jump] += rng.normal(0, 0.8, (int(jump.sum()), 2))  # a detection drawn off its person
         extra = rng.uniform(-4, 4, (rng.poisson(clutter), 2))
         z = np.concatenate([xy, extra]) + rng.normal(0, 0.03, (len(xy) + len(extra), 2))
-        ids = [tr.id for tr in tracker.update(z, rng.uniform(0.5, 1.0, len(z)), t)]
+        scores = rng.uniform(0.5, 1.0, len(z))
+        static = None
+        if weak:
+            scores[rng.random(len(z)) < 1 / 3] = rng.uniform(0.1, 0.5)
+            static = rng.random(len(z)) < 0.1
+        ids = [tr.id for tr in tracker.update(z, scores, t, static=static)]
         assert len(ids) == len(set(ids))
         for i in sorted(set(ids) - set(range(1, seen_max + 1))):
             assert i == seen_max + 1  # a new id is the next one: nothing is handed out twice or skipped

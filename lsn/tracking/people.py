@@ -42,6 +42,7 @@ __all__ = [
 _SENSOR_TRAVEL = {"laser": 0.5, "rgbd": 0.3, "voxel": 0.3}  # m, see PeopleTrackingConfig.for_sensor
 _SENSOR_CELL_POINTS = {"laser": 1, "rgbd": 1, "voxel": 5}  # points a static-map cell needs in a frame
 _SENSOR_HEIGHT_NOISE = {"laser": TrackerConfig.height_noise, "rgbd": 0.0, "voxel": 0.03}  # m; the laser gives none
+_SENSOR_REID_SPEED = {"laser": 0.0, "rgbd": 1.0, "voxel": 0.0}  # m/s the re-identification distance grows while lost
 
 
 @dataclass(frozen=True)
@@ -94,12 +95,21 @@ class PeopleTrackingConfig:
           or by a neighbour: the detected top wanders 0.12 m (median sd), as much as people differ,
           and any noise from 0.03 to 0.12 m gave more switches (23 -> 25-30).
         * the laser gives no heights.
+
+        and in how far a re-identified person may have walked while lost (``TrackerConfig.reid_speed``):
+
+        * RGB-D: 1 m/s (a walking pace). A camera's view is 57 deg wide and people walk out of it and
+          back, moving while unseen: on the validation sequences MOTA 0.873 -> 0.889, misses 175 -> 153,
+          false positives 13 -> 8, switches 23 -> 23 (0.5 and 1.5 m/s the same within 2 misses).
+        * the laser and the voxel rig: 0 (the distance stays ``reid_distance``). The laser sees 270 deg
+          and loses people among others: 0.5 / 1 m/s gave 114 / 110 switches against 102 at the same
+          MOTA; the voxel rig's ceiling sensors lose nobody for long (no change).
         """
         if sensor not in _SENSOR_TRAVEL:
             raise InputError(f"PeopleTrackingConfig.for_sensor: unknown sensor {sensor!r} (one of {sorted(_SENSOR_TRAVEL)})")
         base = cls()
         tracker = dataclasses.replace(base.tracker, min_travel=_SENSOR_TRAVEL[sensor],
-                                      height_noise=_SENSOR_HEIGHT_NOISE[sensor])
+                                      height_noise=_SENSOR_HEIGHT_NOISE[sensor], reid_speed=_SENSOR_REID_SPEED[sensor])
         return dataclasses.replace(base, tracker=tracker,
                                    static_map=dataclasses.replace(base.static_map,
                                                                   min_points=_SENSOR_CELL_POINTS[sensor]))

@@ -44,8 +44,8 @@ Each frame (:meth:`Tracker.update`):
    that the static map never learnt (its points lie next to the track, so they are left
    out of the map) dies.
 6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
-   seconds after a confirmed track's last one, and within ``reid_distance`` metres of where that
-   one was last detected, takes its id -- whether the old track was deleted or still coasts
+   seconds after a confirmed track's last one, and within ``reid_distance`` metres (plus
+   ``reid_speed`` times that gap) of where that one was last detected, takes its id -- whether the old track was deleted or still coasts
    (it is then deleted) -- unless their heights, both known, differ by three standard
    deviations. A person who was missed for a moment, or whose detection jumped outside the
    gates (half the body hidden by a neighbour), keeps one id.
@@ -113,6 +113,8 @@ class TrackerConfig:
                              "that one was last detected, takes its id when confirmed (0: never)")
     reid_distance: float = field(1.0, description="how far (m) a re-identified track may start from where the lost "
                                  "one was last detected")
+    reid_speed: float = field(0.0, description="the re-identification distance grows by this (m/s) times the time "
+                              "the person was lost (someone who walked out of a camera's view and back)")
     height_noise: float = field(0.05, description="standard deviation (m) of a detection's height (its top above the "
                                 "floor, when the detector gives one): a track keeps an estimate of its person's height, "
                                 "and association and re-identification prefer a detection of that height (0: heights "
@@ -140,9 +142,9 @@ class TrackerConfig:
                              f"({self.measurement_noise}): a new track would be deleted at once")
         if self.min_travel < 0 or self.score_confirm_time < 0 or self.max_weak_time < 0:
             raise InputError("TrackerConfig: min_travel, score_confirm_time and max_weak_time must be >= 0")
-        if not (0 <= self.reid_time <= 1e4 and 0 < self.reid_distance <= 1e3):
-            raise InputError(f"TrackerConfig: need 0 <= reid_time <= 10000 s and 0 < reid_distance <= 1000 m, got "
-                             f"{self.reid_time}, {self.reid_distance}")
+        if not (0 <= self.reid_time <= 1e4 and 0 < self.reid_distance <= 1e3 and 0 <= self.reid_speed <= 1e3):
+            raise InputError(f"TrackerConfig: need 0 <= reid_time <= 10000 s, 0 < reid_distance <= 1000 m and "
+                             f"0 <= reid_speed <= 1000 m/s, got {self.reid_time}, {self.reid_distance}, {self.reid_speed}")
         if not (0 <= self.height_noise <= 10 and 0 <= self.height_drift <= 10):
             raise InputError(f"TrackerConfig: height_noise and height_drift must lie in [0, 10] m, got "
                              f"{self.height_noise}, {self.height_drift}")
@@ -544,7 +546,8 @@ class Tracker:
         c_seen = np.concatenate([seen, self._seen[coasting]])
         c_last = np.concatenate([last, self._last[coasting]])
         d = np.linalg.norm(self._anchor[confirm][:, None, :] - c_seen[None], axis=2)
-        ok = (d <= cfg.reid_distance) & self._continues(self._born[confirm], c_last)
+        gap = np.maximum(self._born[confirm][:, None] - c_last[None, :], 0.0)  # s the person was lost
+        ok = (d <= cfg.reid_distance + cfg.reid_speed * gap) & self._continues(self._born[confirm], c_last)
         if cfg.height_noise > 0:  # not someone of another height
             c_h = np.concatenate([lh, self._h[coasting]])
             c_hv = np.concatenate([lhv, self._hv[coasting]])

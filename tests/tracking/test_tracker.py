@@ -272,7 +272,8 @@ def test_each_sensor_has_its_default_and_the_rgbd_one_confirms_a_walker_sooner()
     assert rgbd.tracker.min_travel == voxel.tracker.min_travel == 0.3
     # heights: the voxel rig's are steady (0.03 m), an RGB-D camera's cut-off tops are not used
     assert (voxel.tracker.height_noise, rgbd.tracker.height_noise) == (0.03, 0.0)
-    assert dataclasses.replace(rgbd.tracker, height_noise=0.03) == voxel.tracker
+    assert dataclasses.replace(rgbd.tracker, height_noise=0.03, reid_speed=0.0) == voxel.tracker
+    assert (rgbd.tracker.reid_speed, voxel.tracker.reid_speed, laser.tracker.reid_speed) == (1.0, 0.0, 0.0)
     with pytest.raises(InputError, match="unknown sensor 'sonar'"):
         PeopleTrackingConfig.for_sensor("sonar")
     rng = np.random.default_rng(4)
@@ -441,6 +442,17 @@ def test_a_person_seen_again_standing_still_gets_the_id_back_without_travel():
     assert ids[36:38] == [[], []] and all(x == [1] for x in ids[38:])  # seen again at frame 36
     without = _walk_with_a_break(TrackerConfig(reid_time=0.0), 1.6, lambda s: np.array([3.6, 0.0]))
     assert all(x == [] for x in without[36:66]) and without[-1] == [2]
+
+
+def test_someone_who_walked_on_while_out_of_view_is_re_identified_with_reid_speed():
+    # unseen for 1.6 s and seen again 1.5 m further on (he walked on at about 1 m/s): beyond reid_distance (1 m) of
+    # where he was last seen, so a new person -- unless the distance grows 1 m/s with the time he was lost
+    on = lambda s: np.array([4.4 + s, 0.0])  # noqa: E731 - last seen at (2.9, 0)
+    assert _walk_with_a_break(TrackerConfig(), 1.6, on)[-1] == [2]
+    assert _walk_with_a_break(TrackerConfig(reid_speed=1.0), 1.6, on)[-1] == [1]
+    assert _walk_with_a_break(TrackerConfig(reid_speed=1.0), 1.6, lambda s: np.array([6.0 + s, 0.0]))[-1] == [2]
+    with pytest.raises(InputError, match="reid_speed"):
+        TrackerConfig(reid_speed=-1.0)
 
 
 def test_reidentification_needs_the_same_height():

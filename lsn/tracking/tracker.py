@@ -45,9 +45,9 @@ Each frame (:meth:`Tracker.update`):
    out of the map) dies.
 6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
    seconds after a confirmed track's last one, and within ``reid_distance`` metres (plus
-   ``reid_speed`` times that gap) of where that one was last detected, takes its id -- whether the old track was deleted or still coasts
-   (it is then deleted) -- unless their heights, both known, differ by three standard
-   deviations. A person who was missed for a moment, or whose detection jumped outside the
+   ``reid_speed`` times that gap) of where that one was last detected, takes its id --
+   whether the old track was deleted or still coasts (it is then deleted) -- unless their
+   heights, both known, differ by three standard deviations. A person who was missed for a moment, or whose detection jumped outside the
    gates (half the body hidden by a neighbour), keeps one id.
 
 Tracks live in the fixed frame; each reported :class:`Track` also gives its position in

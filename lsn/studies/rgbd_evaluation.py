@@ -28,7 +28,7 @@ from lsn.eval.matching import match_positions
 from lsn.geometry import transform_points
 from lsn.io.frames import RGBDFrame
 from lsn.rgbd.detector import SurfaceNormalDetector
-from lsn.rgbd.floor import FloorTracker
+from lsn.rgbd.floor import FloorTracker, plane_of_pose
 from lsn.sim.camera import DepthCamera, DepthCameraConfig, robot_camera_pose
 from lsn.sim.motion import PeopleTrack, random_walkers
 from lsn.sim.occlusion import cupboard_between
@@ -152,6 +152,18 @@ cloud as ``lsn detect rgbd`` does by default (``"auto"``: :func:`lsn.rgbd.floor.
 :class:`~lsn.rgbd.floor.FloorTracker` over a sequence); either way the detections are scored in the true floor frame."""
 
 
+WRONG_FLOOR = (0.1, 5.0)
+"""A floor found farther than this from the true one -- metres of sensor height, degrees of tilt -- is a wrong floor
+(``floor_wrong`` of the ``floor="auto"`` rates): its frame's detections stand on another plane."""
+
+
+def wrong_floor(found: np.ndarray, true: np.ndarray) -> bool:
+    """Whether the sensor pose ``found`` puts the floor farther from that of ``true`` than :data:`WRONG_FLOOR`."""
+    a, b = plane_of_pose(found), plane_of_pose(true)
+    tilt = np.degrees(np.arccos(np.clip(a[:3] @ b[:3], -1.0, 1.0)))
+    return bool(abs(a[3] - b[3]) > WRONG_FLOOR[0] or tilt > WRONG_FLOOR[1])
+
+
 def detect_frame(detector: SurfaceNormalDetector, frame: RGBDFrame, floor: str = "known",
                  tracker: FloorTracker | None = None) -> tuple[list, np.ndarray, bool]:
     """The detections of one frame, their (x, y) in the frame's true floor frame, and whether the floor was not found.
@@ -196,17 +208,20 @@ def score(detector: SurfaceNormalDetector, sample: EvalSample, radius: float = 0
 def evaluate(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: float = 0.5,
              floor: str = "known") -> dict[str, float]:
     """Detection rate and false positives per frame on ``frames`` (:func:`score` summed); with ``floor="auto"`` also
-    ``floor_failures``, the frames whose floor was not found (every person there missed)."""
-    tp = fn = fp = failed = 0
+    ``floor_failures``, the frames whose floor was not found (every person there missed), and ``floor_wrong``, those
+    given a wrong floor (:func:`wrong_floor`)."""
+    tp = fn = fp = failed = wrong = 0
     for sample in frames:
         _, pos, no_floor = detect_frame(detector, sample.frame, floor)
         a, b, c = _counts(pos, sample, radius)
         tp, fn, fp, failed = tp + a, fn + b, fp + c, failed + no_floor
+        wrong += floor != "known" and not no_floor and wrong_floor(detector.last_pose_, sample.frame.pose)
     n = max(len(frames), 1)
     out = {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
            "false_positives": fp, "fp_per_frame": fp / n}
     if floor != "known":
         out["floor_failures"] = failed
+        out["floor_wrong"] = wrong
     return out
 
 
@@ -395,17 +410,18 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
     passed through it frame by frame, as ``detect(..., background=)`` does; ``"single_settled"`` and
     ``"background_settled"`` score only the frames from the model's ``min_frames`` on (no surface is
     static before). ``floor="auto"``: the floor of one :class:`~lsn.rgbd.floor.FloorTracker` over the
-    sequence, as ``lsn detect rgbd DIR_OR_BAG`` takes it (each rate then holds ``floor_failures``).
+    sequence, as ``lsn detect rgbd DIR_OR_BAG`` takes it (each rate then holds ``floor_failures`` and ``floor_wrong``).
     """
     if background is not None:
         background.reset()
     settle = background.config.min_frames if background is not None else 0
     keys = ("single", "background") if background is not None else ("single",)
-    counts = {f"{k}{s}": [0, 0, 0, 0, 0] for k in keys for s in ("", "_settled")}
+    counts = {f"{k}{s}": [0, 0, 0, 0, 0, 0] for k in keys for s in ("", "_settled")}
     tracker = detector.floor_tracker() if floor == "auto" else None
     for n, sample in enumerate(frames):
         fr = sample.frame
         dets, pos, no_floor = detect_frame(detector, fr, floor, tracker)
+        wrong = floor != "known" and not no_floor and wrong_floor(detector.last_pose_, fr.pose)
         runs = {"single": (dets, pos)}
         if background is not None:
             pose = fr.pose if floor == "known" or no_floor else detector.last_pose_
@@ -416,21 +432,22 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
             tp, fn, fp = _counts(p, sample, radius)
             for name in (key, f"{key}_settled") if n >= settle else (key,):
                 c = counts[name]
-                c[0], c[1], c[2], c[3], c[4] = c[0] + tp, c[1] + fn, c[2] + fp, c[3] + 1, c[4] + no_floor
+                c[:] = [c[0] + tp, c[1] + fn, c[2] + fp, c[3] + 1, c[4] + no_floor, c[5] + wrong]
     out = {}
-    for key, (tp, fn, fp, nf, failed) in counts.items():
+    for key, (tp, fn, fp, nf, failed, n_wrong) in counts.items():
         out[key] = f1_rates({"frames": nf, "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
                              "false_positives": fp, "fp_per_frame": fp / max(nf, 1)})
         if floor != "known":
             out[key]["floor_failures"] = failed
+            out[key]["floor_wrong"] = n_wrong
     return out
 
 
 def sum_rates(parts: list[dict]) -> dict:
     """The rates of :func:`evaluate` over several parts (frames, people, detections and false positives added up;
-    ``floor_failures`` too where the parts hold them)."""
-    keys = ("frames", "people", "detected", "false_positives") + (
-        ("floor_failures",) if any("floor_failures" in p for p in parts) else ())
+    ``floor_failures`` and ``floor_wrong`` too where the parts hold them)."""
+    keys = ("frames", "people", "detected", "false_positives") + tuple(
+        k for k in ("floor_failures", "floor_wrong") if any(k in p for p in parts))
     tot = {k: sum(p.get(k, 0) for p in parts) for k in keys}
     return {**tot, "detection_rate": tot["detected"] / max(tot["people"], 1),
             "fp_per_frame": tot["false_positives"] / max(tot["frames"], 1)}

@@ -110,14 +110,29 @@ def test_the_evaluation_with_the_floor_found_scores_in_the_true_floor_frame():
     assert plane_of_pose(detector.last_pose_)[3] == pytest.approx(1.2, abs=0.03)  # its own floor: 1.2 m below
     assert score(detector, sample, floor="auto") == (1, 0, 0)
     res = evaluate(detector, [sample], floor="auto")
-    assert (res["detected"], res["false_positives"], res["floor_failures"]) == (1, 0, 0)
-    assert "floor_failures" not in evaluate(detector, [sample])
+    assert (res["detected"], res["false_positives"], res["floor_failures"], res["floor_wrong"]) == (1, 0, 0, 0)
+    assert "floor_failures" not in evaluate(detector, [sample]) and "floor_wrong" not in evaluate(detector, [sample])
     # a frame without floor: nobody found, counted as a floor failure, not an error
     blind = dataclasses.replace(frame, points=np.where(frame.points[..., 1:2] > 0.0, np.nan, frame.points))
     res = evaluate(detector, [EvalSample(blind, sample.truths, sample.dont_care)], floor="auto")
     assert (res["detected"], res["floor_failures"]) == (0, 1)
     seq = sequence_rates(detector, [sample, EvalSample(blind, sample.truths, sample.dont_care)], floor="auto")
     assert seq["single"]["detected"] == 2 and seq["single"]["floor_failures"] == 0  # the tracker kept the floor
+
+
+def test_a_floor_a_decimetre_or_five_degrees_off_is_wrong():
+    from lsn.rgbd.floor import pose_from_plane
+    from lsn.studies.rgbd_evaluation import wrong_floor
+
+    true = pose_from_plane([0.0, -1.0, 0.0, 1.2], (0.0, 0.0, 1.0))
+
+    def tilted(deg, height=1.2):
+        a = np.radians(deg)
+        return pose_from_plane([0.0, -np.cos(a), np.sin(a), height], (0.0, 0.0, 1.0))
+
+    assert not wrong_floor(true, true) and not wrong_floor(tilted(0.0, 1.25), true) and not wrong_floor(tilted(4.0), true)
+    assert wrong_floor(tilted(0.0, 1.35), true) and wrong_floor(tilted(6.0), true)
+    assert wrong_floor(tilted(0.0, 0.4), true)  # a plane 0.4 m below the camera: the head of a person under it
 
 
 def test_held_out_frames_render_with_the_camera_asked_for():

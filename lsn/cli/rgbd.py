@@ -363,7 +363,8 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--floor", choices=("known", "auto"), default="known",
                    help="known: the detector gets the simulator's camera pose (the default); auto: it finds the floor in "
                    "each cloud, and over a sequence with one floor tracker, as `lsn detect rgbd` does by default "
-                   "(frames whose floor is not found give nobody: floor_failures)")
+                   "(frames whose floor is not found give nobody: floor_failures; floor_wrong counts those given a "
+                   "floor more than 0.1 m or 5 deg off)")
     p.add_argument("--backgrounds", default=None, metavar="SCENES",
                    help="instead: composite frames, simulated people in real people-free clouds; comma-separated "
                    "scenes of the data folder's rgbd/pcl (office, desk) or cloud files, each scored on its own "

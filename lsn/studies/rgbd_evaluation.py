@@ -164,6 +164,11 @@ def wrong_floor(found: np.ndarray, true: np.ndarray) -> bool:
     return bool(abs(a[3] - b[3]) > WRONG_FLOOR[0] or tilt > WRONG_FLOOR[1])
 
 
+def _floor_was_wrong(detector: SurfaceNormalDetector, frame: RGBDFrame, floor: str, no_floor: bool) -> bool:
+    """After :func:`detect_frame`: whether the floor the detector found for ``frame`` was a wrong one."""
+    return floor != "known" and not no_floor and wrong_floor(detector.last_pose_, frame.pose)
+
+
 def detect_frame(detector: SurfaceNormalDetector, frame: RGBDFrame, floor: str = "known",
                  tracker: FloorTracker | None = None) -> tuple[list, np.ndarray, bool]:
     """The detections of one frame, their (x, y) in the frame's true floor frame, and whether the floor was not found.
@@ -215,7 +220,7 @@ def evaluate(detector: SurfaceNormalDetector, frames: list[EvalSample], radius: 
         _, pos, no_floor = detect_frame(detector, sample.frame, floor)
         a, b, c = _counts(pos, sample, radius)
         tp, fn, fp, failed = tp + a, fn + b, fp + c, failed + no_floor
-        wrong += floor != "known" and not no_floor and wrong_floor(detector.last_pose_, sample.frame.pose)
+        wrong += _floor_was_wrong(detector, sample.frame, floor, no_floor)
     n = max(len(frames), 1)
     out = {"frames": len(frames), "people": tp + fn, "detected": tp, "detection_rate": tp / max(tp + fn, 1),
            "false_positives": fp, "fp_per_frame": fp / n}
@@ -421,7 +426,7 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
     for n, sample in enumerate(frames):
         fr = sample.frame
         dets, pos, no_floor = detect_frame(detector, fr, floor, tracker)
-        wrong = floor != "known" and not no_floor and wrong_floor(detector.last_pose_, fr.pose)
+        wrong = _floor_was_wrong(detector, fr, floor, no_floor)
         runs = {"single": (dets, pos)}
         if background is not None:
             pose = fr.pose if floor == "known" or no_floor else detector.last_pose_

@@ -6,10 +6,13 @@
   for comparison, on; scored in the annotated scans, CLEAR-MOT at 0.75 m.
 * simulated sequences (lsn.studies.tracking): laser, fixed RGB-D camera and four-sensor voxel
   rig, people walking / crossing / standing, a coat stand and a chair in view all the time.
+* the six positive leg_tracker bags (one walker labelled, a still scanner): tracks of the people the
+  tracker reads by default (person score >= 0.1) and of the detector's own (>= 0.5), per bag and pooled
+  (the laser model was trained on these bags: the detector's part is optimistic).
 * speed: the tracker alone for 10 people, and ``lsn track laser`` end to end on the bag.
 
-Writes results/tracking/ (or --out): benchmark_bag.csv, sim_sequences.csv, sim_summary.csv,
-speed.json, config.json, mota.png.
+Writes results/tracking/ (or --out): benchmark_bag.csv, positive_bags.csv, sim_sequences.csv,
+sim_summary.csv, speed.json, config.json, mota.png.
 
     python experiments/tracking.py            # the default preset (1, 4, 8 people per scenario)
     python experiments/tracking.py --quick    # one short sequence per sensor, 600 scans of the bag (the test)
@@ -24,6 +27,7 @@ import time
 from pathlib import Path
 
 from lsn.config import to_dict
+from lsn.laser.data import POSITIVE_BAGS
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.tracking import (
     TrackingStudyConfig,
@@ -31,11 +35,12 @@ from lsn.studies.tracking import (
     detect_sequence,
     detectors,
     evaluate,
+    positive_bags,
     run_sequence,
     summarise,
 )
 from lsn.tracking.people import PeopleTrackingConfig
-from lsn.tracking.recording import laser_tracking_config
+from lsn.tracking.recording import laser_tracking_config, laser_tracking_detector
 
 logger = logging.getLogger("tracking")
 
@@ -63,6 +68,15 @@ def run(out: Path, preset: str) -> dict:
         write_csv(out / "benchmark_bag.csv", bag_rows)
     else:
         logger.warning("%s not found: the benchmark bag is skipped", bag)
+    # The positive leg_tracker bags (a still scanner: the static map on), the people the tracker reads by default
+    # and the detector's own people alone.
+    if data_dir().joinpath("laser", "leg_tracker").is_dir():
+        shipped = detectors("laser")[0]
+        laser = PeopleTrackingConfig.for_sensor("laser")
+        runs = {"tracker (lsn track laser --static-sensor)": (laser_tracking_detector(shipped), laser),
+                "tracker, people of person score >= 0.5 only": (laser_tracking_detector(shipped, 0.5), laser)}
+        pos_rows = positive_bags(runs, bags=POSITIVE_BAGS[:2] if preset == "quick" else POSITIVE_BAGS)
+        write_csv(out / "positive_bags.csv", pos_rows)
     # Simulated sequences.
     rows = []
     seed = cfg.seed

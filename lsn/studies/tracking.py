@@ -45,6 +45,7 @@ from lsn.eval.matching import match_positions
 from lsn.eval.mot import MotFrame, clear_mot, hota
 from lsn.geometry import invert_pose, transform_points
 from lsn.io.bag import read_scans_with_tracks
+from lsn.laser.data import LEG_TRACKER_DIR, POSITIVE_BAGS, read_labelled_scans
 from lsn.laser.detector import LaserLegDetector
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthSensorRig, robot_camera_pose
@@ -586,4 +587,49 @@ def benchmark_bag(configs: dict[str, PeopleTrackingConfig], max_scans: int | Non
             row["detect_ms_per_scan"] = 1e3 * t_det / len(pairs) / 2
             rows.append(row)
         log.info("%s: %s", name, {k: rows[-2][k] for k in ("mota", "precision", "recall", "id_switches")})
+    return rows
+
+
+# ----------------------------------------------------------------------------- the positive leg_tracker bags
+
+
+def positive_bags(runs: dict[str, tuple[Any, PeopleTrackingConfig]], bags: Sequence[str] = POSITIVE_BAGS
+                  ) -> list[dict[str, Any]]:
+    """Tracks on leg_tracker's positive bags (``/training_scan``, one walker's legs labelled on
+    ``/leg_cluster_positions``, a still scanner): CLEAR-MOT at 0.75 m per bag and pooled, per run.
+
+    ``runs`` maps a name to (the detector the tracker reads, the tracking config). The truth of a scan
+    is the mean of its labelled legs (a scan with one labelled leg: that leg). The shipped laser model
+    was trained on these bags, so the detector's part is optimistic; the comparison is of the trackers.
+    Only one walker is labelled: anybody else the tracks hold counts as a false positive.
+    """
+    data = [(b, read_labelled_scans(data_path(*LEG_TRACKER_DIR, b), "/training_scan", "/leg_cluster_positions"))
+            for b in bags]
+    rows = []
+    for name, (detector, cfg) in runs.items():
+        per = []
+        for bag, pairs in data:
+            tracking = PeopleTracking(cfg)
+            frames = []
+            for (scan, legs), det in zip(pairs, detector.detect_batch([s for s, _ in pairs])):
+                tracks = tracking.step_laser(det, scan)
+                legs = np.asarray(legs, dtype=np.float64).reshape(-1, 2)
+                truth = legs.mean(axis=0, keepdims=True) if len(legs) else np.zeros((0, 2))
+                frames.append(MotFrame.of(np.zeros(len(truth), dtype=np.int64), truth,
+                                          np.array([t.id for t in tracks], dtype=np.int64),
+                                          np.array([t.position for t in tracks]).reshape(-1, 2)))
+            mot = clear_mot(frames, MATCH)
+            per.append(mot)
+            rows.append({"tracker": name, "bag": bag, "scans": len(pairs), **{k: mot[k] for k in (
+                "truths", "mota", "precision", "recall", "id_switches", "false_positives", "misses")}})
+        truths = sum(m["truths"] for m in per)
+        errors = sum(m["false_positives"] + m["misses"] + m["id_switches"] for m in per)
+        tp = truths - sum(m["misses"] for m in per)
+        fp = sum(m["false_positives"] for m in per)
+        rows.append({"tracker": name, "bag": "all", "scans": sum(len(p) for _, p in data), "truths": truths,
+                     "mota": 1.0 - errors / truths if truths else float("nan"),
+                     "precision": tp / (tp + fp) if tp + fp else float("nan"),
+                     "recall": tp / truths if truths else float("nan"),
+                     "id_switches": sum(m["id_switches"] for m in per), "false_positives": fp,
+                     "misses": sum(m["misses"] for m in per)})
     return rows

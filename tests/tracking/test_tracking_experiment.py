@@ -15,7 +15,14 @@ def test_quick_tracking_experiment(tmp_path, real_file):
     module = load("tracking")
     assert module.main(["--quick", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"benchmark_bag.csv", "sim_sequences.csv", "sim_summary.csv", "speed.json", "config.json", "mota.png"} <= names
+    assert {"benchmark_bag.csv", "positive_bags.csv", "sim_sequences.csv", "sim_summary.csv", "speed.json", "config.json",
+            "mota.png"} <= names
+    pos = {(r["tracker"], r["bag"]): r for r in read_csv(tmp_path / "positive_bags.csv")}
+    # --quick: the first two positive bags; the pooled row adds up the bags'
+    for tracker in ("tracker (lsn track laser --static-sensor)", "tracker, people of person score >= 0.5 only"):
+        parts = [r for (t, b), r in pos.items() if t == tracker and b != "all"]
+        assert len(parts) == 2 and int(pos[(tracker, "all")]["truths"]) == sum(int(r["truths"]) for r in parts)
+        assert 0.0 < float(pos[(tracker, "all")]["recall"]) <= 1.0
     bag = {(r["tracker"], r["scored_in"]): r for r in read_csv(tmp_path / "benchmark_bag.csv")}
     tracked = bag[("tracker, static rule off (no odometry)", "annotated scans")]
     alone = bag[("detector alone", "annotated scans")]

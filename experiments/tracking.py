@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from lsn.config import to_dict
-from lsn.laser.data import POSITIVE_BAGS
+from lsn.laser.data import LEG_TRACKER_DIR, POSITIVE_BAGS
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.tracking import (
     TrackingStudyConfig,
@@ -70,7 +70,7 @@ def run(out: Path, preset: str) -> dict:
         logger.warning("%s not found: the benchmark bag is skipped", bag)
     # The positive leg_tracker bags (a still scanner: the static map on), the people the tracker reads by default
     # and the detector's own people alone.
-    if data_dir().joinpath("laser", "leg_tracker").is_dir():
+    if data_dir().joinpath(*LEG_TRACKER_DIR).is_dir():
         shipped = detectors("laser")[0]
         laser = PeopleTrackingConfig.for_sensor("laser")
         runs = {"tracker (lsn track laser --static-sensor)": (laser_tracking_detector(shipped), laser),

@@ -791,11 +791,11 @@ def place_group(
     extent = np.maximum(shoulders, trunk)
     out = []
     for k, o in enumerate(offsets):
-        near = min(gaps[max(k - 1, 0)] if k > 0 else np.inf, gaps[k] if k < n - 1 else np.inf)
-        ok = np.flatnonzero(extent <= 0.5 * near - 0.02)
-        turn = float(angles[ok[0]]) if len(ok) else float(angles[np.argmin(extent)])
-        if arrangement == "row":
-            turn = 0.0
+        turn = 0.0  # a row: nobody turns
+        if arrangement != "row":  # a line (or a "circle" of one or two)
+            near = min(gaps[max(k - 1, 0)] if k > 0 else np.inf, gaps[k] if k < n - 1 else np.inf)
+            ok = np.flatnonzero(extent <= 0.5 * near - 0.02)
+            turn = float(angles[ok[0]]) if len(ok) else float(angles[np.argmin(extent)])
         sign = 1.0 if k % 2 == 0 else -1.0
         out.append((c + o * left, facing + sign * turn + float(rng.normal(0.0, np.radians(4)))))
     return out

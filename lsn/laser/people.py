@@ -11,8 +11,10 @@ Two ways, the first when the detector holds a person model (the shipped one does
   around it: four chair legs in a square are not a person) and scored by a classifier trained
   on out-of-fold leg scores, so the person score estimates the probability of a person.
   Hypotheses below ``min_score`` go; of hypotheses that share a leg or lie closer than
-  ``nms_distance`` only the best is kept. A lone leg is a person only when the evidence is
-  strong: a high leg score, a width of two merged legs, nothing leg-like around it.
+  ``nms_distance`` only the best is kept, and of two lone legs closer than ``lone_nms_distance``
+  (a stride: two legs of one walker 0.5 m apart scored 0.9 each as lone legs and above their
+  pair, and were reported as two people) only the better. A lone leg is a person only when the
+  evidence is strong: a high leg score, a width of two merged legs, nothing leg-like around it.
 * **Rule** (:func:`pair_legs`, :func:`pair_legs_batch`), for detectors fitted without people.
   Two legs (score at the classifier's threshold) closer than ``max_pair_distance`` form a
   person at their midpoint with the mean of their scores; legs pair closest first, each
@@ -48,6 +50,9 @@ class PairingConfig:
         0.2, description="person model: clusters whose leg score reaches this may be a person's leg")
     nms_distance: float = field(
         0.4, description="person model: of people closer than this (m) or sharing a leg only the best is kept")
+    lone_nms_distance: float = field(
+        0.7, description="person model: of two one-leg people closer than this (m) only the better is kept: they are "
+        "more likely one person's two legs, a stride apart (at most nms_distance: as any two people)")
     context_radius: float = field(
         0.8, description="person model: other clusters within this distance (m) of a person describe its "
         "surroundings (furniture legs stand in groups)")
@@ -65,6 +70,8 @@ class PairingConfig:
             raise InputError(f"PairingConfig.candidate_score must lie in [0, 1], got {self.candidate_score}")
         if not self.nms_distance >= 0:
             raise InputError(f"PairingConfig.nms_distance must be >= 0, got {self.nms_distance}")
+        if not self.lone_nms_distance >= 0:
+            raise InputError(f"PairingConfig.lone_nms_distance must be >= 0, got {self.lone_nms_distance}")
         if not self.context_radius > 0:
             raise InputError(f"PairingConfig.context_radius must be > 0, got {self.context_radius}")
 
@@ -387,7 +394,8 @@ def select_people(
     candidates: PersonCandidates, person_scores: np.ndarray, n_scans: int, config: PairingConfig
 ) -> tuple[list[np.ndarray], np.ndarray]:
     """The people among scored hypotheses: those reaching ``min_score``, best first, none sharing a leg with or
-    closer than ``nms_distance`` to a better one (greedy non-maximum suppression, for all scans at once).
+    closer than ``nms_distance`` to a better one, nor a lone leg closer than ``lone_nms_distance`` to a better lone
+    leg (greedy non-maximum suppression, for all scans at once).
 
     Returns
     -------
@@ -407,7 +415,10 @@ def select_people(
     lg = candidates.legs
     share = ((lg[gi, 0] == lg[gj, 0]) | (lg[gi, 0] == lg[gj, 1]) | ((lg[gi, 1] >= 0) & (lg[gi, 1] == lg[gj, 0]))
              | ((lg[gi, 1] >= 0) & (lg[gi, 1] == lg[gj, 1])))
-    close = np.hypot(*(candidates.positions[gi] - candidates.positions[gj]).T) < config.nms_distance
+    gap = np.hypot(*(candidates.positions[gi] - candidates.positions[gj]).T)
+    close = gap < config.nms_distance
+    if config.lone_nms_distance > config.nms_distance:
+        close |= (lg[gi, 1] < 0) & (lg[gj, 1] < 0) & (gap < config.lone_nms_distance)
     conflict = share | close
     ii, jj = ii[conflict], jj[conflict]
     # rank: higher score first, ties by index; a candidate is accepted when it outranks every live rival

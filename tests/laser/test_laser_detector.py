@@ -7,11 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lsn.errors import ModelFileError, NotFittedError
+from lsn.errors import InputError, ModelFileError, NotFittedError
 from lsn.eval.metrics import pr_curve
 from lsn.laser.classifiers import ClassifierConfig
 from lsn.laser.detector import LaserDetectorConfig, LaserLegDetector, scan_features
 from lsn.laser.features import FeatureConfig
+from lsn.laser.people import PairingConfig
 from lsn.laser.segmentation import PAPER_SEGMENTATION
 from lsn.scan import LaserScan
 from lsn.sim.analytic_laser import Scene2D, cast
@@ -175,3 +176,24 @@ def test_default_is_the_shipped_model_and_finds_a_leg_pair():
     assert len(out.legs) == 2  # the wall is background
     assert len(out.people.positions) == 1
     assert abs(out.people.positions[0][0] - 1.5) < 0.15 and abs(out.people.positions[0][1]) < 0.1
+
+
+def test_one_walker_in_mid_stride_is_one_person_and_two_lone_legs_far_apart_are_two():
+    """Two legs a stride apart (0.5 m) score higher alone than as a pair, so each was a person of its own:
+    a walker seen as two people side by side. Lone legs closer than ``lone_nms_distance`` are one person;
+    farther apart (0.8 m: two people, each seen by one leg) both stay."""
+    det = LaserLegDetector.default()
+    before = det.with_config(dataclasses.replace(
+        det.config, pairing=dataclasses.replace(det.config.pairing, lone_nms_distance=0.0)))
+    for x in (1.0, 1.5):
+        scene = Scene2D(circles=[[x, -0.25, 0.06], [x, 0.25, 0.06]], segments=[[4.0, -3.0, 4.0, 3.0]])
+        scan, _ = cast(scene, noise=0.004, rng=np.random.default_rng(0))
+        assert len(before.detect(scan).people.positions) == 2  # the old rule: a person at each leg
+        people = det.detect(scan).people
+        assert len(people.positions) == 1
+        assert abs(people.positions[0][0] - x) < 0.15 and abs(people.positions[0][1]) < 0.3  # at one of the legs
+        wide = Scene2D(circles=[[x, -0.4, 0.06], [x, 0.4, 0.06]], segments=[[4.0, -3.0, 4.0, 3.0]])
+        scan, _ = cast(wide, noise=0.004, rng=np.random.default_rng(0))
+        assert len(det.detect(scan).people.positions) == 2
+    with pytest.raises(InputError, match="lone_nms_distance"):
+        PairingConfig(lone_nms_distance=-0.1)

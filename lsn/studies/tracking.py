@@ -45,7 +45,7 @@ from lsn.eval.matching import match_positions
 from lsn.eval.mot import MotFrame, clear_mot, hota
 from lsn.geometry import invert_pose, transform_points
 from lsn.io.bag import read_scans_with_tracks
-from lsn.laser.data import LEG_TRACKER_DIR, POSITIVE_BAGS, read_labelled_scans
+from lsn.laser.data import LEG_TRACKER_DIR, POSITIVE_BAGS, people_of_legs, read_labelled_scans
 from lsn.laser.detector import LaserLegDetector
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthSensorRig, robot_camera_pose
@@ -77,9 +77,11 @@ __all__ = [
     "benchmark_bag",
     "detectors",
     "evaluate",
+    "positive_bags",
     "run_sequence",
     "simulate_sequence",
     "summarise",
+    "truth_ids",
 ]
 
 log = logging.getLogger(__name__)
@@ -593,15 +595,36 @@ def benchmark_bag(configs: dict[str, PeopleTrackingConfig], max_scans: int | Non
 # ----------------------------------------------------------------------------- the positive leg_tracker bags
 
 
+def truth_ids(people: Sequence[np.ndarray], radius: float = 1.0) -> list[np.ndarray]:
+    """Ids for labelled people without ids (one (k, 2) array a scan): a person takes the id of the one of the
+    scan before within ``radius`` m (Hungarian on the distance), anybody else a new id (0, 1, ...)."""
+    out: list[np.ndarray] = []
+    prev, prev_ids, next_id = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), 0
+    for xy in people:
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        ids = np.full(len(xy), -1, dtype=np.int64)
+        m = match_positions(xy, prev, radius)
+        if len(m.pairs):
+            ids[m.pairs[:, 0]] = prev_ids[m.pairs[:, 1]]
+        new = ids < 0
+        ids[new] = np.arange(next_id, next_id + int(new.sum()))
+        next_id += int(new.sum())
+        out.append(ids)
+        prev, prev_ids = xy, ids
+    return out
+
+
 def positive_bags(runs: dict[str, tuple[Any, PeopleTrackingConfig]], bags: Sequence[str] = POSITIVE_BAGS
                   ) -> list[dict[str, Any]]:
-    """Tracks on leg_tracker's positive bags (``/training_scan``, one walker's legs labelled on
+    """Tracks on leg_tracker's positive bags (``/training_scan``, the legs of the walkers on
     ``/leg_cluster_positions``, a still scanner): CLEAR-MOT at 0.75 m per bag and pooled, per run.
 
-    ``runs`` maps a name to (the detector the tracker reads, the tracking config). The truth of a scan
-    is the mean of its labelled legs (a scan with one labelled leg: that leg). The shipped laser model
-    was trained on these bags, so the detector's part is optimistic; the comparison is of the trackers.
-    Only one walker is labelled: anybody else the tracks hold counts as a false positive.
+    ``runs`` maps a name to (the detector the tracker reads, the tracking config). The people of a scan
+    are its labelled legs paired (:func:`lsn.laser.data.people_of_legs`: closest legs within 0.6 m are
+    one person, a leg left over is a person; positive_3 and a few scans of positive_1 hold two walkers),
+    their ids carried from scan to scan by :func:`truth_ids`. The shipped laser model was trained on
+    these bags, so the detector's part is optimistic; the comparison is of the trackers. Anybody not
+    labelled whom the tracks hold counts as a false positive.
     """
     data = [(b, read_labelled_scans(data_path(*LEG_TRACKER_DIR, b), "/training_scan", "/leg_cluster_positions"))
             for b in bags]
@@ -611,12 +634,11 @@ def positive_bags(runs: dict[str, tuple[Any, PeopleTrackingConfig]], bags: Seque
         for bag, pairs in data:
             tracking = PeopleTracking(cfg)
             frames = []
-            for (scan, legs), det in zip(pairs, detector.detect_batch([s for s, _ in pairs])):
+            truths = [people_of_legs(legs) for _, legs in pairs]
+            for (scan, _), truth, gid, det in zip(pairs, truths, truth_ids(truths),
+                                                  detector.detect_batch([s for s, _ in pairs])):
                 tracks = tracking.step_laser(det, scan)
-                legs = np.asarray(legs, dtype=np.float64).reshape(-1, 2)
-                truth = legs.mean(axis=0, keepdims=True) if len(legs) else np.zeros((0, 2))
-                frames.append(MotFrame.of(np.zeros(len(truth), dtype=np.int64), truth,
-                                          np.array([t.id for t in tracks], dtype=np.int64),
+                frames.append(MotFrame.of(gid, truth, np.array([t.id for t in tracks], dtype=np.int64),
                                           np.array([t.position for t in tracks]).reshape(-1, 2)))
             mot = clear_mot(frames, MATCH)
             per.append(mot)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lsn.studies.tracking import SequenceTruth, TrackingStudyConfig, _world, evaluate
+from lsn.studies.tracking import SequenceTruth, TrackingStudyConfig, _world, evaluate, truth_ids
 from lsn.tracking.tracker import Track
 
 
@@ -48,3 +48,16 @@ def test_walkers_in_the_study_give_way() -> None:
     assert cfg.walker_clearance == 0.6
     assert min(closest(cfg, s) for s in (0, 1)) >= 0.45
     assert min(closest(TrackingStudyConfig(walker_clearance=None), s) for s in (0, 1)) < 0.45
+
+
+def test_labelled_people_keep_their_ids_from_scan_to_scan() -> None:
+    # two walkers 1.5 m apart stepping 0.1 m a scan, a third who appears at scan 3; scan 5 sees nobody
+    people = [np.array([[1.0 + 0.1 * k, 0.0], [1.0 + 0.1 * k, 1.5]]) for k in range(3)]
+    people += [np.array([[1.3, 1.5], [3.0, -2.0], [1.3, 0.0]]), np.array([[1.4, 0.0], [3.1, -2.0]]),
+               np.zeros((0, 2)), np.array([[1.5, 0.0]])]
+    ids = truth_ids(people)
+    assert [i.tolist() for i in ids[:3]] == [[0, 1]] * 3
+    assert ids[3].tolist() == [1, 2, 0]  # order of the scan's people, ids carried
+    assert ids[4].tolist() == [0, 2]
+    assert ids[5].tolist() == []
+    assert ids[6].tolist() == [3]  # after a scan without people nobody is carried over

@@ -6,12 +6,14 @@
   for comparison, on; scored in the annotated scans, CLEAR-MOT at 0.75 m.
 * simulated sequences (lsn.studies.tracking): laser, fixed RGB-D camera and four-sensor voxel
   rig, people walking / crossing / standing, a coat stand and a chair in view all the time.
-* the six positive leg_tracker bags (one walker labelled, a still scanner): tracks of the people the
+* the six positive leg_tracker bags (the walkers' legs labelled, a still scanner): tracks of the people the
   tracker reads by default (person score >= 0.1) and of the detector's own (>= 0.5), per bag and pooled
   (the laser model was trained on these bags: the detector's part is optimistic).
+* the people-free ``negative_2.bag`` (a robot driving through a lab, three scanners): false tracks a scan,
+  as ``lsn track laser`` runs a bag without odometry and with the static map on.
 * speed: the tracker alone for 10 people, and ``lsn track laser`` end to end on the bag.
 
-Writes results/tracking/ (or --out): benchmark_bag.csv, positive_bags.csv, sim_sequences.csv,
+Writes results/tracking/ (or --out): benchmark_bag.csv, positive_bags.csv, negative_bag.csv, sim_sequences.csv,
 sim_summary.csv, speed.json, config.json, mota.png.
 
     python experiments/tracking.py            # the default preset (1, 4, 8 people per scenario)
@@ -35,6 +37,7 @@ from lsn.studies.tracking import (
     detect_sequence,
     detectors,
     evaluate,
+    negative_bag,
     positive_bags,
     run_sequence,
     summarise,
@@ -77,6 +80,12 @@ def run(out: Path, preset: str) -> dict:
                 "tracker, people of person score >= 0.5 only": (laser_tracking_detector(shipped, 0.5), laser)}
         pos_rows = positive_bags(runs, bags=POSITIVE_BAGS[:2] if preset == "quick" else POSITIVE_BAGS)
         write_csv(out / "positive_bags.csv", pos_rows)
+        # The people-free bag: a driving robot without odometry (the tracker as `lsn track laser` runs such a
+        # bag) and, for comparison, with the static map on as for a still scanner.
+        reader = laser_tracking_detector(shipped)
+        neg = {"tracker (lsn track laser, no odometry)": (reader, laser_tracking_config(True, laser)),
+               "tracker, static map on": (reader, laser)}
+        write_csv(out / "negative_bag.csv", negative_bag(neg, max_scans=150 if preset == "quick" else None))
     # Simulated sequences.
     rows = []
     seed = cfg.seed

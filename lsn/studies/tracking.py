@@ -44,8 +44,15 @@ from lsn.errors import InputError
 from lsn.eval.matching import match_positions
 from lsn.eval.mot import MotFrame, clear_mot, hota
 from lsn.geometry import invert_pose, transform_points
-from lsn.io.bag import read_scans_with_tracks
-from lsn.laser.data import LEG_TRACKER_DIR, POSITIVE_BAGS, people_of_legs, read_labelled_scans
+from lsn.io.bag import read_scans, read_scans_with_tracks
+from lsn.laser.data import (
+    LEG_TRACKER_DIR,
+    NEGATIVE_BAGS,
+    NEGATIVE_TOPICS,
+    POSITIVE_BAGS,
+    people_of_legs,
+    read_labelled_scans,
+)
 from lsn.laser.detector import LaserLegDetector
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthSensorRig, robot_camera_pose
@@ -77,6 +84,7 @@ __all__ = [
     "benchmark_bag",
     "detectors",
     "evaluate",
+    "negative_bag",
     "positive_bags",
     "run_sequence",
     "simulate_sequence",
@@ -654,4 +662,34 @@ def positive_bags(runs: dict[str, tuple[Any, PeopleTrackingConfig]], bags: Seque
                      "recall": tp / truths if truths else float("nan"),
                      "id_switches": sum(m["id_switches"] for m in per), "false_positives": fp,
                      "misses": sum(m["misses"] for m in per)})
+    return rows
+
+
+# ----------------------------------------------------------------------------- the people-free leg_tracker bag
+
+
+def negative_bag(runs: dict[str, tuple[Any, PeopleTrackingConfig]], topics: Sequence[str] = NEGATIVE_TOPICS,
+                 max_scans: int | None = None) -> list[dict[str, Any]]:
+    """False tracks on leg_tracker's people-free ``negative_2.bag`` (three scanners of a robot driving through
+    a lab, no odometry): per run and topic, the confirmed tracks reported a scan (every one is false) and the
+    tracks born in all (distinct ids); ``runs`` as for :func:`positive_bags`.
+
+    Real clutter gives the detector's weak people far more often than the simulated rooms do (person score
+    0.3-0.5: 0.14-0.33 a scan here), so a tracker rule that leans on weak evidence is judged here too. The
+    shipped laser model was trained on the ``/left_scan`` and ``/right_scan`` topics; ``/rear_scan`` is held out.
+    """
+    path = data_path(*LEG_TRACKER_DIR, NEGATIVE_BAGS[0])
+    data = [(t, read_scans(path, t)[:max_scans]) for t in topics]
+    rows = []
+    for name, (detector, cfg) in runs.items():
+        for topic, scans in data:
+            tracking = PeopleTracking(cfg)
+            reported, ids = 0, set()
+            for scan, det in zip(scans, detector.detect_batch(scans)):
+                tracks = tracking.step_laser(det, scan)
+                reported += len(tracks)
+                ids.update(t.id for t in tracks)
+            rows.append({"tracker": name, "topic": topic, "scans": len(scans),
+                         "false_tracks_per_scan": reported / len(scans) if scans else float("nan"),
+                         "false_track_ids": len(ids)})
     return rows

@@ -15,14 +15,22 @@ def test_quick_tracking_experiment(tmp_path, real_file):
     module = load("tracking")
     assert module.main(["--quick", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"benchmark_bag.csv", "positive_bags.csv", "sim_sequences.csv", "sim_summary.csv", "speed.json", "config.json",
-            "mota.png"} <= names
+    assert {"benchmark_bag.csv", "positive_bags.csv", "negative_bag.csv", "sim_sequences.csv", "sim_summary.csv",
+            "speed.json", "config.json", "mota.png"} <= names
     pos = {(r["tracker"], r["bag"]): r for r in read_csv(tmp_path / "positive_bags.csv")}
     # --quick: the first two positive bags; the pooled row adds up the bags'
     for tracker in ("tracker (lsn track laser --static-sensor)", "tracker, people of person score >= 0.5 only"):
         parts = [r for (t, b), r in pos.items() if t == tracker and b != "all"]
         assert len(parts) == 2 and int(pos[(tracker, "all")]["truths"]) == sum(int(r["truths"]) for r in parts)
         assert 0.0 < float(pos[(tracker, "all")]["recall"]) <= 1.0
+    # the people-free bag (its first 150 scans a topic): every track is false; the static map only takes tracks away,
+    # and the tracker holds at most one false track in ten scans on any topic (one short-lived one on /rear_scan)
+    neg = {(r["tracker"], r["topic"]): r for r in read_csv(tmp_path / "negative_bag.csv")}
+    assert len(neg) == 6 and all(int(r["scans"]) == 150 for r in neg.values())
+    for topic in ("/left_scan", "/right_scan", "/rear_scan"):
+        moving = float(neg[("tracker (lsn track laser, no odometry)", topic)]["false_tracks_per_scan"])
+        still = float(neg[("tracker, static map on", topic)]["false_tracks_per_scan"])
+        assert still <= moving <= 0.1
     bag = {(r["tracker"], r["scored_in"]): r for r in read_csv(tmp_path / "benchmark_bag.csv")}
     tracked = bag[("tracker, static rule off (no odometry)", "annotated scans")]
     alone = bag[("detector alone", "annotated scans")]

@@ -634,29 +634,30 @@ def positive_bags(runs: dict[str, tuple[Any, PeopleTrackingConfig]], bags: Seque
     these bags, so the detector's part is optimistic; the comparison is of the trackers. Anybody not
     labelled whom the tracks hold counts as a false positive.
     """
-    data = [(b, read_labelled_scans(data_path(*LEG_TRACKER_DIR, b), "/training_scan", "/leg_cluster_positions"))
-            for b in bags]
+    data = []
+    for b in bags:
+        pairs = read_labelled_scans(data_path(*LEG_TRACKER_DIR, b), "/training_scan", "/leg_cluster_positions")
+        people = [people_of_legs(legs) for _, legs in pairs]
+        data.append((b, [s for s, _ in pairs], people, truth_ids(people)))
     rows = []
     for name, (detector, cfg) in runs.items():
         per = []
-        for bag, pairs in data:
+        for bag, scans, people, ids in data:
             tracking = PeopleTracking(cfg)
             frames = []
-            truths = [people_of_legs(legs) for _, legs in pairs]
-            for (scan, _), truth, gid, det in zip(pairs, truths, truth_ids(truths),
-                                                  detector.detect_batch([s for s, _ in pairs])):
+            for scan, truth, gid, det in zip(scans, people, ids, detector.detect_batch(scans)):
                 tracks = tracking.step_laser(det, scan)
                 frames.append(MotFrame.of(gid, truth, np.array([t.id for t in tracks], dtype=np.int64),
                                           np.array([t.position for t in tracks]).reshape(-1, 2)))
             mot = clear_mot(frames, MATCH)
             per.append(mot)
-            rows.append({"tracker": name, "bag": bag, "scans": len(pairs), **{k: mot[k] for k in (
+            rows.append({"tracker": name, "bag": bag, "scans": len(scans), **{k: mot[k] for k in (
                 "truths", "mota", "precision", "recall", "id_switches", "false_positives", "misses")}})
         truths = sum(m["truths"] for m in per)
         errors = sum(m["false_positives"] + m["misses"] + m["id_switches"] for m in per)
         tp = truths - sum(m["misses"] for m in per)
         fp = sum(m["false_positives"] for m in per)
-        rows.append({"tracker": name, "bag": "all", "scans": sum(len(p) for _, p in data), "truths": truths,
+        rows.append({"tracker": name, "bag": "all", "scans": sum(len(d[1]) for d in data), "truths": truths,
                      "mota": 1.0 - errors / truths if truths else float("nan"),
                      "precision": tp / (tp + fp) if tp + fp else float("nan"),
                      "recall": tp / truths if truths else float("nan"),
@@ -680,12 +681,16 @@ def negative_bag(runs: dict[str, tuple[Any, PeopleTrackingConfig]], topics: Sequ
     """
     path = data_path(*LEG_TRACKER_DIR, NEGATIVE_BAGS[0])
     data = [(t, read_scans(path, t)[:max_scans]) for t in topics]
+    detected: dict[tuple[int, str], list[Any]] = {}  # runs that share a detector detect each topic once
     rows = []
     for name, (detector, cfg) in runs.items():
         for topic, scans in data:
             tracking = PeopleTracking(cfg)
             reported, ids = 0, set()
-            for scan, det in zip(scans, detector.detect_batch(scans)):
+            key = (id(detector), topic)
+            if key not in detected:
+                detected[key] = detector.detect_batch(scans)
+            for scan, det in zip(scans, detected[key]):
                 tracks = tracking.step_laser(det, scan)
                 reported += len(tracks)
                 ids.update(t.id for t in tracks)

@@ -99,10 +99,35 @@ def _benchmark(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, l
     main = next(r for r in rows if r["radius_m"] == 0.5 and r["fp_counted_in"] == "all")
     annot = next(r for r in rows if r["radius_m"] == 0.5 and r["fp_counted_in"] == "annotated")
     logger.info("benchmark: %s", {k: round(v, 3) for k, v in main.items() if isinstance(v, float)})
+    # for reference: the people of the tracks, as `lsn track laser` gives them (a bag without odometry), counted
+    # the same way
+    tracked = benchmark_people(_tracked_people(det, scans), truths, 0.5)
+    t_main = next(r for r in tracked if r["fp_counted_in"] == "all")
+    logger.info("benchmark, tracks: %s", {k: round(v, 3) for k, v in t_main.items() if isinstance(v, float)})
     return {"benchmark_f1_0.5m": main["f1"], "benchmark_precision_0.5m": main["precision"],
             "benchmark_recall_0.5m": main["recall"], "benchmark_scans": main["scans"],
             "benchmark_f1_0.5m_fp_in_annotated_scans": annot["f1"],
-            "benchmark_precision_0.5m_fp_in_annotated_scans": annot["precision"]}, rows, sweep
+            "benchmark_precision_0.5m_fp_in_annotated_scans": annot["precision"],
+            "benchmark_tracks_f1_0.5m": t_main["f1"], "benchmark_tracks_precision_0.5m": t_main["precision"],
+            "benchmark_tracks_recall_0.5m": t_main["recall"]}, rows, sweep
+
+
+def _tracked_people(det: LaserLegDetector, scans: list) -> list:
+    """Per scan, the confirmed tracks of ``lsn track laser`` (no odometry) as a detection's ``people``."""
+    from types import SimpleNamespace
+
+    from lsn.laser.people import People
+    from lsn.tracking.people import PeopleTracking
+    from lsn.tracking.recording import laser_tracking_config, laser_tracking_detector
+
+    tracking = PeopleTracking(laser_tracking_config(True))
+    out = []
+    for scan, d in zip(scans, laser_tracking_detector(det).detect_batch(scans)):
+        tracks = tracking.step_laser(d, scan)
+        out.append(SimpleNamespace(people=People(np.array([t.position for t in tracks]).reshape(-1, 2),
+                                                 np.array([t.score for t in tracks], dtype=np.float64),
+                                                 np.full((len(tracks), 2), -1, dtype=np.int64))))
+    return out
 
 
 def _negative(det: LaserLegDetector, thr0: float, quick: bool) -> dict:

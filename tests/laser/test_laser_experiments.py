@@ -102,6 +102,9 @@ def test_realscan_quick(real_data, tmp_path):
     sweep = [r for r in rows if r["radius_m"] == "0.5" and r["fp_counted_in"] == "all"]
     recalls = [float(r["recall"]) for r in sorted(sweep, key=lambda r: float(r["min_score"]))]
     assert all(a >= b - 1e-12 for a, b in zip(recalls, recalls[1:])) and 0.3 < fig["benchmark_recall_0.5m"] <= 1.0
+    # the tracks fill the single scans' gaps (--quick: the first 1,500 scans)
+    assert fig["benchmark_tracks_recall_0.5m"] >= fig["benchmark_recall_0.5m"] + 0.1
+    assert fig["benchmark_tracks_f1_0.5m"] > fig["benchmark_f1_0.5m"]
 
 
 def test_realscan_misses_quick(tmp_path):

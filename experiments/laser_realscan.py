@@ -117,17 +117,12 @@ def _tracked_people(det: LaserLegDetector, scans: list) -> list:
     from types import SimpleNamespace
 
     from lsn.laser.people import People
-    from lsn.tracking.people import PeopleTracking
-    from lsn.tracking.recording import laser_tracking_config, laser_tracking_detector
+    from lsn.tracking.recording import laser_tracking_config, laser_tracking_detector, track_laser_scans
 
-    tracking = PeopleTracking(laser_tracking_config(True))
-    out = []
-    for scan, d in zip(scans, laser_tracking_detector(det).detect_batch(scans)):
-        tracks = tracking.step_laser(d, scan)
-        out.append(SimpleNamespace(people=People(np.array([t.position for t in tracks]).reshape(-1, 2),
-                                                 np.array([t.score for t in tracks], dtype=np.float64),
-                                                 np.full((len(tracks), 2), -1, dtype=np.int64))))
-    return out
+    frames = track_laser_scans(scans, laser_tracking_detector(det), config=laser_tracking_config(True))
+    return [SimpleNamespace(people=People(np.array([t.position for t in f.tracks]).reshape(-1, 2),
+                                          np.array([t.score for t in f.tracks], dtype=np.float64),
+                                          np.full((len(f.tracks), 2), -1, dtype=np.int64))) for f in frames]
 
 
 def _negative(det: LaserLegDetector, thr0: float, quick: bool) -> dict:

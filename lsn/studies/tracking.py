@@ -72,7 +72,7 @@ from lsn.tracking.people import (
     laser_measurements,
     points_measurements,
 )
-from lsn.tracking.recording import blank_cloud, floor_points, laser_tracking_detector
+from lsn.tracking.recording import blank_cloud, floor_points, laser_tracking_detector, track_laser_scans
 from lsn.tracking.tracker import Track
 from lsn.voxel.detector import VoxelCnnDetector
 
@@ -643,12 +643,9 @@ def positive_bags(runs: dict[str, tuple[Any, PeopleTrackingConfig]], bags: Seque
     for name, (detector, cfg) in runs.items():
         per = []
         for bag, scans, people, ids in data:
-            tracking = PeopleTracking(cfg)
-            frames = []
-            for scan, truth, gid, det in zip(scans, people, ids, detector.detect_batch(scans)):
-                tracks = tracking.step_laser(det, scan)
-                frames.append(MotFrame.of(gid, truth, np.array([t.id for t in tracks], dtype=np.int64),
-                                          np.array([t.position for t in tracks]).reshape(-1, 2)))
+            frames = [MotFrame.of(gid, truth, np.array([t.id for t in f.tracks], dtype=np.int64),
+                                  np.array([t.position for t in f.tracks]).reshape(-1, 2))
+                      for truth, gid, f in zip(people, ids, track_laser_scans(scans, detector, config=cfg))]
             mot = clear_mot(frames, MATCH)
             per.append(mot)
             rows.append({"tracker": name, "bag": bag, "scans": len(scans), **{k: mot[k] for k in (

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,7 +26,7 @@ from lsn.tracking.people import PeopleTracking, PeopleTrackingConfig
 from lsn.tracking.tracker import Track
 
 __all__ = ["LASER_LEG_THRESHOLD", "LASER_PERSON_SCORE", "TrackedFrame", "blank_cloud", "floor_points",
-           "laser_tracking_config", "laser_tracking_detector", "track_laser_bag", "track_rgbd_clouds", "track_voxel_sequence"]
+           "laser_tracking_config", "laser_tracking_detector", "track_laser_bag", "track_laser_scans", "track_rgbd_clouds", "track_voxel_sequence"]
 
 log = logging.getLogger(__name__)
 
@@ -128,30 +128,45 @@ def track_laser_bag(
         Scans detected at once.
     """
 
-    if batch < 1:
-        raise InputError(f"batch must be >= 1, got {batch}")
     tf = None
     if fixed_frame is not None:
 
         tf = read_transforms(path)
+    pose_of = None if tf is None else (lambda scan: tf.lookup(fixed_frame, scan.frame_id, scan.stamp))
+    yield from track_laser_scans(iter_scans(path, topic), detector, config=config, pose_of=pose_of, batch=batch)
+    if tf is not None and tf.extrapolated:
+        log.warning("%s: %d scans lay outside the recorded transforms to %r (the nearest was used)", path,
+                    tf.extrapolated, fixed_frame)
+
+
+def track_laser_scans(
+    scans: Iterable[Any],
+    detector: Any,
+    *,
+    config: PeopleTrackingConfig | None = None,
+    pose_of: Callable[[Any], np.ndarray] | None = None,
+    batch: int = 256,
+) -> Iterator[TrackedFrame]:
+    """Detect and track the people in ``scans`` (LaserScans in time order), ``batch`` scans detected at once; one
+    tracker over them all (:func:`track_laser_bag` reads them from a bag). ``pose_of``: scan -> its sensor -> fixed
+    frame pose (None: the scanner's frame is the fixed one)."""
+    if batch < 1:
+        raise InputError(f"batch must be >= 1, got {batch}")
     tracking = PeopleTracking(config if config is not None else PeopleTrackingConfig.for_sensor("laser"))
     buf: list = []
 
     def flush() -> Iterator[TrackedFrame]:
         for scan, det in zip(buf, detector.detect_batch(buf)):
-            pose = tf.lookup(fixed_frame, scan.frame_id, scan.stamp) if tf is not None else None
+            pose = pose_of(scan) if pose_of is not None else None
             tracks = tracking.step_laser(det, scan, pose)
             yield TrackedFrame(scan.stamp, scan.frame_id, det, tracks, pose, scan)
         buf.clear()
 
-    for scan in iter_scans(path, topic):
+    for scan in scans:
         buf.append(scan)
         if len(buf) >= batch:
             yield from flush()
     yield from flush()
-    if tf is not None and tf.extrapolated:
-        log.warning("%s: %d scans lay outside the recorded transforms to %r (the nearest was used)", path,
-                    tf.extrapolated, fixed_frame)
 
 
 def _cloud_files(folder: Path) -> list[Path]:

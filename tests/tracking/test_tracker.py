@@ -176,6 +176,43 @@ def test_bad_input_is_refused():
         TrackerConfig(confirm_hits=6, confirm_window=5)
     with pytest.raises(InputError, match="min_points"):
         StaticMapConfig(min_points=0)
+    with pytest.raises(InputError, match="tentative_cost"):
+        TrackerConfig(tentative_cost=-1.0)
+
+
+def _row_with_a_ghost(config: TrackerConfig | None = None) -> tuple[list[tuple[np.ndarray, list]], int]:
+    """Four people walking north side by side 0.6 m apart at 5 Hz; a ghost detection 0.25 m west of the first one in
+    frames 8-9 (a tentative track), and a fifth person joining the row's east end in frame 10, as the ghost vanishes.
+    Returns each frame's people and tracks, and the track-frames (from frame 6) on another person than the track's own."""
+    tracker = Tracker(config)
+    out = []
+    for k in range(20):
+        y = 1.2 * k / 5.0
+        xs = [0.0, 0.6, 1.2, 1.8] + ([2.4] if k >= 10 else [])
+        people = np.column_stack([xs, np.full(len(xs), y)])
+        z = np.vstack([people, [[-0.25, y]]]) if k in (8, 9) else people
+        out.append((people, tracker.update(z, None, k / 5.0)))
+    owner: dict[int, int] = {}
+    wrong = 0
+    for people, tracks in out[6:]:
+        for t in tracks:
+            who = int(np.argmin(np.linalg.norm(people - t.position, axis=1)))
+            wrong += owner.setdefault(t.id, who) != who
+    return out, wrong
+
+
+def test_a_row_of_people_keeps_its_ids_when_a_ghost_track_beside_it_loses_its_detection():
+    # The assignment may leave a track unmatched: matching as many tracks as possible, the ghost's tentative track took
+    # the first person's detection, each track of the row its neighbour's, and the last one the newcomer's (40 of the
+    # track-frames on another person); now every track stays on its person and the newcomer gets a track of its own
+    out, wrong = _row_with_a_ghost()
+    assert wrong == 0
+    first = {t.id for t in out[7][1]}
+    assert len(first) == 4
+    last = out[-1][1]
+    assert len(last) == 5 and first < {t.id for t in last}
+    for people, tracks in out[14:]:
+        assert sorted(np.round([t.position[0] for t in tracks], 1)) == pytest.approx(people[:, 0], abs=0.1)
 
 
 def test_weak_detections_alone_do_not_keep_a_track_alive():

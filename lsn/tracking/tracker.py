@@ -121,10 +121,10 @@ class TrackerConfig:
                                 "floor, when the detector gives one): a track keeps an estimate of its person's height, "
                                 "and association and re-identification prefer a detection of that height (0: heights "
                                 "unused)")
-    tentative_cost: float = field(6.0, description="added to the cost (a squared Mahalanobis distance) of a tentative "
+    tentative_cost: float = field(3.0, description="added to the cost (a squared Mahalanobis distance) of a tentative "
                                   "track's match: where a tentative and a confirmed track want the same detection, the "
                                   "confirmed one gets it unless the tentative one is clearly closer (-2 ln of a tentative "
-                                  "track's odds of being a person, about e^-3)")
+                                  "track's odds of being a person, about 0.2)")
     height_drift: float = field(0.05, description="how fast (m per sqrt(s)) a person's height may change (bending, "
                                 "sitting down): the random walk of the track's height estimate")
 

@@ -6,10 +6,10 @@ Each frame (:meth:`Tracker.update`):
    identity for a sensor that does not move);
 2. every track is predicted to the frame's stamp (constant velocity, :mod:`lsn.tracking.kalman`);
 3. association, Hungarian on the negative log-likelihood ``d^2 + ln det S`` (``d`` the
-   Mahalanobis distance; ``tentative_cost`` more for a tentative track), gated by ``d^2`` and
-   by a metric distance that grows while a track coasts, each track free to stay unmatched at
-   the cost of the worst pair the gates admit (not matching as many tracks as possible), in
-   two rounds as ByteTrack does: first the detections scoring at least
+   Mahalanobis distance), gated by ``d^2`` and by a metric distance that grows while a
+   track coasts, each track free to stay unmatched at the cost of the worst pair the gates
+   admit (rather than matching as many tracks as possible), in two rounds as ByteTrack does:
+   first the detections scoring at least
    ``birth_score``, then the weaker ones for the confirmed tracks still unmatched (a weak
    detection continues a confirmed track but neither starts nor confirms one: a laser person
    seen by one leg, or by both legs merged into one cluster, scores 0.1-0.5 and keeps their
@@ -121,10 +121,6 @@ class TrackerConfig:
                                 "floor, when the detector gives one): a track keeps an estimate of its person's height, "
                                 "and association and re-identification prefer a detection of that height (0: heights "
                                 "unused)")
-    tentative_cost: float = field(3.0, description="added to the cost (a squared Mahalanobis distance) of a tentative "
-                                  "track's match: where a tentative and a confirmed track want the same detection, the "
-                                  "confirmed one gets it unless the tentative one is clearly closer (-2 ln of a tentative "
-                                  "track's odds of being a person, about 0.2)")
     height_drift: float = field(0.05, description="how fast (m per sqrt(s)) a person's height may change (bending, "
                                 "sitting down): the random walk of the track's height estimate")
 
@@ -154,8 +150,6 @@ class TrackerConfig:
         if not (0 <= self.height_noise <= 10 and 0 <= self.height_drift <= 10):
             raise InputError(f"TrackerConfig: height_noise and height_drift must lie in [0, 10] m, got "
                              f"{self.height_noise}, {self.height_drift}")
-        if not 0 <= self.tentative_cost <= 1e3:
-            raise InputError(f"TrackerConfig.tentative_cost must lie in [0, 1000], got {self.tentative_cost}")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -444,16 +438,14 @@ class Tracker:
         if not ok.any():
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         heights = self._height_cost(tracks, hz)
-        tentative = (self._id[tracks] < 0)[:, None]
-        cost = np.where(ok, m2 + np.log(det) + heights + cfg.tentative_cost * tentative, _FORBIDDEN)
+        cost = np.where(ok, m2 + np.log(det) + heights, _FORBIDDEN)
         # Each track may also stay unmatched, at one cost for all: that of the round's worst admissible pair (at the
-        # Mahalanobis gate and the height cap, with the largest innovation covariance). A confirmed track's pair
-        # within the gates with no rival is always taken, but the assignment no longer matches as many tracks as it
-        # can at any price: with only the pairs to choose from, a tentative track beside a person made the tracks of
-        # a crowd each take their neighbour's detection so that one more track was matched (validation sequence
-        # voxel_crossing_8, frame 16: four tracks moved one person along). Not each track's own worst pair: an
-        # uncertain (coasting) track would then pay most for staying unmatched and take the person's detection from
-        # the person's own track.
+        # Mahalanobis gate and the height cap, with the largest innovation covariance). A pair within the gates with
+        # no rival is always taken, but the assignment no longer matches as many tracks as it can at any price: with
+        # only the pairs to choose from, a tentative track beside a person made the tracks of a crowd each take their
+        # neighbour's detection so that one more track was matched (validation sequence voxel_crossing_8, frame 16:
+        # four tracks moved one person along). Not each track's own worst pair: an uncertain (coasting) track would
+        # then pay most for staying unmatched and take the person's detection from the person's own track.
         n, m = cost.shape
         miss = cfg.gate_mahalanobis + (_HEIGHT_CAP if np.ndim(heights) else 0.0) + float(np.log(det[ok].max()))
         full = np.full((n, m + n), _FORBIDDEN)

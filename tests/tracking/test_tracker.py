@@ -176,8 +176,6 @@ def test_bad_input_is_refused():
         TrackerConfig(confirm_hits=6, confirm_window=5)
     with pytest.raises(InputError, match="min_points"):
         StaticMapConfig(min_points=0)
-    with pytest.raises(InputError, match="tentative_cost"):
-        TrackerConfig(tentative_cost=-1.0)
 
 
 def _row_with_a_ghost(config: TrackerConfig | None = None) -> tuple[list[tuple[np.ndarray, list]], int]:

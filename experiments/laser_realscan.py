@@ -22,10 +22,15 @@ Parts (``--parts``, all by default):
   only (all presets) against one trained on real bags (3 folds by bag, each bag scored by a classifier
   that did not see it); and the real-vs-simulated AUC of a random forest on the cluster features, for
   the leg_tracker preset without domain randomisation (fixed noise, height, no clutter) and with it.
+* ``steps`` -- the real recordings resampled to coarser angular steps (every k-th beam, k = 1-4: the bags'
+  0.35 deg to 0.70, 1.05 and 1.41 deg, :func:`lsn.laser.data.decimate_scans`): the benchmark's people
+  precision, recall, F1 at 0.5 m and false people a scan on every topic of the negative bag (``steps.csv``).
+  Training reads the real bags at k = 1-3 (``LaserTrainingConfig.decimate``), so k = 4 is a step no real scan
+  of training had, and the benchmark bag is never in training at any step.
 * ``speed`` -- scans per second of ``detect_batch`` (batches of 256) on the shared positive bags' scans.
 
 Writes results/laser_real/ (or --out): figures.json (every figure with its target), benchmark.csv,
-sim.csv, threshold.csv (person-score sweep on the simulated rooms, for choosing ``min_score``), misses.csv,
+sim.csv, threshold.csv (person-score sweep on the simulated rooms, for choosing ``min_score``), misses.csv, steps.csv,
 config.json, figures.png.
 
     python experiments/laser_realscan.py                    # the shipped model
@@ -64,7 +69,9 @@ from lsn.studies.laser_training import LaserTrainingConfig, real_training_data, 
 logger = logging.getLogger("laser_realscan")
 
 BAG = ("laser", "leg_tracker_benchmarks", "person_following_outdoor_1.bag.zip")
-PARTS = ("benchmark", "negative", "sim", "misses", "transfer", "speed")
+PARTS = ("benchmark", "negative", "sim", "misses", "transfer", "steps", "speed")
+STEP_FACTORS = (1, 2, 3, 4)
+"""Every k-th beam of the real scans for the ``steps`` part (training reads the real bags at 1-3)."""
 WALKING_SPEED = 0.3
 """m/s: a simulated person moving at least this fast at a scan is walking (the walkers stop at their paths' ends)."""
 EVAL_SEED = 90_000
@@ -300,6 +307,38 @@ def _transfer(det: LaserLegDetector, quick: bool) -> dict:
             "weights; real-trained: 3 folds by positive bag, the negative bag's topics all in training"}
 
 
+def _steps(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[dict]]:
+    from lsn.data import data_path
+    from lsn.io.bag import read_scans, read_scans_with_tracks
+    from lsn.laser.data import decimate_scans
+
+    pairs = read_scans_with_tracks(data_path(*BAG), "/scan_base2", "/ground_truth_people_tracks")
+    if quick:
+        pairs = pairs[:1500]
+    scans, truths = [p[0] for p in pairs], [p[1] for p in pairs]
+    trained_on = det.training_info_.get("negative_topics", {})
+    negative = {(bag, topic): read_scans(data_path(*LEG_TRACKER_DIR, bag), topic)[: 150 if quick else None]
+                for bag in NEGATIVE_BAGS for topic in NEGATIVE_TOPICS}
+    decimations = (det.training_info_.get("training") or {}).get("decimate")
+    rows: list[dict] = []
+    for k in STEP_FACTORS:
+        step = float(np.degrees(scans[0].angle_increment)) * k
+        bench = benchmark_people(det.detect_batch(decimate_scans(scans, k)), truths, 0.5, thr0)
+        main = next(r for r in bench if r["fp_counted_in"] == "all")
+        row: dict[str, Any] = {"factor": k, "benchmark_step_deg": step, "benchmark_beams": len(scans[0].ranges[::k]),
+                               "benchmark_precision": main["precision"], "benchmark_recall": main["recall"],
+                               "benchmark_f1": main["f1"]}
+        for (bag, topic), neg in negative.items():
+            used = trained_on.get(bag, list(NEGATIVE_TOPICS)) if isinstance(trained_on, dict) else list(NEGATIVE_TOPICS)
+            name = f"{bag.split('.')[0]}{topic.replace('/', ':')}"
+            row[f"{name}_false_people_per_scan"] = false_people_per_scan(det.detect_batch(decimate_scans(neg, k)), thr0)
+            seen = topic in used and (decimations is None or k in decimations)
+            row[f"{name}_in_training"] = seen
+        logger.info("steps x%d (%.2f deg): %s", k, step, {a: round(v, 3) for a, v in row.items() if isinstance(v, float)})
+        rows.append(row)
+    return {"steps": {str(r["factor"]): r for r in rows}}, rows
+
+
 def _speed(det: LaserLegDetector) -> dict:
     from lsn.data import data_path
     from lsn.io.bag import read_scans
@@ -351,6 +390,10 @@ def run(out: Path, quick: bool, model: Path, parts: tuple[str, ...]) -> dict:
         write_csv(out / "misses.csv", rows)
     if "transfer" in parts:
         figures |= _transfer(det, quick)
+    if "steps" in parts:
+        f, rows = _steps(det0, thr0, quick)
+        figures |= f
+        write_csv(out / "steps.csv", rows)
     if "speed" in parts:
         figures |= _speed(det)
     figures["targets"] = TARGETS

@@ -120,3 +120,25 @@ def test_realscan_misses_quick(tmp_path):
         missed = next(r for r in rows if r["scanner"] == scanner and r["people"] == "missed")
         shares = sum(float(missed[k]) for k in ("share_0_clusters", "share_1_cluster", "share_2plus_clusters"))
         assert abs(shares - 1.0) < 1e-5 or n["missed"] == 0  # the table holds 6 significant digits
+
+
+def test_realscan_steps_quick(real_data, tmp_path):
+    import json
+
+    _run("laser_realscan", tmp_path, "--parts", "benchmark", "negative", "steps")
+    fig = json.loads((tmp_path / "figures.json").read_text())
+    rows = {int(r["factor"]): r for r in read_csv(tmp_path / "steps.csv")}
+    assert sorted(rows) == [1, 2, 3, 4]
+    # every k-th beam: the step grows k-fold, the beams shrink to ceil(n / k)
+    n1 = int(rows[1]["benchmark_beams"])
+    for k, r in rows.items():
+        assert int(r["benchmark_beams"]) == -(-n1 // k)
+        assert abs(float(r["benchmark_step_deg"]) / float(rows[1]["benchmark_step_deg"]) - k) < 1e-5  # 6 digits
+    # the full-resolution row is the benchmark and negative parts' figure, scored the same way
+    assert abs(float(rows[1]["benchmark_f1"]) - fig["benchmark_f1_0.5m"]) < 1e-5
+    rear = fig["negative_topics"]["negative_2.bag:/rear_scan"]["false_people_per_scan"]
+    assert abs(float(rows[1]["negative_2:rear_scan_false_people_per_scan"]) - rear) < 1e-5
+    # what training saw: the shipped model read /left_scan and /right_scan at 1-3x, never 4x, never /rear_scan
+    assert rows[1]["negative_2:left_scan_in_training"] == "True" and rows[3]["negative_2:right_scan_in_training"] == "True"
+    assert rows[4]["negative_2:left_scan_in_training"] == "False"
+    assert all(r["negative_2:rear_scan_in_training"] == "False" for r in rows.values())

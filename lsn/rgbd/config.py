@@ -144,6 +144,15 @@ class DecisionConfig:
         description="min_person_width spares a chain at least half of whose clusters have a nearer person cluster of their "
         "layer beside them (a person seen as a strip beside the neighbour in front)",
     )
+    goes_on_above: float = field(
+        0.6,
+        description="a person whose top reaches the ROI's max_height is dropped when the cloud goes on above its top "
+        "cluster, within goes_on_radius of it, in every 10 cm up to this far above max_height (m): a door frame, a shelf "
+        "or a pillar rising through the ROI (a standing reach is 1.3 times the height: a 1.95 m person's raised hand "
+        "ends by 2.5 m); 0: off",
+    )
+    goes_on_radius: float = field(0.15, description="how far (m, horizontally) from the top cluster's centre the points "
+                                  "above it are looked for")
     label_purity: float = field(0.8, description="training: a cluster is positive (negative) when at least this fraction of its points is (is not) a person")
 
     def __post_init__(self) -> None:
@@ -154,6 +163,9 @@ class DecisionConfig:
         if self.side_by_side_layers < 0 or self.side_by_side_spacing < 0:
             raise InputError("DecisionConfig: side_by_side_layers and side_by_side_spacing must be >= 0, got "
                              f"{self.side_by_side_layers}, {self.side_by_side_spacing}")
+        if not (0.0 <= self.goes_on_above <= 5.0 and 0.0 < self.goes_on_radius <= 2.0):
+            raise InputError(f"DecisionConfig: goes_on_above must lie in [0, 5] m and goes_on_radius in (0, 2] m, got "
+                             f"{self.goes_on_above}, {self.goes_on_radius}")
         if not 0.5 < self.label_purity <= 1.0:
             raise InputError(f"DecisionConfig.label_purity must be in (0.5, 1], got {self.label_purity}")
 

@@ -584,10 +584,16 @@ class SurfaceNormalDetector(BaseEstimator):
         position = transform_points(mean_f, back)  # row by row the same as one at a time
         out = []
         parts = []  # each kept person's cluster layers and floor centres, for the separation rule
+        tall = c.roi.max_height - c.voxel.size  # a top this high may be a structure going on above the ROI
+        above = None
         for k, g in enumerate(groups):
             if top[k] < c.decision.min_person_height:
                 continue
             ids = person[g]
+            if top[k] >= tall and c.decision.goes_on_above > 0:
+                above = self._points_above(seg) if above is None else above
+                if self._goes_on_above(seg, ids, above):
+                    continue
             parts.append((seg.cluster_layers[ids], seg.centres[ids, :2]))
             pts_s = np.stack([col[bounds[k] : bounds[k + 1]] for col in sp], axis=1) if return_clusters else None
             det = Detection(
@@ -605,6 +611,33 @@ class SurfaceNormalDetector(BaseEstimator):
             out.append(det)
         out = _suppress_close(out, c.decision.min_separation, parts, c.decision)
         return _drop_short_near(out, c.assembly.min_clusters, c.assembly.head_chain_separation)
+
+    def _points_above(self, seg: Segmentation) -> np.ndarray:
+        """Floor-frame points (x, y, height above max_height) of the input above the ROI, up to ``goes_on_above``."""
+        c = self.config
+        r, s = seg.pose[:3, :3], seg.pose[:3, 3]
+        x, y, z = (np.asarray(seg.points[:, j], dtype=np.float64) for j in range(3))
+        with np.errstate(invalid="ignore"):
+            h = r[2, 0] * x + r[2, 1] * y + r[2, 2] * z + (s[2] - c.roi.max_height)
+            sel = np.flatnonzero((h >= 0.0) & (h <= c.decision.goes_on_above))  # NaN fails both
+        xs, ys, zs = x[sel], y[sel], z[sel]
+        return np.stack([r[0, 0] * xs + r[0, 1] * ys + r[0, 2] * zs + s[0],
+                         r[1, 0] * xs + r[1, 1] * ys + r[1, 2] * zs + s[1], h[sel]], axis=1)
+
+    def _goes_on_above(self, seg: Segmentation, ids: np.ndarray, above: np.ndarray) -> bool:
+        """Whether the cloud goes on above the top cluster of the person of clusters ``ids``: within ``goes_on_radius``
+        of its centre, at least 3 points in every 10 cm from the ROI's top up to ``goes_on_above`` over it (``above``:
+        :meth:`_points_above`)."""
+        d = self.config.decision
+        if len(above) < 3:
+            return False
+        lay = seg.cluster_layers[ids]
+        centre = seg.centres[ids[lay == lay.max()], :2].mean(axis=0)
+        near = above[np.einsum("ij,ij->i", above[:, :2] - centre, above[:, :2] - centre) <= d.goes_on_radius**2, 2]
+        n_slabs = max(int(round(d.goes_on_above / 0.1)), 1)
+        counts = np.bincount(np.minimum((near / d.goes_on_above * n_slabs).astype(np.int64), n_slabs - 1),
+                             minlength=n_slabs)
+        return bool(np.all(counts >= 3))
 
     def _wide_enough(
         self, seg: Segmentation, person: np.ndarray, groups: list[np.ndarray], width: np.ndarray, is_person: np.ndarray

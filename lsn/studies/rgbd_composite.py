@@ -21,6 +21,7 @@ is judged on the other one.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Iterator, Sequence
@@ -34,6 +35,7 @@ from lsn.io.frames import RGBDFrame
 from lsn.sim import furniture
 from lsn.sim.camera import DepthCamera
 from lsn.sim.composite import Background, composite, free_positions, load_background
+from lsn.sim.geometry import rot_x, rot_y
 from lsn.sim.occlusion import cupboard_between
 from lsn.sim.people import make_person, random_pose_kwargs, sample_body
 from lsn.sim.scene import Scene
@@ -169,6 +171,45 @@ def empty_frames(backgrounds: Sequence[Background]) -> list[EvalSample]:
     return out
 
 
+def jittered_empty_frames(backgrounds: Sequence[Background], n_poses: int, *, tilt_deg: float = 0.3,
+                          height: float = 0.01, shift: float = 0.03, stride: int = 1, offset: int = 0,
+                          seed: int = 0) -> list[EvalSample]:
+    """The backgrounds with nobody in them, each seen ``n_poses`` times with its floor pose perturbed and at
+    a coarser resolution: how stable the detector's "nobody here" is.
+
+    The floor a user's frame gets is never exactly the one found once here: a fit over other points tilts it
+    by tenths of a degree and moves it by millimetres, and where the sensor stands decides the phase of the
+    3 cm voxel grid. Each pose is the background's with a rotation about the floor's x and y axes of
+    N(0, ``tilt_deg``) deg, a height change of N(0, ``height``) m and a horizontal shift of U(0, ``shift``)
+    m in x and y (the grid's phase; the floor stays a floor). ``stride`` keeps every stride-th row and column
+    of the organised cloud from row and column ``offset`` (a camera of lower resolution: 2 gives 320x240
+    from 640x480), the intrinsics scaled to match. ``n_poses = 1`` with every perturbation 0 gives
+    :func:`empty_frames` (at ``stride``).
+    """
+    if n_poses < 1 or stride < 1 or not 0 <= offset < stride:
+        raise InputError(f"jittered_empty_frames needs n_poses >= 1, stride >= 1, 0 <= offset < stride; got "
+                         f"{n_poses}, {stride}, {offset}")
+    if min(tilt_deg, height, shift) < 0:
+        raise InputError("jittered_empty_frames: the perturbations must be >= 0")
+    rng = np.random.default_rng([seed, 17])
+    out = []
+    for b in backgrounds:
+        pts = b.points[offset::stride, offset::stride]
+        k = b.intrinsics
+        intr = dataclasses.replace(k, width=pts.shape[1], height=pts.shape[0], fx=k.fx / stride, fy=k.fy / stride,
+                                   cx=(k.cx - offset) / stride, cy=(k.cy - offset) / stride)
+        ids = np.full(pts.shape[:2], -1, dtype=np.int32)
+        for _ in range(n_poses):
+            ax, ay = np.radians(rng.normal(0.0, tilt_deg, 2)) if tilt_deg > 0 else (0.0, 0.0)
+            jitter = np.eye(4)
+            jitter[:3, :3] = rot_y(ay) @ rot_x(ax)
+            jitter[:3, 3] = [rng.uniform(0.0, shift) if shift > 0 else 0.0, rng.uniform(0.0, shift) if shift > 0 else 0.0,
+                             rng.normal(0.0, height) if height > 0 else 0.0]
+            frame = RGBDFrame(np.ascontiguousarray(pts), jitter @ b.pose, ids, intrinsics=intr)
+            out.append(EvalSample(frame, np.zeros((0, 2)), np.zeros((0, 2))))
+    return out
+
+
 def evaluate_composite(detector, scenes: dict[str, Sequence[Background]], n_frames: int, seed: int = 3000, *,
                        categories: Sequence[str] = CATEGORIES, floor: str = "known") -> dict:
     """Detection rates and false positives per frame of ``detector`` (a SurfaceNormalDetector) on composite frames.
@@ -207,4 +248,4 @@ def evaluate_composite(detector, scenes: dict[str, Sequence[Background]], n_fram
 
 
 __all__ = ["SPLITS", "background_files", "composite_frames", "composite_scene", "empty_frames", "evaluate_composite",
-           "load_backgrounds"]
+           "jittered_empty_frames", "load_backgrounds"]

@@ -198,12 +198,28 @@ class SurfaceNormalDetector(BaseEstimator):
             s = self.config.input.pixel_stride
             if s > 1:
                 arr = arr[::s, ::s]
+            self._check_resolution(arr)
             if not flat:
                 return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)
             arr = arr.reshape(-1, 3)
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise InputError(f"cloud must have shape (n, 3) or (h, w, 3), got {shape}")
         return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)  # the ROI reads float32 as it is
+
+    def _check_resolution(self, arr: np.ndarray) -> None:
+        """Warn, once per cloud shape, when an organised cloud's pixels are much coarser than those the shipped
+        models learnt from (640x480 Kinect v1 / Xtion frames, about 0.1 deg a pixel, times ``pixel_stride``)."""
+        seen = vars(self).setdefault("_resolutions_seen", set())
+        if arr.shape in seen:
+            return
+        seen.add(arr.shape)
+        step = pixel_step_deg(arr)
+        trained = TRAINED_PIXEL_DEG * self.config.input.pixel_stride
+        if step is not None and step > COARSE_PIXELS * trained:
+            log.warning("this %dx%d cloud has %.2f deg a pixel, %.1f times the %.2f deg of the 640x480 frames the "
+                        "shipped RGB-D models learnt from: expect more false people (results/rgbd_empty_robustness: "
+                        "0.6-2 a frame on a real office at 320x240 and 213x160); a model trained at this resolution "
+                        "fits it", arr.shape[1], arr.shape[0], step, step / trained, trained)
 
     def _pool(self) -> ThreadPoolExecutor | None:
         """The detector's worker thread (``config.input.threads`` - 1 of them), made on first use."""
@@ -752,6 +768,33 @@ class SurfaceNormalDetector(BaseEstimator):
         if not DEFAULT_MODEL.is_file():
             raise ModelFileError(f"{DEFAULT_MODEL}: the default model is missing; make it with `lsn train rgbd`")
         return cls.load(DEFAULT_MODEL, config, pipeline=pipeline)
+
+
+TRAINED_PIXEL_DEG = 0.0992
+""":func:`pixel_step_deg` of the 640x480 Kinect v1 frames (525 px) the shipped models learnt from (the Xtion's 570 px:
+0.0914; the centre pixel alone subtends 0.109 deg)."""
+COARSE_PIXELS = 1.5
+"""An organised cloud whose pixels are this many times coarser gets a warning (a Kinect v2 frame, 1.37 times, does not;
+320x240, 2 times, does)."""
+
+
+def pixel_step_deg(arr: np.ndarray) -> float | None:
+    """Median angle (deg) between the rays of horizontally neighbouring pixels of an organised (h, w, 3) cloud, from a
+    few rows; None when fewer than 10 neighbouring pairs have returns."""
+    h = arr.shape[0]
+    angles = []
+    for r in dict.fromkeys((h // 2, h // 3, 2 * h // 3)):
+        row = np.asarray(arr[r], dtype=np.float64)
+        norm = np.linalg.norm(row, axis=1)
+        ok = np.isfinite(norm) & (norm > 0)
+        pair = ok[:-1] & ok[1:]
+        if not pair.any():
+            continue
+        u = row[:-1][pair] / norm[:-1][pair, None]
+        v = row[1:][pair] / norm[1:][pair, None]
+        angles.append(np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", u, v), -1.0, 1.0))))
+    a = np.concatenate(angles) if angles else np.zeros(0)
+    return float(np.median(a)) if len(a) >= 10 else None
 
 
 def _suppress_close(detections: list[Detection], distance: float,

@@ -1,0 +1,48 @@
+"""An organised cloud much coarser than the frames the shipped RGB-D model learnt from gets a warning."""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from lsn.rgbd.detector import TRAINED_PIXEL_DEG, SurfaceNormalDetector, pixel_step_deg
+
+
+def _wall(width: int, height: int, f: float, depth: float = 3.0) -> np.ndarray:
+    """A flat wall ``depth`` m in front of a pinhole camera (optical frame), one point a pixel, a few holes."""
+    u, v = np.meshgrid(np.arange(width) - (width - 1) / 2, np.arange(height) - (height - 1) / 2)
+    pts = np.stack([u / f * depth, v / f * depth, np.full(u.shape, depth)], axis=-1)
+    pts[::7, ::5] = np.nan
+    return pts
+
+
+def test_the_pixel_step_is_the_angle_between_neighbouring_rays():
+    vga = pixel_step_deg(_wall(640, 480, 525.0))
+    # within 10 % of the centre pixel's angle (pixels off the centre subtend less: the median lies below it)
+    assert 0.9 * math.degrees(math.atan(1 / 525.0)) < vga < math.degrees(math.atan(1 / 525.0))
+    assert vga == pytest.approx(TRAINED_PIXEL_DEG, abs=1e-4)  # the constant is this measure of the training frames
+    assert pixel_step_deg(_wall(320, 240, 262.5)) / vga == pytest.approx(2.0, rel=0.01)  # half the pixels: twice
+    assert pixel_step_deg(_wall(640, 480, 525.0, depth=1.0)) == pytest.approx(vga, rel=1e-6)  # rays, not distances
+    kinect_v2 = pixel_step_deg(_wall(512, 424, 366.0))
+    assert 1.3 < kinect_v2 / vga < 1.5  # not warned about (COARSE_PIXELS)
+
+
+def test_a_cloud_without_returns_has_no_pixel_step():
+    assert pixel_step_deg(np.full((48, 64, 3), np.nan)) is None
+
+
+@pytest.mark.real_data
+def test_a_half_resolution_cloud_is_warned_about_once_and_a_full_one_not(real_file, caplog):
+    from lsn.io.cloud import read_cloud
+
+    cloud = read_cloud(real_file("rgbd", "pcl", "office1.pcd"), organized=True).points
+    det = SurfaceNormalDetector.default()
+    with caplog.at_level(logging.WARNING, logger="lsn.rgbd.detector"):
+        det.detect(cloud, auto_floor=True)
+        assert not caplog.records
+        det.detect(cloud[::2, ::2], auto_floor=True)
+        det.detect(cloud[1::2, 1::2], auto_floor=True)  # the same shape: no second warning
+    assert len(caplog.records) == 1
+    msg = caplog.records[0].getMessage()
+    assert "320x240" in msg and "0.20 deg a pixel" in msg

@@ -357,9 +357,9 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sequence-camera", type=_camera_triple, default=None, metavar="H,PITCH,ROLL",
                    help="fix the sequences' camera: height (m), pitch down and roll (deg); default: drawn (elevated placement)")
     p.add_argument("--seed", type=non_negative_int, default=1000, help="seed of the held-out frames")
-    p.add_argument("--sensor", choices=("kinect_v1", "xtion", "kinect_v2"), default="kinect_v1",
+    p.add_argument("--sensor", choices=("kinect_v1", "xtion", "kinect_v2", "kinect_v1_qvga"), default="kinect_v1",
                    help="the depth camera that renders the held-out frames of --category (kinect_v2: a time-of-flight "
-                   "camera the model never saw)")
+                   "camera the model never saw; kinect_v1_qvga: the Kinect v1 at 320x240)")
     p.add_argument("--floor", choices=("known", "auto"), default="known",
                    help="known: the detector gets the simulator's camera pose (the default); auto: it finds the floor in "
                    "each cloud, and over a sequence with one floor tracker, as `lsn detect rgbd` does by default "

@@ -207,19 +207,23 @@ class SurfaceNormalDetector(BaseEstimator):
         return arr if arr.dtype == np.float32 else np.asarray(arr, dtype=np.float64)  # the ROI reads float32 as it is
 
     def _check_resolution(self, arr: np.ndarray) -> None:
-        """Warn, once per cloud shape, when an organised cloud's pixels are much coarser than those the shipped
-        models learnt from (640x480 Kinect v1 / Xtion frames, about 0.1 deg a pixel, times ``pixel_stride``)."""
+        """Warn, once per cloud shape, when an organised cloud's pixels are much coarser than those of the frames the
+        model learnt from (``training_["pixel_deg_max"]``; a model without it, as the shipped one: 640x480 Kinect v1 /
+        Xtion frames, about 0.1 deg a pixel, times ``pixel_stride``). An unfitted detector (in training) says nothing."""
+        if "classifier_" not in vars(self):
+            return
         seen = vars(self).setdefault("_resolutions_seen", set())
         if arr.shape in seen:
             return
         seen.add(arr.shape)
         step = pixel_step_deg(arr)
-        trained = TRAINED_PIXEL_DEG * self.config.input.pixel_stride
+        trained = float(self.training_.get("pixel_deg_max", TRAINED_PIXEL_DEG * self.config.input.pixel_stride))
         if step is not None and step > COARSE_PIXELS * trained:
-            log.warning("this %dx%d cloud has %.2f deg a pixel, %.1f times the %.2f deg of the 640x480 frames the "
-                        "shipped RGB-D models learnt from: expect more false people (results/rgbd_empty_robustness: "
-                        "0.6-2 a frame on a real office at 320x240 and 213x160); a model trained at this resolution "
-                        "fits it", arr.shape[1], arr.shape[0], step, step / trained, trained)
+            log.warning("this %dx%d cloud has %.2f deg a pixel, %.1f times the %.2f deg of the frames the model learnt "
+                        "from: expect more false people (results/rgbd_empty_robustness: the shipped model, trained at "
+                        "640x480, gives 0.6-2 a frame on a real office at 320x240 and 213x160); a model trained at this "
+                        "resolution fits it (lsn train rgbd --training with TrainingConfig.sensors)",
+                        arr.shape[1], arr.shape[0], step, step / trained, trained)
 
     def _pool(self) -> ThreadPoolExecutor | None:
         """The detector's worker thread (``config.input.threads`` - 1 of them), made on first use."""

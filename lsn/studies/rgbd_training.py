@@ -34,6 +34,7 @@ from lsn.config import field
 from lsn.errors import InputError
 from lsn.geometry import CameraIntrinsics
 from lsn.io.frames import RGBDFrame
+from lsn.rgbd.detector import pixel_step_deg
 from lsn.sim import furniture
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthCameraConfig, robot_camera_pose
 from lsn.sim.furniture import footprint_overlaps
@@ -195,9 +196,13 @@ SENSORS: dict[str, DepthCameraConfig] = {
     "kinect_v1": KINECT_V1,
     "xtion": dataclasses.replace(KINECT_V1, intrinsics=CameraIntrinsics(fx=570.3, fy=570.3)),
 }
-#: Every depth camera training and evaluation frames can be rendered with (:data:`SENSORS` and the Kinect v2,
-#: time of flight, 512x424, 70.6 x 60 deg).
-CAMERAS: dict[str, DepthCameraConfig] = {**SENSORS, "kinect_v2": KINECT_V2}
+#: Every depth camera training and evaluation frames can be rendered with (:data:`SENSORS`, the Kinect v2, time of
+#: flight, 512x424, 70.6 x 60 deg, and the Kinect v1 at 320x240, as OpenNI's QVGA mode streams it).
+CAMERAS: dict[str, DepthCameraConfig] = {
+    **SENSORS, "kinect_v2": KINECT_V2,
+    "kinect_v1_qvga": dataclasses.replace(KINECT_V1, intrinsics=CameraIntrinsics(width=320, height=240, fx=262.5, fy=262.5,
+                                                                                  cx=159.5, cy=119.5)),
+}
 
 
 class _CameraDraw:
@@ -484,6 +489,11 @@ def training_set(
         seg = detector.segment(fr.points, fr.pose)
         y = detector.cluster_labels(seg, fr.person_id)
         counts[f"{kind}_frames"] += 1
+        if np.ndim(fr.points) == 3:  # the coarsest pixels the model learns from (the detector warns beyond them)
+            stride = detector.config.input.pixel_stride
+            step = pixel_step_deg(np.asarray(fr.points)[::stride, ::stride])
+            if step is not None:
+                counts["pixel_deg_max"] = max(counts.get("pixel_deg_max", 0.0), round(step, 4))
         counts["ambiguous_skipped"] += int((y < 0).sum())
         if kind == "negative":
             y = np.where(y >= 0, 0, -1)  # nobody there: every clear cluster is a negative

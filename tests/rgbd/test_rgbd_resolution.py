@@ -46,3 +46,17 @@ def test_a_half_resolution_cloud_is_warned_about_once_and_a_full_one_not(real_fi
     assert len(caplog.records) == 1
     msg = caplog.records[0].getMessage()
     assert "320x240" in msg and "0.20 deg a pixel" in msg
+
+
+@pytest.mark.real_data
+def test_a_model_trained_at_the_coarser_resolution_and_an_unfitted_detector_say_nothing(real_file, caplog):
+    from lsn.io.cloud import read_cloud
+
+    half = read_cloud(real_file("rgbd", "pcl", "office1.pcd"), organized=True).points[::2, ::2]
+    det = SurfaceNormalDetector.default()
+    det.training_ = {**det.training_, "pixel_deg_max": 0.2}  # as `lsn train rgbd` records it for 320x240 frames
+    unfitted = SurfaceNormalDetector(det.config)
+    with caplog.at_level(logging.WARNING, logger="lsn.rgbd.detector"):
+        det.detect(half, auto_floor=True)
+        unfitted.segment(half, det.last_pose_)  # what training does with every frame
+    assert not caplog.records

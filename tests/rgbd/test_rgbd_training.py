@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
-from lsn.rgbd.detector import SurfaceNormalDetector
+from lsn.rgbd.detector import TRAINED_PIXEL_DEG, SurfaceNormalDetector
 from lsn.studies.rgbd_training import TrainingConfig, simulate_frames, training_set
 
 
@@ -29,6 +29,9 @@ def test_frames_of_each_kind_and_their_samples():
     assert counts["positives"] + counts["negatives_from_empty_rooms"] + counts["negatives_from_people_frames"] == len(y)
     assert set(np.unique(y).tolist()) == {0, 1}
     assert x.shape[0] == len(y) and np.isfinite(x).all()
+    # the coarsest pixels of the frames (Kinect v1 640x480, 525 px), which the model keeps so that the detector
+    # warns about clouds much coarser than them; the median over the pixels that returned, within 3 % of a full frame's
+    assert counts["pixel_deg_max"] == pytest.approx(TRAINED_PIXEL_DEG, rel=0.03)
     # a seed fixes the set
     x2, y2, _ = training_set(SurfaceNormalDetector(), cfg)
     np.testing.assert_array_equal(y, y2)

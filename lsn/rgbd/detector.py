@@ -786,6 +786,8 @@ def pixel_step_deg(arr: np.ndarray) -> float | None:
     """Median angle (deg) between the rays of horizontally neighbouring pixels of an organised (h, w, 3) cloud, from a
     few rows; None when fewer than 10 neighbouring pairs have returns."""
     h = arr.shape[0]
+    if arr.ndim != 3 or h == 0 or arr.shape[1] < 2:
+        return None
     angles = []
     for r in dict.fromkeys((h // 2, h // 3, 2 * h // 3)):
         row = np.asarray(arr[r], dtype=np.float64)

@@ -30,6 +30,20 @@ def test_the_pixel_step_is_the_angle_between_neighbouring_rays():
 
 def test_a_cloud_without_returns_has_no_pixel_step():
     assert pixel_step_deg(np.full((48, 64, 3), np.nan)) is None
+    assert pixel_step_deg(np.zeros((0, 640, 3))) is None
+    assert pixel_step_deg(np.ones((480, 1, 3))) is None
+
+
+@pytest.mark.parametrize("shape", [(0, 640, 3), (1, 1, 3)])
+def test_a_degenerate_organised_cloud_is_refused_clearly(shape):
+    from lsn.errors import InputError
+
+    with pytest.raises(InputError, match="finite point"):
+        SurfaceNormalDetector.default().detect(np.ones(shape), pose=np.eye(4))
+
+
+def test_a_one_column_organised_cloud_has_no_pixel_step_and_is_detected_in():
+    assert SurfaceNormalDetector.default().detect(np.ones((480, 1, 3)), pose=np.eye(4)) == []
 
 
 @pytest.mark.real_data

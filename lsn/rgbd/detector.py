@@ -217,7 +217,8 @@ class SurfaceNormalDetector(BaseEstimator):
             return
         seen.add(arr.shape)
         step = pixel_step_deg(arr)
-        trained = float(self.training_.get("pixel_deg_max", TRAINED_PIXEL_DEG * self.config.input.pixel_stride))
+        info = vars(self).get("training_") or {}  # (a forest set by hand has no training record)
+        trained = float(info.get("pixel_deg_max", TRAINED_PIXEL_DEG * self.config.input.pixel_stride))
         if step is not None and step > COARSE_PIXELS * trained:
             log.warning("this %dx%d cloud has %.2f deg a pixel, %.1f times the %.2f deg of the frames the model learnt "
                         "from: expect more false people (results/rgbd_empty_robustness: the shipped model, trained at "

@@ -73,7 +73,7 @@ class TrainingConfig:
     person_distance: tuple[float, float] = field((0.9, 5.0), description="range of horizontal person distances (m)")
     n_furniture: tuple[int, int] = field((4, 10), description="range of furniture items in a negative room")
     sensors: tuple[str, ...] = field(
-        (), description="more depth cameras of CAMERAS (xtion, kinect_v2) the frames are rendered with: each frame takes "
+        (), description="more depth cameras of CAMERAS (xtion, kinect_v2, kinect_v1_qvga) the frames are rendered with: each frame takes "
         "the Kinect v1 or one of these at random (own random stream; none: every frame the Kinect v1, the placement "
         "frames a Kinect v1 or an Xtion)")
     seed: int = field(0, description="seed of everything drawn")

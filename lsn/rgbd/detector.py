@@ -634,16 +634,13 @@ class SurfaceNormalDetector(BaseEstimator):
         return _drop_short_near(out, c.assembly.min_clusters, c.assembly.head_chain_separation)
 
     def _points_above(self, seg: Segmentation) -> np.ndarray:
-        """Floor-frame points (x, y, height above max_height) of the input above the ROI, up to ``goes_on_above``."""
-        c = self.config
-        r, s = seg.pose[:3, :3], seg.pose[:3, 3]
-        x, y, z = (np.asarray(seg.points[:, j], dtype=np.float64) for j in range(3))
-        with np.errstate(invalid="ignore"):
-            h = r[2, 0] * x + r[2, 1] * y + r[2, 2] * z + (s[2] - c.roi.max_height)
-            sel = np.flatnonzero((h >= 0.0) & (h <= c.decision.goes_on_above))  # NaN fails both
-        xs, ys, zs = x[sel], y[sel], z[sel]
-        return np.stack([r[0, 0] * xs + r[0, 1] * ys + r[0, 2] * zs + s[0],
-                         r[1, 0] * xs + r[1, 1] * ys + r[1, 2] * zs + s[1], h[sel]], axis=1)
+        """Floor-frame points (x, y, height above max_height) of the input above the ROI, up to ``goes_on_above``
+        (the ROI's own crop, of the band over it)."""
+        roi = self.config.roi
+        band = replace(roi, min_height=roi.max_height, max_height=roi.max_height + self.config.decision.goes_on_above)
+        kept, _ = crop(seg.points, seg.pose, band)
+        kept[:, 2] -= roi.max_height
+        return kept
 
     def _goes_on_above(self, seg: Segmentation, ids: np.ndarray, above: np.ndarray) -> bool:
         """Whether the cloud goes on above the top cluster of the person of clusters ``ids``: within ``goes_on_radius``

@@ -163,12 +163,7 @@ def composite_frames(backgrounds: Sequence[Background], category: str, n_frames:
 
 def empty_frames(backgrounds: Sequence[Background]) -> list[EvalSample]:
     """The backgrounds themselves, nobody in them: every detection is a false positive."""
-
-    out = []
-    for b in backgrounds:
-        ids = np.full(b.points.shape[:2], -1, dtype=np.int32)
-        out.append(EvalSample(RGBDFrame(b.points, b.pose.copy(), ids, intrinsics=b.intrinsics), np.zeros((0, 2)), np.zeros((0, 2))))
-    return out
+    return jittered_empty_frames(backgrounds, 1, tilt_deg=0.0, height=0.0, shift=0.0)
 
 
 def jittered_empty_frames(backgrounds: Sequence[Background], n_poses: int, *, tilt_deg: float = 0.3,
@@ -183,8 +178,8 @@ def jittered_empty_frames(backgrounds: Sequence[Background], n_poses: int, *, ti
     N(0, ``tilt_deg``) deg, a height change of N(0, ``height``) m and a horizontal shift of U(0, ``shift``)
     m in x and y (the grid's phase; the floor stays a floor). ``stride`` keeps every stride-th row and column
     of the organised cloud from row and column ``offset`` (a camera of lower resolution: 2 gives 320x240
-    from 640x480), the intrinsics scaled to match. ``n_poses = 1`` with every perturbation 0 gives
-    :func:`empty_frames` (at ``stride``).
+    from 640x480), the intrinsics scaled to match. ``n_poses = 1`` with every perturbation 0 is
+    :func:`empty_frames`.
     """
     if n_poses < 1 or stride < 1 or not 0 <= offset < stride:
         raise InputError(f"jittered_empty_frames needs n_poses >= 1, stride >= 1, 0 <= offset < stride; got "

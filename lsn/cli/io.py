@@ -46,6 +46,7 @@ def describe(path: Path) -> list[str]:
             )
         if c.height > 1 and n_valid:
             lines.append(_camera_axes(c.points))
+            lines.append(_pixel_step(c.points))
         if c.fields:
             lines.append(f"  other fields: {', '.join(sorted(c.fields))}")
         return lines
@@ -80,6 +81,20 @@ def _camera_axes(points: object) -> str:
     fmt = ", ".join
     return (f"  camera axes from the image: down ({fmt(f'{v:g}' for v in fc.down)}), "
             f"forward ({fmt(f'{v:g}' for v in fc.forward)}): {name}")
+
+
+def _pixel_step(points: object) -> str:
+    """The line of ``lsn info`` with an organised cloud's angle between neighbouring pixels, beside the shipped RGB-D
+    model's (it warns about clouds 1.5 times coarser)."""
+    from lsn.rgbd.detector import COARSE_PIXELS, TRAINED_PIXEL_DEG, pixel_step_deg
+
+    step = pixel_step_deg(points)  # type: ignore[arg-type]
+    if step is None:
+        return "  pixel step: not measurable (too few neighbouring pixels with returns)"
+    ratio = step / TRAINED_PIXEL_DEG
+    verdict = ("coarser than the shipped RGB-D model learnt from: expect more false people" if ratio > COARSE_PIXELS
+               else "as the shipped RGB-D model learnt from")
+    return f"  pixel step: {step:.3f} deg ({ratio:.2f} x the {TRAINED_PIXEL_DEG:.3f} deg of the 640x480 training frames: {verdict})"
 
 
 def _is_model_file(path: Path) -> bool:

@@ -52,3 +52,16 @@ def test_info_says_which_way_an_organised_clouds_camera_looks(io_cli, capsys, tm
     assert "camera axes from the image: down (0, 1, 0), forward (0, 0, 1): the optical frame" in out
     assert "camera axes from the image: down (0, 0, -1), forward (1, 0, 0): camera_link" in out
     assert "camera axes: not read off the image" in out
+
+
+def test_info_gives_an_organised_clouds_pixel_step_beside_the_shipped_models(io_cli, capsys, tmp_path):
+    from lsn.sim.analytic_rgbd import AnalyticScene, Camera, Cylinder, render
+
+    scene = AnalyticScene([], [Cylinder(2.5, 0.0, person_id=0)])
+    full = write_cloud(tmp_path / "full.pcd", render(scene, Camera(scale=1.0))[0])
+    half = write_cloud(tmp_path / "half.pcd", render(scene, Camera(scale=0.5))[0])
+    assert io_cli(["info", str(full), str(half)]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "pixel step" in ln]
+    assert len(lines) == 2
+    assert "as the shipped RGB-D model learnt from" in lines[0] and "1.0" in lines[0]
+    assert "coarser than the shipped RGB-D model learnt from" in lines[1] and "(2.0" in lines[1]

@@ -13,7 +13,7 @@ The first row of each cloud, its own floor unperturbed at full resolution, is wh
 Writes results/rgbd_empty_robustness/ (or --out): robustness.csv (per cloud and resolution: frames,
 frames with a false person, false people a frame), config.json.
 
-    python experiments/rgbd_empty_robustness.py             # 20 poses a cloud and resolution (about 2 min)
+    python experiments/rgbd_empty_robustness.py             # 20 poses a cloud and resolution (about 40 s)
     python experiments/rgbd_empty_robustness.py --quick     # 2 poses, office1 only (the test)
 """
 

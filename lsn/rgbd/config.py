@@ -146,13 +146,14 @@ class DecisionConfig:
     )
     goes_on_above: float = field(
         0.6,
-        description="a person whose top reaches the ROI's max_height is dropped when the cloud goes on above its top "
-        "cluster, within goes_on_radius of it, in every 10 cm up to this far above max_height (m): a door frame, a shelf "
-        "or a pillar rising through the ROI (a standing reach is 1.3 times the height: a 1.95 m person's raised hand "
-        "ends by 2.5 m); 0: off",
+        description="a person whose top reaches the ROI's max_height is dropped when the cloud goes on above the "
+        "clusters of its top two layers, within goes_on_radius of each, in every 10 cm up to this far above max_height "
+        "(m): a door frame, a shelf or a pillar rising through the ROI, the chain itself (a standing reach is 1.3 times "
+        "the height: a 1.95 m person's raised hand ends by 2.5 m; a hand reaching up a wall is not above the head); "
+        "0: off",
     )
-    goes_on_radius: float = field(0.15, description="how far (m, horizontally) from the top cluster's centre the points "
-                                  "above it are looked for")
+    goes_on_radius: float = field(0.15, description="how far (m, horizontally) from the centres of the top two layers' "
+                                  "clusters the points above them are looked for")
     label_purity: float = field(0.8, description="training: a cluster is positive (negative) when at least this fraction of its points is (is not) a person")
 
     def __post_init__(self) -> None:

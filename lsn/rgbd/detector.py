@@ -643,19 +643,25 @@ class SurfaceNormalDetector(BaseEstimator):
         return kept
 
     def _goes_on_above(self, seg: Segmentation, ids: np.ndarray, above: np.ndarray) -> bool:
-        """Whether the cloud goes on above the top cluster of the person of clusters ``ids``: within ``goes_on_radius``
-        of its centre, at least 3 points in every 10 cm from the ROI's top up to ``goes_on_above`` over it (``above``:
-        :meth:`_points_above`)."""
+        """Whether the cloud goes on above the person of clusters ``ids``: within ``goes_on_radius`` of the centre of
+        its top cluster and of the cluster(s) of the layer below (a structure rising through the ROI is the chain
+        itself; a hand reaching up a wall is not the head below it), at least 3 points in every 10 cm from the
+        ROI's top up to ``goes_on_above`` over it (``above``: :meth:`_points_above`)."""
         d = self.config.decision
         if len(above) < 3:
             return False
         lay = seg.cluster_layers[ids]
-        centre = seg.centres[ids[lay == lay.max()], :2].mean(axis=0)
-        near = above[np.einsum("ij,ij->i", above[:, :2] - centre, above[:, :2] - centre) <= d.goes_on_radius**2, 2]
+        layers = np.unique(lay)[::-1][:2]  # the chain's top two layers
         n_slabs = max(int(round(d.goes_on_above / 0.1)), 1)
-        counts = np.bincount(np.minimum((near / d.goes_on_above * n_slabs).astype(np.int64), n_slabs - 1),
-                             minlength=n_slabs)
-        return bool(np.all(counts >= 3))
+        for layer in layers:
+            centre = seg.centres[ids[lay == layer], :2].mean(axis=0)
+            off = above[:, :2] - centre
+            near = above[np.einsum("ij,ij->i", off, off) <= d.goes_on_radius**2, 2]
+            counts = np.bincount(np.minimum((near / d.goes_on_above * n_slabs).astype(np.int64), n_slabs - 1),
+                                 minlength=n_slabs)
+            if not np.all(counts >= 3):
+                return False
+        return True
 
     def _wide_enough(
         self, seg: Segmentation, person: np.ndarray, groups: list[np.ndarray], width: np.ndarray, is_person: np.ndarray

@@ -35,18 +35,22 @@ def test_what_goes_on_to_the_band_top_is_a_structure_and_a_hand_or_a_lamp_is_not
     from types import SimpleNamespace
 
     det = SurfaceNormalDetector.default()
-    # a chain of three clusters whose top cluster (layer 7, the ROI's last) stands at (3.0, 0.5)
-    seg = SimpleNamespace(cluster_layers=np.array([5, 6, 7]), centres=np.array([[3.3, 0.9, 1.4], [3.2, 0.8, 1.6],
-                                                                               [3.0, 0.5, 1.9]]))
-    ids = np.arange(3)
     goes_on = det._goes_on_above
-    assert goes_on(seg, ids, _column(0.0, 0.6))  # a pillar: every 10 cm up to 2.6 m
-    assert goes_on(seg, ids, _column(0.0, 0.6, centre=(3.1, 0.6)))  # ... leaning 14 cm off the top cluster's centre
-    assert not goes_on(seg, ids, _column(0.0, 0.6, centre=(3.2, 0.7)))  # ... not above this chain (28 cm off)
-    assert not goes_on(seg, ids, _column(0.0, 0.45))  # a raised hand: ends at 2.45 m
-    assert not goes_on(seg, ids, _column(0.25, 0.6))  # a lamp hanging 25 cm above the ROI's top
-    assert not goes_on(seg, ids, np.vstack([_column(0.0, 0.2), _column(0.4, 0.6)]))  # a shelf, nothing, a cupboard
-    assert not goes_on(seg, ids, np.zeros((0, 3)))
+    ids = np.arange(3)
+    # a structure: a chain of three clusters one above the other at (3.0, 0.5), its top in layer 7 (the ROI's last)
+    post = SimpleNamespace(cluster_layers=np.array([5, 6, 7]), centres=np.array([[3.0, 0.52, 1.4], [3.02, 0.5, 1.6],
+                                                                                [3.0, 0.5, 1.9]]))
+    assert goes_on(post, ids, _column(0.0, 0.6))  # it goes on in every 10 cm up to 2.6 m
+    assert goes_on(post, ids, _column(0.0, 0.6, centre=(3.1, 0.6)))  # ... leaning 14 cm off the chain
+    assert not goes_on(post, ids, _column(0.0, 0.6, centre=(3.2, 0.7)))  # ... not above this chain (28 cm off)
+    assert not goes_on(post, ids, _column(0.0, 0.45))  # a raised hand: ends at 2.45 m
+    assert not goes_on(post, ids, _column(0.25, 0.6))  # a lamp hanging 25 cm above the ROI's top
+    assert not goes_on(post, ids, np.vstack([_column(0.0, 0.2), _column(0.4, 0.6)]))  # a shelf, nothing, a cupboard
+    assert not goes_on(post, ids, np.zeros((0, 3)))
+    # a person reaching up a wall: the hand (top layer) at the wall, which goes on above it, the head 0.3 m from it
+    reach = SimpleNamespace(cluster_layers=np.array([5, 6, 7]), centres=np.array([[3.3, 0.5, 1.4], [3.3, 0.5, 1.6],
+                                                                                 [3.0, 0.5, 1.9]]))
+    assert not goes_on(reach, ids, _column(0.0, 0.6))
 
 
 def test_tall_people_raising_a_hand_are_still_found():

@@ -89,14 +89,33 @@ TARGETS = {
 }
 
 
-def _benchmark(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[dict], list[dict]]:
+def _benchmark_scans(quick: bool) -> tuple[list, list]:
+    """The benchmark bag's scans and their annotated people (``--quick``: the first 1,500)."""
     from lsn.data import data_path
     from lsn.io.bag import read_scans_with_tracks
 
     pairs = read_scans_with_tracks(data_path(*BAG), "/scan_base2", "/ground_truth_people_tracks")
     if quick:
         pairs = pairs[:1500]
-    scans, truths = [p[0] for p in pairs], [p[1] for p in pairs]
+    return [p[0] for p in pairs], [p[1] for p in pairs]
+
+
+def _negative_scans(bag: str, topic: str, quick: bool) -> list:
+    """One topic of a negative bag (``--quick``: the first 150 scans)."""
+    from lsn.data import data_path
+    from lsn.io.bag import read_scans
+
+    return read_scans(data_path(*LEG_TRACKER_DIR, bag), topic)[: 150 if quick else None]
+
+
+def _trained_topics(det: LaserLegDetector, bag: str) -> list[str]:
+    """The topics of negative ``bag`` the model was trained on (its metadata; without it: all of them)."""
+    trained_on = det.training_info_.get("negative_topics", {})
+    return trained_on.get(bag, list(NEGATIVE_TOPICS)) if isinstance(trained_on, dict) else list(NEGATIVE_TOPICS)
+
+
+def _benchmark(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[dict], list[dict]]:
+    scans, truths = _benchmark_scans(quick)
     dets = det.detect_batch(scans)
     rows = [r | {"min_score": thr0} for radius in (0.5, 0.75) for r in benchmark_people(dets, truths, radius, thr0)]
     sweep = []
@@ -133,15 +152,11 @@ def _tracked_people(det: LaserLegDetector, scans: list) -> list:
 
 
 def _negative(det: LaserLegDetector, thr0: float, quick: bool) -> dict:
-    from lsn.data import data_path
-    from lsn.io.bag import read_scans
-
-    trained_on = det.training_info_.get("negative_topics", {})
     out: dict[str, Any] = {}
     for bag in NEGATIVE_BAGS:
-        used = trained_on.get(bag, list(NEGATIVE_TOPICS)) if isinstance(trained_on, dict) else list(NEGATIVE_TOPICS)
+        used = _trained_topics(det, bag)
         for topic in NEGATIVE_TOPICS:
-            scans = read_scans(data_path(*LEG_TRACKER_DIR, bag), topic)[: 150 if quick else None]
+            scans = _negative_scans(bag, topic, quick)
             fp = false_people_per_scan(det.detect_batch(scans), thr0)
             key = f"{bag}:{topic}"
             out[key] = {"false_people_per_scan": fp, "scans": len(scans), "held_out": topic not in used}
@@ -308,18 +323,13 @@ def _transfer(det: LaserLegDetector, quick: bool) -> dict:
 
 
 def _steps(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[dict]]:
-    from lsn.data import data_path
-    from lsn.io.bag import read_scans, read_scans_with_tracks
     from lsn.laser.data import decimate_scans
 
-    pairs = read_scans_with_tracks(data_path(*BAG), "/scan_base2", "/ground_truth_people_tracks")
-    if quick:
-        pairs = pairs[:1500]
-    scans, truths = [p[0] for p in pairs], [p[1] for p in pairs]
-    trained_on = det.training_info_.get("negative_topics", {})
-    negative = {(bag, topic): read_scans(data_path(*LEG_TRACKER_DIR, bag), topic)[: 150 if quick else None]
-                for bag in NEGATIVE_BAGS for topic in NEGATIVE_TOPICS}
+    scans, truths = _benchmark_scans(quick)
     decimations = (det.training_info_.get("training") or {}).get("decimate")
+    negative = {f"{bag.split('.')[0]}{topic.replace('/', ':')}": (_negative_scans(bag, topic, quick),
+                                                                 topic in _trained_topics(det, bag))
+                for bag in NEGATIVE_BAGS for topic in NEGATIVE_TOPICS}
     rows: list[dict] = []
     for k in STEP_FACTORS:
         step = float(np.degrees(scans[0].angle_increment)) * k
@@ -328,12 +338,9 @@ def _steps(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[
         row: dict[str, Any] = {"factor": k, "benchmark_step_deg": step, "benchmark_beams": len(scans[0].ranges[::k]),
                                "benchmark_precision": main["precision"], "benchmark_recall": main["recall"],
                                "benchmark_f1": main["f1"]}
-        for (bag, topic), neg in negative.items():
-            used = trained_on.get(bag, list(NEGATIVE_TOPICS)) if isinstance(trained_on, dict) else list(NEGATIVE_TOPICS)
-            name = f"{bag.split('.')[0]}{topic.replace('/', ':')}"
+        for name, (neg, trained) in negative.items():
             row[f"{name}_false_people_per_scan"] = false_people_per_scan(det.detect_batch(decimate_scans(neg, k)), thr0)
-            seen = topic in used and (decimations is None or k in decimations)
-            row[f"{name}_in_training"] = seen
+            row[f"{name}_in_training"] = trained and (decimations is None or k in decimations)
         logger.info("steps x%d (%.2f deg): %s", k, step, {a: round(v, 3) for a, v in row.items() if isinstance(v, float)})
         rows.append(row)
     return {"steps": {str(r["factor"]): r for r in rows}}, rows

@@ -86,15 +86,15 @@ def _camera_axes(points: object) -> str:
 def _pixel_step(points: object) -> str:
     """The line of ``lsn info`` with an organised cloud's angle between neighbouring pixels, beside the shipped RGB-D
     model's (it warns about clouds 1.5 times coarser)."""
-    from lsn.rgbd.detector import COARSE_PIXELS, TRAINED_PIXEL_DEG, pixel_step_deg
+    from lsn.rgbd.detector import TRAINED_PIXEL_DEG, is_coarse, pixel_step_deg
 
     step = pixel_step_deg(points)  # type: ignore[arg-type]
     if step is None:
         return "  pixel step: not measurable (too few neighbouring pixels with returns)"
-    ratio = step / TRAINED_PIXEL_DEG
-    verdict = ("coarser than the shipped RGB-D model learnt from: expect more false people" if ratio > COARSE_PIXELS
+    verdict = ("coarser than the shipped RGB-D model learnt from: expect more false people" if is_coarse(step)
                else "as the shipped RGB-D model learnt from")
-    return f"  pixel step: {step:.3f} deg ({ratio:.2f} x the {TRAINED_PIXEL_DEG:.3f} deg of the 640x480 training frames: {verdict})"
+    return (f"  pixel step: {step:.3f} deg ({step / TRAINED_PIXEL_DEG:.2f} x the {TRAINED_PIXEL_DEG:.3f} deg of the "
+            f"640x480 training frames: {verdict})")
 
 
 def _is_model_file(path: Path) -> bool:

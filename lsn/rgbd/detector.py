@@ -219,7 +219,7 @@ class SurfaceNormalDetector(BaseEstimator):
         step = pixel_step_deg(arr)
         info = vars(self).get("training_") or {}  # (a forest set by hand has no training record)
         trained = float(info.get("pixel_deg_max", TRAINED_PIXEL_DEG * self.config.input.pixel_stride))
-        if step is not None and step > COARSE_PIXELS * trained:
+        if step is not None and is_coarse(step, trained):
             log.warning("this %dx%d cloud has %.2f deg a pixel, %.1f times the %.2f deg of the frames the model learnt "
                         "from: expect more false people (results/rgbd_empty_robustness: the shipped model, trained at "
                         "640x480, gives 0.6-2 a frame on a real office at 320x240 and 213x160); a model trained at this "
@@ -784,6 +784,11 @@ TRAINED_PIXEL_DEG = 0.0992
 COARSE_PIXELS = 1.5
 """An organised cloud whose pixels are this many times coarser gets a warning (a Kinect v2 frame, 1.37 times, does not;
 320x240, 2 times, does)."""
+
+
+def is_coarse(step_deg: float, trained_deg: float = TRAINED_PIXEL_DEG) -> bool:
+    """Whether pixels of ``step_deg`` are too coarse for a model that learnt from pixels of ``trained_deg``."""
+    return step_deg > COARSE_PIXELS * trained_deg
 
 
 def pixel_step_deg(arr: np.ndarray) -> float | None:

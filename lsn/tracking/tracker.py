@@ -452,9 +452,8 @@ class Tracker:
         full[:, :m] = cost
         full[np.arange(n), m + np.arange(n)] = miss
         rows, cols = linear_sum_assignment(full)
+        # a forbidden pair is never taken: the track's own unmatched column always costs less
         good = cols < m
-        rows, cols = rows[good], cols[good]
-        good = ok[rows, cols]
         return tracks[rows[good]], cols[good]
 
     def _height_cost(self, tracks: np.ndarray, hz: np.ndarray) -> np.ndarray | float:

@@ -242,16 +242,19 @@ class PeopleTracking:
             Sensor -> fixed frame (see :func:`~lsn.tracking.tracker.pose_2d`).
         """
         R, t = pose_2d(sensor_pose)
-        static = None
+        static = since = None
         smap = self.static_map_
         if smap is not None and len(m.xy):
             probes = m.xy[:, None, :] if m.probes is None else m.probes
             flat = probes.reshape(-1, 2)
             ok = np.isfinite(flat).all(axis=1)
-            hit = np.zeros(len(flat), dtype=bool)
-            hit[ok] = smap.is_static(flat[ok] if sensor_pose is None else flat[ok] @ R.T + t)
+            fixed = flat[ok] if sensor_pose is None else flat[ok] @ R.T + t
+            hit, first = np.zeros(len(flat), dtype=bool), np.full(len(flat), np.inf)
+            hit[ok], first[ok] = smap.query(fixed)
             static = hit.reshape(probes.shape[:2]).any(axis=1)
-        tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static, height=m.height)
+            since = first.reshape(probes.shape[:2]).min(axis=1)
+        tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static, height=m.height,
+                                      present_since=since)
         if smap is not None and m.points is not None:
             pts = m.points if sensor_pose is None else m.points @ R.T + t
             smap.add(pts, stamp, self.tracker_.confirmed_positions())

@@ -16,7 +16,11 @@ frame it holds points counts, a gap of up to ``max_gap`` seconds (someone walkin
 the sensor and a chair) does not break the run, a longer one starts it again (a chair
 moved away frees its cells). Points within ``person_radius`` of a confirmed track are
 never added, so a person who stands still while tracked does not become clutter, and
-the cells a track has just been in start from nothing once it leaves. A cell counts as
+the cells a track has just been in start from nothing once it leaves. Beside those runs
+the map keeps a second set over every point, those near tracks too: since when something
+has stood in a cell, whoever it is (:meth:`StaticMap.query`), which tells a person who
+walked up to a spot (there since the track came) from a chair the track was drawn onto
+(there long before). A cell counts as
 occupied in a frame only with ``min_points`` points or more: a depth sensor's mixed
 pixels (the points strewn along the rays that graze an edge of furniture) lie scattered
 over the free floor beside it, a few to a cell but at the same spots in every frame, and
@@ -103,6 +107,8 @@ class StaticMap:
         size = 1 << self.config.table_bits
         self._since = np.full(size, _NEVER)  # start of the current run of occupancy (s)
         self._last = np.full(size, _NEVER)  # last time the cell held points (s)
+        self._since_all = np.full(size, _NEVER)  # the same two for every point, those near tracks too
+        self._last_all = np.full(size, _NEVER)
         self.frame_ = 0
         self.stamp_: float | None = None
         r = self.config.query_radius / self.config.cell_size
@@ -142,20 +148,25 @@ class StaticMap:
         self.frame_ += 1
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(axis=1)]
-        if people is not None and len(people) and len(pts):
+        if not len(pts):
+            return
+        slots = self._slots(self._cells(pts))
+        self._occupy(slots, now, self._since_all, self._last_all)
+        if people is not None and len(people):
             ppl = np.asarray(people, dtype=np.float64).reshape(-1, 2)
             dx = pts[:, :1] - ppl[:, 0]
             dy = pts[:, 1:] - ppl[:, 1]
-            pts = pts[~(dx * dx + dy * dy <= self.config.person_radius**2).any(axis=1)]
-        if not len(pts):
-            return
-        slots = self._slots(self._cells(pts))  # repeated slots get the same values: no np.unique needed
-        if self.config.min_points > 1:
+            slots = slots[~(dx * dx + dy * dy <= self.config.person_radius**2).any(axis=1)]
+        self._occupy(slots, now, self._since, self._last)
+
+    def _occupy(self, slots: np.ndarray, now: float, since: np.ndarray, last: np.ndarray) -> None:
+        """Go on with (or start) the runs of the cells ``slots`` with ``min_points`` points in the frame at ``now``."""
+        if self.config.min_points > 1:  # repeated slots otherwise get the same values: no np.unique needed
             slots, counts = np.unique(slots, return_counts=True)
             slots = slots[counts >= self.config.min_points]
-        broken = now - self._last[slots] > self.config.max_gap
-        self._since[slots] = np.where(broken, now, self._since[slots])
-        self._last[slots] = now
+        broken = now - last[slots] > self.config.max_gap
+        since[slots] = np.where(broken, now, since[slots])
+        last[slots] = now
 
     def _static_slots(self, slots: np.ndarray) -> np.ndarray:
         if self.stamp_ is None:
@@ -175,11 +186,27 @@ class StaticMap:
         -------
         ndarray of shape (n,), bool
         """
+        return self.query(positions)[0]
+
+    def query(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(``is_static``, ``present_since``) of each position, from one look at the cells within ``query_radius``.
+
+        ``present_since`` (n,): since when (s) those cells have held points without a break, counting every
+        point, those near tracks too (the earliest such run; inf where none is occupied now). A person who
+        walked up and stands is there since they came; a chair since long before a track reached it.
+
+        Parameters
+        ----------
+        positions : ndarray of shape (n, 2)
+            Fixed frame.
+        """
         pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
-        if not len(pos):
-            return np.zeros(0, dtype=bool)
-        cells = self._cells(pos)[:, None, :] + self._offsets[None, :, :]
-        return self._static_slots(self._slots(cells)).any(axis=1)
+        if not len(pos) or self.stamp_ is None:
+            return np.zeros(len(pos), dtype=bool), np.full(len(pos), np.inf)
+        slots = self._slots(self._cells(pos)[:, None, :] + self._offsets[None, :, :])
+        current = self.stamp_ - self._last_all[slots] <= self.config.max_gap
+        return (self._static_slots(slots).any(axis=1),
+                np.where(current, self._since_all[slots], np.inf).min(axis=1))
 
     def static_cells(self) -> int:
         """Number of slots that are static now (for logs and tests)."""

@@ -44,7 +44,11 @@ Each frame (:meth:`Tracker.update`):
    it for ``max_weak_time`` seconds: weak detections and clutter continue a track through
    a hard stretch but cannot keep it alive, so a track drawn onto a wall or onto clutter
    that the static map never learnt (its points lie next to the track, so they are left
-   out of the map) dies.
+   out of the map) dies. One kind of weak detection does keep it alive (``still_feeds``,
+   with a static map only): one off static clutter whose points arrived no earlier than
+   ``still_margin`` before the track stopped there (stayed within ``still_radius``) -- a
+   person who walked up and stands, seen by one leg at person score 0.2-0.4 for as long as
+   they stand; a chair or a wall the track was drawn onto was there before it came.
 6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
    seconds after a confirmed track's last one, and within ``reid_distance`` metres (plus
    ``reid_speed`` times that gap) of where that one was last detected, takes its id --
@@ -106,6 +110,12 @@ class TrackerConfig:
     max_std: float = field(1.5, description="a track is deleted once its position standard deviation exceeds this (m)")
     max_weak_time: float = field(2.0, description="a confirmed track that no detection scoring birth_score off static "
                                  "clutter fed for this long (s) is deleted")
+    still_feeds: bool = field(True, description="a weak detection off static clutter keeps a confirmed track alive when "
+                              "what it sees arrived no earlier than the track stopped there (needs present_since, "
+                              "the static map's; a person who walked up and stands, seen by one leg)")
+    still_radius: float = field(0.5, description="a track has stopped where it has stayed within this distance (m)")
+    still_margin: float = field(0.5, description="what a weak detection sees may have arrived this long (s) before "
+                                "its track stopped there (a person's last step lands before the track settles)")
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
     clutter_continues: bool = field(True, description="a detection on static clutter scoring birth_score may continue "
                                     "a confirmed track last detected within gate_distance of it (weaker ones never do; "
@@ -150,6 +160,9 @@ class TrackerConfig:
         if not (0 <= self.height_noise <= 10 and 0 <= self.height_drift <= 10):
             raise InputError(f"TrackerConfig: height_noise and height_drift must lie in [0, 10] m, got "
                              f"{self.height_noise}, {self.height_drift}")
+        if not (0 < self.still_radius <= 100 and 0 <= self.still_margin <= 1e4):
+            raise InputError(f"TrackerConfig: need 0 < still_radius <= 100 m and 0 <= still_margin <= 10000 s, got "
+                             f"{self.still_radius}, {self.still_margin}")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -239,7 +252,7 @@ def _position_std(P: np.ndarray) -> np.ndarray:
 
 
 _STATE = ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_last", "_fed", "_anchor", "_travel", "_score",
-          "_high", "_born", "_seen", "_h", "_hv")
+          "_high", "_born", "_seen", "_h", "_hv", "_still_at", "_still_since")
 
 
 class Tracker:
@@ -287,6 +300,8 @@ class Tracker:
         self._seen = np.zeros((0, 2))  # filtered position just after the last detection
         self._h = np.zeros(0)  # estimated height of the person (NaN: none measured)
         self._hv = np.zeros(0)  # its variance
+        self._still_at = np.zeros((0, 2))  # where the track has stayed within still_radius since _still_since
+        self._still_since = np.zeros(0)
         # deleted confirmed tracks: id, seen, last, height, its variance
         self._lost = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
         self._next_id = 1
@@ -306,6 +321,7 @@ class Tracker:
         noise: np.ndarray | None = None,
         static: np.ndarray | None = None,
         height: np.ndarray | None = None,
+        present_since: np.ndarray | None = None,
     ) -> list[Track]:
         """Track one frame's detections.
 
@@ -327,6 +343,12 @@ class Tracker:
         height : ndarray of shape (k,), optional
             Each detection's top above the floor (m; NaN: not known), which tells people of different
             heights apart (``height_noise``).
+        present_since : ndarray of shape (k,), optional
+            Since when (s) something has stood at each detection without a break, whoever it was
+            (:meth:`StaticMap.query`; inf: nothing). With it, a weak detection off static clutter
+            keeps a confirmed track alive when what it sees came no earlier than the track stopped there
+            (``still_feeds``): a person who walked up and stands, seen by one leg; not a chair the track
+            was drawn onto.
 
         Returns
         -------
@@ -340,9 +362,13 @@ class Tracker:
         r = np.full(k, cfg.measurement_noise) if noise is None else np.asarray(noise, dtype=np.float64).reshape(-1)
         st = np.zeros(k, dtype=bool) if static is None else np.asarray(static, dtype=bool).reshape(-1)
         hz = np.full(k, np.nan) if height is None or cfg.height_noise <= 0 else np.asarray(height, dtype=np.float64).reshape(-1)
-        if sc.shape[0] != k or r.shape[0] != k or st.shape[0] != k or hz.shape[0] != k:
+        ps = None if present_since is None else np.asarray(present_since, dtype=np.float64).reshape(-1)
+        if sc.shape[0] != k or r.shape[0] != k or st.shape[0] != k or hz.shape[0] != k or (ps is not None and ps.shape[0] != k):
             raise InputError(f"Tracker.update: {k} detections but {sc.shape[0]} scores, {r.shape[0]} noises, "
-                             f"{st.shape[0]} static flags, {hz.shape[0]} heights")
+                             f"{st.shape[0]} static flags, {hz.shape[0]} heights"
+                             + ("" if ps is None else f", {ps.shape[0]} present_since"))
+        if ps is not None and np.isnan(ps).any():
+            raise InputError("Tracker.update: present_since must not be NaN (inf: nothing there)")
         if np.isinf(hz).any():
             raise InputError("Tracker.update: heights must be finite or NaN (not known)")
         if not (np.isfinite(z).all() and np.isfinite(sc).all() and np.all(r > 0)):
@@ -355,6 +381,7 @@ class Tracker:
         keep = sc >= cfg.min_score
         if not keep.all():
             zf, sc, r, st, hz = zf[keep], sc[keep], r[keep], st[keep], hz[keep]
+            ps = None if ps is None else ps[keep]
         # Step 1: predict every track to this stamp.
         dt = 0.0 if self.last_stamp_ is None else now - self.last_stamp_
         self._x, self._P = kalman.predict(self._x, self._P, dt, cfg.process_noise)
@@ -385,13 +412,19 @@ class Tracker:
             self._score[mi] = (1 - a) * self._score[mi] + a * sc[dj]
             self._last[mi] = now
             self._seen[mi] = self._x[mi, :2]
-            self._fed[mi[~st[dj] & (sc[dj] >= cfg.birth_score)]] = now
+            feeds = ~st[dj] & (sc[dj] >= cfg.birth_score)
+            if ps is not None and cfg.still_feeds:  # what came when the track stopped there: its person
+                feeds |= ~st[dj] & (ps[dj] >= self._still_since[mi] - cfg.still_margin)
+            self._fed[mi[feeds]] = now
             self._update_height(mi, hz[dj])
         self._hist = ((self._hist << 1) | matched) & 0xFFFF
         self._hits += matched
         self._misses = np.where(matched, 0, self._misses + 1)
         self._frames += 1
         if n:
+            moved = np.hypot(*(self._x[:, :2] - self._still_at).T) > cfg.still_radius
+            self._still_at[moved] = self._x[moved, :2]
+            self._still_since[moved] = now
             off = self._x[:, :2] - self._anchor
             np.maximum(self._travel, np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2), out=self._travel)
             high = self._score >= cfg.static_score
@@ -496,7 +529,7 @@ class Tracker:
                "_misses": np.zeros(m, dtype=np.int64), "_last": np.full(m, stamp), "_fed": np.full(m, stamp),
                "_anchor": z, "_travel": np.zeros(m), "_score": sc,
                "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp), "_seen": z,
-               "_h": hz.copy(), "_hv": np.full(m, cfg.height_noise**2)}
+               "_h": hz.copy(), "_hv": np.full(m, cfg.height_noise**2), "_still_at": z, "_still_since": np.full(m, stamp)}
         for name in _STATE:
             setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
 

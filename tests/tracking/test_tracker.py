@@ -140,6 +140,11 @@ def test_static_map_marks_what_stays_and_forgets_it():
     # the pole (and a detection within query_radius of it) is static; the tracked person, empty floor and the
     # walkway are not
     assert smap.is_static(probe).tolist() == [True, True, False, False, False]
+    # and what stood where, whoever it was: the pole and the tracked person since the first frame (0.3 s of gap
+    # in front of the pole is no break), nothing on the empty floor, the walkway only since its last crossing
+    static, since = smap.query(probe)
+    assert static.tolist() == smap.is_static(probe).tolist()
+    assert since.tolist() == [0.0, 0.0, 0.0, np.inf, 3.6]
     for k in range(40, 46):  # the pole is gone for 0.6 s > max_gap: free again
         smap.add(np.zeros((0, 2)), k / RATE)
     assert not smap.is_static(np.array([[2.0, 0.0]]))[0]
@@ -507,3 +512,55 @@ def test_bad_heights_are_refused():
         tracker.update(np.zeros((1, 2)), None, 0.0, height=np.array([np.inf]))
     with pytest.raises(InputError, match="height_noise"):
         TrackerConfig(height_noise=-0.1)
+
+
+def _stand_frames(stand_from: float, until: float, weak: float, chair: np.ndarray | None = None):
+    """A walker going east at 1 m/s from (0.5, 0) (person score 0.8), who stops at (2.5, 0) at 2 s and is seen
+    only by one leg from ``stand_from`` s (score ``weak``); his points at his position; with a ``chair`` there from
+    the start (person score 0.2, its points)."""
+    rng = np.random.default_rng(3)
+    for k in range(int(until * RATE)):
+        t = k / RATE
+        me = np.array([0.5 + min(t, 2.0), 0.0])
+        xy, sc, pts = [me], [0.8 if t < stand_from else weak], [me + rng.normal(0, 0.03, (6, 2))]
+        if chair is not None:
+            xy.append(chair)
+            sc.append(0.2)
+            pts.append(chair + rng.normal(0, 0.03, (6, 2)))
+        yield Measurements(np.array(xy), np.array(sc), points=np.concatenate(pts)), t
+
+
+def test_a_person_who_walked_up_and_stands_seen_by_one_leg_stays_tracked():
+    # he walks 2 m, stops, and from 3 s on the detector sees one leg only (person score 0.25, below birth_score) for
+    # 15 s. Off static clutter and there only since he came, those detections keep his track, one id throughout;
+    # without a static map beside the tracker (a moving robot without odometry) nothing says who came when, and
+    # the track dies max_weak_time after the last strong detection, as before
+    tracking = PeopleTracking()
+    ids = [[tr.id for tr in tracking.step(m, t)] for m, t in _stand_frames(3.0, 18.0, 0.25)]
+    assert ids[-1] == [1] and all(i == [1] for i in ids[20:])
+    blind = PeopleTracking(dataclasses.replace(PeopleTrackingConfig(), use_static_map=False))
+    last_seen = max(t for m, t in _stand_frames(3.0, 18.0, 0.25) if blind.step(m, t))
+    assert 3.0 + blind.cfg.tracker.max_weak_time - 0.2 <= last_seen <= 3.0 + blind.cfg.tracker.max_weak_time + 0.2
+
+
+def test_a_track_drawn_onto_a_chair_does_not_live_on_its_weak_detections():
+    # the walker stops 0.25 m from a chair that stood there from the start (person score 0.2 in every frame) and
+    # vanishes at 3 s; his track takes the chair's detections (0.25 m away) once the chair is no longer static
+    # (its points lie near the confirmed track, so the map stops learning them). The chair was there long
+    # before the track stopped, so its weak detections do not keep the track: it dies as a coasting one would
+    chair = np.array([2.75, 0.0])
+
+    def run(margin: float) -> list[bool]:
+        tracker = dataclasses.replace(PeopleTrackingConfig().tracker, still_margin=margin)
+        tracking = PeopleTracking(dataclasses.replace(PeopleTrackingConfig(), tracker=tracker))
+        out = []
+        for m, t in _stand_frames(3.0, 15.0, 0.8, chair):
+            if t >= 3.0:  # he is gone: only the chair is left
+                m = Measurements(m.xy[1:], m.scores[1:], points=m.points[6:])
+            out.append(bool(tracking.step(m, t)))
+        return out
+
+    tracked = run(PeopleTrackingConfig().tracker.still_margin)
+    assert tracked[25] and not any(tracked[int(6.0 * RATE):])
+    # with any arrival accepted the track would stay on the chair for good: the rule is what stops it
+    assert all(run(1e4)[int(6.0 * RATE):])

@@ -14,10 +14,11 @@
 * speed: the tracker alone for 10 people, and ``lsn track laser`` end to end on the bag.
 
 Writes results/tracking/ (or --out): benchmark_bag.csv, positive_bags.csv, negative_bag.csv, sim_sequences.csv,
-sim_summary.csv, speed.json, config.json, mota.png.
+sim_summary.csv, speed.json, config.json, mota.png; with --scanners only scanners.csv, scanners_summary.csv.
 
     python experiments/tracking.py            # the default preset (1, 4, 8 people per scenario)
     python experiments/tracking.py --quick    # one short sequence per sensor, 600 scans of the bag (the test)
+    python experiments/tracking.py --scanners # only the laser sequences, once per scanner preset
 """
 
 from __future__ import annotations
@@ -87,6 +88,24 @@ def run(out: Path, preset: str) -> dict:
                "tracker, static map on": (reader, laser)}
         write_csv(out / "negative_bag.csv", negative_bag(neg, max_scans=150 if preset == "quick" else None))
     # Simulated sequences.
+    rows = simulate(cfg)
+    write_csv(out / "sim_sequences.csv", rows)
+    summary = [{"sensor": s, **summarise([r for r in rows if r["sensor"] == s])} for s in cfg.sensors]
+    write_csv(out / "sim_summary.csv", summary)
+    # Speed.
+    speed = {"tracker": tracker_ms(10, 500 if preset == "quick" else 2000)}
+    if bag.exists():
+        speed["track_laser"] = laser_scans_per_s(bag, "/scan_base2")
+    write_json(out / "speed.json", speed)
+    write_run_config(out, {"preset": preset, "study": to_dict(dataclasses.replace(cfg)),
+                           "tracking": {s: to_dict(cfg.tracking_for(s)) for s in cfg.sensors},
+                           "seconds": time.perf_counter() - t0})
+    plot(out)
+    return {"bag": bag_rows, "sequences": rows, "summary": summary, "speed": speed}
+
+
+def simulate(cfg: TrackingStudyConfig) -> list[dict]:
+    """One row per simulated sequence of ``cfg`` (seeds from ``cfg.seed + 1`` on, in sensor, scenario, people order)."""
     rows = []
     seed = cfg.seed
     for sensor in cfg.sensors:
@@ -101,19 +120,27 @@ def run(out: Path, preset: str) -> dict:
                 rows.append(row)
                 logger.info("%s: MOTA %.3f, %d switches, %d FP, %d misses (%.0f s)", seq.name, row["mota"],
                             row["id_switches"], row["false_positives"], row["misses"], row["seconds"])
-    write_csv(out / "sim_sequences.csv", rows)
-    summary = [{"sensor": s, **summarise([r for r in rows if r["sensor"] == s])} for s in cfg.sensors]
-    write_csv(out / "sim_summary.csv", summary)
-    # Speed.
-    speed = {"tracker": tracker_ms(10, 500 if preset == "quick" else 2000)}
-    if bag.exists():
-        speed["track_laser"] = laser_scans_per_s(bag, "/scan_base2")
-    write_json(out / "speed.json", speed)
-    write_run_config(out, {"preset": preset, "study": to_dict(dataclasses.replace(cfg)),
-                           "tracking": {s: to_dict(cfg.tracking_for(s)) for s in cfg.sensors},
-                           "seconds": time.perf_counter() - t0})
-    plot(out)
-    return {"bag": bag_rows, "sequences": rows, "summary": summary, "speed": speed}
+    return rows
+
+
+SCANNERS = ("leg_tracker", "sick_lms1xx", "sick_tim", "hokuyo_utm30lx", "hokuyo_urg04lx", "rplidar_a")
+"""The scanner presets of ``--scanners`` (those of the laser detector's training, ``results/laser_real``)."""
+
+
+def run_scanners(out: Path, preset: str) -> list[dict]:
+    """The laser sequences of ``preset`` once per scanner preset (the same rooms, paths and seeds for each):
+    scanners.csv (a row a sequence) and scanners_summary.csv (a row a scanner); the other files are left alone."""
+    base = PRESETS[preset]
+    rows, summary = [], []
+    for scanner in SCANNERS:
+        cfg = dataclasses.replace(base, sensors=("laser",), laser_scanner=scanner)
+        got = [{"scanner": scanner, **r} for r in simulate(cfg)]
+        rows += got
+        summary.append({"scanner": scanner, **summarise(got)})
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "scanners.csv", rows)
+    write_csv(out / "scanners_summary.csv", summary)
+    return summary
 
 
 def plot(results_dir: Path) -> list[Path]:
@@ -140,9 +167,15 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="one short crossing sequence per sensor and 600 bag scans")
     p.add_argument("--out", type=Path, default=None, help="results folder (default results/tracking)")
+    p.add_argument("--scanners", action="store_true", help="only the simulated laser sequences, once per scanner "
+                   "preset (scanners.csv, scanners_summary.csv)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    run(args.out or results_root() / "tracking", "quick" if args.quick else "default")
+    out, preset = args.out or results_root() / "tracking", "quick" if args.quick else "default"
+    if args.scanners:
+        run_scanners(out, preset)
+    else:
+        run(out, preset)
     return 0
 
 

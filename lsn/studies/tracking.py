@@ -58,7 +58,7 @@ from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.sim.camera import KINECT_V1, KINECT_V2, DepthCamera, DepthSensorRig, robot_camera_pose
 from lsn.sim.furniture import footprint, footprint_overlaps
 from lsn.sim.geometry import cylinder
-from lsn.sim.laser import LEG_TRACKER_SCANNER, Laser2D
+from lsn.sim.laser import SCANNER_PRESETS, Laser2D
 from lsn.sim.motion import PeopleTrack, Walker, crossing_walkers, free_floor_obstacles, random_walkers
 from lsn.sim.multi import ceiling_sensor_poses
 from lsn.sim.raycast import RayCaster
@@ -112,6 +112,8 @@ class TrackingStudyConfig:
     frame_rate: float = field(10.0, description="frames per second (laser and RGB-D)")
     voxel_frame_rate: float = field(5.0, description="frames per second of the voxel rig")
     room_size: tuple[float, float] = field((7.0, 6.0), description="room size (m); the sensors stand by its west wall")
+    laser_scanner: str = field("leg_tracker", description="the simulated laser's scanner preset "
+                               "(lsn.sim.laser.SCANNER_PRESETS: beams, field of view, noise, mounting height)")
     laser_range: float = field(5.0, description="people farther from the scanner do not count (the leg detector's "
                                "training data reach 5 m)")
     voxel_sensors: int = field(4, description="ceiling Kinect v2 sensors of the voxel rig")
@@ -128,6 +130,9 @@ class TrackingStudyConfig:
         bad = [s for s in self.sensors if s not in SENSORS] + [s for s in self.scenarios if s not in SCENARIOS]
         if bad:
             raise InputError(f"TrackingStudyConfig: unknown sensors or scenarios {bad}")
+        if self.laser_scanner not in SCANNER_PRESETS:
+            raise InputError(f"TrackingStudyConfig.laser_scanner: unknown preset {self.laser_scanner!r} (one of "
+                             f"{sorted(SCANNER_PRESETS)})")
         if any(n < 1 or n > 12 for n in self.n_people):
             raise InputError(f"TrackingStudyConfig.n_people must lie in 1..12, got {self.n_people}")
         if not (self.frame_rate > 0 and self.voxel_frame_rate > 0):
@@ -298,7 +303,7 @@ def simulate_sequence(sensor: str, scenario: str, n_people: int, cfg: TrackingSt
     frames, ids, xys, dont = [], [], [], []
     if sensor == "laser":
 
-        laser = Laser2D(LEG_TRACKER_SCANNER)
+        laser = Laser2D(SCANNER_PRESETS[cfg.laser_scanner])
         pose = laser.pose_at(float(sensor_xy[0]), float(sensor_xy[1]), 0.0)
         inv = invert_pose(pose)
         for t in stamps:

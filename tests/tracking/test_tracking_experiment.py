@@ -44,3 +44,26 @@ def test_quick_tracking_experiment(tmp_path, real_file):
     assert sorted(r["sensor"] for r in rows) == ["laser", "rgbd", "voxel"]
     assert all(math.isfinite(float(r["track_ms_per_frame"])) for r in rows)
     assert module.plot(tmp_path)[0].name == "mota.png"
+
+
+@pytest.mark.slow
+def test_quick_tracking_experiment_per_scanner(tmp_path):
+    module = load("tracking")
+    assert module.main(["--quick", "--scanners", "--out", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"scanners.csv", "scanners_summary.csv"}
+    summary = {r["scanner"]: r for r in read_csv(tmp_path / "scanners_summary.csv")}
+    assert tuple(summary) == module.SCANNERS
+    rows = read_csv(tmp_path / "scanners.csv")
+    # the same room, paths and seed for every scanner; who counts (hit by >= 3 beams within 5 m) depends on it
+    assert {r["seed"] for r in rows} == {"1"} and len(rows) == len(module.SCANNERS)
+    for r in summary.values():
+        assert int(r["truths"]) > 50 and 0.0 < float(r["mota"]) <= 1.0 and r["tracks_on_static_objects"] == "0"
+
+
+def test_the_study_names_its_scanner():
+    from lsn.errors import InputError
+    from lsn.studies.tracking import TrackingStudyConfig
+
+    assert TrackingStudyConfig().laser_scanner == "leg_tracker"
+    with pytest.raises(InputError, match="unknown preset 'sonar'"):
+        TrackingStudyConfig(laser_scanner="sonar")

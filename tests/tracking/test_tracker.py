@@ -564,3 +564,15 @@ def test_a_track_drawn_onto_a_chair_does_not_live_on_its_weak_detections():
     assert tracked[25] and not any(tracked[int(6.0 * RATE):])
     # with any arrival accepted the track would stay on the chair for good: the rule is what stops it
     assert all(run(1e4)[int(6.0 * RATE):])
+
+
+def test_bad_arrival_times_and_still_settings_are_refused():
+    tracker = Tracker()
+    with pytest.raises(InputError, match="1 present_since"):
+        tracker.update(np.zeros((2, 2)), None, 0.0, present_since=np.zeros(1))
+    with pytest.raises(InputError, match="present_since must not be NaN"):
+        tracker.update(np.zeros((1, 2)), None, 0.0, present_since=np.array([np.nan]))
+    assert tracker.update(np.zeros((1, 2)), None, 0.0, present_since=np.array([np.inf])) == []  # nothing there
+    for bad in ({"still_radius": 0.0}, {"still_margin": -1.0}, {"still_radius": float("nan")}):
+        with pytest.raises(InputError, match="still_radius"):
+            TrackerConfig(**bad)

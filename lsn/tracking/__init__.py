@@ -11,9 +11,17 @@
 >>> tracker = Tracker()
 >>> for stamp, xy, scores in frames:           # xy (k, 2) detections in the sensor frame
 ...     tracks = tracker.update(xy, scores, stamp, sensor_pose=odom)   # odom: sensor -> fixed frame
+
+or, with a detector's output and the static map beside the tracker (:class:`PeopleTracking`):
+
+>>> tracking = PeopleTracking(PeopleTrackingConfig.for_sensor("laser"))   # a still scanner
+>>> for scan in scans:
+...     tracks = tracking.step_laser(detector.detect(scan), scan)
 """
 
+from lsn.tracking.people import Measurements, PeopleTracking, PeopleTrackingConfig
 from lsn.tracking.static import StaticMap, StaticMapConfig
 from lsn.tracking.tracker import Track, Tracker, TrackerConfig, pose_2d
 
-__all__ = ["StaticMap", "StaticMapConfig", "Track", "Tracker", "TrackerConfig", "pose_2d"]
+__all__ = ["Measurements", "PeopleTracking", "PeopleTrackingConfig", "StaticMap", "StaticMapConfig", "Track", "Tracker",
+           "TrackerConfig", "pose_2d"]

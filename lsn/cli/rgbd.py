@@ -124,6 +124,10 @@ def _detect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--keep-static", action="store_true",
                    help="over a sequence, also report people standing on what never moved (by default a fixed camera's "
                    "static background, lsn.rgbd.background, drops them after 10 frames unless they score >= 0.97)")
+    p.add_argument("--no-lookahead", action="store_true",
+                   help="over a sequence, judge each frame by the frames before it only (as a live camera's are); by "
+                   "default the static background first sees the recording's first 10 frames, so that a monitor is no "
+                   "person in those frames either")
     p.add_argument("--json", action="store_true",
                    help="print one JSON frame, one line per frame of a sequence (README: Output schema); a sequence's "
                    "lines add \"floor\": {\"status\", \"height\"} with the automatic floor (status fit, checked, refit or kept)")
@@ -182,6 +186,9 @@ def _detect_sequence(args: argparse.Namespace, det: SurfaceNormalDetector) -> in
     kwargs = _pose_kwargs(args)
     tracker = det.floor_tracker() if kwargs.pop("auto_floor", False) else None
     background = None if args.keep_static else StaticBackground()
+    if background is not None and not args.no_lookahead:
+        det.prime_background(background, (c for _, _, c in iter_clouds(args.file, args.topic)),
+                             auto_floor=tracker is not None, **kwargs)
     folder = args.file.is_dir() and not (args.file / "metadata.yaml").is_file()
     n = 0
     for stamp, name, cloud in iter_clouds(args.file, args.topic):
@@ -449,8 +456,8 @@ def _eval_run(args: argparse.Namespace) -> int:
                       f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for key, r in res.get("sequences", {}).items():
             how = ("frame by frame" if key.startswith("single") else "static background") + (
-                ", from frame 10" if key.endswith("_settled") else "")
-            print(f"sequences, {how:<32}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
+                ", looking ahead" if "lookahead" in key else "") + (", from frame 10" if key.endswith("_settled") else "")
+            print(f"sequences, {how:<47}: F1 {r['f1']:.3f} (precision {r['precision']:.3f}, recall {r['recall']:.3f}), "
                   f"{r['fp_per_frame']:.2f} false positives per frame ({r['frames']} frames, {r['people']} people)")
         for rule, r in res.get("side_by_side", {}).items():
             print(f"side by side, {rule} assembly: merged {100 * r['merged_rate']:.0f} %, "

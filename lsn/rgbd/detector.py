@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -27,7 +27,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from lsn.config import from_dict, to_dict
-from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
+from lsn.errors import ConfigError, InputError, ModelFileError, NoFloorError, NotFittedError
 from lsn.geometry import invert_pose, transform_points, validate_pose
 from lsn.io.detections import DECIMALS, person_json, vector_json
 from lsn.io.frames import RGBDFrame  # the labelled frame fit trains on (re-exported by lsn.rgbd)
@@ -284,6 +284,36 @@ class SurfaceNormalDetector(BaseEstimator):
             return pose_from_plane(plane, floor_tracker.forward_)
         fc = sensor_axes(arr, self.config.floor)
         return pose_from_plane(estimate_floor(p, fc), fc.forward)
+
+    def prime_background(
+        self,
+        background: StaticBackground,
+        clouds: Iterable[np.ndarray],
+        *,
+        pose: np.ndarray | None = None,
+        floor_plane: np.ndarray | Sequence[float] | None = None,
+        auto_floor: bool = False,
+    ) -> StaticBackground:
+        """Show ``background`` the first ``background.config.min_frames`` of ``clouds`` (a recording's first frames) before
+        they are detected, so that they are judged as its later frames are; returns ``background``.
+
+        A recording read from a file can look ahead: without this a fixed camera's static clutter (a monitor, a
+        PC tower) is a false person in each of its first ``min_frames`` frames, the frames the model needs to
+        learn what never moved. Someone who stands still through all of those frames is then static in them
+        too, as they would be from frame ``min_frames`` on anyway. The sensor pose is ``pose``, or the plane
+        ``floor_plane``, or with ``auto_floor`` the floor of a :meth:`floor_tracker` of its own over these frames;
+        a frame without a floor is left out.
+        """
+        tracker = self.floor_tracker() if auto_floor else None
+        for k, cloud in enumerate(clouds):
+            if k >= background.config.min_frames:
+                break
+            try:
+                frame_pose = self.resolve_pose(cloud, pose=pose, floor_plane=floor_plane, floor_tracker=tracker)
+            except NoFloorError:
+                continue
+            background.update(as_points(cloud), frame_pose)
+        return background
 
     def floor_tracker(self) -> FloorTracker:
         """A new :class:`~lsn.rgbd.floor.FloorTracker` with this detector's floor settings, for ``detect(..., floor_tracker=)``."""

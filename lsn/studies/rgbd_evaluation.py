@@ -412,15 +412,20 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
 
     Returns ``"single"`` (each frame on its own) and, with ``background`` (a
     :class:`lsn.rgbd.background.StaticBackground`, reset first), ``"background"``: the same detections
-    passed through it frame by frame, as ``detect(..., background=)`` does; ``"single_settled"`` and
-    ``"background_settled"`` score only the frames from the model's ``min_frames`` on (no surface is
-    static before). ``floor="auto"``: the floor of one :class:`~lsn.rgbd.floor.FloorTracker` over the
+    passed through it frame by frame, as ``detect(..., background=)`` does (a live camera), and
+    ``"background_lookahead"``: through a second model of its config shown the first ``min_frames`` frames
+    first (:meth:`~lsn.rgbd.detector.SurfaceNormalDetector.prime_background`), as ``lsn detect rgbd DIR_OR_BAG``
+    runs a recording; ``"*_settled"`` score only the frames from the model's ``min_frames`` on (no surface is
+    static before without the look-ahead). ``floor="auto"``: the floor of one :class:`~lsn.rgbd.floor.FloorTracker` over the
     sequence, as ``lsn detect rgbd DIR_OR_BAG`` takes it (each rate then holds ``floor_failures`` and ``floor_wrong``).
     """
+    look = None
     if background is not None:
         background.reset()
+        look = detector.prime_background(type(background)(background.config), (s.frame.points for s in frames),
+                                         **({"auto_floor": True} if floor == "auto" else {"pose": frames[0].frame.pose}))
     settle = background.config.min_frames if background is not None else 0
-    keys = ("single", "background") if background is not None else ("single",)
+    keys = ("single", "background", "background_lookahead") if background is not None else ("single",)
     counts = {f"{k}{s}": [0, 0, 0, 0, 0, 0] for k in keys for s in ("", "_settled")}
     tracker = detector.floor_tracker() if floor == "auto" else None
     for n, sample in enumerate(frames):
@@ -430,9 +435,10 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
         runs = {"single": (dets, pos)}
         if background is not None:
             pose = fr.pose if floor == "known" or no_floor else detector.last_pose_
-            kept = background(fr.points, pose, dets) if not no_floor else []
-            keep = np.array([any(k is d for k in kept) for d in dets], dtype=bool)
-            runs["background"] = (kept, pos[keep])
+            for key, model in (("background", background), ("background_lookahead", look)):
+                kept = model(fr.points, pose, dets) if not no_floor else []
+                keep = np.array([any(k is d for k in kept) for d in dets], dtype=bool)
+                runs[key] = (kept, pos[keep])
         for key, (_, p) in runs.items():
             tp, fn, fp = _counts(p, sample, radius)
             for name in (key, f"{key}_settled") if n >= settle else (key,):

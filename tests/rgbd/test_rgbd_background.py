@@ -169,3 +169,20 @@ def test_detect_with_a_background_drops_people_who_never_moved(analytic_frames, 
     # from then on the same cloud is all static: only a person scoring >= keep_score stays
     assert [d.score for d in runs[-1]] == [d.score for d in plain if d.score >= bg.config.keep_score]
     assert bg.n_suppressed_ >= len(plain) - len(runs[-1])
+
+
+def test_a_primed_background_judges_a_recordings_first_frames_as_its_later_ones(analytic_frames, analytic_detector):
+    # the same still scene (three standing cylinders) for 12 frames, read from a file: shown its first 10 frames
+    # first, the background drops from frame 0 what the live model drops only from frame 10 (test above)
+    frame = analytic_frames[0]
+    plain = analytic_detector.detect(frame.points, pose=frame.pose)
+    later = [d.score for d in plain if d.score >= StaticBackground().config.keep_score]
+    bg = analytic_detector.prime_background(StaticBackground(), (frame.points for _ in range(100)), pose=frame.pose)
+    assert bg.n_frames_ == bg.config.min_frames  # it took the first min_frames clouds only
+    runs = [analytic_detector.detect(frame.points, pose=frame.pose, background=bg) for _ in range(3)]
+    assert all([d.score for d in r] == later for r in runs) and len(later) < len(plain)
+    # the floor found in each primed frame (a tracker of its own), as lsn detect rgbd DIR --floor auto runs
+    auto = analytic_detector.prime_background(StaticBackground(), [frame.points] * 10, auto_floor=True)
+    assert auto.n_frames_ == 10
+    with pytest.raises(InputError, match="exactly one of"):
+        analytic_detector.prime_background(StaticBackground(), [frame.points], pose=frame.pose, auto_floor=True)

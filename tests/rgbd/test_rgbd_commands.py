@@ -9,6 +9,7 @@ import pytest
 import lsn.cli as cli
 from lsn.config import load_toml
 from lsn.io.cloud import read_cloud, write_cloud
+from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.config import SurfaceNormalConfig
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.floor import plane_of_pose
@@ -190,3 +191,28 @@ def test_bench_floor_reports_the_fit_over_seeds(rgbd_cli, scene_file, tmp_path, 
     assert nothing["failed"] == 3 and "no floor" in nothing["first_failure"] and "height_median" not in nothing
     assert rgbd_cli(["bench", "floor", str(wall), "--seeds", "2"]) == 0
     assert "no floor in any of 2 fits" in capsys.readouterr().out
+
+
+def test_detect_over_a_recording_looks_ahead_at_what_never_moves(rgbd_cli, analytic_frames, analytic_detector,
+                                                                  tmp_path, capsys):
+    # twelve frames of one still scene: its people (cylinders) never move, so to a fixed camera they are static
+    # clutter. Reading the folder, the background first sees the first 10 frames: only those scoring >= keep_score
+    # from frame 0 on; --no-lookahead judges each frame by the frames before it only, as a live camera's are:
+    # everyone reported until the model has seen 10 frames
+    frame = analytic_frames[0]
+    model = tmp_path / "m.npz"
+    analytic_detector.save(model)
+    plain = analytic_detector.detect(frame.points, pose=frame.pose)
+    high = sum(d.score >= StaticBackground().config.keep_score for d in plain)
+    assert high < len(plain)
+    folder = tmp_path / "still"
+    folder.mkdir()
+    for k in range(12):
+        write_cloud(folder / f"frame_{k:03d}.pcd", frame.points)
+    plane = ",".join(f"{v:.9f}" for v in plane_of_pose(frame.pose))
+    counts = {}
+    for flag in ([], ["--no-lookahead"]):
+        assert rgbd_cli(["detect", "rgbd", str(folder), "--model", str(model), "--json", "--floor-plane", plane, *flag]) == 0
+        counts[bool(flag)] = [len(json.loads(s)["people"]) for s in capsys.readouterr().out.splitlines()]
+    assert counts[False] == [high] * 12
+    assert counts[True][:9] == [len(plain)] * 9 and counts[True][9:] == [high] * 3

@@ -52,6 +52,10 @@ class PeopleTrackingConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig, description="the multi-person tracker")
     static_map: StaticMapConfig = field(default_factory=StaticMapConfig, description="the map of non-person points")
     use_static_map: bool = field(True, description="keep static clutter from starting tracks (off: the tracker alone)")
+    min_still_share: float = field(0.5, description="the static map's arrival times (TrackerConfig.still_feeds, "
+                                   "fresh_birth_score) are used only while at least this share of a frame's points lie "
+                                   "in cells occupied for the map's min_seconds: the sensor stands still in the map's "
+                                   "frame (on a robot driving without odometry everything looks new)")
     lone_leg_noise: float = field(0.15, description="laser: position noise (m) of a person seen by one leg only")
     min_height: float = field(0.1, description="RGB-D and voxel: lowest point height (m) the static map learns from")
     max_height: float = field(1.8, description="RGB-D and voxel: highest point height (m) the static map learns from")
@@ -115,6 +119,8 @@ class PeopleTrackingConfig:
                                                                   min_points=_SENSOR_CELL_POINTS[sensor]))
 
     def __post_init__(self) -> None:
+        if not 0 <= self.min_still_share <= 1:
+            raise InputError(f"PeopleTrackingConfig.min_still_share must lie in [0, 1], got {self.min_still_share}")
         if not self.lone_leg_noise > 0:
             raise InputError(f"PeopleTrackingConfig.lone_leg_noise must be > 0, got {self.lone_leg_noise}")
         if not self.min_height < self.max_height:
@@ -252,7 +258,8 @@ class PeopleTracking:
             hit, first = np.zeros(len(flat), dtype=bool), np.full(len(flat), np.inf)
             hit[ok], first[ok] = smap.query(fixed)
             static = hit.reshape(probes.shape[:2]).any(axis=1)
-            since = first.reshape(probes.shape[:2]).min(axis=1)
+            if smap.still_share_ >= self.cfg.min_still_share:  # else the sensor moves in the map's frame
+                since = first.reshape(probes.shape[:2]).min(axis=1)
         tracks = self.tracker_.update(m.xy, m.scores, stamp, sensor_pose, noise=m.noise, static=static, height=m.height,
                                       present_since=since)
         if smap is not None and m.points is not None:

@@ -111,6 +111,7 @@ class StaticMap:
         self._last_all = np.full(size, _NEVER)
         self.frame_ = 0
         self.stamp_: float | None = None
+        self.still_share_ = 0.0
         r = self.config.query_radius / self.config.cell_size
         k = int(np.ceil(r))
         di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
@@ -152,6 +153,7 @@ class StaticMap:
             return
         slots = self._slots(self._cells(pts))
         self._occupy(slots, now, self._since_all, self._last_all)
+        self.still_share_ = float(np.mean(now - self._since_all[slots] >= self.config.min_seconds))
         if people is not None and len(people):
             ppl = np.asarray(people, dtype=np.float64).reshape(-1, 2)
             dx = pts[:, :1] - ppl[:, 0]

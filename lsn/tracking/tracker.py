@@ -14,7 +14,11 @@ Each frame (:meth:`Tracker.update`):
    detection continues a confirmed track but neither starts nor confirms one: a laser person
    seen by one leg, or by both legs merged into one cluster, scores 0.1-0.5 and keeps their
    track going; a weak detection on static clutter feeds no track, or a track whose person
-   walked past a chair the detector scores 0.2 would settle on the chair). Where the
+   walked past a chair the detector scores 0.2 would settle on the chair). With a static map
+   (``present_since`` given) a detection off static clutter scoring at least
+   ``fresh_birth_score`` whose points arrived within ``fresh_time`` counts as strong: a
+   walker seen by one leg at person score 0.2-0.5 starts a track, which still needs its
+   hits and its travel to be confirmed; clutter that stood there for longer does not. Where the
    detector gives heights (the tops of the
    people above the floor), each track keeps an estimate of its person's height (a Kalman filter
    of one random-walk state, ``height_noise``, ``height_drift``) and the squared normalised
@@ -116,6 +120,10 @@ class TrackerConfig:
     still_radius: float = field(0.5, description="a track has stopped where it has stayed within this distance (m)")
     still_margin: float = field(0.5, description="what a weak detection sees may have arrived this long (s) before "
                                 "its track stopped there (a person's last step lands before the track settles)")
+    fresh_birth_score: float = field(0.2, description="with present_since, a detection off static clutter scoring at "
+                                     "least this whose points arrived within fresh_time counts as strong (starts, "
+                                     "confirms and feeds tracks); 1: off")
+    fresh_time: float = field(1.0, description="... arrived within this many seconds (s)")
     score_smoothing: float = field(0.3, description="weight of a new detection's score in the track's running score")
     clutter_continues: bool = field(True, description="a detection on static clutter scoring birth_score may continue "
                                     "a confirmed track last detected within gate_distance of it (weaker ones never do; "
@@ -160,6 +168,9 @@ class TrackerConfig:
         if not (0 <= self.height_noise <= 10 and 0 <= self.height_drift <= 10):
             raise InputError(f"TrackerConfig: height_noise and height_drift must lie in [0, 10] m, got "
                              f"{self.height_noise}, {self.height_drift}")
+        if not (0 <= self.fresh_birth_score <= 1 and 0 <= self.fresh_time <= 1e4):
+            raise InputError(f"TrackerConfig: need 0 <= fresh_birth_score <= 1 and 0 <= fresh_time <= 10000 s, got "
+                             f"{self.fresh_birth_score}, {self.fresh_time}")
         if not (0 < self.still_radius <= 100 and 0 <= self.still_margin <= 1e4):
             raise InputError(f"TrackerConfig: need 0 < still_radius <= 100 m and 0 <= still_margin <= 10000 s, got "
                              f"{self.still_radius}, {self.still_margin}")
@@ -391,6 +402,8 @@ class Tracker:
         n = self._x.shape[0]
         det_of = np.full(n, -1, dtype=np.int64)
         strong = sc >= cfg.birth_score
+        if ps is not None and cfg.fresh_birth_score < cfg.birth_score:  # what just arrived counts as strong
+            strong |= ~st & (sc >= cfg.fresh_birth_score) & (ps >= now - cfg.fresh_time)
         free_tracks = np.arange(n)
         coast = (self.last_stamp_ if self.last_stamp_ is not None else now) - self._last  # s without a detection
         for weak, pool in ((False, np.flatnonzero(strong)), (True, np.flatnonzero(~strong))):
@@ -412,7 +425,7 @@ class Tracker:
             self._score[mi] = (1 - a) * self._score[mi] + a * sc[dj]
             self._last[mi] = now
             self._seen[mi] = self._x[mi, :2]
-            feeds = ~st[dj] & (sc[dj] >= cfg.birth_score)
+            feeds = ~st[dj] & strong[dj]
             if ps is not None and cfg.still_feeds:  # what came when the track stopped there: its person
                 feeds |= ~st[dj] & (ps[dj] >= self._still_since[mi] - cfg.still_margin)
             self._fed[mi[feeds]] = now

@@ -514,6 +514,9 @@ def test_bad_heights_are_refused():
         TrackerConfig(height_noise=-0.1)
 
 
+WALL = np.column_stack([np.full(60, 5.0), np.linspace(-3.0, 3.0, 60)])  # what a still scanner sees all along
+
+
 def _stand_frames(stand_from: float, until: float, weak: float, chair: np.ndarray | None = None):
     """A walker going east at 1 m/s from (0.5, 0) (person score 0.8), who stops at (2.5, 0) at 2 s and is seen
     only by one leg from ``stand_from`` s (score ``weak``); his points at his position; with a ``chair`` there from
@@ -522,7 +525,7 @@ def _stand_frames(stand_from: float, until: float, weak: float, chair: np.ndarra
     for k in range(int(until * RATE)):
         t = k / RATE
         me = np.array([0.5 + min(t, 2.0), 0.0])
-        xy, sc, pts = [me], [0.8 if t < stand_from else weak], [me + rng.normal(0, 0.03, (6, 2))]
+        xy, sc, pts = [me], [0.8 if t < stand_from else weak], [me + rng.normal(0, 0.03, (6, 2)), WALL]
         if chair is not None:
             xy.append(chair)
             sc.append(0.2)
@@ -555,7 +558,7 @@ def test_a_track_drawn_onto_a_chair_does_not_live_on_its_weak_detections():
         tracking = PeopleTracking(dataclasses.replace(PeopleTrackingConfig(), tracker=tracker))
         out = []
         for m, t in _stand_frames(3.0, 15.0, 0.8, chair):
-            if t >= 3.0:  # he is gone: only the chair is left
+            if t >= 3.0:  # he is gone: only the chair (and the wall) is left
                 m = Measurements(m.xy[1:], m.scores[1:], points=m.points[6:])
             out.append(bool(tracking.step(m, t)))
         return out
@@ -576,3 +579,37 @@ def test_bad_arrival_times_and_still_settings_are_refused():
     for bad in ({"still_radius": 0.0}, {"still_margin": -1.0}, {"still_radius": float("nan")}):
         with pytest.raises(InputError, match="still_radius"):
             TrackerConfig(**bad)
+
+
+def test_a_walker_seen_only_weakly_is_tracked_when_the_map_says_he_just_arrived():
+    # a walker going east at 0.5 m/s seen by one leg in every frame (person score 0.35, below birth_score), his
+    # points where he is, and a post seen as weakly in every frame from the start, before a wall: with a static map
+    # the walker's points are new wherever he is, so once the map knows the scanner stands still (2 s: the wall's
+    # points are old) his detections start and confirm a track; the post's stood there since the first frame and
+    # start nothing; without a map (nothing says what is new) nobody is tracked
+    post = np.array([2.0, 1.5])
+    rng = np.random.default_rng(5)
+
+    def run(config: PeopleTrackingConfig, drive: float = 0.0) -> list[list[np.ndarray]]:
+        tracking = PeopleTracking(config)
+        out = []
+        for k in range(60):
+            t = k / RATE
+            me = np.array([0.5 + 0.5 * t, 0.0])
+            world = np.concatenate([post + rng.normal(0, 0.02, (6, 2)), WALL]) - [drive * t, 0.0]
+            pts = np.concatenate([me + rng.normal(0, 0.03, (6, 2)), world])
+            m = Measurements(np.array([me, post - [drive * t, 0.0]]), np.array([0.35, 0.35]), points=pts)
+            out.append([tr.position for tr in tracking.step(m, t)])
+        return out
+
+    with_map = run(PeopleTrackingConfig())
+    assert not any(with_map[:20])  # the map does not know yet that the scanner stands still
+    assert all(len(f) == 1 and abs(f[0][1]) < 0.3 for f in with_map[35:])  # the walker, nobody on the post
+    assert not any(run(dataclasses.replace(PeopleTrackingConfig(), use_static_map=False)))
+    # a scanner driving at 0.5 m/s with no fixed frame given: everything looks new in the map, which therefore
+    # says nothing about arrivals (StaticMap.still_share_), and the weak walker and post start nothing
+    assert not any(run(PeopleTrackingConfig(), drive=0.5))
+    off = dataclasses.replace(PeopleTrackingConfig().tracker, fresh_birth_score=1.0)
+    assert not any(run(dataclasses.replace(PeopleTrackingConfig(), tracker=off)))
+    with pytest.raises(InputError, match="fresh_birth_score"):
+        TrackerConfig(fresh_birth_score=1.5)

@@ -20,7 +20,9 @@ the cells a track has just been in start from nothing once it leaves. Beside tho
 the map keeps a second set over every point, those near tracks too: since when something
 has stood in a cell, whoever it is (:meth:`StaticMap.query`), which tells a person who
 walked up to a spot (there since the track came) from a chair the track was drawn onto
-(there long before). A cell counts as
+(there long before). The share of a frame's points that lie in cells occupied for ``min_seconds``
+(``still_share_``) says whether the sensor stands still in the map's frame: most points of a still
+scanner are, few of a robot driving without odometry (there every cell looks new). A cell counts as
 occupied in a frame only with ``min_points`` points or more: a depth sensor's mixed
 pixels (the points strewn along the rays that graze an edge of furniture) lie scattered
 over the free floor beside it, a few to a cell but at the same spots in every frame, and

@@ -50,7 +50,9 @@ Each frame (:meth:`Tracker.update`):
    that the static map never learnt (its points lie next to the track, so they are left
    out of the map) dies. One kind of weak detection does keep it alive (``still_feeds``,
    with a static map only): one off static clutter whose points arrived no earlier than
-   ``still_margin`` before the track stopped there (stayed within ``still_radius``) -- a
+   ``still_margin`` before the track stopped there (stayed within ``still_radius``; it has left
+   once it stayed farther for ``still_hold``: a neighbour's detection dragging it off for a few
+   frames does not count) -- a
    person who walked up and stands, seen by one leg at person score 0.2-0.4 for as long as
    they stand; a chair or a wall the track was drawn onto was there before it came.
 6. re-identification: a track confirmed now whose first detection came at most ``reid_time``
@@ -118,6 +120,8 @@ class TrackerConfig:
                               "what it sees arrived no earlier than the track stopped there (needs present_since, "
                               "the static map's; a person who walked up and stands, seen by one leg)")
     still_radius: float = field(0.5, description="a track has stopped where it has stayed within this distance (m)")
+    still_hold: float = field(0.5, description="a track has left where it stood once it has stayed farther than "
+                              "still_radius away for this long (s)")
     still_margin: float = field(0.5, description="what a weak detection sees may have arrived this long (s) before "
                                 "its track stopped there (a person's last step lands before the track settles)")
     fresh_birth_score: float = field(0.2, description="with present_since, a detection off static clutter scoring at "
@@ -171,9 +175,9 @@ class TrackerConfig:
         if not (0 <= self.fresh_birth_score <= 1 and 0 <= self.fresh_time <= 1e4):
             raise InputError(f"TrackerConfig: need 0 <= fresh_birth_score <= 1 and 0 <= fresh_time <= 10000 s, got "
                              f"{self.fresh_birth_score}, {self.fresh_time}")
-        if not (0 < self.still_radius <= 100 and 0 <= self.still_margin <= 1e4):
-            raise InputError(f"TrackerConfig: need 0 < still_radius <= 100 m and 0 <= still_margin <= 10000 s, got "
-                             f"{self.still_radius}, {self.still_margin}")
+        if not (0 < self.still_radius <= 100 and 0 <= self.still_margin <= 1e4 and 0 <= self.still_hold <= 1e4):
+            raise InputError(f"TrackerConfig: need 0 < still_radius <= 100 m, 0 <= still_margin <= 10000 s and "
+                             f"0 <= still_hold <= 10000 s, got {self.still_radius}, {self.still_margin}, {self.still_hold}")
         if not 0 < self.score_smoothing <= 1:
             raise InputError(f"TrackerConfig.score_smoothing must lie in (0, 1], got {self.score_smoothing}")
 
@@ -263,7 +267,7 @@ def _position_std(P: np.ndarray) -> np.ndarray:
 
 
 _STATE = ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_last", "_fed", "_anchor", "_travel", "_score",
-          "_high", "_born", "_seen", "_h", "_hv", "_still_at", "_still_since")
+          "_high", "_born", "_seen", "_h", "_hv", "_still_at", "_still_since", "_away")
 
 
 class Tracker:
@@ -313,6 +317,7 @@ class Tracker:
         self._hv = np.zeros(0)  # its variance
         self._still_at = np.zeros((0, 2))  # where the track has stayed within still_radius since _still_since
         self._still_since = np.zeros(0)
+        self._away = np.zeros(0)  # since when the track is farther than still_radius from _still_at (NaN: it is not)
         # deleted confirmed tracks: id, seen, last, height, its variance
         self._lost = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
         self._next_id = 1
@@ -435,9 +440,15 @@ class Tracker:
         self._misses = np.where(matched, 0, self._misses + 1)
         self._frames += 1
         if n:
-            moved = np.hypot(*(self._x[:, :2] - self._still_at).T) > cfg.still_radius
+            # a track has left where it stood once it stays away for still_hold (a neighbour's detection may
+            # drag it off for a few frames); it then stands where it is from now on
+            out = np.hypot(*(self._x[:, :2] - self._still_at).T) > cfg.still_radius
+            self._away[~out] = np.nan
+            self._away[out & np.isnan(self._away)] = now
+            moved = out & (now - self._away >= cfg.still_hold)
             self._still_at[moved] = self._x[moved, :2]
             self._still_since[moved] = now
+            self._away[moved] = np.nan
             off = self._x[:, :2] - self._anchor
             np.maximum(self._travel, np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2), out=self._travel)
             high = self._score >= cfg.static_score
@@ -542,7 +553,8 @@ class Tracker:
                "_misses": np.zeros(m, dtype=np.int64), "_last": np.full(m, stamp), "_fed": np.full(m, stamp),
                "_anchor": z, "_travel": np.zeros(m), "_score": sc,
                "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp), "_seen": z,
-               "_h": hz.copy(), "_hv": np.full(m, cfg.height_noise**2), "_still_at": z, "_still_since": np.full(m, stamp)}
+               "_h": hz.copy(), "_hv": np.full(m, cfg.height_noise**2), "_still_at": z, "_still_since": np.full(m, stamp),
+               "_away": np.full(m, np.nan)}
         for name in _STATE:
             setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
 

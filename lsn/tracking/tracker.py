@@ -120,7 +120,7 @@ class TrackerConfig:
                               "what it sees arrived no earlier than the track stopped there (needs present_since, "
                               "the static map's; a person who walked up and stands, seen by one leg)")
     still_radius: float = field(0.5, description="a track has stopped where it has stayed within this distance (m)")
-    still_hold: float = field(0.5, description="a track has left where it stood once it has stayed farther than "
+    still_hold: float = field(1.0, description="a track has left where it stood once it has stayed farther than "
                               "still_radius away for this long (s)")
     still_margin: float = field(0.5, description="what a weak detection sees may have arrived this long (s) before "
                                 "its track stopped there (a person's last step lands before the track settles)")
@@ -267,7 +267,7 @@ def _position_std(P: np.ndarray) -> np.ndarray:
 
 
 _STATE = ("_x", "_P", "_id", "_hist", "_hits", "_frames", "_misses", "_last", "_fed", "_anchor", "_travel", "_score",
-          "_high", "_born", "_seen", "_h", "_hv", "_still_at", "_still_since", "_away")
+          "_high", "_born", "_seen", "_h", "_hv", "_still_at", "_still_since", "_away", "_stay_at", "_stay_since")
 
 
 class Tracker:
@@ -318,6 +318,8 @@ class Tracker:
         self._still_at = np.zeros((0, 2))  # where the track has stayed within still_radius since _still_since
         self._still_since = np.zeros(0)
         self._away = np.zeros(0)  # since when the track is farther than still_radius from _still_at (NaN: it is not)
+        self._stay_at = np.zeros((0, 2))  # the same without the hold: where it has been within still_radius since
+        self._stay_since = np.zeros(0)
         # deleted confirmed tracks: id, seen, last, height, its variance
         self._lost = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
         self._next_id = 1
@@ -440,14 +442,17 @@ class Tracker:
         self._misses = np.where(matched, 0, self._misses + 1)
         self._frames += 1
         if n:
-            # a track has left where it stood once it stays away for still_hold (a neighbour's detection may
-            # drag it off for a few frames); it then stands where it is from now on
-            out = np.hypot(*(self._x[:, :2] - self._still_at).T) > cfg.still_radius
+            # where the track has stayed (within still_radius) and since when; it has left where it stood once it
+            # stays away for still_hold (a neighbour's detection may drag it off for a few frames), and then stands
+            # where it has been since it came there
+            xy = self._x[:, :2]
+            left = np.hypot(*(xy - self._stay_at).T) > cfg.still_radius
+            self._stay_at[left], self._stay_since[left] = xy[left], now
+            out = np.hypot(*(xy - self._still_at).T) > cfg.still_radius
             self._away[~out] = np.nan
             self._away[out & np.isnan(self._away)] = now
             moved = out & (now - self._away >= cfg.still_hold)
-            self._still_at[moved] = self._x[moved, :2]
-            self._still_since[moved] = now
+            self._still_at[moved], self._still_since[moved] = self._stay_at[moved], self._stay_since[moved]
             self._away[moved] = np.nan
             off = self._x[:, :2] - self._anchor
             np.maximum(self._travel, np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2), out=self._travel)
@@ -554,7 +559,7 @@ class Tracker:
                "_anchor": z, "_travel": np.zeros(m), "_score": sc,
                "_high": np.where(sc >= cfg.static_score, stamp, np.nan), "_born": np.full(m, stamp), "_seen": z,
                "_h": hz.copy(), "_hv": np.full(m, cfg.height_noise**2), "_still_at": z, "_still_since": np.full(m, stamp),
-               "_away": np.full(m, np.nan)}
+               "_away": np.full(m, np.nan), "_stay_at": z, "_stay_since": np.full(m, stamp)}
         for name in _STATE:
             setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
 

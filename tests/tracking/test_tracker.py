@@ -613,3 +613,27 @@ def test_a_walker_seen_only_weakly_is_tracked_when_the_map_says_he_just_arrived(
     assert not any(run(dataclasses.replace(PeopleTrackingConfig(), tracker=off)))
     with pytest.raises(InputError, match="fresh_birth_score"):
         TrackerConfig(fresh_birth_score=1.5)
+
+
+def test_a_standing_person_stays_tracked_when_a_passer_by_drags_the_track_off_for_a_moment():
+    # a walker stops at (2.5, 0) at 2 s and from 3 s is seen by one leg only (0.25), there since he came (1.9 s);
+    # for 0.4 s at 6 s his detection is a loose one 0.8 m aside (a pair of his leg and a passer-by's, noise 0.3 m,
+    # fresh), which drags his track off; then he is seen where he stands again. A moment away does not end his
+    # stay (still_hold), so his leg keeps the track: one id to the end; without the hold the track would have
+    # "stopped" at 6.4 s, after his leg arrived, and died
+    def run(hold: float) -> list[list[int]]:
+        tracker = Tracker(dataclasses.replace(TrackerConfig(), still_hold=hold))
+        out = []
+        for k in range(150):
+            t = k / RATE
+            me = np.array([0.5 + min(t, 2.0), 0.0])
+            if 6.0 <= t < 6.4 - 1e-9:
+                xy, sc, since, noise = me + [0.0, 0.8], 0.8, t, 0.3
+            else:
+                xy, sc, since, noise = me, (0.8 if t < 3.0 else 0.25), min(t, 1.9), 0.15
+            out.append([tr.id for tr in tracker.update(xy[None], np.array([sc]), t, static=np.zeros(1, dtype=bool),
+                                                       present_since=np.array([since]), noise=np.array([noise]))])
+        return out
+
+    assert all(i == [1] for i in run(TrackerConfig().still_hold)[25:])
+    assert run(0.0)[-1] == []

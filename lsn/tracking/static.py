@@ -20,7 +20,7 @@ the cells a track has just been in start from nothing once it leaves. Beside tho
 the map keeps a second set over every point, those near tracks too: since when something
 has stood in a cell, whoever it is (:meth:`StaticMap.query`), which tells a person who
 walked up to a spot (there since the track came) from a chair the track was drawn onto
-(there long before). The share of a frame's points that lie in cells occupied for ``min_seconds``
+(there long before). The share of a frame's points in occupied cells that lie in cells occupied for ``min_seconds``
 (``still_share_``) says whether the sensor stands still in the map's frame: most points of a still
 scanner are, few of a robot driving without odometry (there every cell looks new). A cell counts as
 occupied in a frame only with ``min_points`` points or more: a depth sensor's mixed
@@ -155,7 +155,9 @@ class StaticMap:
             return
         slots = self._slots(self._cells(pts))
         self._occupy(slots, now, self._since_all, self._last_all)
-        self.still_share_ = float(np.mean(now - self._since_all[slots] >= self.config.min_seconds))
+        occupied = self._last_all[slots] == now  # a cell with fewer than min_points has no run of its own
+        self.still_share_ = (float(np.mean(now - self._since_all[slots[occupied]] >= self.config.min_seconds))
+                             if occupied.any() else 0.0)
         if people is not None and len(people):
             ppl = np.asarray(people, dtype=np.float64).reshape(-1, 2)
             dx = pts[:, :1] - ppl[:, 0]

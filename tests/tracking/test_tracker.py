@@ -637,3 +637,23 @@ def test_a_standing_person_stays_tracked_when_a_passer_by_drags_the_track_off_fo
 
     assert all(i == [1] for i in run(TrackerConfig().still_hold)[25:])
     assert run(0.0)[-1] == []
+
+
+def test_still_share_counts_only_cells_with_a_run_of_their_own():
+    # a sensor driving at 1 m/s sees, each frame, clumps of 5 points in cells it never saw before and single
+    # points beside them; with min_points = 3 the single points' cells never start a run. Nothing here is old, so
+    # the map must not say the sensor stands still (a cell without a run is no cell occupied for min_seconds)
+    smap = StaticMap(StaticMapConfig(min_points=3))
+    rng = np.random.default_rng(2)
+    for k in range(40):
+        t = k / RATE
+        clumps = rng.uniform(-3, 3, (4, 2)) - [t, 0.0]
+        pts = np.concatenate([np.repeat(clumps, 5, axis=0) + rng.normal(0, 0.005, (20, 2)),
+                              rng.uniform(-3, 3, (40, 2)) - [t, 0.0]])
+        smap.add(pts, t)
+    assert smap.still_share_ < 0.2
+    # a still one: the same clumps every frame
+    still = StaticMap(StaticMapConfig(min_points=3))
+    for k in range(40):
+        still.add(np.repeat(clumps, 5, axis=0), k / RATE)
+    assert still.still_share_ == 1.0

@@ -444,14 +444,19 @@ def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig) -> dict[str
 
 
 def _without_dont_care(xy: np.ndarray, truth: np.ndarray, dont: np.ndarray) -> np.ndarray:
-    """Indices of the positions that are not explained by a person who is there but not seen."""
+    """Indices of the positions not taken by a person who is there but not seen.
+
+    One Hungarian matching over the counted people and the ones not seen together (TrackEval's
+    MOTChallenge preprocessing does the same with its distractors): a position whose match is a
+    person not seen is dropped. Matching the counted people first let a track on a hidden person
+    stand in for a counted one up to 0.75 m away, and the counted person's own track, born a few
+    frames later, then counted as an identity switch.
+    """
     keep = np.arange(len(xy))
     if not len(dont) or not len(xy):
         return keep
-    m = match_positions(xy, truth, MATCH)
-    rest = m.unmatched_detections
-    near = match_positions(xy[rest], dont, MATCH)
-    drop = rest[near.pairs[:, 0]] if len(near.pairs) else np.zeros(0, dtype=np.int64)
+    m = match_positions(xy, np.concatenate([truth.reshape(-1, 2), dont.reshape(-1, 2)]), MATCH)
+    drop = m.pairs[m.pairs[:, 1] >= len(truth), 0]
     return np.setdiff1d(keep, drop)
 
 

@@ -31,6 +31,23 @@ def test_a_person_walking_past_a_static_object_is_not_a_track_on_it() -> None:
     assert evaluate(seq, run)["tracks_on_static_objects"] == 0
 
 
+def test_a_track_on_a_hidden_person_does_not_stand_in_for_a_counted_one() -> None:
+    # counted person 7 at (2.3, 3.0); a person not counted (under 30 % in sight) at (2.4, 2.3), 0.7 m from them,
+    # with track 2 on them all along; person 7's own track 5 starts at frame 4 (the validation sequence
+    # rgbd_walking_8 of seed 101, frames 21-24). Matching the counted people first gave track 2 to person 7 for
+    # frames 0-3 and then counted track 5 as an identity switch; matched with the hidden person too, track 2 is
+    # on the hidden person: person 7 is missed for 4 frames and found by one track, without a switch.
+    n = 8
+    seq = SequenceTruth("t", "rgbd", list(np.arange(n) / 10.0), [None] * n,
+                        [np.array([7]) for _ in range(n)], [np.array([[2.3, 3.0]]) for _ in range(n)],
+                        [np.array([[2.4, 2.3]]) for _ in range(n)], np.zeros((0, 2)))
+    run = {"detections": [np.zeros((0, 2))] * n, "track_seconds": 0.0,
+           "tracks": [[_track(2, [2.17, 2.28])] + ([_track(5, [2.14, 2.98])] if k >= 4 else []) for k in range(n)]}
+    r = evaluate(seq, run)
+    assert (r["id_switches"], r["misses"], r["false_positives"]) == (0, 4, 0)
+    assert r["recall_tracks"] == 0.5
+
+
 def test_walkers_in_the_study_give_way() -> None:
     # crossing people: with the study's default they never come closer than 0.45 m (companions side by side walk
     # 0.5-0.6 m apart); without giving way some walk through each other

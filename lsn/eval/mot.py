@@ -23,7 +23,7 @@ from scipy.optimize import linear_sum_assignment
 
 from lsn.errors import InputError
 
-__all__ = ["MotFrame", "clear_mot", "hota"]
+__all__ = ["MotFrame", "clear_mot", "distractor_matched", "hota"]
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,29 @@ class MotFrame:
 def _distances(f: MotFrame, max_distance: float) -> np.ndarray:
     d = np.linalg.norm(f.truth_xy[:, None, :] - f.track_xy[None, :, :], axis=2)
     return np.where(d <= max_distance, d, np.nan)
+
+
+def distractor_matched(track_xy: np.ndarray, truth_xy: np.ndarray, distractor_xy: np.ndarray,
+                       max_distance: float = 0.75) -> np.ndarray:
+    """Which tracks a distractor takes (a person there but not counted: hidden, out of range), shape (m,) bool.
+
+    TrackEval's MOTChallenge preprocessing: one Hungarian assignment of the tracks to the counted
+    and the distractor people together, maximising the summed similarity ``1 - d / max_distance``
+    (pairs farther than ``max_distance`` have none), so that no pair is bent to match one more;
+    a track assigned to a distractor is then left out of the scoring, as the distractor is.
+    """
+    tr = np.asarray(track_xy, dtype=np.float64).reshape(-1, 2)
+    people = np.concatenate([np.asarray(truth_xy, dtype=np.float64).reshape(-1, 2),
+                             np.asarray(distractor_xy, dtype=np.float64).reshape(-1, 2)])
+    n_truth = len(people) - len(np.asarray(distractor_xy).reshape(-1, 2))
+    out = np.zeros(len(tr), dtype=bool)
+    if not len(tr) or len(people) == n_truth:
+        return out
+    sim = np.maximum(0.0, 1.0 - np.linalg.norm(tr[:, None, :] - people[None, :, :], axis=2) / max_distance)
+    rows, cols = linear_sum_assignment(-sim)
+    taken = (sim[rows, cols] > 0) & (cols >= n_truth)
+    out[rows[taken]] = True
+    return out
 
 
 def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[str, float]:

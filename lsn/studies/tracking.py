@@ -42,7 +42,7 @@ from lsn.config import field
 from lsn.data import data_path
 from lsn.errors import InputError
 from lsn.eval.matching import match_positions
-from lsn.eval.mot import MotFrame, clear_mot, hota
+from lsn.eval.mot import MotFrame, clear_mot, distractor_matched, hota
 from lsn.geometry import invert_pose, transform_points
 from lsn.io.bag import read_scans, read_scans_with_tracks
 from lsn.laser.data import (
@@ -444,20 +444,11 @@ def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig) -> dict[str
 
 
 def _without_dont_care(xy: np.ndarray, truth: np.ndarray, dont: np.ndarray) -> np.ndarray:
-    """Indices of the positions not taken by a person who is there but not seen.
-
-    One Hungarian matching over the counted people and the ones not seen together (TrackEval's
-    MOTChallenge preprocessing does the same with its distractors): a position whose match is a
-    person not seen is dropped. Matching the counted people first let a track on a hidden person
-    stand in for a counted one up to 0.75 m away, and the counted person's own track, born a few
-    frames later, then counted as an identity switch.
-    """
-    keep = np.arange(len(xy))
-    if not len(dont) or not len(xy):
-        return keep
-    m = match_positions(xy, np.concatenate([truth.reshape(-1, 2), dont.reshape(-1, 2)]), MATCH)
-    drop = m.pairs[m.pairs[:, 1] >= len(truth), 0]
-    return np.setdiff1d(keep, drop)
+    """Indices of the positions not taken by a person who is there but not seen (:func:`lsn.eval.mot.distractor_matched`:
+    one matching over the counted and the hidden people together). Matching the counted people first let a track on a
+    hidden person stand in for a counted one up to 0.75 m away, and the counted person's own track, born a few frames
+    later, then counted as an identity switch."""
+    return np.flatnonzero(~distractor_matched(xy, truth, dont, MATCH))
 
 
 def evaluate(seq: SequenceTruth, run: dict[str, Any], detect_seconds: float = float("nan")) -> dict[str, Any]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lsn.errors import InputError
-from lsn.eval.mot import MotFrame, clear_mot, hota
+from lsn.eval.mot import MotFrame, clear_mot, distractor_matched, hota
 
 T = [(1, (0.0, 0.0)), (2, (5.0, 0.0))]
 
@@ -57,3 +57,20 @@ def test_bad_frames_are_refused():
         MotFrame.of([1, 1], [(0, 0), (1, 1)], [], [])
     with pytest.raises(InputError, match="2 truth ids for 1 positions"):
         MotFrame.of([1, 2], [(0, 0)], [], [])
+
+
+def test_a_distractor_takes_the_track_on_it_and_no_pair_is_bent_to_match_one_more() -> None:
+    # validation sequence rgbd_walking_8 (seed 201), frame 39: counted people at (2.08, 2.54) and (2.45, 2.02), hidden
+    # ones at (1.70, 2.05) and (3.03, 1.82); tracks on the counted two (3: 0.12 m, 2: 0.12 m), track 4 on the hidden
+    # one at (3.03, 1.82), track 1 between that one and a counted one
+    truth = np.array([[2.08, 2.54], [2.45, 2.02]])
+    hidden = np.array([[1.70, 2.05], [3.03, 1.82]])
+    tracks = np.array([[2.73, 1.77], [2.35, 2.08], [1.96, 2.53], [3.14, 1.93]])  # ids 1, 2, 3, 4
+    # the most similar assignment: 2 and 3 on the counted people, 4 on the hidden one; track 1 is scored (a false
+    # positive, or what motmetrics makes of it). Forcing as many pairs as possible gave track 1 to a counted person
+    # and track 2 to the hidden person 0.65 m away, so track 2 left the scoring and its person switched to track 1
+    assert distractor_matched(tracks, truth, hidden, 0.75).tolist() == [False, False, False, True]
+    # no distractor: nothing is taken; a track on nobody is never taken
+    assert not distractor_matched(tracks, truth, np.zeros((0, 2))).any()
+    assert distractor_matched(np.array([[9.0, 9.0]]), truth, hidden).tolist() == [False]
+    assert distractor_matched(np.zeros((0, 2)), truth, hidden).shape == (0,)

@@ -1,10 +1,18 @@
 """CLEAR-MOT and HOTA of people tracks against ground-truth tracks, on the floor plane.
 
 CLEAR-MOT (Bernardin and Stiefelhagen 2008: MOTA, MOTP, identity switches, false positives,
-misses, plus IDF1 and the mostly-tracked counts) comes from the ``motmetrics`` package
-(py-motmetrics 1.4, the implementation the MOTChallenge tools use): a truth and a track
-match when they are at most ``max_distance`` apart (0.75 m in the leg_tracker benchmarks).
-MOTP here is the mean distance (m) of the matches, not a squared distance or an overlap.
+misses, fragmentations and the mostly-tracked counts) is computed here, in :func:`clear_mot`,
+as TrackEval's ``CLEAR.eval_sequence`` does (the official MOTChallenge code): each frame one
+Hungarian assignment within ``max_distance`` (0.75 m in the leg_tracker benchmarks) that first
+keeps the matches of the previous frame and then maximises the summed similarity
+``1 - d / max_distance``; an identity switch is a truth matched to another track than the last
+one it had. Not py-motmetrics' accumulator (1.4): it carries a truth's last match over from any
+earlier frame, not only the previous one, and in truth order, so a person's match of long ago
+took the track from the person it had followed the frame before, and the two were counted as
+switching tracks twice (its open issues #41 and #132; the RGB-D validation sequence
+``rgbd_walking_8`` of seed 201, frames 49-52). IDF1, a global assignment of truth ids to track
+ids, still comes from motmetrics. MOTP here is the mean distance (m) of the matches, not a
+squared distance or an overlap.
 
 HOTA (Luiten et al. 2021) is computed here, in :func:`hota`, with the point similarity
 ``max(0, 1 - d / max_distance)``: motmetrics 1.4 has no HOTA, and TrackEval's HOTA cannot
@@ -88,7 +96,7 @@ def distractor_matched(track_xy: np.ndarray, truth_xy: np.ndarray, distractor_xy
 
 
 def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[str, float]:
-    """CLEAR-MOT over a sequence (motmetrics).
+    """CLEAR-MOT over a sequence (TrackEval's definition, see the module docstring).
 
     Parameters
     ----------
@@ -100,32 +108,66 @@ def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[st
     -------
     dict
         ``mota``, ``motp`` (mean match distance, m), ``id_switches``, ``false_positives``, ``misses``,
-        ``matches`` (truths found by the same track as before; an identity switch is counted apart), ``truths`` (truth instances), ``tracks`` (track instances), ``precision``,
-        ``recall``, ``idf1``, ``fragmentations``, ``mostly_tracked``, ``mostly_lost``, ``truth_ids``,
-        ``frames``.
+        ``matches`` (truths found by the same track as before; an identity switch is counted apart), ``truths``
+        (truth instances), ``tracks`` (track instances), ``precision``, ``recall``, ``idf1`` (motmetrics),
+        ``fragmentations``, ``mostly_tracked`` (found in more than 80 % of their frames), ``mostly_lost`` (in
+        under 20 %), ``truth_ids``, ``frames``.
     """
-    import motmetrics as mm  # lazy: pandas is slow to import
-
     if not (np.isfinite(max_distance) and max_distance > 0):
         raise InputError(f"max_distance must be a positive number, got {max_distance}")
+    last: dict[int, int] = {}  # truth id -> the track it was last matched to, in any frame
+    before: dict[int, int] = {}  # ... in the previous frame
+    seen: dict[int, int] = {}  # truth id -> frames it is in
+    found: dict[int, int] = {}  # ... frames it was matched in
+    runs: dict[int, int] = {}  # ... stretches of frames it was matched in
+    tp = fp = fn = switches = 0
+    dist_sum = 0.0
+    for f in frames:
+        g, t = f.truth_ids, f.track_ids
+        for i in g.tolist():
+            seen[i] = seen.get(i, 0) + 1
+        now: dict[int, int] = {}
+        if len(g) and len(t):
+            d = np.linalg.norm(f.truth_xy[:, None, :] - f.track_xy[None, :, :], axis=2)
+            valid = d <= max_distance
+            kept = np.array([[before.get(int(a)) == int(b) for b in t] for a in g]) if before else False
+            score = np.where(valid, 1000.0 * kept + (1.0 - d / max_distance) + 1e-6, 0.0)
+            rows, cols = linear_sum_assignment(-score)
+            ok = valid[rows, cols]
+            for r, c in zip(rows[ok].tolist(), cols[ok].tolist()):
+                a, b = int(g[r]), int(t[c])
+                switches += a in last and last[a] != b
+                last[a] = now[a] = b
+                found[a] = found.get(a, 0) + 1
+                runs[a] = runs.get(a, 0) + (a not in before)
+                dist_sum += float(d[r, c])
+        tp += len(now)
+        fn += len(g) - len(now)
+        fp += len(t) - len(now)
+        before = now
+    truths = tp + fn
+    ratio = np.array([found.get(i, 0) / n for i, n in seen.items()])
+    return {
+        "mota": 1.0 - (fn + fp + switches) / truths if truths else float("nan"),
+        "motp": dist_sum / tp if tp else float("nan"),
+        "id_switches": switches, "false_positives": fp, "misses": fn, "matches": tp - switches,
+        "truths": truths, "tracks": tp + fp,
+        "precision": tp / (tp + fp) if tp + fp else float("nan"), "recall": tp / truths if truths else float("nan"),
+        "idf1": _idf1(frames, max_distance),
+        "fragmentations": int(sum(max(n - 1, 0) for n in runs.values())),
+        "mostly_tracked": int(np.sum(ratio > 0.8)), "mostly_lost": int(np.sum(ratio < 0.2)),
+        "truth_ids": len(seen), "frames": len(frames),
+    }
+
+
+def _idf1(frames: Sequence[MotFrame], max_distance: float) -> float:
+    """IDF1 (Ristani et al. 2016) of the sequence, from motmetrics' identity metrics."""
+    import motmetrics as mm  # lazy: pandas is slow to import
+
     acc = mm.MOTAccumulator(auto_id=True)
     for f in frames:
         acc.update(f.truth_ids.tolist(), f.track_ids.tolist(), _distances(f, max_distance))
-    names = ["mota", "motp", "num_switches", "num_false_positives", "num_misses", "num_matches", "num_objects",
-             "num_predictions", "precision", "recall", "idf1", "num_fragmentations", "mostly_tracked", "mostly_lost",
-             "num_unique_objects", "num_frames"]
-    summary = mm.metrics.create().compute(acc, metrics=names, name="seq")
-    row = {k: summary[k].iloc[0] for k in names}
-    out_names = {"num_switches": "id_switches", "num_false_positives": "false_positives", "num_misses": "misses",
-                 "num_matches": "matches", "num_objects": "truths", "num_predictions": "tracks",
-                 "num_fragmentations": "fragmentations", "num_unique_objects": "truth_ids", "num_frames": "frames"}
-    out: dict[str, float] = {}
-    for k, v in row.items():
-        v = float(v)
-        out[out_names.get(k, k)] = int(v) if k.startswith("num_") or k.startswith("mostly") else v
-    if not out["truths"]:  # motmetrics gives -inf MOTA without truth; say "undefined"
-        out["mota"] = float("nan")
-    return out
+    return float(mm.metrics.create().compute(acc, metrics=["idf1"], name="seq")["idf1"].iloc[0])
 
 
 def hota(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[str, float]:

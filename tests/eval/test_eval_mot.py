@@ -74,3 +74,25 @@ def test_a_distractor_takes_the_track_on_it_and_no_pair_is_bent_to_match_one_mor
     assert not distractor_matched(tracks, truth, np.zeros((0, 2))).any()
     assert distractor_matched(np.array([[9.0, 9.0]]), truth, hidden).tolist() == [False]
     assert distractor_matched(np.zeros((0, 2)), truth, hidden).shape == (0,)
+
+
+def test_a_match_of_long_ago_does_not_take_the_track_from_who_had_it_the_frame_before():
+    # person 1 is followed by track 3, then missed while track 3 goes on to person 2 (0.8 m from person 1); person 1
+    # is then found by track 4. In the third frame track 3 is within 0.75 m of person 1 again (0.4 m), but it followed
+    # person 2 in the frame before: the matches are 2-3 and 1-4 (one switch, person 1's: 3 -> 4), and stay so in the
+    # fourth. py-motmetrics 1.4 gave track 3 back to person 1 (its last match, of two frames before), so person 2
+    # switched to track 4 in the third frame and both switched back in the fourth: 3 switches.
+    def f(truths, tracks):
+        return MotFrame.of([i for i, _ in truths], [p for _, p in truths], [i for i, _ in tracks], [p for _, p in tracks])
+
+    frames = [
+        f([(1, (0.0, 0.0))], [(3, (0.0, 0.0))]),
+        f([(1, (0.0, 0.0)), (2, (0.8, 0.0))], [(3, (0.8, 0.0))]),
+        f([(1, (0.1, 0.0)), (2, (0.6, 0.0))], [(3, (0.5, 0.0)), (4, (0.1, 0.0))]),
+        f([(1, (0.1, 0.0)), (2, (1.0, 0.0))], [(3, (0.95, 0.0)), (4, (0.1, 0.0))]),
+    ]
+    r = clear_mot(frames)
+    assert (r["id_switches"], r["misses"], r["false_positives"], r["matches"]) == (1, 1, 0, 5)
+    assert r["motp"] == pytest.approx((0.0 + 0.0 + 0.1 + 0.0 + 0.05 + 0.0) / 6)
+    # person 1 found, lost, found again (3 of 4 frames: not mostly tracked); person 2 in all 3 of theirs
+    assert r["fragmentations"] == 1 and r["mostly_tracked"] == 1 and r["mostly_lost"] == 0

@@ -82,12 +82,13 @@ def distractor_matched(track_xy: np.ndarray, truth_xy: np.ndarray, distractor_xy
     a track assigned to a distractor is then left out of the scoring, as the distractor is.
     """
     tr = np.asarray(track_xy, dtype=np.float64).reshape(-1, 2)
-    people = np.concatenate([np.asarray(truth_xy, dtype=np.float64).reshape(-1, 2),
-                             np.asarray(distractor_xy, dtype=np.float64).reshape(-1, 2)])
-    n_truth = len(people) - len(np.asarray(distractor_xy).reshape(-1, 2))
+    truth = np.asarray(truth_xy, dtype=np.float64).reshape(-1, 2)
+    hidden = np.asarray(distractor_xy, dtype=np.float64).reshape(-1, 2)
     out = np.zeros(len(tr), dtype=bool)
-    if not len(tr) or len(people) == n_truth:
+    if not len(tr) or not len(hidden):
         return out
+    n_truth = len(truth)
+    people = np.concatenate([truth, hidden])
     sim = np.maximum(0.0, 1.0 - np.linalg.norm(tr[:, None, :] - people[None, :, :], axis=2) / max_distance)
     rows, cols = linear_sum_assignment(-sim)
     taken = (sim[rows, cols] > 0) & (cols >= n_truth)

@@ -74,26 +74,30 @@ def _distances(f: MotFrame, max_distance: float) -> np.ndarray:
 
 def distractor_matched(track_xy: np.ndarray, truth_xy: np.ndarray, distractor_xy: np.ndarray,
                        max_distance: float = 0.75) -> np.ndarray:
-    """Which tracks a distractor takes (a person there but not counted: hidden, out of range), shape (m,) bool.
+    """Which tracks are on a distractor (a person there but not counted: hidden, out of range), shape (m,) bool.
 
-    TrackEval's MOTChallenge preprocessing: one Hungarian assignment of the tracks to the counted
-    and the distractor people together, maximising the summed similarity ``1 - d / max_distance``
-    (pairs farther than ``max_distance`` have none), so that no pair is bent to match one more;
-    a track assigned to a distractor is then left out of the scoring, as the distractor is.
+    A track is on the person nearest to it, counted or not: it is on a distractor when one lies within
+    ``max_distance`` of it and no counted person is nearer. Such a track is left out of the scoring,
+    as the distractor is. Two other rules were tried on the simulated sequences and each removed or
+    kept the wrong track:
+
+    * counted people first, the distractors matched to what is left (the rule of KITTI's
+      don't-care regions): a track on a hidden person was given to a counted person up to 0.75 m away,
+      and the counted person's own track, born a few frames later, counted as an identity switch;
+    * one assignment over the counted people and the distractors together (TrackEval's MOTChallenge
+      preprocessing): a track 0.11 m from a counted person was given to a hidden one 0.52 m away,
+      because a duplicate track on the counted person then matched it, and its removal made two
+      switches (RGB-D validation sequence ``rgbd_walking_4`` of seed 301, frames 64-67).
     """
     tr = np.asarray(track_xy, dtype=np.float64).reshape(-1, 2)
     truth = np.asarray(truth_xy, dtype=np.float64).reshape(-1, 2)
     hidden = np.asarray(distractor_xy, dtype=np.float64).reshape(-1, 2)
-    out = np.zeros(len(tr), dtype=bool)
     if not len(tr) or not len(hidden):
-        return out
-    n_truth = len(truth)
-    people = np.concatenate([truth, hidden])
-    sim = np.maximum(0.0, 1.0 - np.linalg.norm(tr[:, None, :] - people[None, :, :], axis=2) / max_distance)
-    rows, cols = linear_sum_assignment(-sim)
-    taken = (sim[rows, cols] > 0) & (cols >= n_truth)
-    out[rows[taken]] = True
-    return out
+        return np.zeros(len(tr), dtype=bool)
+    to_hidden = np.linalg.norm(tr[:, None, :] - hidden[None, :, :], axis=2).min(axis=1)
+    to_truth = (np.linalg.norm(tr[:, None, :] - truth[None, :, :], axis=2).min(axis=1) if len(truth)
+                else np.full(len(tr), np.inf))
+    return (to_hidden <= max_distance) & (to_hidden < to_truth)
 
 
 def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[str, float]:

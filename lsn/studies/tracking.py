@@ -444,10 +444,8 @@ def run_sequence(seq: SequenceTruth, tracking: PeopleTrackingConfig) -> dict[str
 
 
 def _without_dont_care(xy: np.ndarray, truth: np.ndarray, dont: np.ndarray) -> np.ndarray:
-    """Indices of the positions not taken by a person who is there but not seen (:func:`lsn.eval.mot.distractor_matched`:
-    one matching over the counted and the hidden people together). Matching the counted people first let a track on a
-    hidden person stand in for a counted one up to 0.75 m away, and the counted person's own track, born a few frames
-    later, then counted as an identity switch."""
+    """Indices of the positions not on a person who is there but not seen: one whose nearest person, counted or
+    not, is such a person within 0.75 m (:func:`lsn.eval.mot.distractor_matched`)."""
     return np.flatnonzero(~distractor_matched(xy, truth, dont, MATCH))
 
 

@@ -59,20 +59,24 @@ def test_bad_frames_are_refused():
         MotFrame.of([1, 2], [(0, 0)], [], [])
 
 
-def test_a_distractor_takes_the_track_on_it_and_no_pair_is_bent_to_match_one_more() -> None:
+def test_a_track_is_on_the_person_nearest_to_it_counted_or_hidden() -> None:
     # validation sequence rgbd_walking_8 (seed 201), frame 39: counted people at (2.08, 2.54) and (2.45, 2.02), hidden
-    # ones at (1.70, 2.05) and (3.03, 1.82); tracks on the counted two (3: 0.12 m, 2: 0.12 m), track 4 on the hidden
-    # one at (3.03, 1.82), track 1 between that one and a counted one
+    # ones at (1.70, 2.05) and (3.03, 1.82); tracks 3 and 2 on the counted two (0.12 m), track 4 on the hidden one at
+    # (3.03, 1.82), track 1 between that one (0.30 m) and a counted one (0.37 m): 1 and 4 are on hidden people
     truth = np.array([[2.08, 2.54], [2.45, 2.02]])
     hidden = np.array([[1.70, 2.05], [3.03, 1.82]])
     tracks = np.array([[2.73, 1.77], [2.35, 2.08], [1.96, 2.53], [3.14, 1.93]])  # ids 1, 2, 3, 4
-    # the most similar assignment: 2 and 3 on the counted people, 4 on the hidden one; track 1 is scored (a false
-    # positive, or what motmetrics makes of it). Forcing as many pairs as possible gave track 1 to a counted person
-    # and track 2 to the hidden person 0.65 m away, so track 2 left the scoring and its person switched to track 1
-    assert distractor_matched(tracks, truth, hidden, 0.75).tolist() == [False, False, False, True]
-    # no distractor: nothing is taken; a track on nobody is never taken
+    assert distractor_matched(tracks, truth, hidden, 0.75).tolist() == [True, False, False, True]
+    # rgbd_walking_4 (seed 301), frame 64: two tracks on one counted person (0.11 and 0.25 m), a hidden person 0.52
+    # and 0.71 m from them. Both stay in the scoring (one match, one false positive); one assignment over counted and
+    # hidden people together gave the nearer track to the hidden person, so the counted person switched tracks
+    truth = np.array([[1.81, 2.51]])
+    hidden = np.array([[1.26, 2.23], [1.27, 1.60]])
+    assert distractor_matched(np.array([[1.74, 2.43], [1.75, 2.75]]), truth, hidden).tolist() == [False, False]
+    # no distractor: nothing is taken; a track on nobody, or farther than 0.75 m from every hidden person, is scored
     assert not distractor_matched(tracks, truth, np.zeros((0, 2))).any()
-    assert distractor_matched(np.array([[9.0, 9.0]]), truth, hidden).tolist() == [False]
+    assert distractor_matched(np.array([[9.0, 9.0], [0.4, 1.6]]), truth, hidden).tolist() == [False, False]
+    assert distractor_matched(np.array([[1.3, 2.2]]), np.zeros((0, 2)), hidden).tolist() == [True]
     assert distractor_matched(np.zeros((0, 2)), truth, hidden).shape == (0,)
 
 

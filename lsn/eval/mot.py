@@ -133,8 +133,8 @@ def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[st
             seen[i] = seen.get(i, 0) + 1
         now: dict[int, int] = {}
         if len(g) and len(t):
-            d = np.linalg.norm(f.truth_xy[:, None, :] - f.track_xy[None, :, :], axis=2)
-            valid = d <= max_distance
+            d = _distances(f, max_distance)
+            valid = np.isfinite(d)
             kept = np.array([[before.get(int(a)) == int(b) for b in t] for a in g]) if before else False
             score = np.where(valid, 1000.0 * kept + (1.0 - d / max_distance) + 1e-6, 0.0)
             rows, cols = linear_sum_assignment(-score)

@@ -135,7 +135,8 @@ def clear_mot(frames: Sequence[MotFrame], max_distance: float = 0.75) -> dict[st
         if len(g) and len(t):
             d = _distances(f, max_distance)
             valid = np.isfinite(d)
-            kept = np.array([[before.get(int(a)) == int(b) for b in t] for a in g]) if before else False
+            prev = np.array([before.get(int(a), np.nan) for a in g])  # NaN: no match in the previous frame
+            kept = prev[:, None] == t[None, :]
             score = np.where(valid, 1000.0 * kept + (1.0 - d / max_distance) + 1e-6, 0.0)
             rows, cols = linear_sum_assignment(-score)
             ok = valid[rows, cols]

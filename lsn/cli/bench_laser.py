@@ -1,8 +1,11 @@
 """Speed of the laser detector: scans per second end to end and milliseconds per stage.
 
-End to end is what :meth:`LaserLegDetector.detect_batch` costs (segmentation,
-features, classification, pairing) on scans already in memory (reading the bag is
-not counted); the stage times come from running each stage alone on the same batch.
+End to end is what ``lsn detect laser`` costs by default (segmentation, features,
+classification, pairing, and the still scanner's static background:
+:meth:`LaserLegDetector.detect_batch` with ``background=``) on scans already in memory
+(reading the bag is not counted); ``scans_per_s_without_background`` is ``detect_batch``
+alone, the Python API's default. The stage times come from running each stage alone on
+the same batches.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from lsn.errors import InputError
-from lsn.laser.detector import LaserLegDetector
+from lsn.laser.detector import LaserLegDetector, apply_background
 from lsn.laser.features import compute_features
 from lsn.laser.people import pair_legs_batch
 from lsn.laser.segmentation import segment_scans
@@ -62,7 +65,17 @@ def bench(
     n = len(scans)
     batches = [scans[i : i + batch_size] for i in range(0, n, batch_size)]
     detector.detect_batch(scans[: min(n, batch_size)])  # warm up (imports, caches)
-    t_all = _best(lambda: [detector.detect_batch(b) for b in batches], repeat)
+
+    def default() -> None:  # as lsn detect laser: one background through the recording
+        bg = detector.static_background()
+        for b in batches:
+            detector.detect_batch(b, background=bg)
+
+    t_all = _best(default, repeat)
+    t_plain = _best(lambda: [detector.detect_batch(b) for b in batches], repeat)
+    plain = [detector.detect_batch(b) for b in batches]
+    t_bg = _best(lambda: [apply_background(bg, b, d) for bg in [detector.static_background()]
+                          for b, d in zip(batches, plain)], repeat)
     n_single = min(n, 200)
     t_single = _best(lambda: [detector.detect(s) for s in scans[:n_single]], max(1, repeat // 2))
     # Stage by stage on the same batches.
@@ -84,12 +97,14 @@ def bench(
         "beams": scans[0].n_beams,
         "batch_size": batch_size,
         "scans_per_s": n / t_all,
+        "scans_per_s_without_background": n / t_plain,
         "single_scan_per_s": n_single / t_single,
         "ms_per_scan": {
             "segmentation": 1e3 * t_seg / n,
             "features": 1e3 * t_feat / n,
             "classification": 1e3 * t_clf / n,
             "pairing": 1e3 * t_pair / n,
+            "static_background": 1e3 * t_bg / n,
             "end_to_end": 1e3 * t_all / n,
         },
         "clusters_per_scan": n_clusters / n,
@@ -113,8 +128,9 @@ def describe(result: dict[str, Any]) -> str:
         [
             f"laser detector on {result['scans']} scans of {result['beams']} beams "
             f"({result['feature_set']} features, {result['classifier']}):",
-            f"  end to end: {result['scans_per_s']:.0f} scans/s at batch {result['batch_size']}, "
-            f"{result['single_scan_per_s']:.0f} scans/s scan by scan",
+            f"  end to end: {result['scans_per_s']:.0f} scans/s at batch {result['batch_size']} with the static "
+            f"background (lsn detect laser's default), {result['scans_per_s_without_background']:.0f} without; "
+            f"{result['single_scan_per_s']:.0f} scans/s scan by scan (without)",
             "  ms per scan: " + ", ".join(f"{k} {v:.4f}" for k, v in ms.items()),
             f"  {result['clusters_per_scan']:.1f} clusters and {result['legs_per_scan']:.2f} legs per scan; "
             f"peak RSS {result['peak_rss_mb']:.0f} MB; load average {result['load_average_1min']:.1f} "

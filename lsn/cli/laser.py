@@ -55,6 +55,13 @@ def _detect_args(p: argparse.ArgumentParser) -> None:
                    "pairing.min_score, 0.5 for the shipped one; higher: fewer false people, fewer people found)")
     p.add_argument("--json", action="store_true", help="one JSON frame per scan: people and legs (README: Output schema)")
     p.add_argument("--batch", type=positive_int, default=256, help="scans processed at once (default 256)")
+    p.add_argument("--keep-static", action="store_true",
+                   help="also report people standing on what never moved (by default a still scanner's static "
+                   "background, lsn.background, drops them once the beams have seen them for 10 s with nothing farther "
+                   "seen there, unless they score >= 0.97; a moving robot gets no suppression)")
+    p.add_argument("--no-lookahead", action="store_true",
+                   help="judge each scan by the scans before it only (as a live scanner's are); by default the static "
+                   "background first sees the recording's first 10 s, so that a chair is no person in those scans either")
 
 
 def _detect(args: argparse.Namespace) -> int:
@@ -63,11 +70,14 @@ def _detect(args: argparse.Namespace) -> int:
     if args.batch < 1:
         raise InputError(f"--batch must be >= 1, got {args.batch}")
     det = _load_detector(args.model, args.pipeline, args.threshold)
+    background = None if args.keep_static else det.static_background()
+    if background is not None and not args.no_lookahead:
+        det.prime_background(background, iter_scans(args.bag, args.topic))
     out = sys.stdout
     buf = []
 
     def flush() -> None:
-        for d in det.detect_batch(buf):
+        for d in det.detect_batch(buf, background=background):
             if args.json:
                 out.write(json.dumps(d.to_json()) + "\n")  # lsn.io.detections.frame_json
             else:
@@ -82,6 +92,9 @@ def _detect(args: argparse.Namespace) -> int:
                 flush()
         if buf:
             flush()
+        if background is not None and not args.json and "n_frames_" in vars(background):
+            out.write(f"static background: dropped {background.n_suppressed_} people on what never moved "
+                      f"(restarted {background.n_resets_} times)\n")
         out.flush()
     except BrokenPipeError:  # the reader (e.g. `head`) stopped listening
         return 0

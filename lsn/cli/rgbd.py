@@ -123,7 +123,7 @@ def _detect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--topic", default=None, help="a bag's PointCloud2 topic (default: its only one)")
     p.add_argument("--keep-static", action="store_true",
                    help="over a sequence, also report people standing on what never moved (by default a fixed camera's "
-                   "static background, lsn.rgbd.background, drops them after 10 frames unless they score >= 0.97)")
+                   "static background, lsn.background, drops them after 10 frames unless they score >= 0.97)")
     p.add_argument("--no-lookahead", action="store_true",
                    help="over a sequence, judge each frame by the frames before it only (as a live camera's are); by "
                    "default the static background first sees the recording's first 10 frames, so that a monitor is no "
@@ -179,8 +179,8 @@ def _is_sequence(path: Path) -> bool:
 
 def _detect_sequence(args: argparse.Namespace, det: SurfaceNormalDetector) -> int:
     """People in each frame of a folder or bag, in order, with the floor tracked (:class:`lsn.rgbd.floor.FloorTracker`)."""
+    from lsn.background import StaticBackground
     from lsn.io.detections import frame_json
-    from lsn.rgbd.background import StaticBackground
     from lsn.tracking.recording import iter_clouds  # lazy: keeps lsn --help fast
 
     kwargs = _pose_kwargs(args)
@@ -359,7 +359,7 @@ def _eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sequences", type=non_negative_int, default=0, metavar="N",
                    help="also N fixed-camera sequences (elevated camera, a lab or office with desks, monitors, towers and "
                    "4 coat stands, plants, pillars or towers on cabinets, 3 people walking in; seeds --seed + 6000 ..): "
-                   "F1 frame by frame and with the static background model (lsn.rgbd.background)")
+                   "F1 frame by frame and with the static background model (lsn.background)")
     p.add_argument("--sequence-frames", type=positive_int, default=40, metavar="N", help="frames per sequence (0.5 s apart)")
     p.add_argument("--sequence-camera", type=_camera_triple, default=None, metavar="H,PITCH,ROLL",
                    help="fix the sequences' camera: height (m), pitch down and roll (deg); default: drawn (elevated placement)")
@@ -429,7 +429,7 @@ def _eval_run(args: argparse.Namespace) -> int:
             frames = list(ev.placement_frames(name, args.placements, seed=args.seed + 4000 + 10 * k))
             res[f"placement_{name}"] = ev.f1_rates(evaluate(det, frames, floor=args.floor))
     if args.sequences:
-        from lsn.rgbd.background import StaticBackground
+        from lsn.background import StaticBackground
 
         parts = [ev.sequence_rates(det, ev.fixed_camera_sequence(args.sequence_frames, seed=args.seed + 6000 + k,
                                                                  camera=args.sequence_camera, n_torso_clutter=4),

@@ -5,7 +5,9 @@ Pipeline per scan (vectorised over a batch of scans):
 1. segmentation -- jump-distance clusters of returning beams (:mod:`lsn.laser.segmentation`);
 2. features -- one geometric feature vector per cluster (:mod:`lsn.laser.features`);
 3. classification -- a leg score per cluster (:mod:`lsn.laser.classifiers`);
-4. pairing -- legs into people (:mod:`lsn.laser.people`).
+4. pairing -- legs into people (:mod:`lsn.laser.people`);
+5. over a recording, optionally: people on what never moved in front of a still scanner are dropped
+   (:meth:`LaserLegDetector.static_background`, ``detect_batch(..., background=)``).
 
 Scans arrive as :class:`~lsn.scan.LaserScan`, rosbags ``sensor_msgs/msg/LaserScan`` messages
 or ``(ranges, angle_min, angle_increment)`` tuples (:func:`lsn.io.inputs.as_scan`).
@@ -15,8 +17,9 @@ Everything is in the scan's own frame (x forward, y left).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import logging
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +28,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from lsn import __version__
+from lsn.background import BackgroundConfig, StaticBackground
 from lsn.config import field, from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NotFittedError
 from lsn.io.detections import DECIMALS, frame_json, person_json, vector_json
@@ -47,6 +51,57 @@ log = logging.getLogger(__name__)
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "laser_default.npz"
 PERSON_PREFIX = "person_"  # model-file arrays of the person model
+
+SCAN_BACKGROUND = BackgroundConfig(
+    height=(0.0, 1.0),  # the beams lie at z = 0 of the scan frame, the model's "floor frame"
+    tol_const=0.05,  # laser range noise is 1-3 cm (a Kinect's 3 cm + 0.006 r^2 stays for the depth camera)
+    tol_quad=0.005,
+    min_frames=100,
+    max_count=100,
+    min_seconds=10.0,
+)
+"""The static background of a still laser scanner (:meth:`LaserLegDetector.static_background`): a beam's range is
+static once the beam has read it in 100 scans over at least 10 s with nothing farther seen there. Not the depth
+camera's 10 frames: a robot that stops behind a person who stops too sees that person on the same beams (the
+benchmark bag's followed person lost 0.9 points of recall at 10 scans and 10 s, none at 100 scans and 10 s),
+and 10 scans are a quarter of a second at 40 Hz. A person who walked in is never static where they stand (the
+beams saw past them before), however long they then stand."""
+
+def apply_background(background: StaticBackground, scans: Sequence[LaserScan],
+                     detections: Sequence[LaserDetection]) -> list[LaserDetection]:
+    """``detections`` of ``scans`` (in recording order) without the people on what never moved: each scan updates
+    ``background`` (:meth:`LaserLegDetector.static_background`) first; legs are left as they are."""
+    out = list(detections)
+    trig: dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]] = {}  # cos, sin of a scan geometry's beams
+    for k, (scan, d) in enumerate(zip(scans, out, strict=True)):
+        background.update(scan_cloud(scan, trig), None, scan.stamp)  # the scan frame is the background's floor frame
+        if len(d.people):
+            keep = background.keep(d.people.positions, d.people.scores)
+            if not keep.all():
+                p = d.people
+                out[k] = dataclasses.replace(d, people=People(p.positions[keep], p.scores[keep], p.legs[keep]))
+    return out
+
+
+def scan_cloud(scan: LaserScan, trig: dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]] | None = None
+               ) -> np.ndarray:
+    """Every beam of ``scan`` as a point (x, y, 0) of the scan frame, NaN for no return; shape (n_beams, 3).
+
+    ``trig`` keeps the beams' cosines and sines by scan geometry between calls (the scans of one recording share it).
+    """
+    key = (scan.n_beams, float(scan.angle_min), float(scan.angle_increment))
+    cs = None if trig is None else trig.get(key)
+    if cs is None:
+        a = scan.angles()
+        cs = (np.cos(a), np.sin(a))
+        if trig is not None:
+            trig[key] = cs
+    r = np.where(scan.valid(), scan.ranges, np.nan)
+    out = np.empty((len(r), 3))
+    np.multiply(r, cs[0], out=out[:, 0])
+    np.multiply(r, cs[1], out=out[:, 1])
+    np.multiply(r, 0.0, out=out[:, 2])  # 0, NaN for no return
+    return out
 
 @dataclass(frozen=True)
 class LaserDetectorConfig:
@@ -261,12 +316,17 @@ class LaserLegDetector(BaseEstimator):
         """
         return self.detect_batch([scan])[0]
 
-    def detect_batch(self, scans: Sequence[LaserScan | Any]) -> list[LaserDetection]:
+    def detect_batch(self, scans: Sequence[LaserScan | Any], *,
+                     background: StaticBackground | None = None) -> list[LaserDetection]:
         """Legs and people of every scan (scans are processed in runs of equal beam count).
 
         Parameters
         ----------
         scans : sequence of LaserScan, sensor_msgs/msg/LaserScan messages or (ranges, angle_min, angle_increment)
+        background : StaticBackground, optional
+            What never moved in front of a still scanner (:meth:`static_background`): the scans, in recording
+            order, update it, and people standing on it are dropped unless they score its ``keep_score``
+            (their legs stay in ``legs``). Keep passing the same one for the scans that follow.
 
         Raises
         ------
@@ -283,7 +343,37 @@ class LaserLegDetector(BaseEstimator):
                 j += 1
             out.extend(self._detect_same_geometry(scans[i:j]))
             i = j
-        return out
+        return out if background is None else apply_background(background, scans, out)
+
+    @staticmethod
+    def static_background(config: BackgroundConfig = SCAN_BACKGROUND) -> StaticBackground:
+        """A new background of what never moves in front of a still scanner, for ``detect_batch(..., background=)``.
+
+        A chair's or a table's legs, a post or a wall stub look like a person's legs in every scan; a still
+        scanner's sequence tells them apart (:mod:`lsn.background`). A moving robot gets no suppression: the
+        model starts again when the beams see farther than their surfaces (a turn), and nothing is static
+        before it was seen for ``min_seconds`` (:data:`SCAN_BACKGROUND`).
+        """
+        return StaticBackground(config)
+
+    def prime_background(self, background: StaticBackground, scans: Iterable[LaserScan | Any]) -> StaticBackground:
+        """Show ``background`` a recording's first scans (its first ``min_frames`` and ``min_seconds``) before they
+        are detected, so that they are judged as its later scans are; returns ``background``.
+
+        Without this, static clutter is a false person in every scan of the first ``min_seconds``, the time the
+        model needs to learn what never moved. Someone who stands still through all of that time is then static
+        in those scans too, as they would be afterwards anyway.
+        """
+        c = background.config
+        first = None
+        for k, s in enumerate(scans, start=1):
+            scan = check_scan(as_scan(s))
+            first = scan.stamp if first is None else first
+            background.update(scan_cloud(scan), None, scan.stamp)
+            elapsed = scan.stamp - first
+            if k >= c.min_frames and (elapsed >= c.min_seconds or elapsed <= 0):  # (no stamps: no time to wait for)
+                break
+        return background
 
     def _detect_same_geometry(self, scans: Sequence[LaserScan]) -> list[LaserDetection]:
         cfg = self.config

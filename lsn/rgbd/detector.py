@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from sklearn.base import BaseEstimator
 
+from lsn.background import StaticBackground
 from lsn.config import from_dict, to_dict
 from lsn.errors import ConfigError, InputError, ModelFileError, NoFloorError, NotFittedError
 from lsn.geometry import invert_pose, transform_points, validate_pose
@@ -33,7 +34,6 @@ from lsn.io.detections import DECIMALS, person_json, vector_json
 from lsn.io.frames import RGBDFrame  # the labelled frame fit trains on (re-exported by lsn.rgbd)
 from lsn.io.inputs import as_points
 from lsn.rgbd.assembly import assemble, hidden_sides
-from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.clustering import cluster_layers
 from lsn.rgbd.config import FEATURE_SECTIONS, INTERCHANGEABLE, DecisionConfig, SurfaceNormalConfig
 from lsn.rgbd.features import cluster_shapes, feature_names
@@ -544,7 +544,7 @@ class SurfaceNormalDetector(BaseEstimator):
         floor_tracker : FloorTracker, optional
             The floor of a sequence (:class:`lsn.rgbd.floor.FloorTracker`), updated with this cloud.
         background : StaticBackground, optional
-            What never moved in front of a fixed camera (:class:`lsn.rgbd.background.StaticBackground`),
+            What never moved in front of a fixed camera (:class:`lsn.background.StaticBackground`),
             updated with this cloud; detections standing on it are dropped unless their score is high.
         return_clusters : bool
             Fill :attr:`Detection.clusters` and :attr:`Detection.points`.

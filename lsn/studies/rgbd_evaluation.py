@@ -362,7 +362,7 @@ def fixed_camera_sequence(n_frames: int, seed: int = 6000, *, placement: str = "
     ``placement`` (:data:`PLACEMENTS`; or ``camera`` = height m, pitch down deg, roll deg, fixed) in a room
     corner looking at the room's centre, a Kinect v1 or an Xtion (drawn once), ``dt`` s between frames.
     ``n_torso_clutter`` more person-sized things stand on free floor in front of the camera (:func:`torso_clutter`). The static clutter is the same in every frame: the
-    case of :class:`lsn.rgbd.background.StaticBackground`.
+    case of :class:`lsn.background.StaticBackground`.
     """
 
     rng = np.random.default_rng(seed)
@@ -411,7 +411,7 @@ def sequence_rates(detector: SurfaceNormalDetector, frames: list[EvalSample], ba
     """:func:`f1_rates` of ``detector`` over one fixed camera's ``frames`` in order.
 
     Returns ``"single"`` (each frame on its own) and, with ``background`` (a
-    :class:`lsn.rgbd.background.StaticBackground`, reset first), ``"background"``: the same detections
+    :class:`lsn.background.StaticBackground`, reset first), ``"background"``: the same detections
     passed through it frame by frame, as ``detect(..., background=)`` does (a live camera), and
     ``"background_lookahead"``: through a second model of its config shown the first ``min_frames`` frames
     first (:meth:`~lsn.rgbd.detector.SurfaceNormalDetector.prime_background`), as ``lsn detect rgbd DIR_OR_BAG``

@@ -1,7 +1,8 @@
 """The package's layers (STYLE.md): every ``lsn`` import points to the same layer or one below.
 
 The layers, bottom to top: the ground floor (errors, geometry, config, data paths, the laser scan
-type, the npz reader, the model-file format), ``io``, the shared stages and evaluation, the three detectors,
+type, the npz reader, the model-file format), ``io``, the shared stages (the voxel grid, the compiled trees,
+the static background) and evaluation, the three detectors,
 tracking, the simulator, the studies, and the CLI. Imports inside functions count as well:
 a lazy import does not make an upward arrow legal.
 """
@@ -29,6 +30,7 @@ LAYERS: dict[str, int] = {
     "lsn.io": 2,
     "lsn.voxel_grid": 3,
     "lsn.trees": 3,
+    "lsn.background": 3,
     "lsn.eval": 3,
     "lsn.rgbd": 4,
     "lsn.laser": 4,

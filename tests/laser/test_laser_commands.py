@@ -70,7 +70,9 @@ def test_train_then_bench_on_a_bag(real_file, monkeypatch, capsys, tmp_path):
                                "--repeat", "1", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["scans"] == 83 and res["beams"] == 768 and res["scans_per_s"] > 0
-    assert set(res["ms_per_scan"]) == {"segmentation", "features", "classification", "pairing", "end_to_end"}
+    assert res["scans_per_s_without_background"] > 0  # detect_batch alone; scans_per_s includes the static background
+    assert set(res["ms_per_scan"]) == {"segmentation", "features", "classification", "pairing", "static_background",
+                                       "end_to_end"}
     assert res["clusters_per_scan"] >= 1  # the labelled legs at least
     # what was timed: lsn detect laser's defaults (the model's config, batch 256, one thread, no floor)
     assert res["batch_size"] == 256 and res["floor"].startswith("none") and res["threads"].startswith("1")

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from lsn.background import BackgroundConfig, StaticBackground
 from lsn.errors import InputError, NotFittedError
 from lsn.geometry import CameraIntrinsics
-from lsn.rgbd.background import BackgroundConfig, StaticBackground
 from lsn.sim import furniture
 from lsn.sim.camera import KINECT_V1, DepthCamera, robot_camera_pose
 from lsn.sim.geometry import box

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import lsn.cli as cli
+from lsn.background import StaticBackground
 from lsn.config import load_toml
 from lsn.io.cloud import read_cloud, write_cloud
-from lsn.rgbd.background import StaticBackground
 from lsn.rgbd.config import SurfaceNormalConfig
 from lsn.rgbd.detector import SurfaceNormalDetector
 from lsn.rgbd.floor import plane_of_pose

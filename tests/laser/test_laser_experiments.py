@@ -142,3 +142,24 @@ def test_realscan_steps_quick(real_data, tmp_path):
     assert rows[1]["negative_2:left_scan_in_training"] == "True" and rows[3]["negative_2:right_scan_in_training"] == "True"
     assert rows[4]["negative_2:left_scan_in_training"] == "False"
     assert all(r["negative_2:rear_scan_in_training"] == "False" for r in rows.values())
+
+
+def test_realscan_background_quick(real_data, tmp_path):
+    _run("laser_realscan", tmp_path, "--parts", "background")
+    rows = read_csv(tmp_path / "background.csv")
+    by = {(r["recording"], r["scanner"], r["min_score"], r["background"]): r for r in rows}
+    assert {k[3] for k in by} == {"on", "off"} and {k[2] for k in by} == {"0.5", "0.3"}
+    for (rec, scanner, thr, bg), on in by.items():
+        if bg != "on":
+            continue
+        off = by[(rec, scanner, thr, "off")]
+        # the background only takes people away: never more false people, never more people found
+        assert float(on["false_people_per_scan"]) <= float(off["false_people_per_scan"]) + 1e-12
+        if on["recall"]:
+            assert float(on["recall"]) <= float(off["recall"]) + 1e-12
+        if rec.startswith("benchmark"):  # the robot moves: nothing it follows is static
+            assert on == {**off, "background": "on"}
+    # a still scanner's furniture: with it, the simulated rooms hold far fewer false people
+    sim = [(float(by[k]["false_people_per_scan"]), float(by[k[:3] + ("off",)]["false_people_per_scan"]))
+           for k in by if k[0].startswith("simulated") and k[2] == "0.3" and k[3] == "on"]
+    assert len(sim) == 12 and sum(on for on, _ in sim) < 0.5 * sum(off for _, off in sim)

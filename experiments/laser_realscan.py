@@ -28,8 +28,8 @@ Parts (``--parts``, all by default):
   Training reads the real bags at k = 1-3 (``LaserTrainingConfig.decimate``), so k = 4 is a step no real scan
   of training had, and the benchmark bag is never in training at any step.
 * ``background`` -- what the still scanner's static background (``lsn detect laser``'s default:
-  :meth:`LaserLegDetector.static_background`, primed with the recording's first 10 s) changes, at the
-  person thresholds 0.5 (shipped) and 0.3 (``background.csv``): the benchmark bag (a moving robot; people
+  :meth:`LaserLegDetector.static_background`, primed with the recording's first 10 s) changes, with its
+  lower threshold while the scanner stands still and without (``background.csv``): the benchmark bag (a moving robot; people
   counted as in ``benchmark``), the positive bags (a still scanner; their labelled legs paired into people,
   :func:`lsn.laser.data.people_of_legs`; the shipped model was trained on them), every topic of the negative
   bag (a robot driving) and, for every scanner preset, new simulated furnished rooms seen by a still scanner
@@ -61,7 +61,7 @@ import numpy as np
 from lsn.config import to_dict
 from lsn.laser.classifiers import LegClassifier
 from lsn.laser.data import LEG_TRACKER_DIR, NEGATIVE_BAGS, NEGATIVE_TOPICS, POSITIVE_BAGS, ClusterSet
-from lsn.laser.detector import DEFAULT_MODEL, LaserLegDetector, apply_background
+from lsn.laser.detector import DEFAULT_MODEL, SCAN_BACKGROUND, LaserLegDetector
 from lsn.studies.experiment import pyplot, read_csv, results_root, save_figure, write_csv, write_json, write_run_config
 from lsn.studies.laser_evaluation import (
     benchmark_people,
@@ -353,51 +353,50 @@ def _steps(det: LaserLegDetector, thr0: float, quick: bool) -> tuple[dict, list[
     return {"steps": {str(r["factor"]): r for r in rows}}, rows
 
 
-BACKGROUND_THRESHOLDS = (0.5, 0.3)
-"""Person thresholds of the ``background`` part: the shipped one, and a lower one the background may allow."""
-
-
-def _with_background(det: LaserLegDetector, scans: list) -> tuple[list, list]:
-    """The detections of ``scans`` (one recording, in order) without and with a primed static background."""
-    plain = det.detect_batch(scans)
-    bg = det.prime_background(det.static_background(), scans)
-    return plain, apply_background(bg, scans, plain)
+BACKGROUND_RUNS = {"off": None, "static only": dataclasses.replace(SCAN_BACKGROUND, still_min_score=None),
+                   "on (default)": SCAN_BACKGROUND}
+"""The ``background`` part's runs: single scans; the static background keeping the detector's threshold; the
+default background, whose still scanner reports people from score 0.3."""
 
 
 def _background(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict]]:
-    """``det`` keeps every person (min_score 0): each threshold is applied afterwards (the background judges every
-    person on its own, so this equals thresholding inside the detector)."""
+    """``det``: the detector as shipped (threshold 0.5)."""
     from lsn.data import data_path
     from lsn.io.bag import read_labelled_scans
     from lsn.laser.data import people_of_legs
 
     rows: list[dict] = []
 
-    def add(recording: str, sensor: str, pairs: list[tuple[list, list]], truths: list | None) -> None:
-        for thr in BACKGROUND_THRESHOLDS:
-            for name, k in (("off", 0), ("on", 1)):
-                row = {"recording": recording, "scanner": sensor, "min_score": thr, "background": name,
-                       "scans": sum(len(p[k]) for p in pairs)}
-                if truths is None:
-                    row["false_people_per_scan"] = false_people_per_scan([d for p in pairs for d in p[k]], thr)
-                else:
-                    c = [benchmark_people(p[k], t, 0.5, thr)[0] for p, t in zip(pairs, truths)]  # FP in every scan
-                    tp, fp, fn, span = (sum(r[x] for r in c) for x in ("tp", "fp", "fn", "scans"))
-                    row |= {"scans": span, "precision": tp / max(tp + fp, 1), "recall": tp / max(tp + fn, 1),
-                            "f1": 2 * tp / max(2 * tp + fp + fn, 1), "false_people_per_scan": fp / max(span, 1)}
-                rows.append(row)
+    def runs(scans: list) -> dict[str, list]:
+        out = {}
+        for name, cfg in BACKGROUND_RUNS.items():
+            bg = None if cfg is None else det.prime_background(det.static_background(cfg), scans)
+            out[name] = det.detect_batch(scans, background=bg)
+        return out
+
+    def add(recording: str, sensor: str, dets: list[dict[str, list]], truths: list | None) -> None:
+        for name in BACKGROUND_RUNS:
+            row = {"recording": recording, "scanner": sensor, "background": name, "scans": sum(len(d[name]) for d in dets)}
+            if truths is None:
+                row["false_people_per_scan"] = false_people_per_scan([x for d in dets for x in d[name]])
+            else:
+                c = [benchmark_people(d[name], t, 0.5)[0] for d, t in zip(dets, truths)]  # FP in every scan of the span
+                tp, fp, fn, span = (sum(r[x] for r in c) for x in ("tp", "fp", "fn", "scans"))
+                row |= {"scans": span, "precision": tp / max(tp + fp, 1), "recall": tp / max(tp + fn, 1),
+                        "f1": 2 * tp / max(2 * tp + fp + fn, 1), "false_people_per_scan": fp / max(span, 1)}
+            rows.append(row)
 
     scans, truths = _benchmark_scans(quick)
-    add("benchmark person_following_outdoor_1 (robot moving)", "real", [_with_background(det, scans)], [truths])
+    add("benchmark person_following_outdoor_1 (robot moving)", "real", [runs(scans)], [truths])
     pos, pos_truths = [], []
     for bag in POSITIVE_BAGS[:2] if quick else POSITIVE_BAGS:
         labelled = read_labelled_scans(data_path(*LEG_TRACKER_DIR, bag), "/training_scan", "/leg_cluster_positions")
-        pos.append(_with_background(det, [s for s, _ in labelled]))
+        pos.append(runs([s for s, _ in labelled]))
         pos_truths.append([[(0, xy) for xy in people_of_legs(legs)] for _, legs in labelled])
     add("positive bags (still scanner; trained on)", "real", pos, pos_truths)
     for bag in NEGATIVE_BAGS:
         for topic in NEGATIVE_TOPICS:
-            add(f"{bag}:{topic} (robot driving)", "real", [_with_background(det, _negative_scans(bag, topic, quick))], None)
+            add(f"{bag}:{topic} (robot driving)", "real", [runs(_negative_scans(bag, topic, quick))], None)
     n_seq, n_frames = (1, 120) if quick else (4, 300)
     for i, scanner in enumerate(PEOPLE_SCANNERS):
         for n_people in (3, 0):
@@ -405,34 +404,33 @@ def _background(det: LaserLegDetector, quick: bool) -> tuple[dict, list[dict]]:
                                      scanner=scanner, clutter_per_m2=0.15, randomise_scanner=True,
                                      seed=EVAL_SEED + 500 + 10 * i + (1 if n_people == 0 else 0))
             recs = simulate(cfg)
-            pairs = [_with_background(det, r.scans) for r in recs]
+            dets = [runs(r.scans) for r in recs]
             if not n_people:
-                add("simulated furnished rooms, nobody (still scanner, 10 Hz, 30 s)", scanner, pairs, None)
+                add("simulated furnished rooms with nobody (still scanner at 10 Hz for 30 s)", scanner, dets, None)
                 continue
-            for thr in BACKGROUND_THRESHOLDS:
-                for name, k in (("off", 0), ("on", 1)):
-                    dets = [d for p in pairs for d in p[k]]
-                    c = sim_people_counts(dets, recs, radius=0.5, max_range=3.0, min_score=thr)
-                    w = sim_people_counts(dets, recs, radius=0.5, max_range=3.0, min_score=thr, min_speed=WALKING_SPEED)
-                    rows.append({"recording": "simulated furnished rooms, 3 walkers (still scanner, 10 Hz, 30 s)",
-                                 "scanner": scanner, "min_score": thr, "background": name, "scans": len(dets),
-                                 "recall": c["recall"], "recall_walking": w["recall"],
-                                 "false_people_per_scan": c["false_people_per_scan"]})
-    columns = ("recording", "scanner", "min_score", "background", "scans", "precision", "recall", "recall_walking",
-               "f1", "false_people_per_scan")
+            for name in BACKGROUND_RUNS:
+                flat = [x for d in dets for x in d[name]]
+                c = sim_people_counts(flat, recs, radius=0.5, max_range=3.0)
+                w = sim_people_counts(flat, recs, radius=0.5, max_range=3.0, min_speed=WALKING_SPEED)
+                rows.append({"recording": "simulated furnished rooms with 3 walkers (still scanner at 10 Hz for 30 s)",
+                             "scanner": scanner, "background": name, "scans": len(flat), "recall": c["recall"],
+                             "recall_walking": w["recall"], "false_people_per_scan": c["false_people_per_scan"]})
+    columns = ("recording", "scanner", "background", "scans", "precision", "recall", "recall_walking", "f1",
+               "false_people_per_scan")
     rows = [{k: r.get(k, "") for k in columns} for r in rows]
     for r in rows:
         logger.info("background: %s", {k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items() if v != ""})
 
-    def pick(rec: str, thr: float, key: str) -> dict:
-        return {f"{r['scanner']}:{r['background']}": r[key] for r in rows
-                if r["recording"].startswith(rec) and r["min_score"] == thr}
+    def pick(rec: str, key: str) -> dict:
+        return {f"{r['scanner']}:{r['background']}": r[key] for r in rows if r["recording"].startswith(rec)}
 
-    return {"background_benchmark_f1_0.5m": pick("benchmark", 0.5, "f1"),
-            "background_positive_f1_0.5m": pick("positive", 0.5, "f1"),
-            "background_sim_empty_false_people_per_scan": pick("simulated furnished rooms, nobody", 0.5,
+    return {"background_benchmark_f1_0.5m": pick("benchmark", "f1"),
+            "background_positive_f1_0.5m": pick("positive", "f1"),
+            "background_sim_empty_false_people_per_scan": pick("simulated furnished rooms with nobody",
                                                                 "false_people_per_scan"),
-            "background_sim_recall_3m_walking": pick("simulated furnished rooms, 3", 0.5, "recall_walking")}, rows
+            "background_sim_recall_3m_walking": pick("simulated furnished rooms with 3", "recall_walking"),
+            "background_sim_false_people_beside_walkers": pick("simulated furnished rooms with 3",
+                                                                "false_people_per_scan")}, rows
 
 
 def _speed(det: LaserLegDetector) -> dict:
@@ -491,7 +489,7 @@ def run(out: Path, quick: bool, model: Path, parts: tuple[str, ...]) -> dict:
         figures |= f
         write_csv(out / "steps.csv", rows)
     if "background" in parts:
-        f, rows = _background(det0, quick)
+        f, rows = _background(det, quick)
         figures |= f
         write_csv(out / "background.csv", rows)
     if "speed" in parts:

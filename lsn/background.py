@@ -80,6 +80,11 @@ class BackgroundConfig:
     move_tolerance: float = field(0.1, description="the model restarts when the camera pose moves farther than this (m)")
     turn_tolerance: float = field(3.0, description="... or turns more than this (deg)")
     max_changed_share: float = field(0.3, description="... or more than this share of the static pixels sees farther at once")
+    still_share: float = field(0.5, description="the sensor is still (still_) while at least this share of a frame's "
+                               "points seen in the height band lies on static surfaces")
+    still_min_score: float | None = field(
+        None, description="while the sensor is still, detections down to this score are reported: static clutter is "
+        "dropped there, so a lower threshold costs few false people (None: the detector's own threshold)")
 
     def __post_init__(self) -> None:
         if self.pixel_stride < 1 or self.min_frames < 1 or self.max_count < self.min_frames:
@@ -88,7 +93,9 @@ class BackgroundConfig:
             raise InputError(f"BackgroundConfig: need tol_const > 0, tol_quad >= 0, got {self.tol_const}, {self.tol_quad}")
         if not 0 <= self.height[0] < self.height[1]:
             raise InputError(f"BackgroundConfig.height must be 0 <= low < high, got {self.height}")
-        for name in ("min_static_share", "max_changed_share"):
+        if self.still_min_score is not None and not 0.0 <= self.still_min_score <= 1.0:
+            raise InputError(f"BackgroundConfig.still_min_score must lie in [0, 1] or be None, got {self.still_min_score}")
+        for name in ("min_static_share", "max_changed_share", "still_share"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"BackgroundConfig.{name} must lie in [0, 1], got {getattr(self, name)}")
         if not 0.0 <= self.min_seconds < math.inf:
@@ -120,6 +127,9 @@ class StaticBackground:
         Restarts after the camera moved (the first frame not counted).
     n_suppressed_ : int
         Detections :meth:`filter` dropped, all frames together.
+    still_ : bool
+        Whether the sensor was still at the last :meth:`update`: at least ``still_share`` of its points seen in the
+        height band lay on static surfaces (a moving sensor's never do, for ``min_frames`` and ``min_seconds``).
     """
 
     def __init__(self, config: BackgroundConfig = BackgroundConfig()) -> None:
@@ -127,7 +137,7 @@ class StaticBackground:
 
     def reset(self) -> StaticBackground:
         """Forget the surfaces (the next :meth:`update` starts again); the counters stay. Returns ``self``."""
-        for name in ("depth_", "count_", "since_", "pose_", "n_frames_", "_shape", "_static", "_floor", "_stamp"):
+        for name in ("depth_", "count_", "since_", "pose_", "n_frames_", "_shape", "_static", "_floor", "_stamp", "still_"):
             vars(self).pop(name, None)
         return self
 
@@ -226,6 +236,7 @@ class StaticBackground:
             with np.errstate(invalid="ignore"):
                 static &= now - self.since_ >= c.min_seconds
         self._static = static[band]
+        self.still_ = bool(len(band)) and np.count_nonzero(self._static) >= c.still_share * len(band)
         return self
 
     def is_static(self, floor_xy: np.ndarray) -> np.ndarray:

@@ -74,7 +74,7 @@ def bench(
     t_all = _best(default, repeat)
     t_plain = _best(lambda: [detector.detect_batch(b) for b in batches], repeat)
     plain = [detector.detect_batch(b) for b in batches]
-    t_bg = _best(lambda: [apply_background(bg, b, d) for bg in [detector.static_background()]
+    t_bg = _best(lambda: [apply_background(bg, b, d, cfg.pairing.min_score) for bg in [detector.static_background()]
                           for b, d in zip(batches, plain)], repeat)
     n_single = min(n, 200)
     t_single = _best(lambda: [detector.detect(s) for s in scans[:n_single]], max(1, repeat // 2))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import sys
@@ -52,13 +53,16 @@ def _detect_args(p: argparse.ArgumentParser) -> None:
                    help=f"a preset overriding segmentation/pairing: {_PIPELINE_HELP}")
     p.add_argument("--threshold", type=float, default=None, metavar="SCORE",
                    help="people whose person score (0-1, in the output) is lower are dropped (default: the model's "
-                   "pairing.min_score, 0.5 for the shipped one; higher: fewer false people, fewer people found)")
+                   "pairing.min_score, 0.5 for the shipped one, and 0.3 while the scanner stands still, where the static "
+                   "background drops the clutter; given, it holds still or moving; higher: fewer false people, fewer "
+                   "people found)")
     p.add_argument("--json", action="store_true", help="one JSON frame per scan: people and legs (README: Output schema)")
     p.add_argument("--batch", type=positive_int, default=256, help="scans processed at once (default 256)")
     p.add_argument("--keep-static", action="store_true",
                    help="also report people standing on what never moved (by default a still scanner's static "
                    "background, lsn.background, drops them once the beams have seen them for 10 s with nothing farther "
-                   "seen there, unless they score >= 0.97; a moving robot gets no suppression)")
+                   "seen there, unless they score >= 0.97; a moving robot gets no suppression), and keep the person "
+                   "threshold at 0.5 while the scanner stands still")
     p.add_argument("--no-lookahead", action="store_true",
                    help="judge each scan by the scans before it only (as a live scanner's are); by default the static "
                    "background first sees the recording's first 10 s, so that a chair is no person in those scans either")
@@ -70,7 +74,12 @@ def _detect(args: argparse.Namespace) -> int:
     if args.batch < 1:
         raise InputError(f"--batch must be >= 1, got {args.batch}")
     det = _load_detector(args.model, args.pipeline, args.threshold)
-    background = None if args.keep_static else det.static_background()
+    background = None
+    if not args.keep_static:  # a threshold asked for holds while the scanner is still too
+        from lsn.laser.detector import SCAN_BACKGROUND
+
+        still = SCAN_BACKGROUND.still_min_score if args.threshold is None else args.threshold
+        background = det.static_background(dataclasses.replace(SCAN_BACKGROUND, still_min_score=still))
     if background is not None and not args.no_lookahead:
         det.prime_background(background, iter_scans(args.bag, args.topic))
     out = sys.stdout

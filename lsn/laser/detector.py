@@ -56,30 +56,49 @@ SCAN_BACKGROUND = BackgroundConfig(
     height=(0.0, 1.0),  # the beams lie at z = 0 of the scan frame, the model's "floor frame"
     tol_const=0.05,  # laser range noise is 1-3 cm (a Kinect's 3 cm + 0.006 r^2 stays for the depth camera)
     tol_quad=0.005,
+    radius=0.1,  # about each leg of a person (a person is static when all its legs are): a leg's beams, not the
+    # robot's own frame beside someone who stands 0.5 m in front of the scanner
     min_frames=100,
     max_count=100,
     min_seconds=10.0,
+    still_min_score=0.3,
 )
 """The static background of a still laser scanner (:meth:`LaserLegDetector.static_background`): a beam's range is
 static once the beam has read it in 100 scans over at least 10 s with nothing farther seen there. Not the depth
 camera's 10 frames: a robot that stops behind a person who stops too sees that person on the same beams (the
 benchmark bag's followed person lost 0.9 points of recall at 10 scans and 10 s, none at 100 scans and 10 s),
 and 10 scans are a quarter of a second at 40 Hz. A person who walked in is never static where they stand (the
-beams saw past them before), however long they then stand."""
+beams saw past them before), however long they then stand.
+
+While the scanner is still (half of its beams on static surfaces: none of a moving robot's scans, 99 % of the
+positive bags'), people are reported from person score 0.3 instead of the detector's threshold: the false
+people a single scan's 0.5 keeps out are mostly static clutter, which the background drops. 0.3 is the lowest
+threshold whose false people stay within 0.2 a scan on every simulated scanner preset in validation rooms
+(seeds 70,000+, still scanner at 10 Hz for 30 s, with walkers and empty; 0.2 gave 0.27 beside the walkers of
+one preset)."""
 
 def apply_background(background: StaticBackground, scans: Sequence[LaserScan],
-                     detections: Sequence[LaserDetection]) -> list[LaserDetection]:
+                     detections: Sequence[LaserDetection], min_score: float) -> list[LaserDetection]:
     """``detections`` of ``scans`` (in recording order) without the people on what never moved: each scan updates
-    ``background`` (:meth:`LaserLegDetector.static_background`) first; legs are left as they are."""
+    ``background`` (:meth:`LaserLegDetector.static_background`) first; a person is static when each of its legs is
+    (the beams within the background's ``radius`` of the leg), and is then dropped unless it scores ``keep_score``.
+    People below ``min_score`` go too, unless the scanner is still (``background.still_``) and they reach the
+    background's ``still_min_score``. Legs are left as they are."""
+    c = background.config
     out = list(detections)
     trig: dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]] = {}  # cos, sin of a scan geometry's beams
     for k, (scan, d) in enumerate(zip(scans, out, strict=True)):
         background.update(scan_cloud(scan, trig), None, scan.stamp)  # the scan frame is the background's floor frame
-        if len(d.people):
-            keep = background.keep(d.people.positions, d.people.scores)
-            if not keep.all():
-                p = d.people
-                out[k] = dataclasses.replace(d, people=People(p.positions[keep], p.scores[keep], p.legs[keep]))
+        p = d.people
+        if not len(p):
+            continue
+        static_leg = background.is_static(d.legs)
+        static = np.where(p.legs >= 0, static_leg[np.maximum(p.legs, 0)], True).all(axis=1) & (p.legs >= 0).any(axis=1)
+        floor = c.still_min_score if background.still_ and c.still_min_score is not None else min_score
+        keep = (~static | (p.scores >= c.keep_score)) & (p.scores >= floor)
+        background.n_suppressed_ += int(np.count_nonzero(~keep & (p.scores >= floor)))
+        if not keep.all():
+            out[k] = dataclasses.replace(d, people=People(p.positions[keep], p.scores[keep], p.legs[keep]))
     return out
 
 
@@ -335,15 +354,21 @@ class LaserLegDetector(BaseEstimator):
         """
         self._check_fitted()
         scans = [check_scan(as_scan(s)) for s in scans]
+        pairing = self.config.pairing
+        low = None if background is None else background.config.still_min_score
+        if low is not None and low < pairing.min_score:  # a still scanner's people may score less: keep them for now
+            pairing = dataclasses.replace(pairing, min_score=low)
         out: list[LaserDetection] = []
         i = 0
         while i < len(scans):
             j = i + 1
             while j < len(scans) and scans[j].n_beams == scans[i].n_beams:
                 j += 1
-            out.extend(self._detect_same_geometry(scans[i:j]))
+            out.extend(self._detect_same_geometry(scans[i:j], pairing))
             i = j
-        return out if background is None else apply_background(background, scans, out)
+        if background is None:
+            return out
+        return apply_background(background, scans, out, self.config.pairing.min_score)
 
     @staticmethod
     def static_background(config: BackgroundConfig = SCAN_BACKGROUND) -> StaticBackground:
@@ -375,7 +400,7 @@ class LaserLegDetector(BaseEstimator):
                 break
         return background
 
-    def _detect_same_geometry(self, scans: Sequence[LaserScan]) -> list[LaserDetection]:
+    def _detect_same_geometry(self, scans: Sequence[LaserScan], pairing: PairingConfig) -> list[LaserDetection]:
         cfg = self.config
         # Step 1-2: clusters and their features, for the whole batch at once.
         seg, X = scan_features(scans, cfg.segmentation, cfg.features)
@@ -387,9 +412,9 @@ class LaserLegDetector(BaseEstimator):
         n_clusters = np.bincount(seg.scan, minlength=len(scans))
         if self.person_classifier_ is not None:
             # Step 4: person hypotheses (pairs, lone legs) scored by the person model, the best kept.
-            hyp = person_candidates(cent, scores, seg.widths(), occluded, seg.scan, len(scans), cfg.pairing)
+            hyp = person_candidates(cent, scores, seg.widths(), occluded, seg.scan, len(scans), pairing)
             p_scores = self.person_classifier_.decision_scores(hyp.features) if len(hyp) else np.zeros(0)
-            people, leg_idx, lb = people_from_hypotheses(hyp, p_scores, scores, seg.scan, len(scans), cfg.pairing,
+            people, leg_idx, lb = people_from_hypotheses(hyp, p_scores, scores, seg.scan, len(scans), pairing,
                                                          cfg.classifier.threshold)
             return [
                 LaserDetection(scan.stamp, cent[leg_idx[a:b]], scores[leg_idx[a:b]], p, int(k), scan.frame_id)
@@ -399,7 +424,7 @@ class LaserLegDetector(BaseEstimator):
         leg_scan = seg.scan[leg_idx]
         bounds = np.searchsorted(leg_scan, np.arange(len(scans) + 1))
         # Step 4: pair legs into people (all scans at once).
-        people = pair_legs_batch(cent[leg_idx], scores[leg_idx], leg_scan, len(scans), cfg.pairing, occluded[leg_idx])
+        people = pair_legs_batch(cent[leg_idx], scores[leg_idx], leg_scan, len(scans), pairing, occluded[leg_idx])
         legs = cent[leg_idx]
         leg_scores = scores[leg_idx]
         return [

@@ -28,15 +28,16 @@ def _walker(t: float, arrive: float) -> np.ndarray:
     return np.array([[STAND[0] + swing, y - 0.1, 0.06], [STAND[0] - swing, y + 0.1, 0.06]])
 
 
-def _scans(seconds: float, arrive: float = 15.0, turn_deg: float = 0.0, seed: int = 0) -> list[LaserScan]:
+def _scans(seconds: float, arrive: float = 15.0, turn_deg: float = 0.0, seed: int = 0,
+           posts: np.ndarray = POSTS, walls: list[list[float]] = WALL) -> list[LaserScan]:
     """A still scanner (or one turning ``turn_deg`` a scan) seeing the posts from the first scan and the walker from
     ``arrive`` on, who then stands still at STAND to the end."""
     rng = np.random.default_rng(seed)
     out = []
     for k in range(int(seconds * RATE)):
         t = k / RATE
-        circles = POSTS if t < arrive else np.vstack([POSTS, _walker(t, arrive)])
-        scene = Scene2D(circles=circles.copy(), segments=np.array(WALL, dtype=np.float64))
+        circles = posts if t < arrive else np.vstack([posts, _walker(t, arrive)])
+        scene = Scene2D(circles=circles.copy(), segments=np.array(walls, dtype=np.float64))
         if turn_deg:
             a = np.radians(turn_deg * k)
             rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
@@ -74,14 +75,33 @@ def test_posts_that_never_moved_are_no_person_and_the_walker_stays_one_however_l
     bg = detector.prime_background(detector.static_background(), still)
     seen = detector.detect_batch(still, background=bg)
     assert sum(_near(d, posts) for d in seen) == 0  # primed: not even in the first 10 s
-    # the walker (y > 0): in every scan the plain detector found him in, he is found, also 20 s after he stopped
+    # the walker (y > 0): in every scan the plain detector found him in, he is found, also 20 s after he stopped;
+    # and while the scanner stands still, in the scans where he scores 0.3-0.5 too (stepping legs merged)
+    gained = 0
     for d0, d in zip(plain, seen):
-        assert _walker_people(d) == _walker_people(d0)
+        assert _walker_people(d) >= _walker_people(d0)
+        gained += _walker_people(d) > _walker_people(d0)
+    assert 1 <= gained <= 0.05 * len(still)
+    assert all(s >= 0.3 for d in seen for s in d.people.scores)
     standing = [d for d in seen[int(20 * RATE):]]
     assert sum(_near(d, STAND) for d in standing) >= 0.9 * len(standing)
-    assert bg.n_suppressed_ >= 0.9 * len(still) and bg.n_resets_ == 0
+    assert bg.n_suppressed_ >= 0.9 * len(still) and bg.n_resets_ == 0 and bg.still_
     # legs are left as they are: only people are judged
-    assert [len(d.legs) for d in seen] == [len(d.legs) for d in plain]
+    for d0, d in zip(plain, seen):
+        assert all(np.any(np.all(np.isclose(d.legs, leg), axis=1)) for leg in d0.legs)
+
+
+def test_a_person_who_stops_just_in_front_of_a_cabinet_stays_a_person(detector):
+    """Someone who stops 0.15 m in front of a cabinet that has stood there for 40 s stays a person: the beams at his
+    legs saw the cabinet before he came."""
+    walls = WALL + [[STAND[0] + 0.15, STAND[1] - 0.6, STAND[0] + 0.15, STAND[1] + 0.6]]
+    scans = _scans(40.0, walls=walls)
+    plain = detector.detect_batch(scans)
+    seen = detector.detect_batch(scans, background=detector.prime_background(detector.static_background(), scans))
+    standing = range(int(20 * RATE), len(scans))  # he stands still from 18 s on
+    found = [_near(plain[k], STAND, 0.2) for k in standing]
+    assert sum(found) >= 0.5 * len(standing)
+    assert all(_near(seen[k], STAND, 0.2) >= f for k, f in zip(standing, found))
 
 
 def test_a_live_background_learns_the_posts_in_10_s_and_a_turning_scanner_gets_no_suppression(detector, still):
@@ -120,12 +140,15 @@ def test_min_seconds_needs_stamps_and_counts_from_when_the_surface_was_first_see
         bg.update(cloud, np.eye(4), float("nan"))
     with pytest.raises(InputError, match="min_seconds"):
         BackgroundConfig(min_seconds=-1.0)
+    with pytest.raises(InputError, match="still_min_score"):
+        BackgroundConfig(still_min_score=1.5)
     here = np.array([[2.0, 0.0]])
     for t in (0.0, 0.5, 0.9):
         bg.update(cloud, np.eye(4), t)
         assert not bg.is_static(here)[0]  # three frames, but less than 1 s
+    assert not bg.still_
     bg.update(cloud, np.eye(4), 1.0)
-    assert bg.is_static(here)[0]
+    assert bg.is_static(here)[0] and bg.still_  # every point on a static surface
     far = cloud.copy()
     far[0, 0] = 2.5  # the first beam now reads farther: its surface is new and its time starts again
     bg.update(far, np.eye(4), 1.1)
@@ -150,18 +173,23 @@ def test_detect_laser_drops_the_posts_of_a_recording_unless_told_to_keep_them(st
     bag = write_scans(tmp_path / "still.bag", "/scan", still)
     posts = POSTS[:, :2].mean(axis=0)
 
+    scores: list[float] = []
+
     def people(*extra: str) -> list[np.ndarray]:
         monkeypatch.setattr("sys.argv", ["lsn", "detect", "laser", str(bag), "--json", *extra])
         assert main() == 0
         frames = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
         assert len(frames) == len(still)
+        scores[:] = [p["score"] for f in frames for p in f["people"]]
         return [np.array([p["position"][:2] for p in f["people"]]).reshape(-1, 2) for f in frames]
 
     def on_posts(frames: list[np.ndarray]) -> int:
         return sum(int(np.count_nonzero(np.hypot(*(xy - posts).T) <= 0.35)) for xy in frames)
 
     assert on_posts(people()) == 0
-    assert on_posts(people("--keep-static")) >= 0.9 * len(still)
+    assert min(scores) >= 0.3 and any(sc < 0.5 for sc in scores)  # a still scanner's threshold
+    assert on_posts(people("--threshold", "0.5")) == 0 and min(scores) >= 0.5  # one asked for holds
+    assert on_posts(people("--keep-static")) >= 0.9 * len(still) and min(scores) >= 0.5
     live = on_posts(people("--no-lookahead"))
     assert 10 * RATE <= live <= 12 * RATE
     monkeypatch.setattr("sys.argv", ["lsn", "detect", "laser", str(bag)])

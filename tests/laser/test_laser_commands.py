@@ -112,9 +112,13 @@ def test_detect_threshold_keeps_people_at_or_above_it(real_file, monkeypatch, ca
         assert _main(monkeypatch, ["detect", "laser", bag, "--topic", "/training_scan", "--json", *extra]) == 0
         return [p["score"] for line in capsys.readouterr().out.splitlines() for p in json.loads(line)["people"]]
 
-    default, low, high = scores(), scores("--threshold", "0.2"), scores("--threshold", "0.8")
-    assert min(default) >= 0.5 and min(low) >= 0.2 and min(high) >= 0.8  # the shipped model's 0.5 by default
-    assert len(high) < len(default) < len(low)
-    assert sorted(s for s in low if s >= 0.5) == sorted(default)  # the same people, only the cut moves
+    default, half, low, high = scores(), scores("--threshold", "0.5"), scores("--threshold", "0.2"), scores(
+        "--threshold", "0.8")
+    # a still scanner (this bag's): 0.3 by default, where the static background drops the clutter; 0.5 (the shipped
+    # model's) without the background
+    assert min(default) >= 0.3 and min(scores("--keep-static")) >= 0.5
+    assert min(half) >= 0.5 and min(low) >= 0.2 and min(high) >= 0.8
+    assert len(high) < len(half) < len(default) < len(low)
+    assert sorted(s for s in low if s >= 0.5) == sorted(half)  # the same people, only the cut moves
     assert _main(monkeypatch, ["detect", "laser", bag, "--topic", "/training_scan", "--threshold", "1.5"]) == 1
     assert "--threshold" in capsys.readouterr().err

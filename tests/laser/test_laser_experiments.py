@@ -147,19 +147,23 @@ def test_realscan_steps_quick(real_data, tmp_path):
 def test_realscan_background_quick(real_data, tmp_path):
     _run("laser_realscan", tmp_path, "--parts", "background")
     rows = read_csv(tmp_path / "background.csv")
-    by = {(r["recording"], r["scanner"], r["min_score"], r["background"]): r for r in rows}
-    assert {k[3] for k in by} == {"on", "off"} and {k[2] for k in by} == {"0.5", "0.3"}
-    for (rec, scanner, thr, bg), on in by.items():
-        if bg != "on":
+    by = {(r["recording"], r["scanner"], r["background"]): r for r in rows}
+    assert {k[2] for k in by} == {"off", "static only", "on (default)"}
+    for (rec, scanner, run), static in by.items():
+        if run != "static only":
             continue
-        off = by[(rec, scanner, thr, "off")]
-        # the background only takes people away: never more false people, never more people found
-        assert float(on["false_people_per_scan"]) <= float(off["false_people_per_scan"]) + 1e-12
-        if on["recall"]:
-            assert float(on["recall"]) <= float(off["recall"]) + 1e-12
-        if rec.startswith("benchmark"):  # the robot moves: nothing it follows is static
-            assert on == {**off, "background": "on"}
-    # a still scanner's furniture: with it, the simulated rooms hold far fewer false people
-    sim = [(float(by[k]["false_people_per_scan"]), float(by[k[:3] + ("off",)]["false_people_per_scan"]))
-           for k in by if k[0].startswith("simulated") and k[2] == "0.3" and k[3] == "on"]
-    assert len(sim) == 12 and sum(on for on, _ in sim) < 0.5 * sum(off for _, off in sim)
+        off, on = by[(rec, scanner, "off")], by[(rec, scanner, "on (default)")]
+        # the static background only takes people away; the still scanner's lower threshold only adds them
+        assert float(static["false_people_per_scan"]) <= float(off["false_people_per_scan"]) + 1e-12
+        if static["recall"]:
+            assert float(static["recall"]) <= float(off["recall"]) + 1e-12
+            assert float(on["recall"]) >= float(static["recall"]) - 1e-12
+        if rec.startswith("benchmark"):  # the robot moves: never still, nothing it follows is static
+            assert static == {**off, "background": "static only"} and on == {**off, "background": "on (default)"}
+    # a still scanner's furniture: the simulated rooms hold far fewer false people with it
+    sim = [(float(by[k]["false_people_per_scan"]), float(by[k[:2] + ("off",)]["false_people_per_scan"]))
+           for k in by if k[0].startswith("simulated") and k[2] == "static only"]
+    assert len(sim) == 12 and sum(s for s, _ in sim) < 0.5 * sum(o for _, o in sim)
+    walk = [(float(by[k]["recall_walking"]), float(by[k[:2] + ("static only",)]["recall_walking"]))
+            for k in by if k[0].startswith("simulated furnished rooms with 3") and k[2] == "on (default)"]
+    assert sum(on for on, _ in walk) > sum(st for _, st in walk)  # the lower threshold finds more walkers

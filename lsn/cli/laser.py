@@ -60,12 +60,12 @@ def _detect_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch", type=positive_int, default=256, help="scans processed at once (default 256)")
     p.add_argument("--keep-static", action="store_true",
                    help="also report people standing on what never moved (by default a still scanner's static "
-                   "background, lsn.background, drops them once the beams have seen them for 10 s with nothing farther "
+                   "background, lsn.background, drops them once the beams have seen them for 5 s with nothing farther "
                    "seen there, unless they score >= 0.97; a moving robot gets no suppression), and keep the person "
                    "threshold at 0.5 while the scanner stands still")
     p.add_argument("--no-lookahead", action="store_true",
                    help="judge each scan by the scans before it only (as a live scanner's are); by default the static "
-                   "background first sees the recording's first 10 s, so that a chair is no person in those scans either")
+                   "background first sees the recording's first 5 s, so that a chair is no person in those scans either")
 
 
 def _detect(args: argparse.Namespace) -> int:

@@ -58,17 +58,18 @@ SCAN_BACKGROUND = BackgroundConfig(
     tol_quad=0.005,
     radius=0.1,  # about each leg of a person (a person is static when all its legs are): a leg's beams, not the
     # robot's own frame beside someone who stands 0.5 m in front of the scanner
-    min_frames=100,
-    max_count=100,
-    min_seconds=10.0,
+    min_frames=50,
+    max_count=50,
+    min_seconds=5.0,
     still_min_score=0.3,
 )
 """The static background of a still laser scanner (:meth:`LaserLegDetector.static_background`): a beam's range is
-static once the beam has read it in 100 scans over at least 10 s with nothing farther seen there. Not the depth
-camera's 10 frames: a robot that stops behind a person who stops too sees that person on the same beams (the
-benchmark bag's followed person lost 0.9 points of recall at 10 scans and 10 s, none at 100 scans and 10 s),
-and 10 scans are a quarter of a second at 40 Hz. A person who walked in is never static where they stand (the
-beams saw past them before), however long they then stand.
+static once the beam has read it in 50 scans over at least 5 s with nothing farther seen there. Not the depth
+camera's 10 frames: a robot that stops behind a person who stops too sees that person on the same beams, and 10
+scans are a quarter of a second at 40 Hz (the benchmark bag's followed person, 10 Hz: recall lost 0.9 points with
+10 scans over 10 s, 1.2 with 30 over 3 s, none with 50 over 5 s or 100 over 10 s; the shorter, the shorter a
+recording may be and still be judged). A person who walked in is never static where they stand (the beams saw
+past them before), however long they then stand.
 
 While the scanner is still (half of its beams on static surfaces: none of a moving robot's scans, 99 % of the
 positive bags'), people are reported from person score 0.3 instead of the detector's threshold: the false

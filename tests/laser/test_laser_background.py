@@ -74,7 +74,7 @@ def test_posts_that_never_moved_are_no_person_and_the_walker_stays_one_however_l
     assert sum(_near(d, posts) for d in plain) >= 0.9 * len(still)  # without it: a false person in nearly every scan
     bg = detector.prime_background(detector.static_background(), still)
     seen = detector.detect_batch(still, background=bg)
-    assert sum(_near(d, posts) for d in seen) == 0  # primed: not even in the first 10 s
+    assert sum(_near(d, posts) for d in seen) == 0  # primed: not even in the first 5 s
     # the walker (y > 0): in every scan the plain detector found him in, he is found, also 20 s after he stopped;
     # and while the scanner stands still, in the scans where he scores 0.3-0.5 too (stepping legs merged)
     gained = 0
@@ -104,12 +104,12 @@ def test_a_person_who_stops_just_in_front_of_a_cabinet_stays_a_person(detector):
     assert all(_near(seen[k], STAND, 0.2) >= f for k, f in zip(standing, found))
 
 
-def test_a_live_background_learns_the_posts_in_10_s_and_a_turning_scanner_gets_no_suppression(detector, still):
+def test_a_live_background_learns_the_posts_in_5_s_and_a_turning_scanner_gets_no_suppression(detector, still):
     posts = POSTS[:, :2].mean(axis=0)
     live = detector.detect_batch(still, background=detector.static_background())
     first = [k for k, d in enumerate(live) if _near(d, posts) == 0]
-    assert 10 * RATE <= first[0] <= 12 * RATE  # reported for the first 10 s (and 100 scans), then not
-    assert sum(_near(d, posts) for d in live[int(12 * RATE):]) == 0
+    assert 5 * RATE <= first[0] <= 7 * RATE  # reported for the first 5 s (and 50 scans), then not
+    assert sum(_near(d, posts) for d in live[int(7 * RATE):]) == 0
     # a scanner turning 0.5 deg a scan sees the posts on other beams every scan: nothing is static
     turning = _scans(25.0, arrive=100.0, turn_deg=0.5)
     bg = detector.prime_background(detector.static_background(), turning)
@@ -117,16 +117,16 @@ def test_a_live_background_learns_the_posts_in_10_s_and_a_turning_scanner_gets_n
         [len(d.people) for d in detector.detect_batch(turning)]
 
 
-def test_a_person_standing_in_front_of_a_robot_that_stopped_is_kept_for_10_s_and_100_scans(detector):
+def test_a_person_standing_in_front_of_a_robot_that_stopped_is_kept_for_5_s_and_50_scans(detector):
     """What min_seconds is for: 40 Hz scans of someone standing still from the first scan (a robot that stopped
     behind the person it follows) -- ten scans were a quarter of a second."""
     rng = np.random.default_rng(3)
     scene = Scene2D(circles=np.array([[1.5, -0.1, 0.06], [1.5, 0.1, 0.06]]), segments=np.array(WALL, dtype=np.float64))
-    scans = [cast(scene, noise=0.004, rng=rng, stamp=k / 40.0)[0] for k in range(480)]  # 12 s
+    scans = [cast(scene, noise=0.004, rng=rng, stamp=k / 40.0)[0] for k in range(280)]  # 7 s
     out = detector.detect_batch(scans, background=detector.static_background())
     found = [len(d.people) for d in out]
-    assert all(found[: 400])  # kept through the first 10 s
-    assert not any(found[int(10.2 * 40):])  # then it is static, as a chair would be
+    assert all(found[: 200])  # kept through the first 5 s (200 scans)
+    assert not any(found[int(5.2 * 40):])  # then it is static, as a chair would be
     frames_only = StaticBackground(dataclasses.replace(SCAN_BACKGROUND, min_frames=10, max_count=50, min_seconds=0.0))
     assert not any(len(d.people) for d in detector.detect_batch(scans, background=frames_only)[20:])
 
@@ -191,7 +191,7 @@ def test_detect_laser_drops_the_posts_of_a_recording_unless_told_to_keep_them(st
     assert on_posts(people("--threshold", "0.5")) == 0 and min(scores) >= 0.5  # one asked for holds
     assert on_posts(people("--keep-static")) >= 0.9 * len(still) and min(scores) >= 0.5
     live = on_posts(people("--no-lookahead"))
-    assert 10 * RATE <= live <= 12 * RATE
+    assert 5 * RATE <= live <= 7 * RATE
     monkeypatch.setattr("sys.argv", ["lsn", "detect", "laser", str(bag)])
     assert main() == 0
     assert "static background: dropped" in capsys.readouterr().out.splitlines()[-1]

@@ -75,7 +75,7 @@ While the scanner is still (half of its beams on static surfaces: none of a movi
 positive bags'), people are reported from person score 0.3 instead of the detector's threshold: the false
 people a single scan's 0.5 keeps out are mostly static clutter, which the background drops. 0.3 is the lowest
 threshold whose false people stay within 0.2 a scan on every simulated scanner preset in validation rooms
-(seeds 70,000+, still scanner at 10 Hz for 30 s, with walkers and empty; 0.2 gave 0.27 beside the walkers of
+(seeds 70,000+, still scanner at 10 Hz for 30 s, with walkers and empty; 0.2 gave 0.26 beside the walkers of
 one preset)."""
 
 def apply_background(background: StaticBackground, scans: Sequence[LaserScan],

@@ -346,7 +346,9 @@ class LaserLegDetector(BaseEstimator):
         background : StaticBackground, optional
             What never moved in front of a still scanner (:meth:`static_background`): the scans, in recording
             order, update it, and people standing on it are dropped unless they score its ``keep_score``
-            (their legs stay in ``legs``). Keep passing the same one for the scans that follow.
+            (their legs stay in ``legs``); while the scanner is still, people count from its ``still_min_score``.
+            Keep passing the same one for the scans that follow. It reads the scans' stamps: scans without
+            (tuples, stamp 0) never make anything static.
 
         Raises
         ------

@@ -70,9 +70,9 @@ class BackgroundConfig:
     tol_const: float = field(0.03, description="depth tolerance of 'the same surface': constant term (m)")
     tol_quad: float = field(0.006, description="... and coefficient of depth squared (1/m; 3 sigma of a Kinect v1)")
     min_frames: int = field(10, description="frames a surface must be seen at a pixel before it is static there")
+    min_seconds: float = field(0.0, description="... and for at least this long (s; the frames' stamps) since it was "
+                               "first seen")
     max_count: int = field(50, description="the surface's depth is a running mean over at most this many frames")
-    min_seconds: float = field(0.0, description="... and seen for at least this long (s; the frames' stamps) before "
-                               "it is static")
     height: tuple[float, float] = field((0.2, 2.2), description="heights above the floor of the points that judge a detection (m)")
     radius: float = field(0.3, description="points within this floor distance of a detection's floor position judge it (m)")
     min_static_share: float = field(0.6, description="a detection is static when at least this share of its points is")
@@ -83,8 +83,9 @@ class BackgroundConfig:
     still_share: float = field(0.5, description="the sensor is still (still_) while at least this share of a frame's "
                                "points seen in the height band lies on static surfaces")
     still_min_score: float | None = field(
-        None, description="while the sensor is still, detections down to this score are reported: static clutter is "
-        "dropped there, so a lower threshold costs few false people (None: the detector's own threshold)")
+        None, description="while the sensor is still, people down to this score are reported: static clutter is "
+        "dropped there, so a lower threshold costs few false people (read by LaserLegDetector.detect_batch; None: the "
+        "detector's own threshold)")
 
     def __post_init__(self) -> None:
         if self.pixel_stride < 1 or self.min_frames < 1 or self.max_count < self.min_frames:

@@ -71,11 +71,16 @@ def bench(
         for b in batches:
             detector.detect_batch(b, background=bg)
 
+    plain = [detector.detect_batch(b) for b in batches]
+
+    def background_alone() -> None:  # the same background on the detections of detect_batch alone
+        bg = detector.static_background()
+        for b, d in zip(batches, plain):
+            apply_background(bg, b, d, cfg.pairing.min_score)
+
     t_all = _best(default, repeat)
     t_plain = _best(lambda: [detector.detect_batch(b) for b in batches], repeat)
-    plain = [detector.detect_batch(b) for b in batches]
-    t_bg = _best(lambda: [apply_background(bg, b, d, cfg.pairing.min_score) for bg in [detector.static_background()]
-                          for b, d in zip(batches, plain)], repeat)
+    t_bg = _best(background_alone, repeat)
     n_single = min(n, 200)
     t_single = _best(lambda: [detector.detect(s) for s in scans[:n_single]], max(1, repeat // 2))
     # Stage by stage on the same batches.

@@ -78,6 +78,9 @@ threshold whose false people stay within 0.2 a scan on every simulated scanner p
 (seeds 70,000+, still scanner at 10 Hz for 30 s, with walkers and empty; 0.2 gave 0.26 beside the walkers of
 one preset)."""
 
+_Trig = dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]]  # cos, sin of the beams by scan geometry
+
+
 def apply_background(background: StaticBackground, scans: Sequence[LaserScan],
                      detections: Sequence[LaserDetection], min_score: float) -> list[LaserDetection]:
     """``detections`` of ``scans`` (in recording order) without the people on what never moved: each scan updates
@@ -87,7 +90,7 @@ def apply_background(background: StaticBackground, scans: Sequence[LaserScan],
     background's ``still_min_score``. Legs are left as they are."""
     c = background.config
     out = list(detections)
-    trig: dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]] = {}  # cos, sin of a scan geometry's beams
+    trig: _Trig = {}
     for k, (scan, d) in enumerate(zip(scans, out, strict=True)):
         background.update(scan_cloud(scan, trig), None, scan.stamp)  # the scan frame is the background's floor frame
         p = d.people
@@ -103,8 +106,7 @@ def apply_background(background: StaticBackground, scans: Sequence[LaserScan],
     return out
 
 
-def scan_cloud(scan: LaserScan, trig: dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]] | None = None
-               ) -> np.ndarray:
+def scan_cloud(scan: LaserScan, trig: _Trig | None = None) -> np.ndarray:
     """Every beam of ``scan`` as a point (x, y, 0) of the scan frame, NaN for no return; shape (n_beams, 3).
 
     ``trig`` keeps the beams' cosines and sines by scan geometry between calls (the scans of one recording share it).
@@ -122,6 +124,7 @@ def scan_cloud(scan: LaserScan, trig: dict[tuple[int, float, float], tuple[np.nd
     np.multiply(r, cs[1], out=out[:, 1])
     np.multiply(r, 0.0, out=out[:, 2])  # 0, NaN for no return
     return out
+
 
 @dataclass(frozen=True)
 class LaserDetectorConfig:

@@ -186,3 +186,13 @@ def test_a_primed_background_judges_a_recordings_first_frames_as_its_later_ones(
     assert auto.n_frames_ == 10
     with pytest.raises(InputError, match="exactly one of"):
         analytic_detector.prime_background(StaticBackground(), [frame.points], pose=frame.pose, auto_floor=True)
+
+
+def test_the_old_import_path_gives_the_shared_background():
+    # the model moved to lsn.background when the laser detector began to use it; code written against
+    # lsn.rgbd.background keeps working with the same classes
+    import lsn.background
+    import lsn.rgbd.background
+
+    assert lsn.rgbd.background.StaticBackground is lsn.background.StaticBackground
+    assert lsn.rgbd.background.BackgroundConfig is lsn.background.BackgroundConfig

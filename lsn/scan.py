@@ -117,7 +117,9 @@ def scan_geometry(scans: list[LaserScan] | tuple[LaserScan, ...]) -> dict[str, o
         scan), ``step_deg``, ``angle_min_deg``, ``angle_max_deg``, ``range_min``, ``range_max`` of the first
         scan; ``no_return`` (share of all beams without a return) and its parts ``zero``, ``inf``, ``nan``,
         ``below_min`` (finite, > 0, below range_min: error codes such as Hokuyo's 1 mm), ``above_max``;
-        ``returns_min``, ``returns_median``, ``returns_max`` (m, of the returning beams).
+        ``returns_min``, ``returns_median``, ``returns_max`` (m, of the returning beams); ``rate_hz``, scans a
+        second from the median step between stamps (NaN for one scan or stamps that do not advance: such scans
+        give the static background of ``lsn detect laser`` no time).
     """
     if not scans:
         raise InputError("scan_geometry needs at least one scan")
@@ -135,6 +137,7 @@ def scan_geometry(scans: list[LaserScan] | tuple[LaserScan, ...]) -> dict[str, o
     ok = np.concatenate([s.valid() for s in scans])
     n = max(r.size, 1)
     rv = r[ok]
+    dt = float(np.median(np.diff([s.stamp for s in scans]))) if len(scans) > 1 else 0.0
     return {
         "scans": len(scans),
         "beams": sorted({s.n_beams for s in scans}),
@@ -153,4 +156,5 @@ def scan_geometry(scans: list[LaserScan] | tuple[LaserScan, ...]) -> dict[str, o
         "returns_min": float(rv.min()) if rv.size else float("nan"),
         "returns_median": float(np.median(rv)) if rv.size else float("nan"),
         "returns_max": float(rv.max()) if rv.size else float("nan"),
+        "rate_hz": 1.0 / dt if dt > 0 else float("nan"),
     }

@@ -129,8 +129,9 @@ def _scan_geometry_line(path: Path, topic: str) -> str:
     return (f"scanner: {beams} beams, {g['fov_deg']:.1f} deg field of view ({g['angle_min_deg']:.1f}.."
             f"{g['angle_max_deg']:.1f}), step {g['step_deg']:.3f} deg, ranges {g['range_min']:g}..{g['range_max']:g} m, "
             f"no return {100 * g['no_return']:.1f} %" + (f" ({codes})" if codes else "")
-            + f", returns {g['returns_min']:.2f}..{g['returns_max']:.2f} m (median {g['returns_median']:.2f}); "
-            f"first {g['scans']} scans")
+            + f", returns {g['returns_min']:.2f}..{g['returns_max']:.2f} m (median {g['returns_median']:.2f}), "
+            + (f"{g['rate_hz']:.1f} scans/s" if g["rate_hz"] == g["rate_hz"] else "stamps do not advance")
+            + f"; first {g['scans']} scans")
 
 
 def _info_args(p: argparse.ArgumentParser) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -34,6 +35,9 @@ def test_geometry_of_a_270_deg_scanner_with_every_no_return_code():
         assert g[code] == pytest.approx(10 / 541)
     assert g["no_return"] == pytest.approx(50 / 541)
     assert (g["returns_min"], g["returns_median"], g["returns_max"]) == (0.5, 2.0, 2.0)
+    assert math.isnan(g["rate_hz"])  # both stamped 0: no time
+    timed = [dataclasses.replace(_hokuyo_like(), stamp=k / 40.0) for k in range(5)]
+    assert scan_geometry(timed)["rate_hz"] == pytest.approx(40.0)
     with pytest.raises(InputError):
         scan_geometry([])
 
@@ -45,3 +49,7 @@ def test_lsn_info_prints_the_scanner_of_a_laserscan_topic(tmp_path, monkeypatch,
     out = capsys.readouterr().out
     assert "1081 beams, 270.0 deg field of view" in out and "step 0.250 deg" in out and "ranges 0.1..30 m" in out
     assert "no return 4.6 %" in out and "below min 0.9 %" in out and "nan 0.9 %" in out
+    assert "stamps do not advance" in out
+    timed = write_scans(tmp_path / "t.bag", "/scan", [dataclasses.replace(_hokuyo_like(), stamp=10 + k / 40) for k in range(4)])
+    assert cli.main(["info", str(timed)]) == 0
+    assert "40.0 scans/s" in capsys.readouterr().out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -130,7 +131,7 @@ def _scan_geometry_line(path: Path, topic: str) -> str:
             f"{g['angle_max_deg']:.1f}), step {g['step_deg']:.3f} deg, ranges {g['range_min']:g}..{g['range_max']:g} m, "
             f"no return {100 * g['no_return']:.1f} %" + (f" ({codes})" if codes else "")
             + f", returns {g['returns_min']:.2f}..{g['returns_max']:.2f} m (median {g['returns_median']:.2f}), "
-            + (f"{g['rate_hz']:.1f} scans/s" if g["rate_hz"] == g["rate_hz"] else "stamps do not advance")
+            + ("stamps do not advance" if math.isnan(g["rate_hz"]) else f"{g['rate_hz']:.1f} scans/s")
             + f"; first {g['scans']} scans")
 
 
